@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.20)
+project(vibrotriax VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(VIBROTRIAX_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+option(VIBROTRIAX_TESTS "Build the GoogleTest suite" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(fmt REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
+
+set(VT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
+set(VT_ARCH "")
+if(VIBROTRIAX_NATIVE)
+  set(VT_ARCH -march=native)
+endif()
+
+file(GLOB VT_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
+add_library(vibrotriax_core STATIC ${VT_CORE_SOURCES})
+target_include_directories(vibrotriax_core PUBLIC include ${CLI11_INCLUDE_DIR})
+target_include_directories(vibrotriax_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
+target_link_libraries(vibrotriax_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
+                      ${HDF5_C_LIBRARIES} fmt::fmt PkgConfig::TOMLPP)
+target_compile_options(vibrotriax_core PUBLIC ${VT_WARNINGS} ${VT_ARCH})
+target_compile_definitions(vibrotriax_core PUBLIC
+  VIBROTRIAX_VERSION="${PROJECT_VERSION}"
+  VIBROTRIAX_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+
+file(GLOB VT_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
+add_executable(vibrotriax ${VT_CLI_SOURCES})
+target_link_libraries(vibrotriax PRIVATE vibrotriax_core)
+target_include_directories(vibrotriax PRIVATE src)
+
+if(VIBROTRIAX_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  file(GLOB VT_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
+  add_executable(vibrotriax_tests ${VT_TEST_SOURCES})
+  target_link_libraries(vibrotriax_tests PRIVATE vibrotriax_core GTest::gtest GTest::gtest_main)
+  target_compile_definitions(vibrotriax_tests PRIVATE
+    VT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" VT_CLI_PATH="$<TARGET_FILE:vibrotriax>")
+  add_dependencies(vibrotriax_tests vibrotriax)
+  include(GoogleTest)
+  gtest_discover_tests(vibrotriax_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endif()

@@ -1,0 +1,112 @@
+// The resolved run configuration: every parameter of SPEC.md, in SI units,
+// with the reference experiment's values as defaults.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace vt {
+
+struct Config {
+  struct Particles {
+    std::int64_t count = 1200;
+    double radius = 0.01;               // m
+    double density = 1000.0;            // kg/m^3
+    double young = 1e8;                 // Pa, normal modulus E_N
+    double tangential_ratio = 0.3;      // E_T / E_N
+    double damping_ratio = 0.3;         // beta_n
+    double friction = 0.3;              // mu in phases 2 and 3
+    double compaction_friction = 0.0;   // mu_0 in phase 1
+    std::string initial_file;           // CSV of x,y,z,r rows; empty: random cloud
+    bool operator==(const Particles&) const = default;
+  } particles;
+
+  struct Cell {
+    double size = 0.3;                  // m, initial cube side L0
+    double wall_friction = 0.0;
+    double wall_young = 1e8;            // Pa
+    bool operator==(const Cell&) const = default;
+  } cell;
+
+  struct Compaction {
+    double pressure = 40e3;             // Pa, confining stress P (all phases)
+    double stress_tolerance = 1e-3;     // |sigma_i - P| / P on every axis
+    double unbalanced_tolerance = 0.01;
+    double max_time = 5.0;              // s of simulated time before giving up
+    bool operator==(const Compaction&) const = default;
+  } compaction;
+
+  // Stress-controlled walls (SPEC 4). Yade's rule with the dashpots counted in
+  // the effective stiffness and the velocity limit on the filtered motion.
+  struct Servo {
+    double stress_damping = 0.25;       // T = (1 - stress_damping) delta + memory T_prev
+    double memory = 0.8;
+    double max_velocity = 1.0;          // m/s, limit on the filtered wall motion
+    bool count_dashpots = true;         // K_eff = K_w + C_w / dt
+    bool operator==(const Servo&) const = default;
+  } servo;
+
+  struct Integrator {
+    double dt_fraction = 0.5;           // dt = f dt_cr
+    double local_damping = 0.2;         // Cundall non-viscous damping d
+    double skin = 0.2;                  // Verlet skin, in units of the smallest radius
+    bool operator==(const Integrator&) const = default;
+  } integrator;
+
+  struct Shear {
+    double inertial_number = 3.16e-5;   // I = eps_dot (2 r) / sqrt(P / rho)
+    double axial_strain = 0.02;         // |eps_z| at point A
+    bool operator==(const Shear&) const = default;
+  } shear;
+
+  struct Vibration {
+    bool enabled = true;
+    double amplitude = 0.735;           // 1/s, A_v
+    double frequency = 125.0;           // Hz, f_v
+    double duration = 0.4;              // s
+    double window_periods = 10.0;       // moving-window length for point B
+    double strain_damping = 0.0;        // Yade's first-order lag; 0 = exact
+    bool operator==(const Vibration&) const = default;
+  } vibration;
+
+  struct Output {
+    std::int64_t sample_every = 0;      // steps; 0: about 20 samples per period
+    double log_interval = 5.0;          // s of wall time between plain log lines
+    bool operator==(const Output&) const = default;
+  } output;
+
+  struct Random {
+    std::int64_t seed = 1;
+    bool operator==(const Random&) const = default;
+  } random;
+
+  // Exact, field by field: a config read back from to_toml must compare equal.
+  bool operator==(const Config&) const = default;
+};
+
+// Bad input: the message names the key (and the file and line where known).
+struct ConfigError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Reads a TOML file, applies `key=value` overrides (values in TOML syntax,
+// bare strings allowed), validates, and returns the resolved config.
+// Throws ConfigError on an unknown key, a wrong type or an invalid value.
+Config load_config(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// The same from TOML text (for tests and for configs stored in outputs).
+Config parse_config(const std::string& toml_text, const std::string& source_name,
+                    const std::vector<std::string>& overrides = {});
+
+// Cross-field checks (particle count fits the cell, dt fraction < 1, ...).
+void validate(const Config& config);
+
+// The resolved config as TOML, every key present, with units as comments.
+std::string to_toml(const Config& config);
+
+// One line per key: `key = value  [unit]  description`, for --dry-run and docs.
+std::string describe(const Config& config);
+
+}  // namespace vt

@@ -1,0 +1,20 @@
+// The force law applied every step (Yade's Law2) over the dense slot arrays.
+#pragma once
+
+#include "vibrotriax/contacts.hpp"
+#include "vibrotriax/particles.hpp"
+#include "vibrotriax/walls.hpp"
+
+namespace vt {
+
+// Sphere-sphere slots: overlap, normal force k_n u_n - c_n v_n (unclipped),
+// tangential force rotated with the contact plane, incremented by -k_t v_t dt
+// and capped at mu |F_n|; open slots get zero force and drop their state.
+void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt);
+
+// Sphere-wall slots, the same law against a moving plane; also accumulates
+// each wall's normal force, stiffness and damping sums (in slot order).
+void compute_wall_forces(WallContacts& wc, const Particles& p, Cell& cell, double friction,
+                         double dt);
+
+}  // namespace vt

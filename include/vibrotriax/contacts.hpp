@@ -1,0 +1,53 @@
+// Dense contact arrays in structure-of-arrays form.
+//
+// Every candidate pair of the neighbour list is a slot here; it is a contact
+// while its overlap is positive. Slots are sorted by (a, b) with a < b, which
+// makes each particle's "a" contacts a contiguous range, and lets the
+// persistent tangential forces be carried across rebuilds by merging two
+// sorted lists. The per-particle sum reads the slots through a CSR index in a
+// fixed order, so forces are bitwise independent of the thread count.
+#pragma once
+
+#include <cstdint>
+
+#include "vibrotriax/aligned_vector.hpp"
+
+namespace vt {
+
+using Index = std::int32_t;
+
+struct PairContacts {
+  AlignedVector<Index> a, b;                     // particle storage indices, a < b
+  AlignedVector<double> kn, kt, cn;              // contact constants (Ip2)
+  AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on b, N
+  // Results of the current step (zero where the pair is not touching).
+  AlignedVector<double> overlap;                 // u_n, m (negative: open)
+  AlignedVector<double> normal_force;            // F_n, N
+  AlignedVector<double> fx, fy, fz;              // total force on b (on a: minus), N
+  AlignedVector<double> tax, tay, taz;           // torque on a, N m
+  AlignedVector<double> tbx, tby, tbz;           // torque on b, N m
+
+  // CSR: particle i's contacts as "a" are [a_begin[i], a_begin[i+1]); as "b"
+  // they are b_slot[b_begin[i] .. b_begin[i+1]).
+  AlignedVector<Index> a_begin, b_begin, b_slot;
+
+  std::size_t size() const { return a.size(); }
+  void resize(std::size_t n);
+};
+
+// Candidate (particle, wall) slots, sorted by particle then wall.
+struct WallContacts {
+  AlignedVector<Index> particle;
+  AlignedVector<std::int8_t> wall;
+  AlignedVector<double> kn, kt, cn;
+  AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on the particle
+  AlignedVector<double> overlap, normal_force;
+  AlignedVector<double> fx, fy, fz;              // total force on the particle
+  AlignedVector<double> tx, ty, tz;              // torque on the particle
+  AlignedVector<Index> particle_begin;           // CSR by particle
+
+  std::size_t size() const { return particle.size(); }
+  void resize(std::size_t n);
+};
+
+}  // namespace vt

@@ -1,0 +1,62 @@
+// The reference experiment from a config: build the sample, run the protocol,
+// record the time series, and summarise points A and B.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "vibrotriax/config.hpp"
+#include "vibrotriax/json_writer.hpp"
+#include "vibrotriax/progress.hpp"
+#include "vibrotriax/simulation.hpp"
+
+namespace vt {
+
+// The sample of a config in its initial cubic cell: spheres from the random
+// cloud or the CSV file, the material, dt = f dt_cr.
+Simulation build_simulation(const Config& config);
+
+// Steps between samples: output.sample_every, or about 20 per vibration period.
+std::int64_t sample_interval(const Config& config, double dt);
+
+struct StageRecord {
+  std::string name;
+  std::int64_t steps = 0;
+  double sim_seconds = 0.0;
+  double wall_seconds = 0.0;
+};
+
+struct RunSummary {
+  std::string status = "completed";     // or "failed"
+  std::string error;
+  std::int64_t particles = 0;
+  double dt = 0.0;
+  int threads = 1;
+  bool vibration = true;
+  double phi_a_deg = 0, phi_b_deg = 0, delta_phi_deg = 0;
+  double sigma_z_a = 0, sigma_z_b = 0;
+  double eps_z_a = 0, eps_v_a = 0, eps_v_b = 0;
+  double compaction_stress_error = 0, compaction_unbalanced = 0;
+  double lateral_stress_shear = 0, lateral_stress_final = 0;  // time averages, Pa
+  std::vector<StageRecord> stages;
+  std::int64_t total_steps = 0;
+  double wall_seconds = 0.0;
+  std::int64_t neighbor_builds = 0;
+
+  double particle_steps_per_second() const;
+  JsonObject to_json() const;
+  std::string to_text() const;
+};
+
+struct RunOptions {
+  std::string out_dir;          // empty: write no files
+  Progress* progress = nullptr; // optional
+};
+
+// Runs all stages. Writes DIR/results.h5 as it goes and DIR/summary.json at
+// the end; on a failure (blow-up, no convergence) flushes what was recorded,
+// writes summary.json with status "failed", and rethrows.
+RunSummary run_experiment(const Config& config, const RunOptions& options);
+
+}  // namespace vt

@@ -1,0 +1,32 @@
+// Leapfrog integration of translation and rotation with Cundall's local
+// non-viscous damping (Yade's NewtonIntegrator).
+#pragma once
+
+#include <cstddef>
+
+#include "vibrotriax/particles.hpp"
+#include "vibrotriax/walls.hpp"
+
+namespace vt {
+
+// dt_cr = min_i r_i sqrt(rho_i / E): the critical step of the stiffest
+// sphere-sphere contact, as in Yade's PWaveTimeStep.
+double critical_time_step(const Particles& p, double young);
+
+// v(t+dt/2) = v(t-dt/2) + a dt, x(t+dt) = x(t) + v(t+dt/2) dt, and the same for
+// spins (I = 2/5 m r^2). Each acceleration component is scaled by
+// 1 - d sign(a_k v_k), with v_k estimated at time t as v(t-dt/2) + a_k dt/2
+// (Yade's cundallDamp2nd). Returns how many particles are not finite or lie
+// outside the cell afterwards (0 on a healthy step).
+std::size_t advance(Particles& p, const Cell& cell, double dt, double local_damping);
+
+// The first particle (storage index) that is not finite or has left the cell,
+// with the offending quantity's name; for the blow-up report.
+struct BadParticle {
+  std::size_t index;
+  const char* quantity;
+  double value;
+};
+BadParticle find_bad_particle(const Particles& p, const Cell& cell);
+
+}  // namespace vt

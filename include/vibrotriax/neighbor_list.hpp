@@ -1,0 +1,53 @@
+// Verlet-skin broad phase. Candidate pairs (centre distance below
+// R_a + R_b + skin) and candidate wall contacts (gap below skin) are rebuilt
+// only once some particle or wall has moved far enough that a contact could
+// have formed outside the lists. Rebuilding merges the persistent tangential
+// forces of the old slots into the new sorted lists.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "vibrotriax/cell_list.hpp"
+#include "vibrotriax/contact_law.hpp"
+#include "vibrotriax/contacts.hpp"
+#include "vibrotriax/particles.hpp"
+#include "vibrotriax/walls.hpp"
+
+namespace vt {
+
+class NeighborList {
+ public:
+  explicit NeighborList(double skin = 0.0) : skin_(skin) {}
+
+  double skin() const { return skin_; }
+  std::int64_t builds() const { return builds_; }
+
+  // True once a pair or a particle-wall gap may have closed by more than the
+  // skin since the last build: 2 max|dx| > skin, or max|dx| + max|dwall| > skin.
+  bool needs_rebuild(const Particles& p, const Cell& cell) const;
+
+  // Rebuilds both candidate lists, carrying the tangential forces of slots
+  // that survive, and recomputes the contact constants.
+  void rebuild(const Particles& p, const Cell& cell, const Material& material,
+               PairContacts& pairs, WallContacts& walls);
+
+ private:
+  void build_pairs(const Particles& p, const Material& material, PairContacts& out);
+  void build_walls(const Particles& p, const Cell& cell, const Material& material,
+                   WallContacts& out);
+
+  double skin_;
+  std::int64_t builds_ = 0;
+  CellList cells_;
+  AlignedVector<double> x0_, y0_, z0_;       // positions at the last build
+  std::array<double, 6> wall0_{};            // wall positions at the last build
+  AlignedVector<Index> count_;               // per-particle scratch
+  PairContacts next_pairs_;                  // built here, then swapped in
+  WallContacts next_walls_;
+};
+
+// Brute-force O(N^2) twin of the pair candidate search, for tests.
+std::vector<std::pair<Index, Index>> brute_force_pairs(const Particles& p, double cutoff_extra);
+
+}  // namespace vt

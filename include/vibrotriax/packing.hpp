@@ -1,0 +1,29 @@
+// The initial cloud: random non-overlapping spheres in the cubic cell, or a
+// packing from another code read from a CSV file of x,y,z,r rows.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace vt {
+
+struct Sphere {
+  Eigen::Vector3d position;
+  double radius;
+};
+
+// Random sequential addition of `count` equal spheres in [0, size]^3,
+// reproducible from `seed` (own uniform mapping, not the library's
+// distributions, so the cloud is the same with any standard library).
+// Throws std::runtime_error when the spheres cannot be placed.
+std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
+                                 std::uint64_t seed);
+
+// Reads x,y,z,r rows (a header line and '#' comments are allowed). Errors
+// name the file and the line. Every sphere must lie inside [0, size]^3.
+std::vector<Sphere> read_packing_csv(const std::string& path, double size);
+
+}  // namespace vt

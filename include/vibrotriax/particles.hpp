@@ -1,0 +1,44 @@
+// Sphere state in structure-of-arrays form: one contiguous aligned array per
+// component, so the contact kernel and the integrator stream through memory.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "vibrotriax/aligned_vector.hpp"
+
+namespace vt {
+
+using Vec3 = Eigen::Vector3d;
+
+struct Particles {
+  // Positions at integer steps, velocities and spins at half steps (leapfrog).
+  AlignedVector<double> x, y, z;
+  AlignedVector<double> vx, vy, vz;
+  AlignedVector<double> wx, wy, wz;
+  // Resultant contact force and torque of the current step.
+  AlignedVector<double> fx, fy, fz;
+  AlignedVector<double> tx, ty, tz;
+  AlignedVector<double> radius, mass, inertia;
+  // Stable identity (input order); storage order may change when reordering.
+  AlignedVector<std::int64_t> id;
+
+  std::size_t size() const { return x.size(); }
+  void resize(std::size_t n);
+
+  Vec3 position(std::size_t i) const { return {x[i], y[i], z[i]}; }
+  Vec3 velocity(std::size_t i) const { return {vx[i], vy[i], vz[i]}; }
+  Vec3 spin(std::size_t i) const { return {wx[i], wy[i], wz[i]}; }
+  Vec3 force(std::size_t i) const { return {fx[i], fy[i], fz[i]}; }
+  Vec3 torque(std::size_t i) const { return {tx[i], ty[i], tz[i]}; }
+  void set_position(std::size_t i, const Vec3& p) { x[i] = p.x(); y[i] = p.y(); z[i] = p.z(); }
+  void set_velocity(std::size_t i, const Vec3& v) { vx[i] = v.x(); vy[i] = v.y(); vz[i] = v.z(); }
+  void set_spin(std::size_t i, const Vec3& w) { wx[i] = w.x(); wy[i] = w.y(); wz[i] = w.z(); }
+
+  // Adds sphere i's mass and moment of inertia (2/5 m r^2) from its radius.
+  void set_sphere(std::size_t i, const Vec3& position, double r, double density);
+};
+
+}  // namespace vt

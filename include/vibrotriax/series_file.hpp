@@ -1,0 +1,59 @@
+// The time-series output: DIR/results.h5 with a `series` group of equal-length
+// 1-D datasets, one per quantity, each with `unit` and `description`
+// attributes, and the resolved config stored as the root attribute `config`.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace vt {
+
+struct SeriesColumn {
+  std::string name;
+  std::string unit;          // "1" for dimensionless
+  std::string description;
+  bool integer = false;      // stored as int64 (step, phase), else float64
+};
+
+// Appends rows in memory and writes them out in chunks, so that a run that
+// stops early (blow-up, signal) keeps every sample up to its last flush.
+// The file is valid HDF5 after every flush().
+class SeriesFile {
+ public:
+  // Creates (truncates) `path`. `root_attributes` are string attributes on
+  // the file's root group (e.g. config, code version).
+  SeriesFile(const std::string& path, std::vector<SeriesColumn> columns,
+             const std::vector<std::pair<std::string, std::string>>& root_attributes);
+  ~SeriesFile();
+  SeriesFile(const SeriesFile&) = delete;
+  SeriesFile& operator=(const SeriesFile&) = delete;
+
+  // One value per column, in column order. Integer columns must hold exact
+  // integers; a wrong row length or a non-integral value throws
+  // std::invalid_argument. Flushes by itself every 1024 rows.
+  void append(std::span<const double> row);
+  // Writes buffered rows to disk and flushes the HDF5 file.
+  void flush();
+  std::int64_t rows_written() const { return rows_on_disk_ + pending_rows(); }
+  const std::vector<SeriesColumn>& columns() const { return columns_; }
+
+ private:
+  std::int64_t pending_rows() const;
+  void close_all() noexcept;
+  std::string path_;              // for error messages
+  std::vector<SeriesColumn> columns_;
+  std::vector<double> pending_;   // row-major buffer of unflushed rows
+  std::int64_t rows_on_disk_ = 0;
+  std::int64_t file_ = -1;        // hid_t, kept opaque so HDF5 headers stay private
+  std::vector<std::int64_t> datasets_;
+};
+
+// Reads one dataset of `series` back as doubles (for tests and tools).
+std::vector<double> read_series_column(const std::string& path, const std::string& name);
+// Reads a string attribute of the root group.
+std::string read_root_attribute(const std::string& path, const std::string& name);
+
+}  // namespace vt

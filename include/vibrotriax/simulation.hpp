@@ -1,0 +1,51 @@
+// The DEM system and its time step. Everything that evolves lives here, in
+// one place, so that a checkpoint can write all of it.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include "vibrotriax/contact_law.hpp"
+#include "vibrotriax/contacts.hpp"
+#include "vibrotriax/neighbor_list.hpp"
+#include "vibrotriax/particles.hpp"
+#include "vibrotriax/servo.hpp"
+#include "vibrotriax/walls.hpp"
+
+namespace vt {
+
+// A run that went unstable: NaN, or a particle outside the cell.
+struct BlowUp : std::runtime_error {
+  BlowUp(std::int64_t step, std::int64_t particle_id, const std::string& quantity, double value);
+  std::int64_t step, particle_id;
+};
+
+struct Simulation {
+  Particles particles;
+  Cell cell;
+  PairContacts pairs;
+  WallContacts wall_contacts;
+  NeighborList neighbors;
+
+  Material material;
+  ServoParams servo;
+  double dt = 0.0;
+  double local_damping = 0.0;
+  double friction = 0.0;          // sphere-sphere Coulomb coefficient now in force
+  double wall_friction = 0.0;
+  std::array<double, 3> target_stress{};   // Pa, for stress-controlled walls
+  // Compression-positive strain of this step on each strain-rate axis, set
+  // by the protocol before each step, and Yade's optional lag.
+  std::array<double, 3> strain_increment{};
+  double strain_lag = 0.0;
+
+  std::int64_t step = 0;
+
+  // One step: refresh the neighbour lists if needed, contact forces, sums,
+  // integration, then the walls react to the forces they felt.
+  void advance_one_step();
+};
+
+}  // namespace vt

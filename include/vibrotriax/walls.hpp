@@ -1,0 +1,51 @@
+// The triaxial cell: six frictionless axis-aligned planar walls, as data.
+// Wall w sits on axis w / 2, on the low (w even) or high (w odd) side.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+namespace vt {
+
+enum class WallMode : std::uint8_t {
+  Fixed,       // does not move (tests, benchmarks)
+  Stress,      // servo-controlled to a target stress (SPEC 4)
+  StrainRate,  // driven at an imposed strain rate, opposite walls symmetric
+};
+
+struct Wall {
+  WallMode mode = WallMode::Fixed;
+  double position = 0.0;          // m, along the wall's axis
+  double velocity = 0.0;          // m/s, of the last step's motion
+  // Sums over the wall's touching contacts, refreshed every step.
+  double normal_force = 0.0;      // N, pushed outward by the particles
+  double stiffness = 0.0;         // N/m, sum of k_n
+  double damping = 0.0;           // N s/m, sum of c_n
+  // Servo memory: the filtered translation of the previous step.
+  double translation = 0.0;       // m, positive outward
+};
+
+struct Cell {
+  std::array<Wall, 6> walls;
+
+  static constexpr int axis_of(int wall) { return wall / 2; }
+  static constexpr bool is_high(int wall) { return wall % 2 == 1; }
+  // Unit normal of the wall pointing into the cell, along its axis.
+  static constexpr double inward_sign(int wall) { return is_high(wall) ? -1.0 : 1.0; }
+
+  double low(int axis) const { return walls[2 * axis].position; }
+  double high(int axis) const { return walls[2 * axis + 1].position; }
+  double length(int axis) const { return high(axis) - low(axis); }
+  // Area of the faces normal to `axis`: the product of the other two lengths.
+  double area(int axis) const { return length((axis + 1) % 3) * length((axis + 2) % 3); }
+  double volume() const { return length(0) * length(1) * length(2); }
+  // Compression-positive stress on an axis: mean wall force over face area.
+  double stress(int axis) const {
+    return 0.5 * (walls[2 * axis].normal_force + walls[2 * axis + 1].normal_force) / area(axis);
+  }
+
+  // A cube [0, size]^3 with every wall in `mode`.
+  static Cell cube(double size, WallMode mode);
+};
+
+}  // namespace vt

@@ -1,0 +1,36 @@
+#include <H5public.h>
+#include <Eigen/Core>
+#include <fmt/format.h>
+#include <omp.h>
+#include <toml++/toml.h>
+#include <CLI/Version.hpp>
+
+#include "cli/commands.hpp"
+
+namespace vt::cli {
+
+int info_command() {
+  fmt::print("vibrotriax {}\n", VIBROTRIAX_VERSION);
+  fmt::print("build type     {}\n", VIBROTRIAX_BUILD_TYPE);
+  fmt::print("compiler       {}\n", __VERSION__);
+#if defined(__AVX512F__)
+  const char* simd = "AVX-512 (8 doubles)";
+#elif defined(__AVX2__)
+  const char* simd = "AVX2 (4 doubles)";
+#elif defined(__SSE2__)
+  const char* simd = "SSE2 (2 doubles)";
+#else
+  const char* simd = "none";
+#endif
+  fmt::print("SIMD width     {}\n", simd);
+  fmt::print("OpenMP         {} (max threads {})\n", _OPENMP, omp_get_max_threads());
+  fmt::print("Eigen          {}.{}.{}\n", EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION,
+             EIGEN_MINOR_VERSION);
+  fmt::print("HDF5           {}.{}.{}\n", H5_VERS_MAJOR, H5_VERS_MINOR, H5_VERS_RELEASE);
+  fmt::print("fmt            {}\n", FMT_VERSION);
+  fmt::print("toml++         {}.{}.{}\n", TOML_LIB_MAJOR, TOML_LIB_MINOR, TOML_LIB_PATCH);
+  fmt::print("CLI11          {}\n", CLI11_VERSION);
+  return 0;
+}
+
+}  // namespace vt::cli

@@ -1,0 +1,21 @@
+#include "vibrotriax/contacts.hpp"
+
+namespace vt {
+
+void PairContacts::resize(std::size_t n) {
+  a.resize(n);
+  b.resize(n);
+  for (auto* v : {&kn, &kt, &cn, &ftx, &fty, &ftz, &overlap, &normal_force, &fx, &fy, &fz,
+                  &tax, &tay, &taz, &tbx, &tby, &tbz})
+    v->resize(n, 0.0);
+}
+
+void WallContacts::resize(std::size_t n) {
+  particle.resize(n);
+  wall.resize(n);
+  for (auto* v : {&kn, &kt, &cn, &ftx, &fty, &ftz, &overlap, &normal_force, &fx, &fy, &fz,
+                  &tx, &ty, &tz})
+    v->resize(n, 0.0);
+}
+
+}  // namespace vt

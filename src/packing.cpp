@@ -1,0 +1,116 @@
+#include "vibrotriax/packing.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+
+#include <fmt/format.h>
+
+namespace vt {
+
+std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
+                                 std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  auto uniform = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  // A hash grid of cell width one diameter: a new sphere only needs to be
+  // checked against the 27 cells around it.
+  const double width = 2.0 * radius;
+  const int cells = std::max(1, static_cast<int>(size / width));
+  auto cell_of = [&](const Eigen::Vector3d& x) {
+    Eigen::Vector3i c;
+    for (int k = 0; k < 3; ++k) c[k] = std::clamp(static_cast<int>(x[k] / width), 0, cells - 1);
+    return c;
+  };
+  auto key = [&](const Eigen::Vector3i& c) {
+    return (static_cast<std::int64_t>(c.z()) * cells + c.y()) * cells + c.x();
+  };
+  std::unordered_map<std::int64_t, std::vector<int>> grid;
+  std::vector<Sphere> spheres;
+  spheres.reserve(static_cast<std::size_t>(count));
+  const std::int64_t max_attempts = 1000 * count + 100000;
+  for (std::int64_t attempt = 0; static_cast<std::int64_t>(spheres.size()) < count; ++attempt) {
+    if (attempt >= max_attempts)
+      throw std::runtime_error(fmt::format(
+          "could not place {} non-overlapping spheres of radius {} m in a cube of side {} m "
+          "(placed {}): lower particles.count or raise cell.size",
+          count, radius, size, spheres.size()));
+    const Eigen::Vector3d x(radius + (size - 2 * radius) * uniform(),
+                            radius + (size - 2 * radius) * uniform(),
+                            radius + (size - 2 * radius) * uniform());
+    const Eigen::Vector3i c = cell_of(x);
+    bool free = true;
+    for (int dz = -1; dz <= 1 && free; ++dz)
+      for (int dy = -1; dy <= 1 && free; ++dy)
+        for (int dx = -1; dx <= 1 && free; ++dx) {
+          const Eigen::Vector3i n = c + Eigen::Vector3i(dx, dy, dz);
+          if ((n.array() < 0).any() || (n.array() >= cells).any()) continue;
+          auto it = grid.find(key(n));
+          if (it == grid.end()) continue;
+          for (int j : it->second)
+            if ((spheres[j].position - x).squaredNorm() < width * width) {
+              free = false;
+              break;
+            }
+        }
+    if (!free) continue;
+    grid[key(c)].push_back(static_cast<int>(spheres.size()));
+    spheres.push_back({x, radius});
+  }
+  return spheres;
+}
+
+namespace {
+
+// Exactly four comma-separated numbers, nothing else on the line.
+bool parse_numbers(const std::string& line, std::vector<double>& out) {
+  out.clear();
+  std::istringstream fields(line);
+  std::string field;
+  while (std::getline(fields, field, ',')) {
+    char* end = nullptr;
+    const double value = std::strtod(field.c_str(), &end);
+    if (end == field.c_str() || field.find_first_not_of(" \t\r", end - field.c_str()) != std::string::npos)
+      return false;
+    out.push_back(value);
+  }
+  return out.size() == 4;
+}
+
+}  // namespace
+
+std::vector<Sphere> read_packing_csv(const std::string& path, double size) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(fmt::format("{}: cannot open the packing file", path));
+  std::vector<Sphere> spheres;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    std::vector<double> v;
+    if (!parse_numbers(line, v)) {
+      if (number == 1) continue;  // a header row such as "x,y,z,r"
+      throw std::runtime_error(fmt::format("{}:{}: expected four numbers x,y,z,r, got '{}'",
+                                           path, number, line));
+    }
+    const Sphere s{{v[0], v[1], v[2]}, v[3]};
+    if (!std::isfinite(s.radius) || !(s.radius > 0.0))
+      throw std::runtime_error(fmt::format("{}:{}: radius must be positive, got {}", path,
+                                           number, s.radius));
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(s.position[k]) || s.position[k] - s.radius < 0.0 ||
+          s.position[k] + s.radius > size)
+        throw std::runtime_error(fmt::format(
+            "{}:{}: sphere ({}, {}, {}) r={} is not inside the cell [0, {}]^3 (cell.size)", path,
+            number, s.position[0], s.position[1], s.position[2], s.radius, size));
+    spheres.push_back(s);
+  }
+  if (spheres.empty()) throw std::runtime_error(fmt::format("{}: no spheres in the file", path));
+  return spheres;
+}
+
+}  // namespace vt

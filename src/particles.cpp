@@ -1,0 +1,21 @@
+#include "vibrotriax/particles.hpp"
+
+#include <numbers>
+
+namespace vt {
+
+void Particles::resize(std::size_t n) {
+  for (auto* a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz,
+                  &radius, &mass, &inertia})
+    a->resize(n, 0.0);
+  id.resize(n, 0);
+}
+
+void Particles::set_sphere(std::size_t i, const Vec3& position, double r, double density) {
+  set_position(i, position);
+  radius[i] = r;
+  mass[i] = density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  inertia[i] = 0.4 * mass[i] * r * r;
+}
+
+}  // namespace vt

@@ -1,0 +1,163 @@
+#include "vibrotriax/protocol.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "vibrotriax/diagnostics.hpp"
+
+namespace vt {
+
+const char* phase_name(Phase phase) {
+  switch (phase) {
+    case Phase::Compaction: return "compaction";
+    case Phase::Shear: return "shear";
+    case Phase::Vibration: return "vibration";
+    case Phase::Finished: return "finished";
+  }
+  return "?";
+}
+
+Protocol::Protocol(const Config& config, Simulation& sim) : config_(config), sim_(sim) {
+  const auto& c = config;
+  // I = eps_dot (2 r) / sqrt(P / rho).
+  axial_rate_ = c.shear.inertial_number * std::sqrt(c.compaction.pressure / c.particles.density) /
+                (2.0 * c.particles.radius);
+  for (int k = 0; k < 3; ++k) state.reference_length[k] = sim.cell.length(k);
+  begin_compaction();
+}
+
+void Protocol::begin_compaction() {
+  state.phase = Phase::Compaction;
+  state.phase_start_step = sim_.step;
+  sim_.friction = config_.particles.compaction_friction;
+  for (Wall& w : sim_.cell.walls) w.mode = WallMode::Stress;
+  sim_.target_stress.fill(config_.compaction.pressure);
+  sim_.strain_increment.fill(0.0);
+}
+
+void Protocol::begin_shear() {
+  state.phase = Phase::Shear;
+  state.phase_start_step = sim_.step;
+  for (int k = 0; k < 3; ++k) state.reference_length[k] = sim_.cell.length(k);
+  // Friction switches on for the existing contacts too: the kernel applies
+  // the current coefficient to every slot.
+  sim_.friction = config_.particles.friction;
+  for (int w : {4, 5}) {
+    sim_.cell.walls[w].mode = WallMode::StrainRate;
+    sim_.cell.walls[w].translation = 0.0;
+  }
+  sim_.strain_lag = 0.0;  // the monotonic rate is imposed exactly
+}
+
+void Protocol::begin_final_stage() {
+  state.phase_start_step = sim_.step;
+  state.window_sum = 0.0;
+  state.window_steps = 0;
+  state.lateral_mean_shear =
+      state.lateral_steps > 0 ? state.lateral_sum / static_cast<double>(state.lateral_steps) : 0.0;
+  state.lateral_sum = 0.0;
+  state.lateral_steps = 0;
+  if (config_.vibration.enabled) {
+    state.phase = Phase::Vibration;
+    sim_.strain_lag = config_.vibration.strain_damping;
+  } else {
+    state.past_point_a = true;
+  }
+}
+
+double Protocol::stage_time() const {
+  return static_cast<double>(sim_.step - state.phase_start_step) * sim_.dt;
+}
+
+double Protocol::stage_duration() const {
+  switch (state.phase) {
+    case Phase::Shear:
+      return state.past_point_a ? config_.vibration.duration
+                                : config_.shear.axial_strain / axial_rate_;
+    case Phase::Vibration: return config_.vibration.duration;
+    default: return -1.0;
+  }
+}
+
+double Protocol::progress() const {
+  if (state.phase == Phase::Finished) return 1.0;
+  if (state.phase == Phase::Shear && !state.past_point_a)
+    return std::clamp(-std::log(sim_.cell.length(2) / state.reference_length[2]) /
+                          config_.shear.axial_strain, 0.0, 1.0);
+  const double duration = stage_duration();
+  return duration > 0.0 ? std::clamp(stage_time() / duration, 0.0, 1.0) : -1.0;
+}
+
+bool Protocol::advance() {
+  const double dt = sim_.dt;
+  // The axial strain of this step, integrated exactly over [t, t + dt].
+  if (state.phase == Phase::Shear) {
+    sim_.strain_increment[2] = axial_rate_ * dt;
+  } else if (state.phase == Phase::Vibration) {
+    const double omega = 2.0 * std::numbers::pi * config_.vibration.frequency;
+    const double t0 = stage_time();
+    sim_.strain_increment[2] = config_.vibration.amplitude / omega *
+                               (std::cos(omega * t0) - std::cos(omega * (t0 + dt)));
+  }
+
+  sim_.advance_one_step();
+
+  const double pressure = config_.compaction.pressure;
+  if (state.phase == Phase::Compaction) {
+    double error = 0.0;
+    for (int k = 0; k < 3; ++k)
+      error = std::max(error, std::abs(sim_.cell.stress(k) - pressure) / pressure);
+    last_stress_error_ = error;
+    if (error < config_.compaction.stress_tolerance) {
+      const double unbalanced = unbalanced_force(sim_);
+      if (unbalanced < config_.compaction.unbalanced_tolerance) {
+        state.compaction_stress_error = error;
+        state.compaction_unbalanced = unbalanced;
+        begin_shear();
+        return true;
+      }
+    }
+    if (stage_time() > config_.compaction.max_time)
+      throw std::runtime_error(fmt::format(
+          "compaction did not converge within compaction.max_time = {} s: stress error {:.3g} "
+          "(tolerance {}), unbalanced force {:.3g} (tolerance {})",
+          config_.compaction.max_time, error, config_.compaction.stress_tolerance,
+          unbalanced_force(sim_), config_.compaction.unbalanced_tolerance));
+    return false;
+  }
+
+  state.lateral_sum += 0.5 * (sim_.cell.stress(0) + sim_.cell.stress(1));
+  ++state.lateral_steps;
+  const double duration = stage_duration();
+  const bool final_stage = state.phase == Phase::Vibration || state.past_point_a;
+  if (final_stage) {
+    const double window = config_.vibration.window_periods / config_.vibration.frequency;
+    if (stage_time() > duration - window) {
+      state.window_sum += sim_.cell.stress(2);
+      ++state.window_steps;
+    }
+    // Compare step counts, not accumulated times, so the end is exact.
+    if (sim_.step - state.phase_start_step >= static_cast<std::int64_t>(std::llround(duration / dt))) {
+      state.phase = Phase::Finished;
+      return true;
+    }
+    return false;
+  }
+  // Monotonic shear before point A.
+  const double eps_z = std::log(sim_.cell.length(2) / state.reference_length[2]);
+  if (-eps_z >= config_.shear.axial_strain) {
+    const Diagnostics d = measure(sim_, state.reference_length, pressure);
+    state.sigma_z_a = d.stress[2];
+    state.eps_v_a = d.volumetric_strain;
+    state.eps_z_a = eps_z;
+    begin_final_stage();
+    return true;
+  }
+  return false;
+}
+
+}  // namespace vt

@@ -1,0 +1,40 @@
+#include "vibrotriax/simulation.hpp"
+
+#include <fmt/format.h>
+
+#include "vibrotriax/contact_kernel.hpp"
+#include "vibrotriax/force_sum.hpp"
+#include "vibrotriax/integrator.hpp"
+
+namespace vt {
+
+BlowUp::BlowUp(std::int64_t at_step, std::int64_t id, const std::string& quantity, double value)
+    : std::runtime_error(fmt::format("the run blew up at step {}: particle {} has {} = {}",
+                                     at_step, id, quantity, value)),
+      step(at_step),
+      particle_id(id) {}
+
+void Simulation::advance_one_step() {
+  if (neighbors.needs_rebuild(particles, cell))
+    neighbors.rebuild(particles, cell, material, pairs, wall_contacts);
+  compute_pair_forces(pairs, particles, friction, dt);
+  compute_wall_forces(wall_contacts, particles, cell, wall_friction, dt);
+  sum_forces(particles, pairs, wall_contacts);
+  if (advance(particles, cell, dt, local_damping) != 0) {
+    const BadParticle bad = find_bad_particle(particles, cell);
+    throw BlowUp(step, particles.id[bad.index], bad.quantity, bad.value);
+  }
+  // Targets from the faces as they are now, before any wall moves.
+  const std::array<double, 3> area{cell.area(0), cell.area(1), cell.area(2)};
+  for (int w = 0; w < 6; ++w) {
+    const int axis = Cell::axis_of(w);
+    if (cell.walls[w].mode == WallMode::Stress)
+      servo_step(cell.walls[w], w, target_stress[axis] * area[axis], servo, dt);
+  }
+  for (int axis = 0; axis < 3; ++axis)
+    if (cell.walls[2 * axis].mode == WallMode::StrainRate)
+      strain_step(cell, axis, strain_increment[axis], strain_lag, dt);
+  ++step;
+}
+
+}  // namespace vt

@@ -1,0 +1,384 @@
+#include "vibrotriax/config.hpp"
+
+#include <gtest/gtest.h>
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using vt::Config;
+using vt::ConfigError;
+
+// A fresh directory per test, removed afterwards.
+class ScratchDir {
+ public:
+  ScratchDir() {
+    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = fs::temp_directory_path() /
+            (std::string("vt_config_") + test->test_suite_name() + "_" + test->name());
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~ScratchDir() { fs::remove_all(path_); }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+
+  // Writes `content` to `name` inside the directory and returns its path.
+  fs::path write(const std::string& name, const std::string& content) const {
+    const fs::path file = path_ / name;
+    fs::create_directories(file.parent_path());
+    std::ofstream(file, std::ios::binary) << content;
+    return file;
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+// The message of the ConfigError that `parse_config` throws, or "" if none.
+std::string parse_error(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  try {
+    vt::parse_config(text, "test.toml", overrides);
+  } catch (const ConfigError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST(ConfigDefaults, MatchTheSpecReferenceExperiment) {
+  const Config c;
+  EXPECT_EQ(c.particles.count, 1200);
+  EXPECT_EQ(c.particles.radius, 0.01);
+  EXPECT_EQ(c.particles.density, 1000.0);
+  EXPECT_EQ(c.particles.young, 1e8);
+  EXPECT_EQ(c.particles.tangential_ratio, 0.3);
+  EXPECT_EQ(c.particles.damping_ratio, 0.3);
+  EXPECT_EQ(c.particles.friction, 0.3);
+  EXPECT_EQ(c.particles.compaction_friction, 0.0);
+  EXPECT_EQ(c.particles.initial_file, "");
+  EXPECT_EQ(c.cell.size, 0.3);
+  EXPECT_EQ(c.cell.wall_friction, 0.0);
+  EXPECT_EQ(c.cell.wall_young, 1e8);
+  EXPECT_EQ(c.compaction.pressure, 40e3);
+  EXPECT_EQ(c.compaction.stress_tolerance, 1e-3);
+  EXPECT_EQ(c.compaction.unbalanced_tolerance, 0.01);
+  EXPECT_EQ(c.servo.stress_damping, 0.25);
+  EXPECT_EQ(c.servo.memory, 0.8);
+  EXPECT_TRUE(c.servo.count_dashpots);
+  EXPECT_EQ(c.integrator.dt_fraction, 0.5);
+  EXPECT_EQ(c.integrator.local_damping, 0.2);
+  EXPECT_EQ(c.shear.inertial_number, 3.16e-5);
+  EXPECT_EQ(c.shear.axial_strain, 0.02);
+  EXPECT_TRUE(c.vibration.enabled);
+  EXPECT_EQ(c.vibration.amplitude, 0.735);
+  EXPECT_EQ(c.vibration.frequency, 125.0);
+  EXPECT_EQ(c.vibration.window_periods, 10.0);
+  EXPECT_EQ(c.vibration.strain_damping, 0.0);
+  // SPEC: the default vibration lasts 0.4 s = 50 cycles.
+  EXPECT_DOUBLE_EQ(c.vibration.duration * c.vibration.frequency, 50.0);
+}
+
+TEST(ConfigDefaults, EmptyFileGivesTheDefaultsAndTheyValidate) {
+  EXPECT_EQ(vt::parse_config("", "empty.toml"), Config{});
+  EXPECT_NO_THROW(vt::validate(Config{}));
+}
+
+TEST(ConfigRoundTrip, DefaultsAreExact) {
+  const Config c;
+  EXPECT_EQ(vt::parse_config(vt::to_toml(c), "round-trip"), c);
+}
+
+TEST(ConfigRoundTrip, AwkwardValuesAreExact) {
+  const ScratchDir dir;
+  // A name that needs escaping in a TOML string.
+  const fs::path pack = dir.write("pack \"q\" \\ \xc3\xa9.csv", "0,0,0,0.01\n");
+
+  Config c;
+  c.particles.count = 4'611'686'018'427'387'905;  // 2^62 + 1: not a double
+  c.particles.radius = 0.1 + 0.2;                 // 0.30000000000000004
+  c.particles.density = 1.0 / 3.0;
+  c.particles.young = 1e8 + 1.0;  // prints without a decimal point or exponent
+  c.particles.tangential_ratio = 1e-300;
+  c.particles.damping_ratio = 0.0;
+  c.particles.friction = std::numbers::pi;
+  c.particles.compaction_friction = 5e-324;  // smallest denormal
+  c.particles.initial_file = pack.string();
+  c.cell.size = 1e16;  // fmt writes "1e+16"
+  c.cell.wall_friction = 0.1;
+  c.cell.wall_young = 2.0;
+  c.compaction.pressure = 1.7976931348623157e308;
+  c.compaction.stress_tolerance = 1e-5;
+  c.compaction.unbalanced_tolerance = 0.011;
+  c.compaction.max_time = 123456789.0;
+  c.servo.stress_damping = 0.5;
+  c.servo.memory = std::nextafter(1.0, 0.0);
+  c.servo.max_velocity = 3.0;
+  c.servo.count_dashpots = false;
+  c.integrator.dt_fraction = 0.123456789012345678;
+  c.integrator.local_damping = 0.0;
+  c.integrator.skin = 0.7;
+  c.shear.inertial_number = 1.1e-7;
+  c.shear.axial_strain = 0.05;
+  c.vibration.enabled = false;
+  c.vibration.amplitude = 0.0;
+  c.vibration.frequency = 60.0;
+  c.vibration.duration = 2.5;
+  c.vibration.window_periods = 3.3;
+  c.vibration.strain_damping = 0.99;
+  c.output.sample_every = 7;
+  c.output.log_interval = 0.25;
+  c.random.seed = 0;
+  ASSERT_NO_THROW(vt::validate(c));
+
+  const std::string text = vt::to_toml(c);
+  const Config back = vt::parse_config(text, "round-trip");
+  EXPECT_EQ(back, c) << text;
+  EXPECT_EQ(vt::to_toml(back), text);
+}
+
+// The keys to_toml writes, in file order, as dotted names (toml++ tables
+// iterate sorted, so the order is read from the text).
+std::vector<std::string> written_keys(const Config& c) {
+  std::vector<std::string> keys;
+  std::istringstream lines(vt::to_toml(c));
+  std::string section;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.starts_with("[")) {
+      section = line.substr(1, line.find(']') - 1);
+    } else if (!line.empty() && !line.starts_with("#")) {
+      keys.push_back(section + "." + line.substr(0, line.find(' ')));
+    }
+  }
+  // The same keys, each once, as TOML itself sees them.
+  std::size_t parsed = 0;
+  for (auto&& [name, table] : toml::parse(vt::to_toml(c))) parsed += table.as_table()->size();
+  EXPECT_EQ(parsed, keys.size());
+  return keys;
+}
+
+TEST(ConfigRoundTrip, ToTomlWritesEveryKeyOnceInStructOrder) {
+  const std::vector<std::string> expected = {
+      "particles.count", "particles.radius", "particles.density", "particles.young",
+      "particles.tangential_ratio", "particles.damping_ratio", "particles.friction",
+      "particles.compaction_friction", "particles.initial_file", "cell.size",
+      "cell.wall_friction", "cell.wall_young", "compaction.pressure",
+      "compaction.stress_tolerance", "compaction.unbalanced_tolerance", "compaction.max_time",
+      "servo.stress_damping", "servo.memory", "servo.max_velocity", "servo.count_dashpots",
+      "integrator.dt_fraction", "integrator.local_damping", "integrator.skin",
+      "shear.inertial_number", "shear.axial_strain", "vibration.enabled", "vibration.amplitude",
+      "vibration.frequency", "vibration.duration", "vibration.window_periods",
+      "vibration.strain_damping", "output.sample_every", "output.log_interval", "random.seed"};
+  EXPECT_EQ(written_keys(Config{}), expected);
+}
+
+TEST(ConfigRoundTrip, DoublesAlwaysReadBackAsFloats) {
+  // 1e8 printed naively is "100000000", a TOML integer.
+  const toml::table root = toml::parse(vt::to_toml(Config{}));
+  EXPECT_TRUE(root["particles"]["young"].is_floating_point());
+  EXPECT_TRUE(root["compaction"]["pressure"].is_floating_point());
+  EXPECT_TRUE(root["particles"]["count"].is_integer());
+}
+
+struct BadInput {
+  std::string label;
+  std::string toml;
+  std::vector<std::string> overrides;
+  std::vector<std::string> expected;  // substrings of the message
+};
+
+TEST(ConfigErrors, EachBadInputIsReportedWithItsKey) {
+  const std::vector<BadInput> cases = {
+      {"unknown key", "[particles]\ncount = 10\nradiuss = 0.01\n", {},
+       {"test.toml:3: unknown key 'particles.radiuss'", "did you mean 'particles.radius'?"}},
+      {"unknown section", "[partcles]\nradius = 0.01\n", {},
+       {"test.toml:1: unknown key 'partcles'", "did you mean 'particles'?"}},
+      {"key outside its section", "seed = 4\n", {},
+       {"test.toml:1: unknown key 'seed'", "did you mean 'random.seed'?"}},
+      {"section that is not a table", "\nparticles = 3\n", {},
+       {"test.toml:2: key 'particles' must be a table", "got integer"}},
+      {"wrong type", "[particles]\nradius = \"big\"\n", {},
+       {"test.toml:2: key 'particles.radius' must be a number (float), got string"}},
+      {"wrong type for a flag", "[vibration]\nenabled = 1\n", {},
+       {"test.toml:2: key 'vibration.enabled' must be a boolean", "got integer"}},
+      {"negative radius", "[particles]\nradius = -0.01\n", {},
+       {"test.toml:2: particles.radius = -0.01 must be > 0"}},
+      {"zero modulus", "[particles]\n\nyoung = 0\n", {},
+       {"test.toml:3: particles.young = 0.0 must be > 0"}},
+      {"zero wall modulus", "[cell]\nwall_young = 0.0\n", {}, {"cell.wall_young = 0.0 must be > 0"}},
+      {"zero pressure", "[compaction]\npressure = 0\n", {}, {"compaction.pressure = 0.0 must be > 0"}},
+      {"negative friction", "[particles]\nfriction = -0.1\n", {},
+       {"particles.friction = -0.1 must be >= 0"}},
+      {"dt fraction of one", "[integrator]\ndt_fraction = 1.0\n", {},
+       {"test.toml:2: integrator.dt_fraction = 1.0 must be in (0, 1)"}},
+      {"float for an integer", "[particles]\ncount = 1200.0\n", {},
+       {"test.toml:2: key 'particles.count' must be an integer, got float"}},
+      {"float for the seed", "[random]\nseed = 1.5\n", {},
+       {"key 'random.seed' must be an integer, got float"}},
+      {"float for sample_every", "[output]\nsample_every = 2e1\n", {},
+       {"key 'output.sample_every' must be an integer, got float"}},
+      {"zero particles", "[particles]\ncount = 0\n", {}, {"particles.count = 0 must be >= 1"}},
+      {"NaN", "[particles]\nradius = nan\n", {},
+       {"test.toml:2: particles.radius = nan must be a finite number"}},
+      {"infinity", "[compaction]\npressure = inf\n", {},
+       {"compaction.pressure = inf must be a finite number"}},
+      {"bad TOML syntax", "[particles]\ncount = 10\nradius = = 3\n", {},
+       {"test.toml:3:", "TOML syntax error"}},
+      {"too many particles for the cell", "[particles]\ncount = 100000\n", {},
+       {"particles.count = 100000", "cell.size = 0.3", "fill 15.514"}},
+      {"cell smaller than a diameter", "[particles]\ncount = 1\n[cell]\nsize = 0.015\n", {},
+       {"cell.size = 0.015 must be larger than one particle diameter"}},
+      {"missing initial file", "[particles]\ninitial_file = \"/nonexistent/pack.csv\"\n", {},
+       {"particles.initial_file", "'/nonexistent/pack.csv'"}},
+      {"window longer than the vibration", "[vibration]\nwindow_periods = 100\n", {},
+       {"vibration.window_periods = 100.0", "vibration.duration = 0.4"}},
+      {"bad --set syntax", "", {"particles.radius"},
+       {"--set particles.radius: expected key=value"}},
+      {"--set without a key", "", {"=3"}, {"--set =3: expected key=value"}},
+      {"unknown --set key", "", {"particles.raduis=0.02"},
+       {"--set particles.raduis=0.02: unknown key 'particles.raduis'",
+        "did you mean 'particles.radius'?"}},
+      {"--set with a wrong type", "", {"particles.count=1.5"},
+       {"--set particles.count=1.5: key 'particles.count' must be an integer, got float"}},
+      {"--set a bare word for a number", "", {"cell.size=big"},
+       {"--set cell.size=big: key 'cell.size' must be a number (float), got string"}},
+      {"--set out of range", "[particles]\nradius = 0.02\n", {"particles.radius=-1"},
+       {"--set particles.radius=-1: particles.radius = -1.0 must be > 0"}},
+  };
+  for (const BadInput& bad : cases) {
+    SCOPED_TRACE(bad.label);
+    const std::string message = parse_error(bad.toml, bad.overrides);
+    ASSERT_FALSE(message.empty()) << "accepted";
+    for (const std::string& part : bad.expected) {
+      EXPECT_NE(message.find(part), std::string::npos) << "message: " << message;
+    }
+  }
+}
+
+TEST(ConfigErrors, ValidateChecksConfigsBuiltInCode) {
+  Config c;
+  c.integrator.dt_fraction = 1.0;
+  EXPECT_THROW(vt::validate(c), ConfigError);
+  c = Config{};
+  c.particles.radius = std::nan("");
+  EXPECT_THROW(vt::validate(c), ConfigError);
+  c = Config{};
+  c.particles.count = 50000;
+  EXPECT_THROW(vt::validate(c), ConfigError);
+}
+
+TEST(ConfigErrors, NoVibrationNoWindowCheck) {
+  EXPECT_EQ(parse_error("[vibration]\nenabled = false\nwindow_periods = 100\n"), "");
+}
+
+TEST(ConfigErrors, FillLimitIsAtTheRandomCloudFraction) {
+  // 0.45 of a 0.3 m cube holds 2900.6 spheres of radius 0.01.
+  EXPECT_EQ(parse_error("", {"particles.count=2900"}), "");
+  EXPECT_NE(parse_error("", {"particles.count=2901"}), "");
+}
+
+TEST(ConfigOverrides, OverrideTheFileValueAndTheLastWins) {
+  const std::string file = "[particles]\nradius = 0.02\ncount = 10\n";
+  const Config c = vt::parse_config(
+      file, "test.toml",
+      {"particles.radius=0.005", " particles.count = 20 ", "particles.count=30",
+       "vibration.enabled=false", "random.seed=42"});
+  EXPECT_EQ(c.particles.radius, 0.005);
+  EXPECT_EQ(c.particles.count, 30);
+  EXPECT_FALSE(c.vibration.enabled);
+  EXPECT_EQ(c.random.seed, 42);
+}
+
+TEST(ConfigOverrides, BareAndQuotedStrings) {
+  const ScratchDir dir;
+  const std::string pack = dir.write("pack.csv", "0,0,0,0.01\n").string();
+  EXPECT_EQ(vt::parse_config("", "t", {"particles.initial_file=" + pack}).particles.initial_file,
+            pack);
+  EXPECT_EQ(vt::parse_config("", "t", {"particles.initial_file=\"" + pack + "\""})
+                .particles.initial_file,
+            pack);
+}
+
+TEST(ConfigOverrides, IntegersAreAcceptedForFloats) {
+  const Config c = vt::parse_config("[compaction]\npressure = 40000\n", "t", {"cell.size=1"});
+  EXPECT_EQ(c.compaction.pressure, 40000.0);
+  EXPECT_EQ(c.cell.size, 1.0);
+}
+
+TEST(ConfigLoad, InitialFileIsRelativeToTheConfigFile) {
+  const ScratchDir dir;
+  const fs::path pack = dir.write("runs/pack.csv", "0,0,0,0.01\n");
+  const fs::path config = dir.write("runs/run.toml", "[particles]\ninitial_file = \"pack.csv\"\n");
+  const Config c = vt::load_config(config.string());
+  EXPECT_TRUE(fs::path(c.particles.initial_file).is_absolute()) << c.particles.initial_file;
+  EXPECT_TRUE(fs::equivalent(c.particles.initial_file, pack));
+}
+
+TEST(ConfigLoad, RelativeInitialFileMissingNextToTheConfig) {
+  const ScratchDir dir;
+  const fs::path config = dir.write("run.toml", "[particles]\ninitial_file = \"nope.csv\"\n");
+  try {
+    vt::load_config(config.string());
+    FAIL() << "accepted a missing initial file";
+  } catch (const ConfigError& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("particles.initial_file"), std::string::npos) << message;
+    EXPECT_NE(message.find((dir.path() / "nope.csv").string()), std::string::npos) << message;
+  }
+}
+
+TEST(ConfigLoad, ErrorsNameTheFile) {
+  const ScratchDir dir;
+  const std::string missing = (dir.path() / "missing.toml").string();
+  try {
+    vt::load_config(missing);
+    FAIL() << "read a missing file";
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find(missing), std::string::npos) << error.what();
+  }
+  const std::string bad = dir.write("bad.toml", "[cell]\nsize = -1\n").string();
+  try {
+    vt::load_config(bad);
+    FAIL() << "accepted a negative cell size";
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find(bad + ":2: cell.size = -1.0 must be > 0"),
+              std::string::npos)
+        << error.what();
+  }
+}
+
+TEST(ConfigLoad, OverridesApplyToLoadedFiles) {
+  const ScratchDir dir;
+  const fs::path config = dir.write("run.toml", "[vibration]\namplitude = 0.5\n");
+  EXPECT_EQ(vt::load_config(config.string()).vibration.amplitude, 0.5);
+  EXPECT_EQ(vt::load_config(config.string(), {"vibration.amplitude=1.47"}).vibration.amplitude,
+            1.47);
+}
+
+TEST(ConfigDescribe, OneAlignedLinePerKey) {
+  const std::string text = vt::describe(Config{});
+  std::istringstream lines(text);
+  std::vector<std::string> rows;
+  for (std::string line; std::getline(lines, line);) rows.push_back(line);
+  const std::vector<std::string> keys = written_keys(Config{});
+  ASSERT_EQ(rows.size(), keys.size());
+  const std::size_t equals_column = rows.front().find(" = ");
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(rows[i].rfind(keys[i] + " ", 0), 0u) << rows[i];
+    EXPECT_EQ(rows[i].find(" = "), equals_column) << rows[i];
+  }
+  EXPECT_NE(text.find("compaction.pressure"), std::string::npos);
+  EXPECT_NE(text.find("40000.0"), std::string::npos);
+  EXPECT_NE(text.find("[Pa]"), std::string::npos);
+  EXPECT_NE(text.find("[kg/m^3]"), std::string::npos);
+}
+
+}  // namespace
