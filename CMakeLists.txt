@@ -51,5 +51,8 @@ if(VIBROTRIAX_TESTS)
     VT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" VT_CLI_PATH="$<TARGET_FILE:vibrotriax>")
   add_dependencies(vibrotriax_tests vibrotriax)
   include(GoogleTest)
-  gtest_discover_tests(vibrotriax_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # Passive waiting: tests run more threads than this machine has cores, where
+  # spinning OpenMP barriers would crawl.
+  gtest_discover_tests(vibrotriax_tests DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endif()

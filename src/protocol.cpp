@@ -21,14 +21,24 @@ const char* phase_name(Phase phase) {
   return "?";
 }
 
-Protocol::Protocol(const Config& config, Simulation& sim) : config_(config), sim_(sim) {
-  const auto& c = config;
-  // I = eps_dot (2 r) / sqrt(P / rho).
-  axial_rate_ = c.shear.inertial_number * std::sqrt(c.compaction.pressure / c.particles.density) /
-                (2.0 * c.particles.radius);
+namespace {
+
+// I = eps_dot (2 r) / sqrt(P / rho).
+double shear_rate(const Config& c) {
+  return c.shear.inertial_number * std::sqrt(c.compaction.pressure / c.particles.density) /
+         (2.0 * c.particles.radius);
+}
+
+}  // namespace
+
+Protocol::Protocol(const Config& config, Simulation& sim)
+    : config_(config), sim_(sim), axial_rate_(shear_rate(config)) {
   for (int k = 0; k < 3; ++k) state.reference_length[k] = sim.cell.length(k);
   begin_compaction();
 }
+
+Protocol::Protocol(const Config& config, Simulation& sim, const ProtocolState& saved)
+    : state(saved), config_(config), sim_(sim), axial_rate_(shear_rate(config)) {}
 
 void Protocol::begin_compaction() {
   state.phase = Phase::Compaction;

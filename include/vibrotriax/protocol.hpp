@@ -37,7 +37,10 @@ struct ProtocolState {
 
 class Protocol {
  public:
+  // Starts the protocol on a fresh sample (compaction).
   Protocol(const Config& config, Simulation& sim);
+  // Continues from a saved state; `sim` holds the matching saved system.
+  Protocol(const Config& config, Simulation& sim, const ProtocolState& saved);
 
   // Advances one step. Returns true when a stage ended at this step
   // (compaction done, point A reached, or the run finished).

@@ -1,0 +1,61 @@
+// Results do not depend on the thread count: forces are gathered per
+// particle in a fixed order, so 1, 2 and 3 threads give the same bits.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <omp.h>
+
+#include "vibrotriax/config.hpp"
+#include "vibrotriax/experiment.hpp"
+#include "vibrotriax/protocol.hpp"
+
+namespace {
+
+bool same_bits(const vt::AlignedVector<double>& a, const vt::AlignedVector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+struct ThreadCount {
+  explicit ThreadCount(int n) : saved(omp_get_max_threads()) { omp_set_num_threads(n); }
+  ~ThreadCount() { omp_set_num_threads(saved); }
+  int saved;
+};
+
+}  // namespace
+
+TEST(Determinism, BitwiseEqualStateWithOneTwoAndThreeThreads) {
+  // Start from a dense, sheared state with thousands of contacts (the
+  // beginning of compaction is a dilute gas and would prove little).
+  vt::Config config;
+  vt::Simulation start = vt::build_simulation(config);
+  vt::Protocol protocol(config, start);
+  while (protocol.state.phase == vt::Phase::Compaction) protocol.advance();
+  for (int s = 0; s < 500; ++s) protocol.advance();
+  const vt::ProtocolState saved = protocol.state;
+
+  auto run = [&](int threads) {
+    ThreadCount scope(threads);
+    vt::Simulation sim = start;
+    vt::Protocol p(config, sim, saved);
+    for (int s = 0; s < 2000; ++s) p.advance();
+    return sim;
+  };
+  const vt::Simulation one = run(1);
+  std::size_t touching = 0;
+  for (double u : one.pairs.overlap) touching += u > 0.0;
+  EXPECT_GT(touching, 2500u);
+  for (int threads : {2, 3}) {
+    const vt::Simulation other = run(threads);
+    const auto& p = one.particles;
+    const auto& q = other.particles;
+    EXPECT_TRUE(same_bits(p.x, q.x) && same_bits(p.y, q.y) && same_bits(p.z, q.z))
+        << threads << " threads";
+    EXPECT_TRUE(same_bits(p.vx, q.vx) && same_bits(p.vy, q.vy) && same_bits(p.vz, q.vz))
+        << threads << " threads";
+    EXPECT_TRUE(same_bits(p.wx, q.wx) && same_bits(p.wy, q.wy) && same_bits(p.wz, q.wz))
+        << threads << " threads";
+    EXPECT_TRUE(same_bits(one.pairs.ftx, other.pairs.ftx)) << threads << " threads";
+    for (int w = 0; w < 6; ++w)
+      EXPECT_EQ(one.cell.walls[w].position, other.cell.walls[w].position);
+  }
+}

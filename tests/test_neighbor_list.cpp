@@ -1,0 +1,151 @@
+// The Verlet-skin cell list against its O(N^2) twin: it must never miss a
+// touching pair or a touching wall, over many steps of random motion with
+// moving walls, and its candidate list must equal the brute-force one at
+// every rebuild.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <set>
+
+#include "vibrotriax/neighbor_list.hpp"
+#include "vibrotriax/packing.hpp"
+
+namespace {
+
+vt::Particles polydisperse_cloud(int n, double size, std::uint64_t seed) {
+  const auto spheres = vt::random_cloud(n, 0.01, size, seed);
+  std::mt19937_64 rng(seed + 1);
+  std::uniform_real_distribution<double> shrink(0.5, 1.0);
+  vt::Particles p;
+  p.resize(spheres.size());
+  for (std::size_t i = 0; i < spheres.size(); ++i) {
+    p.set_sphere(i, spheres[i].position, spheres[i].radius * shrink(rng), 1000.0);
+    p.id[i] = static_cast<std::int64_t>(i);
+  }
+  return p;
+}
+
+std::set<std::pair<vt::Index, vt::Index>> candidate_set(const vt::PairContacts& pc) {
+  std::set<std::pair<vt::Index, vt::Index>> s;
+  for (std::size_t c = 0; c < pc.size(); ++c) s.emplace(pc.a[c], pc.b[c]);
+  return s;
+}
+
+double wall_gap(const vt::Particles& p, const vt::Cell& cell, std::size_t i, int w) {
+  const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
+  const int k = vt::Cell::axis_of(w);
+  const double d = vt::Cell::is_high(w) ? cell.walls[w].position - pos[k][i]
+                                        : pos[k][i] - cell.walls[w].position;
+  return d - p.radius[i];
+}
+
+}  // namespace
+
+TEST(NeighborList, NeverMissesATouchingPairOrWallUnderRandomMotion) {
+  const double size = 0.2;
+  vt::Particles p = polydisperse_cloud(300, size, 7);
+  vt::Cell cell = vt::Cell::cube(size, vt::WallMode::Fixed);
+  const vt::Material material;
+  const double skin = 0.002;  // 0.2 of the nominal radius
+  vt::NeighborList neighbors(skin);
+  vt::PairContacts pairs;
+  vt::WallContacts walls;
+
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> kick(0.0, 1.0);
+  // Persistent random velocities, so particles drift far over the run and
+  // collide (overlaps are allowed: this tests the search, not the physics).
+  std::vector<double> vel(3 * p.size());
+  for (double& v : vel) v = 4e-5 * kick(rng);
+
+  int rebuilds_checked = 0;
+  std::size_t touching_seen = 0, wall_touching_seen = 0;
+  for (int step = 0; step < 1500; ++step) {
+    if (neighbors.needs_rebuild(p, cell)) {
+      neighbors.rebuild(p, cell, material, pairs, walls);
+      // At a rebuild the candidate list is exactly the brute-force one, sorted.
+      const auto brute = vt::brute_force_pairs(p, skin);
+      ASSERT_EQ(pairs.size(), brute.size()) << "step " << step;
+      for (std::size_t c = 0; c < brute.size(); ++c) {
+        ASSERT_EQ(pairs.a[c], brute[c].first);
+        ASSERT_EQ(pairs.b[c], brute[c].second);
+      }
+      ++rebuilds_checked;
+    }
+    const auto candidates = candidate_set(pairs);
+    for (const auto& [i, j] : vt::brute_force_pairs(p, 0.0)) {
+      ++touching_seen;
+      ASSERT_TRUE(candidates.count({i, j})) << "missed touching pair " << i << "," << j
+                                            << " at step " << step;
+    }
+    std::set<std::pair<vt::Index, int>> wall_candidates;
+    for (std::size_t c = 0; c < walls.size(); ++c)
+      wall_candidates.emplace(walls.particle[c], walls.wall[c]);
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (int w = 0; w < 6; ++w)
+        if (wall_gap(p, cell, i, w) < 0.0) {
+          ++wall_touching_seen;
+          ASSERT_TRUE(wall_candidates.count({static_cast<vt::Index>(i), w}))
+              << "missed wall contact " << i << "/" << w << " at step " << step;
+        }
+
+    // Move: drift plus jitter, reflected inside the moving cell; the cell
+    // shrinks and breathes so walls sweep into the sample.
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      double* pos[3] = {&p.x[i], &p.y[i], &p.z[i]};
+      for (int k = 0; k < 3; ++k) {
+        *pos[k] += vel[3 * i + k] * 20.0 + 2e-5 * kick(rng);
+        *pos[k] = std::clamp(*pos[k], cell.low(k) - 0.5 * p.radius[i],
+                             cell.high(k) + 0.5 * p.radius[i]);
+      }
+    }
+    for (int w = 0; w < 6; ++w)
+      cell.walls[w].position += (vt::Cell::is_high(w) ? -1.0 : 1.0) * 4e-6 *
+                                (1.0 + std::sin(0.01 * step + w));
+  }
+  EXPECT_GT(rebuilds_checked, 20);
+  EXPECT_GT(touching_seen, 1000u);
+  EXPECT_GT(wall_touching_seen, 100u);
+}
+
+TEST(NeighborList, CarriesTangentialForceAcrossRebuildAndIndexesEverySlotOnce) {
+  vt::Particles p = polydisperse_cloud(150, 0.15, 3);
+  const vt::Cell cell = vt::Cell::cube(0.15, vt::WallMode::Fixed);
+  vt::NeighborList neighbors(0.01);
+  vt::PairContacts pairs;
+  vt::WallContacts walls;
+  neighbors.rebuild(p, cell, vt::Material{}, pairs, walls);
+  ASSERT_GT(pairs.size(), 30u);
+  for (std::size_t c = 0; c < pairs.size(); ++c) pairs.ftx[c] = 1.0 + pairs.a[c] + 1e-3 * pairs.b[c];
+  for (std::size_t c = 0; c < walls.size(); ++c) walls.fty[c] = 2.0 + walls.particle[c];
+
+  // Move one particle far away: its slots disappear, all others survive.
+  p.x[0] += 0.05;
+  neighbors.rebuild(p, cell, vt::Material{}, pairs, walls);
+  for (std::size_t c = 0; c < pairs.size(); ++c) {
+    if (pairs.a[c] == 0) continue;  // new neighbours of the moved particle start at zero
+    EXPECT_EQ(pairs.ftx[c], 1.0 + pairs.a[c] + 1e-3 * pairs.b[c]);
+  }
+  for (std::size_t c = 0; c < walls.size(); ++c)
+    if (walls.particle[c] != 0) {
+      EXPECT_EQ(walls.fty[c], 2.0 + walls.particle[c]);
+    }
+
+  // CSR: each slot is reachable exactly once as "a" and once as "b".
+  std::vector<int> as_a(pairs.size(), 0), as_b(pairs.size(), 0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (vt::Index c = pairs.a_begin[i]; c < pairs.a_begin[i + 1]; ++c) {
+      EXPECT_EQ(pairs.a[c], static_cast<vt::Index>(i));
+      ++as_a[c];
+    }
+    for (vt::Index s = pairs.b_begin[i]; s < pairs.b_begin[i + 1]; ++s) {
+      EXPECT_EQ(pairs.b[pairs.b_slot[s]], static_cast<vt::Index>(i));
+      ++as_b[pairs.b_slot[s]];
+    }
+  }
+  for (std::size_t c = 0; c < pairs.size(); ++c) {
+    EXPECT_EQ(as_a[c], 1);
+    EXPECT_EQ(as_b[c], 1);
+  }
+}
