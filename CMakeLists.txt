@@ -20,6 +20,9 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
 
 set(VT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
+# sqrt without errno lets the contact loops vectorise; IEEE semantics (and
+# so bitwise reproducibility) are otherwise untouched: no -ffast-math.
+set(VT_MATH -fno-math-errno)
 set(VT_ARCH "")
 if(VIBROTRIAX_NATIVE)
   set(VT_ARCH -march=native)
@@ -31,7 +34,7 @@ target_include_directories(vibrotriax_core PUBLIC include ${CLI11_INCLUDE_DIR})
 target_include_directories(vibrotriax_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(vibrotriax_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
                       ${HDF5_C_LIBRARIES} fmt::fmt PkgConfig::TOMLPP)
-target_compile_options(vibrotriax_core PUBLIC ${VT_WARNINGS} ${VT_ARCH})
+target_compile_options(vibrotriax_core PUBLIC ${VT_WARNINGS} ${VT_MATH} ${VT_ARCH})
 target_compile_definitions(vibrotriax_core PUBLIC
   VIBROTRIAX_VERSION="${PROJECT_VERSION}"
   VIBROTRIAX_BUILD_TYPE="${CMAKE_BUILD_TYPE}")

@@ -1,5 +1,7 @@
 #include "vibrotriax/simulation.hpp"
 
+#include <chrono>
+
 #include <fmt/format.h>
 
 #include "vibrotriax/contact_kernel.hpp"
@@ -14,13 +16,32 @@ BlowUp::BlowUp(std::int64_t at_step, std::int64_t id, const std::string& quantit
       step(at_step),
       particle_id(id) {}
 
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Adds the time since `since` to `total` and restarts the lap.
+inline void lap(double& total, Clock::time_point& since) {
+  const auto now = Clock::now();
+  total += std::chrono::duration<double>(now - since).count();
+  since = now;
+}
+
+}  // namespace
+
 void Simulation::advance_one_step() {
+  auto t = Clock::now();
   if (neighbors.needs_rebuild(particles, cell))
     neighbors.rebuild(particles, cell, material, pairs, wall_contacts);
+  lap(times.neighbor_build, t);
   compute_pair_forces(pairs, particles, friction, dt);
   compute_wall_forces(wall_contacts, particles, cell, wall_friction, dt);
+  lap(times.contact_kernel, t);
   sum_forces(particles, pairs, wall_contacts);
-  if (advance(particles, cell, dt, local_damping) != 0) {
+  lap(times.force_sum, t);
+  const std::size_t escaped = advance(particles, cell, dt, local_damping);
+  lap(times.integration, t);
+  if (escaped != 0) {
     const BadParticle bad = find_bad_particle(particles, cell);
     throw BlowUp(step, particles.id[bad.index], bad.quantity, bad.value);
   }
@@ -34,6 +55,7 @@ void Simulation::advance_one_step() {
   for (int axis = 0; axis < 3; ++axis)
     if (cell.walls[2 * axis].mode == WallMode::StrainRate)
       strain_step(cell, axis, strain_increment[axis], strain_lag, dt);
+  lap(times.walls, t);
   ++step;
 }
 

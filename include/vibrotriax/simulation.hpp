@@ -22,6 +22,17 @@ struct BlowUp : std::runtime_error {
   std::int64_t step, particle_id;
 };
 
+// Wall-clock seconds spent in each stage of the step, accumulated; read by
+// `run --profile` and `bench`. A clock read costs ~20 ns against ~10^5 ns
+// per step, so the timers are always on.
+struct StageTimes {
+  double neighbor_build = 0.0, contact_kernel = 0.0, force_sum = 0.0, integration = 0.0,
+         walls = 0.0, output = 0.0;
+  double total() const {
+    return neighbor_build + contact_kernel + force_sum + integration + walls + output;
+  }
+};
+
 struct Simulation {
   Particles particles;
   Cell cell;
@@ -42,6 +53,7 @@ struct Simulation {
   double strain_lag = 0.0;
 
   std::int64_t step = 0;
+  StageTimes times;   // diagnostics only, not part of the physical state
 
   // One step: refresh the neighbour lists if needed, contact forces, sums,
   // integration, then the walls react to the forces they felt.
