@@ -4,7 +4,7 @@
 set -euo pipefail
 packages=(cmake g++ make pkg-config libeigen3-dev libhdf5-dev libfmt-dev
           libtomlplusplus-dev libcli11-dev libgtest-dev libbenchmark-dev
-          python3-h5py python3-numpy)
+          python3-h5py python3-numpy python3-matplotlib)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,23 +1,24 @@
-// The subcommands of the CLI, one file each. Exit codes: 0 success,
-// 1 a run that failed (blow-up, no convergence, I/O), 2 bad input.
+// The subcommands of the CLI, one file each; each registers its options on
+// the app and returns a handler to call once parsing succeeded.
+// Exit codes: 0 success, 1 a run that failed (blow-up, no convergence, I/O),
+// 2 bad input.
 #pragma once
 
-#include <string>
-#include <vector>
+#include <functional>
+
+namespace CLI {
+class App;
+}
 
 namespace vt::cli {
 
-struct RunArgs {
-  std::string config;
-  std::string out_dir = "out";
-  bool force = false;
-  int threads = 0;
-  std::vector<std::string> overrides;
-  bool dry_run = false;
-  bool quiet = false;
+// A registered subcommand and what to run when the user chose it.
+struct Command {
+  CLI::App* subcommand;
+  std::function<int()> run;
 };
 
-int run_command(const RunArgs& args);
-int info_command();
+Command add_run_command(CLI::App& app);
+Command add_info_command(CLI::App& app);
 
 }  // namespace vt::cli

@@ -3,13 +3,15 @@
 #include <fmt/format.h>
 #include <omp.h>
 #include <toml++/toml.h>
-#include <CLI/Version.hpp>
+#include <CLI/CLI.hpp>
 
 #include "cli/commands.hpp"
 
 namespace vt::cli {
 
-int info_command() {
+namespace {
+
+int info() {
   fmt::print("vibrotriax {}\n", VIBROTRIAX_VERSION);
   fmt::print("build type     {}\n", VIBROTRIAX_BUILD_TYPE);
   fmt::print("compiler       {}\n", __VERSION__);
@@ -31,6 +33,13 @@ int info_command() {
   fmt::print("toml++         {}.{}.{}\n", TOML_LIB_MAJOR, TOML_LIB_MINOR, TOML_LIB_PATCH);
   fmt::print("CLI11          {}\n", CLI11_VERSION);
   return 0;
+}
+
+}  // namespace
+
+Command add_info_command(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand("info", "Print version, build and dependency information");
+  return {cmd, info};
 }
 
 }  // namespace vt::cli

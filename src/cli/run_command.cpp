@@ -1,5 +1,10 @@
 #include <cstdio>
 #include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -13,7 +18,19 @@ namespace vt::cli {
 
 namespace fs = std::filesystem;
 
-int run_command(const RunArgs& args) {
+namespace {
+
+struct RunArgs {
+  std::string config;
+  std::string out_dir = "out";
+  bool force = false;
+  int threads = 0;
+  std::vector<std::string> overrides;
+  bool dry_run = false;
+  bool quiet = false;
+};
+
+int run(const RunArgs& args) {
   Config config;
   try {
     config = load_config(args.config, args.overrides);
@@ -59,6 +76,26 @@ int run_command(const RunArgs& args) {
     fmt::print(stderr, "\nerror: {}\n", e.what());
     return 1;
   }
+}
+
+}  // namespace
+
+Command add_run_command(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* cmd = app.add_subcommand("run", "Run the three-phase experiment of a config");
+  cmd->add_option("config", args->config, "TOML config file (e.g. configs/paper.toml)")
+      ->required();
+  cmd->add_option("--out", args->out_dir, "Output directory (created if missing)")
+      ->capture_default_str();
+  cmd->add_flag("--force", args->force, "Overwrite an earlier run's results in --out");
+  cmd->add_option("--threads", args->threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--set", args->overrides,
+                  "Override a config key, e.g. --set vibration.amplitude=1.47 (repeatable)");
+  cmd->add_flag("--dry-run", args->dry_run,
+                "Validate and print the resolved config with units; run nothing");
+  cmd->add_flag("--quiet", args->quiet, "No progress output");
+  return {cmd, [args] { return run(*args); }};
 }
 
 }  // namespace vt::cli
