@@ -59,3 +59,19 @@ if(VIBROTRIAX_TESTS)
   gtest_discover_tests(vibrotriax_tests DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 endif()
+
+# ---- Performance harness (perf/README.md) ---------------------------------
+option(VIBROTRIAX_BENCHMARKS "Build the Google Benchmark microbenchmarks (perf/)" OFF)
+option(VIBROTRIAX_SCALAR "Turn off all auto-vectorisation: the scalar baseline of perf/run.sh" OFF)
+if(VIBROTRIAX_SCALAR)
+  # -fno-tree-vectorize alone is not enough: GCC still vectorises the
+  # `omp simd` loops unless -fno-tree-loop-vectorize is given explicitly.
+  target_compile_options(vibrotriax_core PUBLIC -fno-tree-loop-vectorize -fno-tree-slp-vectorize)
+  target_compile_definitions(vibrotriax_core PUBLIC VIBROTRIAX_SCALAR)
+endif()
+if(VIBROTRIAX_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_executable(vibrotriax_micro perf/micro_benchmarks.cpp)
+  target_link_libraries(vibrotriax_micro PRIVATE vibrotriax_core benchmark::benchmark)
+endif()
+# ---- end of the performance harness ---------------------------------------

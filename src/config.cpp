@@ -41,7 +41,7 @@ constexpr Range kOpenFraction{0.0, true, 1.0, true};   // (0, 1)
 
 // A random cloud of non-overlapping spheres cannot be generated denser than
 // this solid fraction (random insertion jams well below dense packing).
-constexpr double kMaxRandomCloudFraction = 0.45;
+constexpr double kMaxRandomCloudFraction = 0.30;
 
 struct KeyInfo {
   std::string_view name;         // "section.field"
@@ -395,9 +395,7 @@ bool is_readable_file(const std::string& path) {
   return std::ifstream(path, std::ios::binary).good();
 }
 
-}  // namespace
-
-void validate(const Config& config) {
+void validate_config(const Config& config, bool sample_still_to_build) {
   check_ranges(config, {});
 
   const auto& particles = config.particles;
@@ -421,7 +419,7 @@ void validate(const Config& config) {
           particles.count, toml_value(particles.radius), fraction, toml_value(cell.size),
           kMaxRandomCloudFraction));
     }
-  } else if (!is_readable_file(particles.initial_file)) {
+  } else if (sample_still_to_build && !is_readable_file(particles.initial_file)) {
     throw ConfigError(
         fmt::format("particles.initial_file: cannot read '{}'", particles.initial_file));
   }
@@ -435,6 +433,17 @@ void validate(const Config& config) {
         toml_value(vibration.window_periods), toml_value(vibration.frequency), window,
         toml_value(vibration.duration)));
   }
+}
+
+}  // namespace
+
+void validate(const Config& config) { validate_config(config, true); }
+
+Config parse_saved_config(const std::string& toml_text, const std::string& source_name,
+                          const std::vector<std::string>& overrides) {
+  Config config = read_config(toml_text, source_name, overrides, nullptr);
+  validate_config(config, false);
+  return config;
 }
 
 Config parse_config(const std::string& toml_text, const std::string& source_name,
@@ -479,6 +488,14 @@ std::string to_toml(const Config& config) {
     text += fmt::format("{:<{}}  # {}{}\n", assignment, width, unit, key.description);
   });
   return text;
+}
+
+std::vector<std::pair<std::string, std::string>> key_values(const Config& config) {
+  std::vector<std::pair<std::string, std::string>> result;
+  for_each_key(config, [&](const KeyInfo& key, const auto& field) {
+    result.emplace_back(std::string(key.name), toml_value(field));
+  });
+  return result;
 }
 
 std::string describe(const Config& config) {

@@ -9,13 +9,17 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include "vibrotriax/checkpoint_store.hpp"
 #include "vibrotriax/diagnostics.hpp"
 #include "vibrotriax/integrator.hpp"
 #include "vibrotriax/packing.hpp"
 #include "vibrotriax/protocol.hpp"
 #include "vibrotriax/series_record.hpp"
+#include "vibrotriax/stop_signal.hpp"
 
 namespace vt {
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -24,11 +28,19 @@ double degrees(double radians) { return radians * 180.0 / std::numbers::pi; }
 }  // namespace
 
 Simulation build_simulation(const Config& c) {
-  const std::vector<Sphere> spheres =
-      c.particles.initial_file.empty()
-          ? random_cloud(c.particles.count, c.particles.radius, c.cell.size,
-                         static_cast<std::uint64_t>(c.random.seed))
-          : read_packing_csv(c.particles.initial_file, c.cell.size);
+  // A sample that cannot be built is bad input, reported before any step.
+  std::vector<Sphere> spheres;
+  try {
+    spheres = c.particles.initial_file.empty()
+                  ? random_cloud(c.particles.count, c.particles.radius, c.cell.size,
+                                 static_cast<std::uint64_t>(c.random.seed))
+                  : read_packing_csv(c.particles.initial_file, c.cell.size);
+  } catch (const std::runtime_error& e) {
+    throw ConfigError(fmt::format("{}: {}",
+                                  c.particles.initial_file.empty() ? "particles.count"
+                                                                   : "particles.initial_file",
+                                  e.what()));
+  }
   Simulation sim;
   sim.particles.resize(spheres.size());
   for (std::size_t i = 0; i < spheres.size(); ++i) {
@@ -120,13 +132,70 @@ std::string RunSummary::to_text() const {
   return s;
 }
 
-RunSummary run_experiment(const Config& config, const RunOptions& options) {
-  using Clock = std::chrono::steady_clock;
-  const auto run_start = Clock::now();
-  Simulation sim = build_simulation(config);
-  Protocol protocol(config, sim);
+Interrupted::Interrupted(int sig, const std::string& path)
+    : std::runtime_error(fmt::format("stopped by signal {} after writing {}", sig, path)),
+      signal(sig),
+      checkpoint(path) {}
+
+void check_fork_config(const Config& saved, const Config& wanted, const ProtocolState& state) {
+  const bool in_compaction = state.phase == Phase::Compaction;
+  const bool before_final_stage =
+      in_compaction || (state.phase == Phase::Shear && !state.past_point_a);
+  auto may_change = [&](const std::string& key) {
+    if (key.starts_with("output.")) return true;
+    if (key.starts_with("vibration.")) return before_final_stage;
+    if (key.starts_with("shear.") || key == "particles.friction" ||
+        key == "compaction.stress_tolerance" || key == "compaction.unbalanced_tolerance" ||
+        key == "compaction.max_time")
+      return in_compaction;
+    return false;
+  };
+  const auto before = key_values(saved);
+  const auto after = key_values(wanted);
+  for (std::size_t k = 0; k < before.size(); ++k)
+    if (before[k].second != after[k].second && !may_change(before[k].first))
+      throw ConfigError(fmt::format(
+          "{} = {} differs from the checkpoint's {} = {}, and it cannot change after the state "
+          "was saved ({}{}); only {} may",
+          before[k].first, after[k].second, before[k].first, before[k].second,
+          phase_name(state.phase), state.past_point_a ? ", past point A" : "",
+          in_compaction ? "shear.*, vibration.*, output.*, particles.friction and the "
+                          "compaction tolerances"
+          : before_final_stage ? "vibration.* and output.*"
+                               : "output.*"));
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string stage_label(const ProtocolState& st, const Config& config) {
+  if (st.final_stage_pending) return config.vibration.enabled ? "vibration" : "shear past A";
+  if (st.past_point_a) return "shear past A";
+  return phase_name(st.phase);
+}
+
+// The named checkpoint written when a stage ends.
+std::string stage_checkpoint_name(const std::string& stage) {
+  if (stage == "compaction") return "end-compaction";
+  if (stage == "shear") return "point-A";
+  return "final";
+}
+
+enum class Series { Create, Continue };
+
+// The run loop shared by fresh, resumed and forked runs.
+RunSummary execute(const Config& config, Simulation& sim, Protocol& protocol, RunRecord record,
+                   Series series_start, const RunOptions& options) {
+  const auto session_start = Clock::now();
   const double pressure = config.compaction.pressure;
   const std::int64_t every = sample_interval(config, sim.dt);
+  const fs::path out(options.out_dir);
+  const bool writes_files = !options.out_dir.empty();
 
   RunSummary summary;
   summary.particles = static_cast<std::int64_t>(sim.particles.size());
@@ -135,35 +204,61 @@ RunSummary run_experiment(const Config& config, const RunOptions& options) {
   summary.vibration = config.vibration.enabled;
 
   std::unique_ptr<SeriesFile> series;
-  if (!options.out_dir.empty())
-    series = std::make_unique<SeriesFile>(
-        (std::filesystem::path(options.out_dir) / "results.h5").string(), series_columns(),
-        std::vector<std::pair<std::string, std::string>>{{"config", to_toml(config)},
-                                                         {"code_version", VIBROTRIAX_VERSION}});
-  auto record = [&] {
+  std::unique_ptr<CheckpointStore> store;
+  if (writes_files) {
+    const std::string path = (out / "results.h5").string();
+    if (series_start == Series::Create)
+      series = std::make_unique<SeriesFile>(
+          path, series_columns(),
+          std::vector<std::pair<std::string, std::string>>{
+              {"config", to_toml(config)}, {"code_version", VIBROTRIAX_VERSION}});
+    else
+      series = std::make_unique<SeriesFile>(SeriesFile::Reopen{}, path, series_columns(),
+                                            record.series_rows);
+    store = std::make_unique<CheckpointStore>(options.out_dir, options.keep_checkpoints);
+  }
+  auto record_sample = [&] {
     if (series)
       series->append(series_row(sim, protocol.state.phase,
                                 measure(sim, protocol.state.reference_length, pressure)));
   };
   auto write_summary = [&] {
-    if (!options.out_dir.empty())
-      write_file_atomically((std::filesystem::path(options.out_dir) / "summary.json").string(),
-                            summary.to_json().dump() + "\n");
+    if (writes_files)
+      write_file_atomically((out / "summary.json").string(), summary.to_json().dump() + "\n");
   };
 
-  auto stage_label = [&] {
-    return protocol.state.past_point_a ? std::string("shear past A")
-                                       : std::string(phase_name(protocol.state.phase));
-  };
   auto stage_start = Clock::now();
-  std::int64_t stage_first_step = sim.step;
-  if (options.progress) options.progress->begin(stage_label());
+  // The record as it stands now, for a checkpoint.
+  auto current_record = [&] {
+    RunRecord r = record;
+    r.series_rows = series ? series->rows_written() : 0;
+    r.stage_wall_seconds += seconds_since(stage_start);
+    r.wall_seconds += seconds_since(session_start);
+    return r;
+  };
+  auto save = [&](const std::string& name) {
+    if (!store) return std::string();
+    const auto t = Clock::now();
+    series->flush();  // the checkpoint's samples must be on disk first
+    const std::string path = name.empty()
+                                 ? store->save_periodic(config, sim, protocol.state, current_record())
+                                 : store->save_named(name, config, sim, protocol.state, current_record());
+    sim.times.output += seconds_since(t);
+    return path;
+  };
+  CheckpointClock checkpoint_clock(options.checkpoints, sim.step, sim.dt);
+
+  if (options.progress) options.progress->begin(stage_label(protocol.state, config));
   try {
-    record();
+    if (series_start == Series::Create) record_sample();
     while (!protocol.finished()) {
-      const std::string label = stage_label();
+      const std::string label = stage_label(protocol.state, config);
       const bool stage_ended = protocol.advance();
-      if (stage_ended || sim.step % every == 0) record();
+      if (stage_ended || sim.step % every == 0) {
+        const auto t = Clock::now();
+        record_sample();
+        sim.times.output += seconds_since(t);
+      }
       if (options.progress && (sim.step & 63) == 0) {
         const std::string detail =
             protocol.state.phase == Phase::Compaction
@@ -174,36 +269,50 @@ RunSummary run_experiment(const Config& config, const RunOptions& options) {
         options.progress->update(protocol.progress(), detail);
       }
       if (stage_ended) {
-        const auto now = Clock::now();
-        summary.stages.push_back({label, sim.step - stage_first_step,
-                                  static_cast<double>(sim.step - stage_first_step) * sim.dt,
-                                  std::chrono::duration<double>(now - stage_start).count()});
+        const std::int64_t steps = sim.step - record.stage_first_step;
+        record.stages.push_back({label, steps, static_cast<double>(steps) * sim.dt,
+                                 record.stage_wall_seconds + seconds_since(stage_start)});
+        record.stage_first_step = sim.step;
+        record.stage_wall_seconds = 0.0;
+        stage_start = Clock::now();
         if (options.progress) {
-          options.progress->end(fmt::format("{} steps", sim.step - stage_first_step));
-          if (!protocol.finished()) options.progress->begin(stage_label());
+          options.progress->end(fmt::format("{} steps", steps));
+          if (!protocol.finished()) options.progress->begin(stage_label(protocol.state, config));
         }
-        stage_start = now;
-        stage_first_step = sim.step;
-        if (series) series->flush();
+        save(stage_checkpoint_name(label));
+        checkpoint_clock.written(sim.step, seconds_since(session_start));
+      } else if (checkpoint_clock.due(sim.step, seconds_since(session_start))) {
+        save("");
+        checkpoint_clock.written(sim.step, seconds_since(session_start));
+      }
+      if (const int sig = stop_signal(); sig != 0) {
+        const std::string path = save("");
+        throw Interrupted(sig, path);
       }
     }
+  } catch (const Interrupted&) {
+    if (series) series->flush();
+    throw;
   } catch (const std::exception& e) {
     summary.status = "failed";
     summary.error = e.what();
     summary.total_steps = sim.step;
-    summary.wall_seconds = std::chrono::duration<double>(Clock::now() - run_start).count();
+    summary.stages = record.stages;
+    summary.wall_seconds = record.wall_seconds + seconds_since(session_start);
     if (series) series->flush();
     write_summary();
     throw;
   }
 
   const ProtocolState& st = protocol.state;
+  summary.stages = record.stages;
   summary.compaction_stress_error = st.compaction_stress_error;
   summary.compaction_unbalanced = st.compaction_unbalanced;
   summary.sigma_z_a = st.sigma_z_a;
   summary.eps_z_a = st.eps_z_a;
   summary.eps_v_a = st.eps_v_a;
-  summary.sigma_z_b = st.window_sum / static_cast<double>(std::max<std::int64_t>(1, st.window_steps));
+  summary.sigma_z_b =
+      st.window_sum / static_cast<double>(std::max<std::int64_t>(1, st.window_steps));
   summary.eps_v_b = measure(sim, st.reference_length, pressure).volumetric_strain;
   summary.phi_a_deg = degrees(friction_angle(summary.sigma_z_a, pressure));
   summary.phi_b_deg = degrees(friction_angle(summary.sigma_z_b, pressure));
@@ -213,10 +322,32 @@ RunSummary run_experiment(const Config& config, const RunOptions& options) {
       st.lateral_steps > 0 ? st.lateral_sum / static_cast<double>(st.lateral_steps) : 0.0;
   summary.total_steps = sim.step;
   summary.neighbor_builds = sim.neighbors.builds();
-  summary.wall_seconds = std::chrono::duration<double>(Clock::now() - run_start).count();
+  summary.wall_seconds = record.wall_seconds + seconds_since(session_start);
+  summary.times = sim.times;
   if (series) series->flush();
   write_summary();
   return summary;
+}
+
+}  // namespace
+
+RunSummary run_experiment(const Config& config, const RunOptions& options) {
+  Simulation sim = build_simulation(config);
+  Protocol protocol(config, sim);
+  return execute(config, sim, protocol, RunRecord{}, Series::Create, options);
+}
+
+RunSummary resume_experiment(Checkpoint checkpoint, const RunOptions& options) {
+  Protocol protocol(checkpoint.config, checkpoint.sim, checkpoint.protocol);
+  return execute(checkpoint.config, checkpoint.sim, protocol, checkpoint.record,
+                 Series::Continue, options);
+}
+
+RunSummary fork_experiment(Checkpoint checkpoint, const Config& config,
+                           const RunOptions& options) {
+  check_fork_config(checkpoint.config, config, checkpoint.protocol);
+  Protocol protocol(config, checkpoint.sim, checkpoint.protocol);
+  return execute(config, checkpoint.sim, protocol, checkpoint.record, Series::Create, options);
 }
 
 }  // namespace vt

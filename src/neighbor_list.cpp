@@ -25,17 +25,17 @@ void build_b_index(PairContacts& pc, std::size_t n, AlignedVector<Index>& cursor
 }  // namespace
 
 bool NeighborList::needs_rebuild(const Particles& p, const Cell& cell) const {
-  if (builds_ == 0 || x0_.size() != p.size()) return true;
+  if (last_.builds == 0 || last_.x.size() != p.size()) return true;
   double max_sq = 0.0;
   const std::size_t n = p.size();
 #pragma omp parallel for simd reduction(max : max_sq) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    const double dx = p.x[i] - x0_[i], dy = p.y[i] - y0_[i], dz = p.z[i] - z0_[i];
+    const double dx = p.x[i] - last_.x[i], dy = p.y[i] - last_.y[i], dz = p.z[i] - last_.z[i];
     max_sq = std::max(max_sq, dx * dx + dy * dy + dz * dz);
   }
   double max_wall = 0.0;
   for (int w = 0; w < 6; ++w)
-    max_wall = std::max(max_wall, std::abs(cell.walls[w].position - wall0_[w]));
+    max_wall = std::max(max_wall, std::abs(cell.walls[w].position - last_.walls[w]));
   const double max_particle = std::sqrt(max_sq);
   // A NaN displacement compares false: force a rebuild so the blow-up check
   // downstream sees it rather than a stale list.
@@ -72,11 +72,11 @@ void NeighborList::rebuild(const Particles& p, const Cell& cell, const Material&
   std::swap(pairs, next_pairs_);
   std::swap(walls, next_walls_);
 
-  x0_.assign(p.x.begin(), p.x.end());
-  y0_.assign(p.y.begin(), p.y.end());
-  z0_.assign(p.z.begin(), p.z.end());
-  for (int w = 0; w < 6; ++w) wall0_[w] = cell.walls[w].position;
-  ++builds_;
+  last_.x.assign(p.x.begin(), p.x.end());
+  last_.y.assign(p.y.begin(), p.y.end());
+  last_.z.assign(p.z.begin(), p.z.end());
+  for (int w = 0; w < 6; ++w) last_.walls[w] = cell.walls[w].position;
+  ++last_.builds;
 }
 
 void NeighborList::build_pairs(const Particles& p, const Material& material, PairContacts& out) {

@@ -16,7 +16,6 @@ const char* phase_name(Phase phase) {
     case Phase::Compaction: return "compaction";
     case Phase::Shear: return "shear";
     case Phase::Vibration: return "vibration";
-    case Phase::Finished: return "finished";
   }
   return "?";
 }
@@ -64,6 +63,7 @@ void Protocol::begin_shear() {
 }
 
 void Protocol::begin_final_stage() {
+  state.final_stage_pending = false;
   state.phase_start_step = sim_.step;
   state.window_sum = 0.0;
   state.window_steps = 0;
@@ -94,7 +94,7 @@ double Protocol::stage_duration() const {
 }
 
 double Protocol::progress() const {
-  if (state.phase == Phase::Finished) return 1.0;
+  if (state.finished) return 1.0;
   if (state.phase == Phase::Shear && !state.past_point_a)
     return std::clamp(-std::log(sim_.cell.length(2) / state.reference_length[2]) /
                           config_.shear.axial_strain, 0.0, 1.0);
@@ -103,6 +103,7 @@ double Protocol::progress() const {
 }
 
 bool Protocol::advance() {
+  if (state.final_stage_pending) begin_final_stage();
   const double dt = sim_.dt;
   // The axial strain of this step, integrated exactly over [t, t + dt].
   if (state.phase == Phase::Shear) {
@@ -152,7 +153,7 @@ bool Protocol::advance() {
     }
     // Compare step counts, not accumulated times, so the end is exact.
     if (sim_.step - state.phase_start_step >= static_cast<std::int64_t>(std::llround(duration / dt))) {
-      state.phase = Phase::Finished;
+      state.finished = true;
       return true;
     }
     return false;
@@ -164,7 +165,7 @@ bool Protocol::advance() {
     state.sigma_z_a = d.stress[2];
     state.eps_v_a = d.volumetric_strain;
     state.eps_z_a = eps_z;
-    begin_final_stage();
+    state.final_stage_pending = true;
     return true;
   }
   return false;

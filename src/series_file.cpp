@@ -1,5 +1,7 @@
 #include "vibrotriax/series_file.hpp"
 
+#include "hdf5_util.hpp"
+
 #include <fmt/format.h>
 #include <hdf5.h>
 
@@ -13,6 +15,8 @@
 
 namespace vt {
 
+using namespace hdf5;
+
 // The header stores HDF5 handles as int64 so that it need not include hdf5.h.
 static_assert(std::is_same_v<hid_t, std::int64_t>, "hid_t must be 64-bit (HDF5 >= 1.10)");
 
@@ -24,78 +28,6 @@ constexpr std::int64_t kAutoFlushRows = 1024;
 // 32 KiB of float64 per chunk: large enough for fast sequential reads, small
 // enough that a short run does not waste much space on a half-empty chunk.
 constexpr hsize_t kChunkElements = 4096;
-
-// The innermost message of HDF5's error stack (e.g. "unable to open file:
-// ... errno = 2"), which says more than the API function that failed.
-std::string hdf5_reason() {
-  std::string reason;
-  auto innermost = [](unsigned n, const H5E_error2_t* error, void* out) -> herr_t {
-    if (n == 0 && error->desc != nullptr) *static_cast<std::string*>(out) = error->desc;
-    return 0;
-  };
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost, &reason);
-  H5Eclear2(H5E_DEFAULT);
-  return reason;
-}
-
-[[noreturn]] void fail(const std::string& path, const std::string& operation) {
-  std::string message = path + ": " + operation;
-  const std::string reason = hdf5_reason();
-  if (!reason.empty()) message += " (HDF5: " + reason + ")";
-  throw std::runtime_error(message);
-}
-
-// HDF5 returns a negative id or status on failure.
-template <typename T>
-T check(T result, const std::string& path, const std::string& operation) {
-  if (result < 0) fail(path, operation);
-  return result;
-}
-
-// Closes a temporary HDF5 object on every path out of a scope, including throws.
-class Handle {
- public:
-  Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
-  ~Handle() {
-    if (id_ >= 0) close_(id_);
-  }
-  Handle(Handle&& other) noexcept : id_(std::exchange(other.id_, -1)), close_(other.close_) {}
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  Handle& operator=(Handle&&) = delete;
-  hid_t get() const { return id_; }
-
- private:
-  hid_t id_;
-  herr_t (*close_)(hid_t);
-};
-
-// We report errors ourselves, with the path; HDF5's own printout to stderr
-// would only duplicate them (and show up for expected failures in tests).
-void silence_hdf5_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
-
-// Variable-length UTF-8: h5py reads it as `str`, and the text lives in the
-// global heap, so a long config does not hit the 64 KiB object-header limit.
-Handle utf8_string_type() {
-  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
-  if (type.get() < 0 || H5Tset_size(type.get(), H5T_VARIABLE) < 0 ||
-      H5Tset_cset(type.get(), H5T_CSET_UTF8) < 0)
-    fail("<memory>", "cannot create string type");
-  return type;
-}
-
-void write_string_attribute(hid_t object, const std::string& name, const std::string& value,
-                            const std::string& path) {
-  const std::string operation = "cannot write attribute '" + name + "'";
-  Handle type = utf8_string_type();
-  Handle space(check(H5Screate(H5S_SCALAR), path, operation), H5Sclose);
-  Handle attribute(check(H5Acreate2(object, name.c_str(), type.get(), space.get(), H5P_DEFAULT,
-                                    H5P_DEFAULT),
-                         path, operation),
-                   H5Aclose);
-  const char* text = value.c_str();
-  check(H5Awrite(attribute.get(), type.get(), &text), path, operation);
-}
 
 }  // namespace
 
@@ -134,6 +66,36 @@ SeriesFile::SeriesFile(const std::string& path, std::vector<SeriesColumn> column
     }
     // Make the empty but valid file visible at once, so that a run that dies
     // before its first flush still leaves a readable file with its config.
+    check(H5Fflush(file_, H5F_SCOPE_LOCAL), path_, "cannot flush file");
+  } catch (...) {
+    close_all();
+    throw;
+  }
+}
+
+SeriesFile::SeriesFile(Reopen, const std::string& path, std::vector<SeriesColumn> columns,
+                       std::int64_t keep_rows)
+    : path_(path), columns_(std::move(columns)) {
+  silence_hdf5_errors();
+  try {
+    file_ = check(H5Fopen(path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), path_,
+                  "cannot reopen the series to continue it");
+    const auto keep = static_cast<hsize_t>(keep_rows);
+    for (const SeriesColumn& column : columns_) {
+      const std::string name = "series/" + column.name;
+      const hid_t dataset = check(H5Dopen2(file_, name.c_str(), H5P_DEFAULT), path_,
+                                  "cannot open dataset '" + name + "'");
+      datasets_.push_back(dataset);
+      Handle space(check(H5Dget_space(dataset), path_, "cannot read '" + name + "'"), H5Sclose);
+      const hssize_t rows = H5Sget_simple_extent_npoints(space.get());
+      if (rows < keep_rows)
+        throw std::runtime_error(fmt::format(
+            "{}: '{}' has {} rows, the checkpoint expects at least {}: the results file is "
+            "older than the checkpoint",
+            path_, name, rows, keep_rows));
+      check(H5Dset_extent(dataset, &keep), path_, "cannot truncate '" + name + "'");
+    }
+    rows_on_disk_ = keep_rows;
     check(H5Fflush(file_, H5F_SCOPE_LOCAL), path_, "cannot flush file");
   } catch (...) {
     close_all();

@@ -280,9 +280,10 @@ TEST(ConfigErrors, NoVibrationNoWindowCheck) {
 }
 
 TEST(ConfigErrors, FillLimitIsAtTheRandomCloudFraction) {
-  // 0.45 of a 0.3 m cube holds 2900.6 spheres of radius 0.01.
-  EXPECT_EQ(parse_error("", {"particles.count=2900"}), "");
-  EXPECT_NE(parse_error("", {"particles.count=2901"}), "");
+  // 0.30 of a 0.3 m cube holds 1933.7 spheres of radius 0.01 (random
+  // sequential placement jams not far above).
+  EXPECT_EQ(parse_error("", {"particles.count=1933"}), "");
+  EXPECT_NE(parse_error("", {"particles.count=1934"}), "");
 }
 
 TEST(ConfigOverrides, OverrideTheFileValueAndTheLastWins) {

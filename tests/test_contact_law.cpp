@@ -11,6 +11,8 @@
 #include <limits>
 #include <numbers>
 
+#include <Eigen/Geometry>
+
 #include "vibrotriax/contact_kernel.hpp"
 #include "vibrotriax/force_sum.hpp"
 #include "vibrotriax/integrator.hpp"

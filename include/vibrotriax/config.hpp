@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace vt {
@@ -100,11 +101,20 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
 Config parse_config(const std::string& toml_text, const std::string& source_name,
                     const std::vector<std::string>& overrides = {});
 
+// A config stored with a run's outputs (results, checkpoints): validated
+// like parse_config, except that the sample is already built, so
+// particles.initial_file need not exist any more.
+Config parse_saved_config(const std::string& toml_text, const std::string& source_name,
+                          const std::vector<std::string>& overrides = {});
+
 // Cross-field checks (particle count fits the cell, dt fraction < 1, ...).
 void validate(const Config& config);
 
 // The resolved config as TOML, every key present, with units as comments.
 std::string to_toml(const Config& config);
+
+// Every key with its value as TOML text, in registry order (for diffs).
+std::vector<std::pair<std::string, std::string>> key_values(const Config& config);
 
 // One line per key: `key = value  [unit]  description`, for --dry-run and docs.
 std::string describe(const Config& config);

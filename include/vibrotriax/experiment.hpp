@@ -3,12 +3,16 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "vibrotriax/checkpoint.hpp"
+#include "vibrotriax/checkpoint_schedule.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/json_writer.hpp"
 #include "vibrotriax/progress.hpp"
+#include "vibrotriax/run_record.hpp"
 #include "vibrotriax/simulation.hpp"
 
 namespace vt {
@@ -19,13 +23,6 @@ Simulation build_simulation(const Config& config);
 
 // Steps between samples: output.sample_every, or about 20 per vibration period.
 std::int64_t sample_interval(const Config& config, double dt);
-
-struct StageRecord {
-  std::string name;
-  std::int64_t steps = 0;
-  double sim_seconds = 0.0;
-  double wall_seconds = 0.0;
-};
 
 struct RunSummary {
   std::string status = "completed";     // or "failed"
@@ -43,6 +40,7 @@ struct RunSummary {
   std::int64_t total_steps = 0;
   double wall_seconds = 0.0;
   std::int64_t neighbor_builds = 0;
+  StageTimes times;                     // this session's step breakdown
 
   double particle_steps_per_second() const;
   JsonObject to_json() const;
@@ -50,13 +48,40 @@ struct RunSummary {
 };
 
 struct RunOptions {
-  std::string out_dir;          // empty: write no files
+  std::string out_dir;          // empty: write no files (and no checkpoints)
   Progress* progress = nullptr; // optional
+  CheckpointSchedule checkpoints;
+  int keep_checkpoints = 3;
 };
 
-// Runs all stages. Writes DIR/results.h5 as it goes and DIR/summary.json at
-// the end; on a failure (blow-up, no convergence) flushes what was recorded,
-// writes summary.json with status "failed", and rethrows.
+// Stopped by SIGINT or SIGTERM after writing a checkpoint.
+struct Interrupted : std::runtime_error {
+  Interrupted(int signal, const std::string& checkpoint);
+  int signal;
+  std::string checkpoint;
+};
+
+// Runs all stages from a fresh sample. Writes DIR/results.h5 as it goes,
+// checkpoints into DIR/checkpoints, and DIR/summary.json at the end; on a
+// failure (blow-up, no convergence) flushes what was recorded, writes
+// summary.json with status "failed", and rethrows.
 RunSummary run_experiment(const Config& config, const RunOptions& options);
+
+// Continues the run in options.out_dir from one of its checkpoints: the
+// series is cut back to the checkpoint's samples and continued, so the
+// outputs equal those of an uninterrupted run.
+RunSummary resume_experiment(Checkpoint checkpoint, const RunOptions& options);
+
+// Starts a new run in options.out_dir from a saved state with a (possibly
+// changed) config; see check_fork_config for what may change.
+RunSummary fork_experiment(Checkpoint checkpoint, const Config& config,
+                           const RunOptions& options);
+
+// Throws ConfigError naming the first key that differs between the saved
+// and the new config but may not change any more at the saved state: the
+// sample, material and integrator never; shear.* and particles.friction only
+// during compaction; vibration.* until the vibration (or the shear past A)
+// has begun; output.* always.
+void check_fork_config(const Config& saved, const Config& wanted, const ProtocolState& state);
 
 }  // namespace vt

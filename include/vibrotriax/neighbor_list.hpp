@@ -7,6 +7,8 @@
 
 #include <array>
 #include <cstdint>
+#include <utility>
+#include <vector>
 
 #include "vibrotriax/cell_list.hpp"
 #include "vibrotriax/contact_law.hpp"
@@ -18,10 +20,23 @@ namespace vt {
 
 class NeighborList {
  public:
+  // What the rebuild decision depends on: part of the run's state.
+  struct LastBuild {
+    AlignedVector<double> x, y, z;             // particle positions at the last build
+    std::array<double, 6> walls{};             // wall positions at the last build
+    std::int64_t builds = 0;
+  };
+
   explicit NeighborList(double skin = 0.0) : skin_(skin) {}
 
   double skin() const { return skin_; }
-  std::int64_t builds() const { return builds_; }
+  std::int64_t builds() const { return last_.builds; }
+  const LastBuild& last_build() const { return last_; }
+  // For restoring a checkpoint.
+  void restore(double skin, LastBuild last) {
+    skin_ = skin;
+    last_ = std::move(last);
+  }
 
   // True once a pair or a particle-wall gap may have closed by more than the
   // skin since the last build: 2 max|dx| > skin, or max|dx| + max|dwall| > skin.
@@ -38,10 +53,8 @@ class NeighborList {
                    WallContacts& out);
 
   double skin_;
-  std::int64_t builds_ = 0;
+  LastBuild last_;
   CellList cells_;
-  AlignedVector<double> x0_, y0_, z0_;       // positions at the last build
-  std::array<double, 6> wall0_{};            // wall positions at the last build
   AlignedVector<Index> count_;               // per-particle scratch
   PairContacts next_pairs_;                  // built here, then swapped in
   WallContacts next_walls_;

@@ -11,14 +11,19 @@
 
 namespace vt {
 
-enum class Phase : std::int32_t { Compaction = 1, Shear = 2, Vibration = 3, Finished = 4 };
+enum class Phase : std::int32_t { Compaction = 1, Shear = 2, Vibration = 3 };
 
 const char* phase_name(Phase phase);
 
 // Everything the protocol remembers; part of the run's state.
 struct ProtocolState {
   Phase phase = Phase::Compaction;
+  bool finished = false;                     // the last stage is over
   bool past_point_a = false;                 // shear continued without vibration
+  // Point A was reached at the last step; the final stage (vibration, or
+  // shear past A) begins with the next step. A checkpoint taken here can be
+  // forked with other vibration parameters.
+  bool final_stage_pending = false;
   std::int64_t phase_start_step = 0;         // step at which the current stage began
   std::array<double, 3> reference_length{};  // L_i, strains are ln(l_i / L_i)
   // Compaction's end.
@@ -46,7 +51,7 @@ class Protocol {
   // (compaction done, point A reached, or the run finished).
   bool advance();
 
-  bool finished() const { return state.phase == Phase::Finished; }
+  bool finished() const { return state.finished; }
   // Stage progress in [0, 1], or a negative value when unknown (compaction).
   double progress() const;
   // Time since the current stage began, s.

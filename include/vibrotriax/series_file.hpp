@@ -27,6 +27,13 @@ class SeriesFile {
   // the file's root group (e.g. config, code version).
   SeriesFile(const std::string& path, std::vector<SeriesColumn> columns,
              const std::vector<std::pair<std::string, std::string>>& root_attributes);
+  // Reopens an existing series for appending after a restart: every column
+  // is cut back to its first `keep_rows` rows (samples written after the
+  // checkpoint being resumed from), so the series continues seamlessly.
+  // Throws if the file, a column, or enough rows are missing.
+  struct Reopen {};
+  SeriesFile(Reopen, const std::string& path, std::vector<SeriesColumn> columns,
+             std::int64_t keep_rows);
   ~SeriesFile();
   SeriesFile(const SeriesFile&) = delete;
   SeriesFile& operator=(const SeriesFile&) = delete;

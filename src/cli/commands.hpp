@@ -19,6 +19,9 @@ struct Command {
 };
 
 Command add_run_command(CLI::App& app);
+Command add_resume_command(CLI::App& app);
+Command add_inspect_command(CLI::App& app);
 Command add_info_command(CLI::App& app);
+Command add_bench_command(CLI::App& app);
 
 }  // namespace vt::cli

@@ -13,7 +13,10 @@ int main(int argc, char** argv) {
 
   const std::vector<vt::cli::Command> commands{
       vt::cli::add_run_command(app),
+      vt::cli::add_resume_command(app),
+      vt::cli::add_inspect_command(app),
       vt::cli::add_info_command(app),
+      vt::cli::add_bench_command(app),
   };
   try {
     app.parse(argc, argv);

@@ -1,0 +1,61 @@
+// Checkpoints: the complete state of a run in one self-describing HDF5 file,
+// written atomically (temporary file, fsync, rename) and protected by a
+// checksum over its payload, so that a resumed run continues bit for bit.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include "vibrotriax/config.hpp"
+#include "vibrotriax/protocol.hpp"
+#include "vibrotriax/run_record.hpp"
+#include "vibrotriax/simulation.hpp"
+
+namespace vt {
+
+inline constexpr std::int64_t kCheckpointFormat = 1;
+
+// A checkpoint that cannot be used: unreadable, torn, corrupt, from a newer
+// format. The message names the file and the reason.
+struct CheckpointError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct Checkpoint {
+  Config config;
+  Simulation sim;
+  ProtocolState protocol;
+  RunRecord record;
+};
+
+// What `vibrotriax inspect` prints, read without loading the payload.
+struct CheckpointInfo {
+  std::int64_t format_version = 0;
+  std::string code_version;
+  std::string phase;
+  std::int64_t step = 0;
+  double time = 0.0;
+  std::int64_t particles = 0;
+  std::int64_t contacts = 0;        // touching sphere pairs
+  std::int64_t pair_slots = 0;
+  std::int64_t wall_slots = 0;
+  std::string config_hash;
+  std::string checksum;
+  std::int64_t file_bytes = 0;
+};
+
+// Writes `path` atomically: a crash at any moment leaves either the previous
+// file or the complete new one. Throws std::runtime_error on I/O failure.
+void write_checkpoint(const std::string& path, const Config& config, const Simulation& sim,
+                      const ProtocolState& protocol, const RunRecord& record);
+
+// Reads and verifies (format version, checksum, array sizes and indices).
+Checkpoint read_checkpoint(const std::string& path);
+
+CheckpointInfo inspect_checkpoint(const std::string& path);
+
+// FNV-1a of the resolved config's TOML text, as 16 hex digits.
+std::string config_hash(const Config& config);
+
+}  // namespace vt

@@ -1,0 +1,34 @@
+// A synthetic benchmark sample: a simple-cubic pack of equal spheres, each in
+// contact with its six lattice neighbours (or the wall in their place), so the
+// cost per particle-step can be measured at any N without a compaction.
+#pragma once
+
+#include <cstdint>
+
+#include "vibrotriax/config.hpp"
+#include "vibrotriax/simulation.hpp"
+
+namespace vt {
+
+// Overlap of two lattice neighbours, m: small against the skin (0.2 r), so
+// the contacts stay closed and the neighbour lists are built only once.
+inline constexpr double lattice_pair_overlap = 4e-6;
+// Overlap of an outer sphere with its wall: half the pair overlap, the wall
+// standing where the mirror image's surface would be.
+inline constexpr double lattice_wall_overlap = 2e-6;
+// Magnitude of the random initial velocity components, m/s: enough for the
+// contacts to do real work (tangential forces, spins), not a static lattice.
+inline constexpr double lattice_velocity = 1e-4;
+
+// n in [1, 2^10] whose cube n^3 is nearest to `particles`.
+int lattice_side_for(std::int64_t particles);
+
+// per_side^3 spheres of config.particles.radius at spacing 2 r - pair
+// overlap, inside six Fixed walls, with the config's material, friction
+// (particles.friction, the shear value), damping, dt fraction and skin.
+// Velocities are uniform in [-lattice_velocity, lattice_velocity] per
+// component from config.random.seed; spins start at zero. Particle i, j, k
+// (x fastest) has storage index and id i + n (j + n k).
+Simulation lattice_pack(int per_side, const Config& config = {});
+
+}  // namespace vt

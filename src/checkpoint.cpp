@@ -1,0 +1,560 @@
+#include "vibrotriax/checkpoint.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <type_traits>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "hdf5_util.hpp"
+
+namespace vt {
+
+using namespace hdf5;
+namespace fs = std::filesystem;
+
+namespace {
+
+// FNV-1a, 64 bit: simple, stable across platforms, and enough to catch a torn
+// or bit-flipped payload (this is an integrity check, not a signature).
+struct Fnv1a {
+  std::uint64_t state = 14695981039346656037ull;
+  void add(const void* data, std::size_t bytes) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < bytes; ++i) {
+      state ^= p[i];
+      state *= 1099511628211ull;
+    }
+  }
+  std::string hex() const { return fmt::format("{:016x}", state); }
+};
+
+template <class T> hid_t file_type() {
+  if constexpr (std::is_same_v<T, double>) return H5T_IEEE_F64LE;
+  if constexpr (std::is_same_v<T, std::int64_t>) return H5T_STD_I64LE;
+  if constexpr (std::is_same_v<T, std::int32_t>) return H5T_STD_I32LE;
+  if constexpr (std::is_same_v<T, std::int8_t>) return H5T_STD_I8LE;
+}
+template <class T> hid_t memory_type() {
+  if constexpr (std::is_same_v<T, double>) return H5T_NATIVE_DOUBLE;
+  if constexpr (std::is_same_v<T, std::int64_t>) return H5T_NATIVE_INT64;
+  if constexpr (std::is_same_v<T, std::int32_t>) return H5T_NATIVE_INT32;
+  if constexpr (std::is_same_v<T, std::int8_t>) return H5T_NATIVE_INT8;
+}
+
+// Writes every field as a 1-D dataset (a scalar is one element), strings as
+// root attributes, and hashes names and bytes in the order written.
+class Writer {
+ public:
+  Writer(hid_t file, const std::string& path) : file_(file), path_(path) {
+    lcpl_ = check(H5Pcreate(H5P_LINK_CREATE), path, "cannot create properties");
+    check(H5Pset_create_intermediate_group(lcpl_, 1), path, "cannot create properties");
+  }
+  ~Writer() { H5Pclose(lcpl_); }
+
+  template <class T, class A> void array(const std::string& name, const std::vector<T, A>& v) {
+    write(name, v.data(), v.size());
+  }
+  template <class T, std::size_t N> void array(const std::string& name, const std::array<T, N>& v) {
+    write(name, v.data(), N);
+  }
+  void value(const std::string& name, const double& v) { write(name, &v, 1); }
+  void value(const std::string& name, const std::int64_t& v) { write(name, &v, 1); }
+  void value(const std::string& name, const bool& v) {
+    const std::int64_t i = v ? 1 : 0;
+    write(name, &i, 1);
+  }
+  template <class E>
+    requires std::is_enum_v<E>
+  void value(const std::string& name, const E& v) {
+    const auto i = static_cast<std::int64_t>(v);
+    write(name, &i, 1);
+  }
+  void text(const std::string& name, const std::string& v) {
+    hash_.add(name.data(), name.size());
+    hash_.add(v.data(), v.size());
+    write_string_attribute(file_, name, v, path_);
+  }
+  void stages(const std::vector<StageRecord>& stages) {
+    std::string names;
+    std::vector<std::int64_t> steps;
+    std::vector<double> sim_seconds, wall_seconds;
+    for (const StageRecord& s : stages) {
+      names += s.name + "\n";
+      steps.push_back(s.steps);
+      sim_seconds.push_back(s.sim_seconds);
+      wall_seconds.push_back(s.wall_seconds);
+    }
+    text("run.stage_names", names);
+    array("run/stages/steps", steps);
+    array("run/stages/sim_seconds", sim_seconds);
+    array("run/stages/wall_seconds", wall_seconds);
+  }
+  std::string checksum() const { return hash_.hex(); }
+
+ private:
+  template <class T> void write(const std::string& name, const T* data, std::size_t n) {
+    hash_.add(name.data(), name.size());
+    hash_.add(data, n * sizeof(T));
+    const std::string operation = "cannot write '" + name + "'";
+    const hsize_t size = n;
+    Handle space(check(H5Screate_simple(1, &size, nullptr), path_, operation), H5Sclose);
+    Handle dataset(check(H5Dcreate2(file_, name.c_str(), file_type<T>(), space.get(), lcpl_,
+                                    H5P_DEFAULT, H5P_DEFAULT),
+                         path_, operation),
+                   H5Dclose);
+    if (n > 0)
+      check(H5Dwrite(dataset.get(), memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), path_,
+            operation);
+  }
+
+  hid_t file_;
+  hid_t lcpl_;
+  std::string path_;
+  Fnv1a hash_;
+};
+
+// The mirror of Writer: reads the same fields in the same order, checking
+// each one's existence, type class and size, and hashes what it read.
+class Reader {
+ public:
+  Reader(hid_t file, const std::string& path, std::int64_t file_bytes)
+      : file_(file), path_(path), file_bytes_(file_bytes) {}
+
+  template <class T, class A> void array(const std::string& name, std::vector<T, A>& v) {
+    v.resize(extent<T>(name));
+    read(name, v.data(), v.size());
+  }
+  template <class T, std::size_t N> void array(const std::string& name, std::array<T, N>& v) {
+    if (extent<T>(name) != N) corrupt(fmt::format("'{}' must hold {} values", name, N));
+    read(name, v.data(), N);
+  }
+  void value(const std::string& name, double& v) { scalar(name, v); }
+  void value(const std::string& name, std::int64_t& v) { scalar(name, v); }
+  void value(const std::string& name, bool& v) {
+    std::int64_t i = 0;
+    scalar(name, i);
+    v = i != 0;
+  }
+  template <class E>
+    requires std::is_enum_v<E>
+  void value(const std::string& name, E& v) {
+    std::int64_t i = 0;
+    scalar(name, i);
+    v = static_cast<E>(i);
+  }
+  void text(const std::string& name, std::string& v) {
+    try {
+      v = read_root_string(name);
+    } catch (const std::exception&) {
+      corrupt(fmt::format("attribute '{}' is missing or unreadable", name));
+    }
+    hash_.add(name.data(), name.size());
+    hash_.add(v.data(), v.size());
+  }
+  void stages(std::vector<StageRecord>& stages) {
+    std::string names;
+    std::vector<std::int64_t> steps;
+    std::vector<double> sim_seconds, wall_seconds;
+    text("run.stage_names", names);
+    array("run/stages/steps", steps);
+    array("run/stages/sim_seconds", sim_seconds);
+    array("run/stages/wall_seconds", wall_seconds);
+    stages.clear();
+    std::size_t start = 0;
+    for (std::size_t k = 0; k < steps.size(); ++k) {
+      const std::size_t end = names.find('\n', start);
+      if (end == std::string::npos || sim_seconds.size() != steps.size() ||
+          wall_seconds.size() != steps.size())
+        corrupt("the stage records are inconsistent");
+      stages.push_back({names.substr(start, end - start), steps[k], sim_seconds[k],
+                        wall_seconds[k]});
+      start = end + 1;
+    }
+  }
+  std::string checksum() const { return hash_.hex(); }
+
+  [[noreturn]] void corrupt(const std::string& why) const {
+    throw CheckpointError(fmt::format("{}: corrupt checkpoint: {}", path_, why));
+  }
+
+  std::string read_root_string(const std::string& name) const {
+    Handle attribute(check(H5Aopen(file_, name.c_str(), H5P_DEFAULT), path_, "no " + name),
+                     H5Aclose);
+    Handle type = utf8_string_type();
+    char* raw = nullptr;
+    check(H5Aread(attribute.get(), type.get(), &raw), path_, "cannot read " + name);
+    std::string value = raw != nullptr ? raw : "";
+    H5free_memory(raw);
+    return value;
+  }
+
+ private:
+  template <class T> std::size_t extent(const std::string& name) {
+    if (H5Lexists(file_, name.c_str(), H5P_DEFAULT) <= 0) {
+      H5Eclear2(H5E_DEFAULT);
+      corrupt(fmt::format("'{}' is missing", name));
+    }
+    Handle dataset(H5Dopen2(file_, name.c_str(), H5P_DEFAULT), H5Dclose);
+    if (dataset.get() < 0) corrupt(fmt::format("'{}' cannot be opened", name));
+    Handle space(H5Dget_space(dataset.get()), H5Sclose);
+    Handle type(H5Dget_type(dataset.get()), H5Tclose);
+    if (space.get() < 0 || type.get() < 0 || H5Sget_simple_extent_ndims(space.get()) != 1 ||
+        H5Tequal(type.get(), file_type<T>()) <= 0)
+      corrupt(fmt::format("'{}' has the wrong shape or type", name));
+    const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+    // An uncompressed dataset cannot hold more values than the file has
+    // bytes: refuse before allocating for a forged or damaged size.
+    if (n < 0 || static_cast<double>(n) * sizeof(T) > static_cast<double>(file_bytes_))
+      corrupt(fmt::format("'{}' claims {} values, more than the file can hold", name, n));
+    return static_cast<std::size_t>(n);
+  }
+  template <class T> void scalar(const std::string& name, T& v) {
+    if (extent<T>(name) != 1) corrupt(fmt::format("'{}' must hold one value", name));
+    read(name, &v, 1);
+  }
+  template <class T> void read(const std::string& name, T* data, std::size_t n) {
+    Handle dataset(H5Dopen2(file_, name.c_str(), H5P_DEFAULT), H5Dclose);
+    if (n > 0 && (dataset.get() < 0 || H5Dread(dataset.get(), memory_type<T>(), H5S_ALL, H5S_ALL,
+                                               H5P_DEFAULT, data) < 0)) {
+      H5Eclear2(H5E_DEFAULT);
+      corrupt(fmt::format("'{}' cannot be read (truncated file?)", name));
+    }
+    hash_.add(name.data(), name.size());
+    hash_.add(data, n * sizeof(T));
+  }
+
+  hid_t file_;
+  std::string path_;
+  std::int64_t file_bytes_;
+  Fnv1a hash_;
+};
+
+// The one list of what a checkpoint holds, walked by both Writer and Reader
+// so that the two can never disagree. S is Simulation or const Simulation.
+template <class Archive, class S, class P, class R>
+void visit_state(Archive& ar, S& sim, P& st, R& rec) {
+  auto& p = sim.particles;
+  ar.array("particles/x", p.x);
+  ar.array("particles/y", p.y);
+  ar.array("particles/z", p.z);
+  ar.array("particles/vx", p.vx);
+  ar.array("particles/vy", p.vy);
+  ar.array("particles/vz", p.vz);
+  ar.array("particles/wx", p.wx);
+  ar.array("particles/wy", p.wy);
+  ar.array("particles/wz", p.wz);
+  ar.array("particles/fx", p.fx);
+  ar.array("particles/fy", p.fy);
+  ar.array("particles/fz", p.fz);
+  ar.array("particles/tx", p.tx);
+  ar.array("particles/ty", p.ty);
+  ar.array("particles/tz", p.tz);
+  ar.array("particles/radius", p.radius);
+  ar.array("particles/mass", p.mass);
+  ar.array("particles/inertia", p.inertia);
+  ar.array("particles/id", p.id);
+
+  auto& pc = sim.pairs;
+  ar.array("pairs/a", pc.a);
+  ar.array("pairs/b", pc.b);
+  ar.array("pairs/kn", pc.kn);
+  ar.array("pairs/kt", pc.kt);
+  ar.array("pairs/cn", pc.cn);
+  ar.array("pairs/ftx", pc.ftx);
+  ar.array("pairs/fty", pc.fty);
+  ar.array("pairs/ftz", pc.ftz);
+  ar.array("pairs/overlap", pc.overlap);
+  ar.array("pairs/normal_force", pc.normal_force);
+  ar.array("pairs/fx", pc.fx);
+  ar.array("pairs/fy", pc.fy);
+  ar.array("pairs/fz", pc.fz);
+  ar.array("pairs/tax", pc.tax);
+  ar.array("pairs/tay", pc.tay);
+  ar.array("pairs/taz", pc.taz);
+  ar.array("pairs/tbx", pc.tbx);
+  ar.array("pairs/tby", pc.tby);
+  ar.array("pairs/tbz", pc.tbz);
+  ar.array("pairs/a_begin", pc.a_begin);
+  ar.array("pairs/b_begin", pc.b_begin);
+  ar.array("pairs/b_slot", pc.b_slot);
+
+  auto& wc = sim.wall_contacts;
+  ar.array("wall_contacts/particle", wc.particle);
+  ar.array("wall_contacts/wall", wc.wall);
+  ar.array("wall_contacts/kn", wc.kn);
+  ar.array("wall_contacts/kt", wc.kt);
+  ar.array("wall_contacts/cn", wc.cn);
+  ar.array("wall_contacts/ftx", wc.ftx);
+  ar.array("wall_contacts/fty", wc.fty);
+  ar.array("wall_contacts/ftz", wc.ftz);
+  ar.array("wall_contacts/overlap", wc.overlap);
+  ar.array("wall_contacts/normal_force", wc.normal_force);
+  ar.array("wall_contacts/fx", wc.fx);
+  ar.array("wall_contacts/fy", wc.fy);
+  ar.array("wall_contacts/fz", wc.fz);
+  ar.array("wall_contacts/tx", wc.tx);
+  ar.array("wall_contacts/ty", wc.ty);
+  ar.array("wall_contacts/tz", wc.tz);
+  ar.array("wall_contacts/particle_begin", wc.particle_begin);
+
+  for (int w = 0; w < 6; ++w) {
+    auto& wall = sim.cell.walls[w];
+    const std::string g = fmt::format("walls/{}/", w);
+    ar.value(g + "mode", wall.mode);
+    ar.value(g + "position", wall.position);
+    ar.value(g + "velocity", wall.velocity);
+    ar.value(g + "normal_force", wall.normal_force);
+    ar.value(g + "stiffness", wall.stiffness);
+    ar.value(g + "damping", wall.damping);
+    ar.value(g + "translation", wall.translation);
+  }
+
+  ar.value("simulation/young", sim.material.young);
+  ar.value("simulation/tangential_ratio", sim.material.tangential_ratio);
+  ar.value("simulation/damping_ratio", sim.material.damping_ratio);
+  ar.value("simulation/wall_young", sim.material.wall_young);
+  ar.value("simulation/servo_stress_damping", sim.servo.stress_damping);
+  ar.value("simulation/servo_memory", sim.servo.memory);
+  ar.value("simulation/servo_max_velocity", sim.servo.max_velocity);
+  ar.value("simulation/servo_count_dashpots", sim.servo.count_dashpots);
+  ar.value("simulation/dt", sim.dt);
+  ar.value("simulation/local_damping", sim.local_damping);
+  ar.value("simulation/friction", sim.friction);
+  ar.value("simulation/wall_friction", sim.wall_friction);
+  ar.array("simulation/target_stress", sim.target_stress);
+  ar.array("simulation/strain_increment", sim.strain_increment);
+  ar.value("simulation/strain_lag", sim.strain_lag);
+  ar.value("simulation/step", sim.step);
+
+  ar.value("protocol/phase", st.phase);
+  ar.value("protocol/finished", st.finished);
+  ar.value("protocol/past_point_a", st.past_point_a);
+  ar.value("protocol/final_stage_pending", st.final_stage_pending);
+  ar.value("protocol/phase_start_step", st.phase_start_step);
+  ar.array("protocol/reference_length", st.reference_length);
+  ar.value("protocol/compaction_stress_error", st.compaction_stress_error);
+  ar.value("protocol/compaction_unbalanced", st.compaction_unbalanced);
+  ar.value("protocol/sigma_z_a", st.sigma_z_a);
+  ar.value("protocol/eps_v_a", st.eps_v_a);
+  ar.value("protocol/eps_z_a", st.eps_z_a);
+  ar.value("protocol/window_sum", st.window_sum);
+  ar.value("protocol/window_steps", st.window_steps);
+  ar.value("protocol/lateral_sum", st.lateral_sum);
+  ar.value("protocol/lateral_steps", st.lateral_steps);
+  ar.value("protocol/lateral_mean_shear", st.lateral_mean_shear);
+
+  ar.stages(rec.stages);
+  ar.value("run/stage_first_step", rec.stage_first_step);
+  ar.value("run/stage_wall_seconds", rec.stage_wall_seconds);
+  ar.value("run/wall_seconds", rec.wall_seconds);
+  ar.value("run/series_rows", rec.series_rows);
+}
+
+// The neighbour list's private state goes through a plain struct.
+struct NeighborState {
+  double skin = 0.0;
+  NeighborList::LastBuild last;
+};
+
+template <class Archive, class N> void visit_neighbors(Archive& ar, N& n) {
+  ar.value("neighbors/skin", n.skin);
+  ar.array("neighbors/x", n.last.x);
+  ar.array("neighbors/y", n.last.y);
+  ar.array("neighbors/z", n.last.z);
+  ar.array("neighbors/walls", n.last.walls);
+  ar.value("neighbors/builds", n.last.builds);
+}
+
+// Everything that must agree for the state to be usable without crashing.
+void check_consistency(const Checkpoint& c, const Reader& reader) {
+  const Particles& p = c.sim.particles;
+  const std::size_t n = p.size();
+  for (const auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy,
+                        &p.fz, &p.tx, &p.ty, &p.tz, &p.radius, &p.mass, &p.inertia})
+    if (a->size() != n) reader.corrupt("particle arrays differ in length");
+  if (p.id.size() != n) reader.corrupt("particle arrays differ in length");
+  if (static_cast<std::int64_t>(n) != c.config.particles.count && c.config.particles.initial_file.empty())
+    reader.corrupt(fmt::format("{} particles, the stored config says {}", n,
+                               c.config.particles.count));
+  const PairContacts& pc = c.sim.pairs;
+  const std::size_t m = pc.size();
+  for (const auto* a : {&pc.kn, &pc.kt, &pc.cn, &pc.ftx, &pc.fty, &pc.ftz, &pc.overlap,
+                        &pc.normal_force, &pc.fx, &pc.fy, &pc.fz, &pc.tax, &pc.tay, &pc.taz,
+                        &pc.tbx, &pc.tby, &pc.tbz})
+    if (a->size() != m) reader.corrupt("pair arrays differ in length");
+  if (pc.b.size() != m || pc.b_slot.size() != m || pc.a_begin.size() != n + 1 ||
+      pc.b_begin.size() != n + 1)
+    reader.corrupt("pair index arrays have the wrong length");
+  for (std::size_t s = 0; s < m; ++s)
+    if (pc.a[s] < 0 || pc.a[s] >= pc.b[s] || static_cast<std::size_t>(pc.b[s]) >= n ||
+        pc.b_slot[s] < 0 || static_cast<std::size_t>(pc.b_slot[s]) >= m)
+      reader.corrupt("a pair refers to a particle that does not exist");
+  for (const auto* offsets : {&pc.a_begin, &pc.b_begin})
+    for (std::size_t i = 0; i < n; ++i)
+      if ((*offsets)[i] > (*offsets)[i + 1] || (*offsets)[0] != 0 ||
+          static_cast<std::size_t>((*offsets)[n]) != m)
+        reader.corrupt("the pair index is not ordered");
+  const WallContacts& wc = c.sim.wall_contacts;
+  const std::size_t k = wc.size();
+  for (const auto* a : {&wc.kn, &wc.kt, &wc.cn, &wc.ftx, &wc.fty, &wc.ftz, &wc.overlap,
+                        &wc.normal_force, &wc.fx, &wc.fy, &wc.fz, &wc.tx, &wc.ty, &wc.tz})
+    if (a->size() != k) reader.corrupt("wall contact arrays differ in length");
+  if (wc.wall.size() != k || wc.particle_begin.size() != n + 1 || wc.particle_begin[0] != 0 ||
+      static_cast<std::size_t>(wc.particle_begin[n]) != k)
+    reader.corrupt("wall contact index arrays have the wrong length");
+  for (std::size_t i = 0; i < n; ++i)
+    if (wc.particle_begin[i] > wc.particle_begin[i + 1])
+      reader.corrupt("the wall contact index is not ordered");
+  for (std::size_t s = 0; s < k; ++s)
+    if (wc.particle[s] < 0 || static_cast<std::size_t>(wc.particle[s]) >= n || wc.wall[s] < 0 ||
+        wc.wall[s] > 5)
+      reader.corrupt("a wall contact refers to a particle or wall that does not exist");
+  const auto& last = c.sim.neighbors.last_build();
+  if (last.x.size() != n || last.y.size() != n || last.z.size() != n)
+    reader.corrupt("neighbour reference positions have the wrong length");
+  const auto phase = static_cast<std::int32_t>(c.protocol.phase);
+  if (phase < 1 || phase > 3) reader.corrupt("unknown phase");
+  for (const Wall& w : c.sim.cell.walls)
+    if (static_cast<int>(w.mode) > 2) reader.corrupt("unknown wall mode");
+}
+
+void fsync_path(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+}  // namespace
+
+std::string config_hash(const Config& config) {
+  const std::string text = to_toml(config);
+  Fnv1a h;
+  h.add(text.data(), text.size());
+  return h.hex();
+}
+
+void write_checkpoint(const std::string& path, const Config& config, const Simulation& sim,
+                      const ProtocolState& protocol, const RunRecord& record) {
+  silence_hdf5_errors();
+  const std::string temporary = path + ".tmp";
+  try {
+    Handle file(check(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+                      temporary, "cannot create checkpoint"),
+                H5Fclose);
+    Writer w(file.get(), temporary);
+    const std::int64_t format = kCheckpointFormat;
+    w.value("format_version", format);
+    w.text("format", "vibrotriax checkpoint");
+    w.text("code_version", VIBROTRIAX_VERSION);
+    w.text("units", "SI: m, s, kg, N, Pa, rad");
+    w.text("config", to_toml(config));
+    w.text("config_hash", config_hash(config));
+    w.text("phase", phase_name(protocol.phase));
+    visit_state(w, sim, protocol, record);
+    const NeighborState neighbors{sim.neighbors.skin(), sim.neighbors.last_build()};
+    visit_neighbors(w, neighbors);
+    // Written last, outside the hashed payload.
+    write_string_attribute(file.get(), "checksum", w.checksum(), temporary);
+    check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), temporary, "cannot flush checkpoint");
+  } catch (...) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);  // never leave a half-written file behind
+    throw;
+  }
+  fsync_path(temporary);
+  std::error_code ec;
+  fs::rename(temporary, path, ec);
+  if (ec)
+    throw std::runtime_error(fmt::format("{}: cannot move the checkpoint into place: {}", path,
+                                         ec.message()));
+  fsync_path(fs::path(path).parent_path().empty() ? "." : fs::path(path).parent_path().string());
+}
+
+Checkpoint read_checkpoint(const std::string& path) {
+  silence_hdf5_errors();
+  std::error_code ec;
+  const auto bytes = static_cast<std::int64_t>(fs::file_size(path, ec));
+  if (ec) throw CheckpointError(fmt::format("{}: cannot read the checkpoint: {}", path, ec.message()));
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    throw CheckpointError(fmt::format("{}: not a checkpoint (not an HDF5 file, or truncated)", path));
+  }
+  const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (id < 0) {
+    H5Eclear2(H5E_DEFAULT);
+    throw CheckpointError(fmt::format("{}: cannot open the checkpoint (truncated or corrupt)", path));
+  }
+  Handle file(id, H5Fclose);
+  Reader r(file.get(), path, bytes);
+  std::int64_t format = 0;
+  r.value("format_version", format);
+  if (format > kCheckpointFormat)
+    throw CheckpointError(fmt::format(
+        "{}: checkpoint format {} is newer than this vibrotriax ({}) reads (format {}): "
+        "resume it with a newer vibrotriax",
+        path, format, VIBROTRIAX_VERSION, kCheckpointFormat));
+  if (format < 1) r.corrupt("unknown format version");
+  std::string kind, code_version, units, config_text, stored_hash, phase;
+  r.text("format", kind);
+  if (kind != "vibrotriax checkpoint") r.corrupt("not a vibrotriax checkpoint");
+  r.text("code_version", code_version);
+  r.text("units", units);
+  r.text("config", config_text);
+  r.text("config_hash", stored_hash);
+  r.text("phase", phase);
+
+  Checkpoint c;
+  visit_state(r, c.sim, c.protocol, c.record);
+  NeighborState neighbors;
+  visit_neighbors(r, neighbors);
+  std::string stored_checksum;
+  try {
+    stored_checksum = r.read_root_string("checksum");
+  } catch (const std::exception&) {
+    r.corrupt("no checksum");
+  }
+  if (stored_checksum != r.checksum())
+    r.corrupt(fmt::format("checksum mismatch (stored {}, computed {}): the file was damaged",
+                          stored_checksum, r.checksum()));
+  try {
+    c.config = parse_saved_config(config_text, path + ":config");
+  } catch (const ConfigError& e) {
+    r.corrupt(fmt::format("its config is invalid: {}", e.what()));
+  }
+  if (config_hash(c.config) != stored_hash) r.corrupt("the config does not match its hash");
+  c.sim.neighbors.restore(neighbors.skin, std::move(neighbors.last));
+  check_consistency(c, r);
+  return c;
+}
+
+CheckpointInfo inspect_checkpoint(const std::string& path) {
+  const Checkpoint c = read_checkpoint(path);
+  silence_hdf5_errors();
+  Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  CheckpointInfo info;
+  info.file_bytes = static_cast<std::int64_t>(fs::file_size(path));
+  Reader r(file.get(), path, info.file_bytes);
+  r.value("format_version", info.format_version);
+  info.code_version = r.read_root_string("code_version");
+  info.config_hash = r.read_root_string("config_hash");
+  info.checksum = r.read_root_string("checksum");
+  info.phase = r.read_root_string("phase");
+  info.step = c.sim.step;
+  info.time = static_cast<double>(c.sim.step) * c.sim.dt;
+  info.particles = static_cast<std::int64_t>(c.sim.particles.size());
+  info.pair_slots = static_cast<std::int64_t>(c.sim.pairs.size());
+  info.wall_slots = static_cast<std::int64_t>(c.sim.wall_contacts.size());
+  for (double u : c.sim.pairs.overlap) info.contacts += u > 0.0;
+  return info;
+}
+
+}  // namespace vt

@@ -1,0 +1,69 @@
+#include "vibrotriax/checkpoint_store.hpp"
+
+#include <algorithm>
+#include <filesystem>
+
+#include <fmt/format.h>
+
+namespace vt {
+
+namespace fs = std::filesystem;
+
+CheckpointStore::CheckpointStore(const std::string& run_dir, int keep)
+    : dir_((fs::path(run_dir) / "checkpoints").string()), keep_(std::max(1, keep)) {
+  fs::create_directories(dir_);
+}
+
+std::string CheckpointStore::save_periodic(const Config& config, const Simulation& sim,
+                                           const ProtocolState& protocol,
+                                           const RunRecord& record) {
+  // Zero-padded, so that names sort by step.
+  const std::string path = (fs::path(dir_) / fmt::format("step-{:012}.h5", sim.step)).string();
+  write_checkpoint(path, config, sim, protocol, record);
+  std::vector<fs::path> periodic;
+  for (const auto& entry : fs::directory_iterator(dir_)) {
+    const std::string name = entry.path().filename().string();
+    if (name.starts_with("step-") && name.ends_with(".h5")) periodic.push_back(entry.path());
+  }
+  std::sort(periodic.begin(), periodic.end());
+  for (std::size_t k = 0; k + keep_ < periodic.size(); ++k) fs::remove(periodic[k]);
+  return path;
+}
+
+std::string CheckpointStore::save_named(const std::string& name, const Config& config,
+                                        const Simulation& sim, const ProtocolState& protocol,
+                                        const RunRecord& record) {
+  const std::string path = (fs::path(dir_) / (name + ".h5")).string();
+  write_checkpoint(path, config, sim, protocol, record);
+  return path;
+}
+
+std::string CheckpointStore::newest_valid(const std::string& run_dir,
+                                          std::vector<std::string>& skipped) {
+  const fs::path dir = fs::path(run_dir) / "checkpoints";
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    throw CheckpointError(fmt::format("{}: no checkpoints directory: nothing to resume", run_dir));
+  std::string best;
+  std::int64_t best_step = -1;
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().extension() == ".h5") files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  for (const fs::path& file : files) {
+    try {
+      const std::int64_t step = read_checkpoint(file.string()).sim.step;
+      if (step > best_step) {
+        best_step = step;
+        best = file.string();
+      }
+    } catch (const std::exception& e) {
+      skipped.push_back(e.what());
+    }
+  }
+  if (best.empty())
+    throw CheckpointError(fmt::format("{}: no valid checkpoint to resume from", dir.string()));
+  return best;
+}
+
+}  // namespace vt

@@ -1,0 +1,341 @@
+// `vibrotriax bench`: the cost of a particle-step on a fixed workload, with
+// the step's stage breakdown from Simulation::times, as a table on stdout and
+// optionally as JSON (perf/run.sh collects those into perf/results/).
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include "cli/commands.hpp"
+#include "vibrotriax/config.hpp"
+#include "vibrotriax/experiment.hpp"
+#include "vibrotriax/json_writer.hpp"
+#include "vibrotriax/lattice_pack.hpp"
+#include "vibrotriax/protocol.hpp"
+#include "vibrotriax/simulation.hpp"
+
+namespace vt::cli {
+
+namespace {
+
+struct BenchArgs {
+  std::string workload = "lattice";
+  std::int64_t particles = 10000;
+  std::int64_t steps = 1000;
+  std::int64_t warmup = 100;
+  int threads = 0;
+  std::string json;
+};
+
+// The instruction set the binary was compiled for (what the vectoriser could
+// use), not what the machine offers.
+const char* simd_isa() {
+#if defined(VIBROTRIAX_SCALAR)
+  return "none (scalar build, auto-vectorisation off)";
+#elif defined(__AVX512F__)
+  return "AVX-512 (8 doubles)";
+#elif defined(__AVX2__)
+  return "AVX2 (4 doubles)";
+#elif defined(__SSE2__)
+  return "SSE2 (2 doubles)";
+#else
+  return "none";
+#endif
+}
+
+// The process's peak resident set so far; ru_maxrss is in KiB on Linux.
+std::int64_t peak_rss_bytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<std::int64_t>(usage.ru_maxrss) * 1024;
+}
+
+// User + system CPU seconds of the process so far, all threads.
+double cpu_seconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  auto seconds = [](const timeval& t) {
+    return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
+  };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
+
+// The 1-minute load average: on a shared machine, other processes' load is
+// the first suspect when a number looks off.
+double load_average() {
+  double load[1] = {0.0};
+  return getloadavg(load, 1) == 1 ? load[0] : -1.0;
+}
+
+// The reference sample at point A and the protocol state that continues it.
+struct PointAState {
+  Simulation sim;
+  ProtocolState protocol;
+};
+
+// Compaction and monotonic shear of the reference sample from scratch, up to
+// the step at which the shear stage ends at point A (~15 s of wall time).
+// TODO: replace by loading a cached point-A checkpoint once checkpoints exist;
+// the benchmark then only needs the saved (Simulation, ProtocolState) pair.
+PointAState make_point_a_state(const Config& config) {
+  Simulation sim = build_simulation(config);
+  Protocol protocol(config, sim);
+  for (;;) {
+    const bool shearing_to_a =
+        protocol.state.phase == Phase::Shear && !protocol.state.past_point_a;
+    if (protocol.advance() && shearing_to_a) break;
+    if (protocol.finished()) throw std::runtime_error("the protocol finished before point A");
+  }
+  ProtocolState state = protocol.state;
+  return {std::move(sim), state};
+}
+
+struct Measurement {
+  std::int64_t steps = 0;
+  double wall_seconds = 0.0;
+  StageTimes times;
+  std::int64_t rebuilds = 0;   // neighbour-list builds during the timed steps
+  // CPU seconds over wall seconds of the timed steps: about the thread count
+  // when the threads had their cores, less when other processes took them
+  // (or a thread slept at a barrier).
+  double cpu_per_wall = 0.0;
+};
+
+// `warmup` untimed steps (first neighbour build, caches, page faults), then
+// `steps` timed ones; the stage timers restart with the timed steps.
+template <class Step>
+Measurement measure(Simulation& sim, Step&& step, std::int64_t warmup, std::int64_t steps) {
+  for (std::int64_t s = 0; s < warmup; ++s) step();
+  sim.times = {};
+  const std::int64_t builds_before = sim.neighbors.builds();
+  const double cpu_before = cpu_seconds();
+  const auto start = std::chrono::steady_clock::now();
+  for (std::int64_t s = 0; s < steps; ++s) step();
+  const auto stop = std::chrono::steady_clock::now();
+  const double wall = std::chrono::duration<double>(stop - start).count();
+  return {steps, wall, sim.times, sim.neighbors.builds() - builds_before,
+          (cpu_seconds() - cpu_before) / wall};
+}
+
+struct Stage {
+  const char* key;     // in the JSON
+  const char* label;   // in the table
+  double seconds;
+};
+
+struct BenchResult {
+  std::string workload;
+  std::string description;
+  std::int64_t particles = 0;
+  int lattice_side = 0;        // lattice workload only
+  int threads = 1;
+  double dt = 0.0;
+  Measurement m;
+  std::int64_t pair_contacts = 0, wall_contacts = 0, pair_slots = 0;
+  std::int64_t baseline_rss = 0, peak_rss = 0;
+  double load = 0.0;           // when the command started
+
+  double particle_steps() const {
+    return static_cast<double>(particles) * static_cast<double>(m.steps);
+  }
+  double particle_steps_per_second() const { return particle_steps() / m.wall_seconds; }
+  double ns_per_particle_step() const { return 1e9 * m.wall_seconds / particle_steps(); }
+  double seconds_per_step() const { return m.wall_seconds / static_cast<double>(m.steps); }
+  // Memory the workload added to the process (its arrays), per particle: the
+  // peak over what the process held before building it.
+  double bytes_per_particle() const {
+    return static_cast<double>(peak_rss - baseline_rss) / static_cast<double>(particles);
+  }
+  std::vector<Stage> stages() const {
+    const StageTimes& t = m.times;
+    // Whatever the clock saw outside Simulation::advance_one_step: the
+    // protocol's bookkeeping (stresses, windows) and the loop itself.
+    return {{"neighbor_build", "neighbour build", t.neighbor_build},
+            {"contact_kernel", "contact kernel", t.contact_kernel},
+            {"force_sum", "per-particle sum", t.force_sum},
+            {"integration", "integration", t.integration},
+            {"walls", "walls and servo", t.walls},
+            {"output", "output", t.output},
+            {"other", "other (outside the step)", m.wall_seconds - t.total()}};
+  }
+};
+
+void count_contacts(const Simulation& sim, BenchResult& r) {
+  r.pair_slots = static_cast<std::int64_t>(sim.pairs.size());
+  for (std::size_t c = 0; c < sim.pairs.size(); ++c) r.pair_contacts += sim.pairs.overlap[c] > 0.0;
+  for (std::size_t c = 0; c < sim.wall_contacts.size(); ++c)
+    r.wall_contacts += sim.wall_contacts.overlap[c] > 0.0;
+}
+
+BenchResult bench_lattice(const BenchArgs& args) {
+  BenchResult r;
+  r.workload = "lattice";
+  r.lattice_side = lattice_side_for(args.particles);
+  r.baseline_rss = peak_rss_bytes();
+  Simulation sim = lattice_pack(r.lattice_side);
+  r.particles = static_cast<std::int64_t>(sim.particles.size());
+  r.description = fmt::format("simple-cubic {}^3, fixed walls", r.lattice_side);
+  r.dt = sim.dt;
+  r.m = measure(sim, [&] { sim.advance_one_step(); }, args.warmup, args.steps);
+  count_contacts(sim, r);
+  r.peak_rss = peak_rss_bytes();
+  return r;
+}
+
+BenchResult bench_reference(const BenchArgs& args) {
+  BenchResult r;
+  r.workload = "reference";
+  const Config config;
+  r.baseline_rss = peak_rss_bytes();
+  fmt::print("preparing point A of the reference sample (compaction and shear, ~15 s)\n");
+  std::fflush(stdout);
+  const auto start = std::chrono::steady_clock::now();
+  PointAState state = make_point_a_state(config);
+  fmt::print("point A reached at step {} after {:.1f} s\n", state.sim.step,
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  Simulation& sim = state.sim;
+  Protocol protocol(config, sim, state.protocol);
+  // The final stage starts at point A, so all of it is ahead.
+  const std::int64_t remaining = std::llround(config.vibration.duration / sim.dt);
+  if (args.warmup + args.steps > remaining)
+    throw std::invalid_argument(fmt::format(
+        "--warmup + --steps = {} exceeds the {} steps of the vibration stage",
+        args.warmup + args.steps, remaining));
+  r.particles = static_cast<std::int64_t>(sim.particles.size());
+  r.description = fmt::format("reference sample from point A, {}",
+                              config.vibration.enabled ? "vibration" : "shear past A");
+  r.dt = sim.dt;
+  r.m = measure(sim, [&] { protocol.advance(); }, args.warmup, args.steps);
+  count_contacts(sim, r);
+  r.peak_rss = peak_rss_bytes();
+  return r;
+}
+
+std::string to_text(const BenchResult& r) {
+  std::string s;
+  s += fmt::format("bench {}: {} particles ({}), {} thread{}, SIMD {}\n", r.workload, r.particles,
+                   r.description, r.threads, r.threads == 1 ? "" : "s", simd_isa());
+  s += fmt::format("  {} timed steps in {:.3f} s, dt = {:.4g} s\n", r.m.steps, r.m.wall_seconds,
+                   r.dt);
+  s += fmt::format("  cpu/wall            {:.2f} (load average {:.2f} at the start)\n",
+                   r.m.cpu_per_wall, r.load);
+  s += fmt::format("  particle-steps/s    {:.4g}  ({:.1f} ns per particle-step)\n",
+                   r.particle_steps_per_second(), r.ns_per_particle_step());
+  s += fmt::format("  time per step       {:.4g} ms\n", 1e3 * r.seconds_per_step());
+  s += fmt::format("  contacts            {} sphere-sphere ({} slots) + {} wall, "
+                   "{:.2f} per particle\n",
+                   r.pair_contacts, r.pair_slots, r.wall_contacts,
+                   static_cast<double>(2 * r.pair_contacts + r.wall_contacts) /
+                       static_cast<double>(r.particles));
+  s += fmt::format("  neighbour rebuilds  {} during the timed steps\n", r.m.rebuilds);
+  s += fmt::format("  peak RSS            {:.1f} MiB, {:.0f} bytes per particle above the "
+                   "{:.1f} MiB baseline\n",
+                   static_cast<double>(r.peak_rss) / 1048576.0, r.bytes_per_particle(),
+                   static_cast<double>(r.baseline_rss) / 1048576.0);
+  s += fmt::format("\n  {:<26} {:>10} {:>10}\n", "stage", "seconds", "% of step");
+  for (const Stage& st : r.stages())
+    s += fmt::format("  {:<26} {:>10.4f} {:>10.1f}\n", st.label, st.seconds,
+                     100.0 * st.seconds / r.m.wall_seconds);
+  s += fmt::format("  {:<26} {:>10.4f} {:>10.1f}\n", "total", r.m.wall_seconds, 100.0);
+  return s;
+}
+
+JsonObject to_json(const BenchResult& r) {
+  JsonObject stages;
+  for (const Stage& st : r.stages()) stages.add(st.key, st.seconds);
+  JsonObject j;
+  j.add("workload", r.workload)
+      .add("description", r.description)
+      .add("particles", r.particles);
+  if (r.lattice_side > 0) j.add("lattice_side", r.lattice_side);
+  j.add("steps", r.m.steps)
+      .add("wall_seconds", r.m.wall_seconds)
+      .add("particle_steps_per_second", r.particle_steps_per_second())
+      .add("ns_per_particle_step", r.ns_per_particle_step())
+      .add("seconds_per_step", r.seconds_per_step())
+      .add("threads", r.threads)
+      .add("peak_rss_bytes", r.peak_rss)
+      .add("baseline_rss_bytes", r.baseline_rss)
+      .add("bytes_per_particle", r.bytes_per_particle())
+      .add("simd", simd_isa())
+      .add("cpu_per_wall", r.m.cpu_per_wall)
+      .add("load_average", r.load)
+      .add("stages", stages)
+      .add("contacts", r.pair_contacts)
+      .add("wall_contacts", r.wall_contacts)
+      .add("contact_slots", r.pair_slots)
+      .add("neighbor_rebuilds", r.m.rebuilds)
+      .add("dt", r.dt)
+      .add("build_type", VIBROTRIAX_BUILD_TYPE)
+      .add("compiler", __VERSION__)
+      .add("code_version", VIBROTRIAX_VERSION);
+  return j;
+}
+
+int bench(const BenchArgs& args) {
+  if (args.threads > 0) omp_set_num_threads(args.threads);
+  const double load = load_average();
+  try {
+    BenchResult r = args.workload == "reference" ? bench_reference(args) : bench_lattice(args);
+    r.threads = omp_get_max_threads();
+    r.load = load;
+    fmt::print("{}", to_text(r));
+    if (!args.json.empty()) write_file_atomically(args.json, to_json(r).dump() + "\n");
+    return 0;
+  } catch (const std::invalid_argument& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace
+
+Command add_bench_command(CLI::App& app) {
+  auto args = std::make_shared<BenchArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "bench", "Measure particle-steps per second and the step's stage breakdown");
+  cmd->add_option("--workload", args->workload,
+                  "lattice: simple-cubic pack, every neighbour in contact; reference: the "
+                  "default sample vibrating from point A (~15 s to prepare)")
+      ->check(CLI::IsMember({"lattice", "reference"}))
+      ->capture_default_str();
+  CLI::Option* particles =
+      cmd->add_option("--particles", args->particles,
+                      "Lattice size, rounded to the nearest n^3 (the report gives the actual N)")
+          ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 30))
+          ->capture_default_str();
+  cmd->add_option("--steps", args->steps, "Timed steps")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--warmup", args->warmup, "Untimed steps before the timed ones")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--threads", args->threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--json", args->json, "Also write the results to this JSON file");
+  // The reference sample has the size of its config; a --particles there
+  // would silently measure something else than asked.
+  cmd->callback([args, particles] {
+    if (args->workload == "reference" && particles->count() > 0)
+      throw CLI::ValidationError("--particles", "applies to the lattice workload only");
+  });
+  return {cmd, [args] { return bench(*args); }};
+}
+
+}  // namespace vt::cli

@@ -1,0 +1,65 @@
+#include "cli/run_session.hpp"
+
+#include <csignal>
+#include <cstdio>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <omp.h>
+
+#include "vibrotriax/stop_signal.hpp"
+
+namespace vt::cli {
+
+void add_session_options(CLI::App& cmd, SessionArgs& args) {
+  cmd.add_option("--threads", args.threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--checkpoint-every", args.checkpoint_every,
+                 "Periodic checkpoints: wall-clock time (600, 600s, 10min, 2h), steps "
+                 "(20000steps), simulated time (0.05sim) or 'never'; stage ends always get one")
+      ->capture_default_str();
+  cmd.add_option("--keep", args.keep, "Periodic checkpoints to keep")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_flag("--quiet", args.quiet, "No progress output");
+}
+
+int run_session(const SessionArgs& args, const std::string& out_dir, double log_interval,
+                const std::function<RunSummary(const RunOptions&)>& run) {
+  RunOptions options;
+  try {
+    options.checkpoints = CheckpointSchedule::parse(args.checkpoint_every);
+  } catch (const std::invalid_argument& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 2;
+  }
+  if (args.threads > 0) omp_set_num_threads(args.threads);
+  install_stop_handlers();
+  Progress progress(stdout, Progress::is_terminal(stdout), log_interval, !args.quiet);
+  options.out_dir = out_dir;
+  options.progress = &progress;
+  options.keep_checkpoints = args.keep;
+  try {
+    const RunSummary summary = run(options);
+    fmt::print("{}results: {}/results.h5, {}/summary.json\n", summary.to_text(), out_dir,
+               out_dir);
+    return 0;
+  } catch (const ConfigError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 2;
+  } catch (const Interrupted& e) {
+    fmt::print(stderr,
+               "\nstopped by {} after writing {}\n  continue with: vibrotriax resume {}\n",
+               e.signal == SIGINT ? "SIGINT" : "SIGTERM", e.checkpoint, out_dir);
+    return 128 + e.signal;
+  } catch (const BlowUp& e) {
+    fmt::print(stderr, "\nerror: {}\n  the samples recorded so far are in {}/results.h5\n",
+               e.what(), out_dir);
+    return 1;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "\nerror: {}\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace vt::cli

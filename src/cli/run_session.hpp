@@ -1,0 +1,32 @@
+// What `run` and `resume` share: the checkpoint options, threads, and how a
+// run's outcome becomes a message and an exit code.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "vibrotriax/experiment.hpp"
+
+namespace CLI {
+class App;
+}
+
+namespace vt::cli {
+
+struct SessionArgs {
+  int threads = 0;
+  std::string checkpoint_every = "600";
+  int keep = 3;
+  bool quiet = false;
+};
+
+// Adds --threads, --checkpoint-every, --keep and --quiet to a subcommand.
+void add_session_options(CLI::App& cmd, SessionArgs& args);
+
+// Sets threads and signal handlers, fills RunOptions (with progress), calls
+// `run`, prints the summary or the error. Exit codes: 0 done, 1 failed run,
+// 2 bad input, 128 + signal when stopped by SIGINT/SIGTERM.
+int run_session(const SessionArgs& args, const std::string& out_dir, double log_interval,
+                const std::function<RunSummary(const RunOptions&)>& run);
+
+}  // namespace vt::cli

@@ -1,0 +1,68 @@
+#include "vibrotriax/lattice_pack.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <random>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "vibrotriax/integrator.hpp"
+
+namespace vt {
+
+int lattice_side_for(std::int64_t particles) {
+  if (particles < 1) throw std::invalid_argument("a lattice needs at least one particle");
+  const int below = static_cast<int>(std::cbrt(static_cast<double>(particles)));
+  auto distance = [&](std::int64_t n) { return std::llabs(n * n * n - particles); };
+  int best = std::max(1, below - 1);
+  for (int n = best + 1; n <= below + 1; ++n)
+    if (distance(n) < distance(best)) best = n;
+  if (best > 1024) throw std::invalid_argument(fmt::format("{} particles is too many", particles));
+  return best;
+}
+
+Simulation lattice_pack(int per_side, const Config& c) {
+  if (per_side < 1 || per_side > 1024)
+    throw std::invalid_argument(fmt::format("lattice side {} is not in [1, 1024]", per_side));
+  const double r = c.particles.radius;
+  const double spacing = 2.0 * r - lattice_pair_overlap;
+  const double first = r - lattice_wall_overlap;   // outer centres from the low walls
+  const std::size_t n = static_cast<std::size_t>(per_side);
+
+  Simulation sim;
+  sim.particles.resize(n * n * n);
+  // Same uniform mapping as the random cloud: the velocities do not depend on
+  // the standard library's distributions.
+  std::mt19937_64 rng(static_cast<std::uint64_t>(c.random.seed));
+  auto uniform = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  auto velocity = [&] { return lattice_velocity * (2.0 * uniform() - 1.0); };
+  std::size_t i = 0;
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t j = 0; j < n; ++j)
+      for (std::size_t l = 0; l < n; ++l, ++i) {
+        const Vec3 position(first + static_cast<double>(l) * spacing,
+                            first + static_cast<double>(j) * spacing,
+                            first + static_cast<double>(k) * spacing);
+        sim.particles.set_sphere(i, position, r, c.particles.density);
+        sim.particles.id[i] = static_cast<std::int64_t>(i);
+        // Drawn in a fixed order: as the arguments of one call they would not be.
+        const double vx = velocity(), vy = velocity(), vz = velocity();
+        sim.particles.set_velocity(i, Vec3(vx, vy, vz));
+      }
+
+  sim.cell = Cell::cube(2.0 * first + static_cast<double>(n - 1) * spacing, WallMode::Fixed);
+  sim.material = {c.particles.young, c.particles.tangential_ratio, c.particles.damping_ratio,
+                  c.cell.wall_young};
+  sim.servo = {c.servo.stress_damping, c.servo.memory, c.servo.max_velocity,
+               c.servo.count_dashpots};
+  sim.dt = c.integrator.dt_fraction * critical_time_step(sim.particles, c.particles.young);
+  sim.local_damping = c.integrator.local_damping;
+  sim.friction = c.particles.friction;
+  sim.wall_friction = c.cell.wall_friction;
+  sim.neighbors = NeighborList(c.integrator.skin * r);
+  return sim;
+}
+
+}  // namespace vt

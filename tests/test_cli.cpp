@@ -1,0 +1,930 @@
+// The command line, end to end: the real `vibrotriax` binary is run through
+// the shell with stdout and stderr captured to files, and its outputs are
+// read back with the HDF5 C library, a small JSON reader of our own and (when
+// available) Python's h5py, not with the project's own readers.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <numbers>
+#include <optional>
+#include <regex>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "vibrotriax/config.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kCli = VT_CLI_PATH;
+const std::string kSmallConfig = std::string(VT_SOURCE_DIR) + "/configs/small.toml";
+
+// ---------------------------------------------------------------------------
+// Helpers: scratch directories, running the binary, reading files.
+
+// A fresh directory, removed afterwards.
+class ScratchDir {
+ public:
+  explicit ScratchDir(const std::string& tag) {
+    path_ = fs::path(::testing::TempDir()) /
+            ("vt_cli_" + tag + "_" + std::to_string(getpid()));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ScratchDir() : ScratchDir(current_test_tag()) {}
+  ~ScratchDir() {
+    std::error_code ignored;
+    fs::remove_all(path_, ignored);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  static std::string current_test_tag() {
+    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string tag = std::string(test->test_suite_name()) + "_" + test->name();
+    for (char& c : tag)
+      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+    return tag;
+  }
+  fs::path path_;
+};
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  fs::create_directories(fs::path(path).parent_path());
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  ASSERT_TRUE(out.good()) << "cannot write " << path;
+}
+
+std::string shell_quote(const std::string& text) {
+  std::string quoted = "'";
+  for (char c : text) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return quoted + "'";
+}
+
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+struct CliResult {
+  int code = -1;  // exit status, or -1 when the process did not exit normally
+  std::string out;
+  std::string err;
+};
+
+std::ostream& operator<<(std::ostream& os, const CliResult& r) {
+  return os << "exit code " << r.code << "\n--- stdout ---\n" << r.out << "--- stderr ---\n"
+            << r.err << "--------------";
+}
+
+// Runs `vibrotriax ARGS...` through the shell with stdout and stderr captured
+// into files in `dir` (fresh names on every call).
+CliResult run_cli(const ScratchDir& dir, const std::vector<std::string>& args) {
+  static int calls = 0;
+  ++calls;
+  const std::string out_path = dir.file("cli_stdout_" + std::to_string(calls) + ".txt");
+  const std::string err_path = dir.file("cli_stderr_" + std::to_string(calls) + ".txt");
+  // Passive OpenMP waiting unless the caller chose otherwise: spinning
+  // barriers crawl when the machine is busy (as under a parallel ctest).
+  std::string command = "OMP_WAIT_POLICY=\"${OMP_WAIT_POLICY:-PASSIVE}\" " + shell_quote(kCli);
+  // Appended piece by piece: `" " + std::string&&` trips GCC 12's -Wrestrict.
+  for (const std::string& arg : args) command.append(" ").append(shell_quote(arg));
+  command.append(" >").append(shell_quote(out_path));
+  command.append(" 2>").append(shell_quote(err_path)).append(" </dev/null");
+  const int status = std::system(command.c_str());
+  CliResult result;
+  result.code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  result.out = read_text(out_path);
+  result.err = read_text(err_path);
+  fs::remove(out_path);
+  fs::remove(err_path);
+  return result;
+}
+
+bool python_has(const std::string& module) {
+  const std::string command = "/usr/bin/python3 -c 'import " + module + "' >/dev/null 2>&1";
+  return std::system(command.c_str()) == 0;
+}
+
+// Runs a Python script (from a file, no shell quoting) and returns what it
+// printed, stderr included so that a traceback shows in a failed comparison.
+std::string run_python(const ScratchDir& dir, const std::string& script) {
+  const std::string script_path = dir.file("check.py");
+  std::ofstream(script_path) << script;
+  const std::string command = "/usr/bin/python3 " + shell_quote(script_path) + " 2>&1";
+  std::FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return "popen failed";
+  std::string output;
+  char buffer[4096];
+  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) output.append(buffer, n);
+  const int status = pclose(pipe);
+  if (status != 0) output += "[exit status " + std::to_string(status) + "]";
+  return output;
+}
+
+// ---------------------------------------------------------------------------
+// A small JSON reader, independent of the project's writer. Numbers keep
+// their text so that two runs can be compared character by character.
+
+struct Json {
+  enum class Kind { Null, Boolean, Number, String, Array, Object } kind = Kind::Null;
+  bool boolean = false;
+  std::string text;               // a string's value, a number's literal text
+  std::vector<std::string> keys;  // an object's keys, in order
+  std::vector<Json> values;       // an object's values or an array's items
+
+  const Json* find(const std::string& key) const {
+    for (std::size_t i = 0; i < keys.size(); ++i)
+      if (keys[i] == key) return &values[i];
+    return nullptr;
+  }
+  bool has(const std::string& key) const { return find(key) != nullptr; }
+  const Json& at(const std::string& key) const {
+    const Json* value = find(key);
+    if (value == nullptr) throw std::runtime_error("JSON: no key '" + key + "'");
+    return *value;
+  }
+  double number() const {
+    if (kind != Kind::Number) throw std::runtime_error("JSON: not a number");
+    return std::strtod(text.c_str(), nullptr);
+  }
+};
+
+class JsonParser {
+ public:
+  explicit JsonParser(const std::string& text) : s_(text) {}
+  Json parse() {
+    Json value = parse_value();
+    skip_space();
+    if (i_ != s_.size()) fail("trailing characters");
+    return value;
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const {
+    throw std::runtime_error("JSON: " + what + " at offset " + std::to_string(i_));
+  }
+  void skip_space() {
+    while (i_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[i_]))) ++i_;
+  }
+  bool consume(char c) {
+    skip_space();
+    if (i_ < s_.size() && s_[i_] == c) {
+      ++i_;
+      return true;
+    }
+    return false;
+  }
+  void expect(char c) {
+    if (!consume(c)) fail(std::string("expected '") + c + "'");
+  }
+  bool literal(const char* word) {
+    const std::size_t n = std::strlen(word);
+    if (s_.compare(i_, n, word) != 0) return false;
+    i_ += n;
+    return true;
+  }
+  std::string parse_string() {
+    expect('"');
+    std::string out;
+    while (true) {
+      if (i_ >= s_.size()) fail("unterminated string");
+      const char c = s_[i_++];
+      if (c == '"') return out;
+      if (c != '\\') {
+        out += c;
+        continue;
+      }
+      if (i_ >= s_.size()) fail("bad escape");
+      const char e = s_[i_++];
+      switch (e) {
+        case '"': out += '"'; break;
+        case '\\': out += '\\'; break;
+        case '/': out += '/'; break;
+        case 'b': out += '\b'; break;
+        case 'f': out += '\f'; break;
+        case 'n': out += '\n'; break;
+        case 'r': out += '\r'; break;
+        case 't': out += '\t'; break;
+        case 'u': {
+          if (i_ + 4 > s_.size()) fail("bad \\u escape");
+          const unsigned code = std::stoul(s_.substr(i_, 4), nullptr, 16);
+          i_ += 4;
+          out += code < 0x80 ? static_cast<char>(code) : '?';  // enough for these tests
+          break;
+        }
+        default: fail("bad escape");
+      }
+    }
+  }
+  Json parse_value() {
+    skip_space();
+    if (i_ >= s_.size()) fail("unexpected end");
+    Json v;
+    const char c = s_[i_];
+    if (c == '{') {
+      v.kind = Json::Kind::Object;
+      ++i_;
+      if (consume('}')) return v;
+      do {
+        skip_space();
+        v.keys.push_back(parse_string());
+        expect(':');
+        v.values.push_back(parse_value());
+      } while (consume(','));
+      expect('}');
+    } else if (c == '[') {
+      v.kind = Json::Kind::Array;
+      ++i_;
+      if (consume(']')) return v;
+      do v.values.push_back(parse_value());
+      while (consume(','));
+      expect(']');
+    } else if (c == '"') {
+      v.kind = Json::Kind::String;
+      v.text = parse_string();
+    } else if (literal("true")) {
+      v.kind = Json::Kind::Boolean;
+      v.boolean = true;
+    } else if (literal("false")) {
+      v.kind = Json::Kind::Boolean;
+    } else if (literal("null")) {
+      v.kind = Json::Kind::Null;
+    } else {
+      const std::size_t start = i_;
+      while (i_ < s_.size() && (std::isdigit(static_cast<unsigned char>(s_[i_])) ||
+                                std::strchr("+-.eE", s_[i_]) != nullptr))
+        ++i_;
+      if (i_ == start) fail("unexpected character");
+      v.kind = Json::Kind::Number;
+      v.text = s_.substr(start, i_ - start);
+      char* end = nullptr;
+      std::strtod(v.text.c_str(), &end);
+      if (end != v.text.c_str() + v.text.size()) fail("bad number '" + v.text + "'");
+    }
+    return v;
+  }
+
+  const std::string& s_;
+  std::size_t i_ = 0;
+};
+
+Json read_json(const std::string& path) { return JsonParser(read_text(path)).parse(); }
+
+// ---------------------------------------------------------------------------
+// results.h5 through the HDF5 C library.
+
+struct SeriesData {
+  std::map<std::string, std::vector<double>> columns;
+  std::map<std::string, std::string> units;
+  std::map<std::string, bool> one_dimensional;
+  std::optional<std::string> config;  // the root attribute
+};
+
+std::optional<std::string> read_string_attribute(hid_t object, const char* name) {
+  if (H5Aexists(object, name) <= 0) return std::nullopt;
+  const hid_t attribute = H5Aopen(object, name, H5P_DEFAULT);
+  if (attribute < 0) return std::nullopt;
+  const hid_t type = H5Aget_type(attribute);
+  std::optional<std::string> value;
+  if (H5Tget_class(type) == H5T_STRING) {
+    if (H5Tis_variable_str(type) > 0) {
+      const hid_t memory = H5Tcopy(H5T_C_S1);
+      H5Tset_size(memory, H5T_VARIABLE);
+      H5Tset_cset(memory, H5Tget_cset(type));
+      char* text = nullptr;
+      if (H5Aread(attribute, memory, &text) >= 0 && text != nullptr) {
+        value = std::string(text);
+        H5free_memory(text);
+      }
+      H5Tclose(memory);
+    } else {
+      std::string text(H5Tget_size(type), '\0');
+      if (H5Aread(attribute, type, text.data()) >= 0) value = text.substr(0, text.find('\0'));
+    }
+  }
+  H5Tclose(type);
+  H5Aclose(attribute);
+  return value;
+}
+
+// Every dataset of the `series` group as doubles (HDF5 converts the int64
+// columns), with its `unit` attribute. Throws when the file cannot be read.
+SeriesData read_series(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file < 0) throw std::runtime_error("cannot open " + path + " with HDF5");
+  SeriesData data;
+  data.config = read_string_attribute(file, "config");
+  const hid_t group = H5Gopen2(file, "series", H5P_DEFAULT);
+  if (group < 0) {
+    H5Fclose(file);
+    throw std::runtime_error(path + " has no group 'series'");
+  }
+  H5G_info_t info;
+  H5Gget_info(group, &info);
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    char name[256] = {};
+    H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, name, sizeof name,
+                       H5P_DEFAULT);
+    const hid_t dataset = H5Dopen2(group, name, H5P_DEFAULT);
+    if (dataset < 0) throw std::runtime_error(std::string("cannot open series/") + name);
+    const hid_t space = H5Dget_space(dataset);
+    const int rank = H5Sget_simple_extent_ndims(space);
+    const hssize_t count = H5Sget_simple_extent_npoints(space);
+    std::vector<double> values(static_cast<std::size_t>(std::max<hssize_t>(count, 0)));
+    if (!values.empty() &&
+        H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
+      throw std::runtime_error(std::string("cannot read series/") + name);
+    data.columns[name] = std::move(values);
+    data.one_dimensional[name] = rank == 1;
+    if (const auto unit = read_string_attribute(dataset, "unit")) data.units[name] = *unit;
+    H5Sclose(space);
+    H5Dclose(dataset);
+  }
+  H5Gclose(group);
+  H5Fclose(file);
+  return data;
+}
+
+bool has_results(const fs::path& dir) {
+  return fs::exists(dir / "results.h5") || fs::exists(dir / "summary.json");
+}
+
+// The columns the series must hold, with their units.
+const std::vector<std::pair<std::string, std::string>> kSeriesUnits = {
+    {"t", "s"},          {"step", "1"},         {"phase", "1"},
+    {"sigma_x", "Pa"},   {"sigma_y", "Pa"},     {"sigma_z", "Pa"},
+    {"eps_x", "1"},      {"eps_y", "1"},        {"eps_z", "1"},
+    {"eps_v", "1"},      {"q", "Pa"},           {"p", "Pa"},
+    {"phi", "deg"},      {"unbalanced_force", "1"}, {"coordination_number", "1"},
+    {"porosity", "1"},   {"kinetic_energy", "J"},   {"wall_x_low", "m"},
+    {"wall_x_high", "m"}, {"wall_y_low", "m"},   {"wall_y_high", "m"},
+    {"wall_z_low", "m"}, {"wall_z_high", "m"},
+};
+
+// All datasets one-dimensional, of one length; returns that length.
+std::size_t check_series_shape(const SeriesData& series) {
+  std::size_t length = 0;
+  bool first = true;
+  for (const auto& [name, values] : series.columns) {
+    EXPECT_TRUE(series.one_dimensional.at(name)) << name;
+    if (first) length = values.size();
+    first = false;
+    EXPECT_EQ(values.size(), length) << "series/" << name << " differs in length";
+  }
+  return length;
+}
+
+// ---------------------------------------------------------------------------
+// End to end on configs/small.toml: one run shared by the tests of the suite.
+
+class CliSmallRun : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new ScratchDir("small_run");
+    out_ = dir_->file("out");
+    result_ = new CliResult(
+        run_cli(*dir_, {"run", kSmallConfig, "--out", out_, "--quiet", "--threads", "1"}));
+  }
+  static void TearDownTestSuite() {
+    delete result_;
+    delete dir_;
+    result_ = nullptr;
+    dir_ = nullptr;
+  }
+  void SetUp() override {
+    ASSERT_EQ(result_->code, 0) << *result_;
+    ASSERT_TRUE(fs::exists(out_ + "/results.h5"));
+    ASSERT_TRUE(fs::exists(out_ + "/summary.json"));
+  }
+  static ScratchDir* dir_;
+  static std::string out_;
+  static CliResult* result_;
+};
+
+ScratchDir* CliSmallRun::dir_ = nullptr;
+std::string CliSmallRun::out_;
+CliResult* CliSmallRun::result_ = nullptr;
+
+TEST_F(CliSmallRun, ExitsZeroAndWritesBothFiles) {
+  EXPECT_EQ(result_->code, 0);
+  EXPECT_TRUE(contains(result_->out, "results.h5")) << *result_;
+  EXPECT_EQ(result_->err, "") << "a successful --quiet run prints nothing on stderr";
+}
+
+TEST_F(CliSmallRun, SummaryHasTheRequiredFinitePositiveFields) {
+  const Json summary = read_json(out_ + "/summary.json");
+  ASSERT_EQ(summary.kind, Json::Kind::Object);
+  ASSERT_TRUE(summary.has("status"));
+  EXPECT_EQ(summary.at("status").text, "completed");
+  for (const char* key : {"phi_A_deg", "phi_B_deg", "delta_phi_deg", "sigma_z_A", "sigma_z_B",
+                          "eps_v_A", "eps_v_B", "compaction_stress_error",
+                          "compaction_unbalanced_force", "dt"}) {
+    SCOPED_TRACE(key);
+    ASSERT_TRUE(summary.has(key));
+    ASSERT_EQ(summary.at(key).kind, Json::Kind::Number);
+    EXPECT_TRUE(std::isfinite(summary.at(key).number())) << summary.at(key).text;
+  }
+  ASSERT_TRUE(summary.has("stages"));
+  const Json& stages = summary.at("stages");
+  ASSERT_EQ(stages.keys, (std::vector<std::string>{"compaction", "shear", "vibration"}));
+  for (std::size_t i = 0; i < stages.keys.size(); ++i) {
+    SCOPED_TRACE(stages.keys[i]);
+    const Json& stage = stages.values[i];
+    ASSERT_TRUE(stage.has("steps"));
+    ASSERT_TRUE(stage.has("wall_seconds"));
+    EXPECT_GT(stage.at("steps").number(), 0.0);
+    EXPECT_GE(stage.at("wall_seconds").number(), 0.0);
+    EXPECT_TRUE(std::isfinite(stage.at("wall_seconds").number()));
+  }
+
+  // Internal consistency: the angles follow from the stresses (SPEC 6) and
+  // delta_phi is their difference; the shear compresses the sample.
+  const double pressure = 40e3;
+  auto angle = [&](double sigma_z) {
+    return std::asin((sigma_z - pressure) / (sigma_z + pressure)) * 180.0 / std::numbers::pi;
+  };
+  const double phi_a = summary.at("phi_A_deg").number();
+  const double phi_b = summary.at("phi_B_deg").number();
+  EXPECT_NEAR(phi_a, angle(summary.at("sigma_z_A").number()), 1e-9);
+  EXPECT_NEAR(phi_b, angle(summary.at("sigma_z_B").number()), 1e-9);
+  EXPECT_NEAR(summary.at("delta_phi_deg").number(), phi_b - phi_a, 1e-9);
+  EXPECT_GT(summary.at("sigma_z_A").number(), pressure);
+  EXPECT_GT(phi_a, 0.0);
+  if (summary.has("eps_z_A")) {
+    EXPECT_NEAR(summary.at("eps_z_A").number(), -0.002, 1e-5);
+  }
+}
+
+TEST_F(CliSmallRun, CompactionMetTheTolerances) {
+  const Json summary = read_json(out_ + "/summary.json");
+  const double stress_error = summary.at("compaction_stress_error").number();
+  const double unbalanced = summary.at("compaction_unbalanced_force").number();
+  EXPECT_GE(stress_error, 0.0);
+  EXPECT_LT(stress_error, 1e-3);
+  EXPECT_GE(unbalanced, 0.0);
+  EXPECT_LT(unbalanced, 0.01);
+}
+
+TEST_F(CliSmallRun, SeriesIsCompleteAndConsistent) {
+  const SeriesData series = read_series(out_ + "/results.h5");
+  for (const auto& [name, unit] : kSeriesUnits) {
+    SCOPED_TRACE(name);
+    ASSERT_TRUE(series.columns.count(name)) << "series/" << name << " is missing";
+    ASSERT_TRUE(series.units.count(name)) << "series/" << name << " has no unit attribute";
+    EXPECT_EQ(series.units.at(name), unit);
+  }
+  for (const auto& [name, values] : series.columns)
+    EXPECT_TRUE(series.units.count(name)) << "series/" << name << " has no unit attribute";
+  const std::size_t n = check_series_shape(series);
+  ASSERT_GT(n, 10u);
+
+  const Json summary = read_json(out_ + "/summary.json");
+  const double dt = summary.at("dt").number();
+  const auto& t = series.columns.at("t");
+  const auto& step = series.columns.at("step");
+  const auto& phase = series.columns.at("phase");
+  for (std::size_t i = 0; i < n; ++i) {
+    SCOPED_TRACE("row " + std::to_string(i));
+    if (i > 0) {
+      ASSERT_GT(step[i], step[i - 1]) << "step must increase strictly";
+      ASSERT_GE(phase[i], phase[i - 1]) << "phase must not decrease";
+    }
+    ASSERT_NEAR(t[i], step[i] * dt, 1e-12 * std::abs(step[i] * dt));
+    // BUG (src/experiment.cpp:166, `if (stage_ended || ...) record();` runs
+    // after protocol.advance(), which sets Phase::Finished at src/protocol.cpp:155):
+    // the last sample is recorded with phase = 4, which the column's own
+    // description ("1 compaction, 2 shear, 3 vibration") does not allow.
+    // This check fails (on the last row only) until that is fixed.
+    ASSERT_TRUE(phase[i] == 1.0 || phase[i] == 2.0 || phase[i] == 3.0) << "phase " << phase[i];
+  }
+  EXPECT_EQ(phase.front(), 1.0);
+  EXPECT_NE(std::find(phase.begin(), phase.end(), 2.0), phase.end());
+  EXPECT_NE(std::find(phase.begin(), phase.end(), 3.0), phase.end());
+  for (const auto& [name, values] : series.columns)
+    for (double v : values) ASSERT_TRUE(std::isfinite(v)) << "series/" << name;
+
+  // The root attribute holds the resolved config, which reads back.
+  ASSERT_TRUE(series.config.has_value());
+  const vt::Config stored = vt::parse_config(*series.config, "results.h5:config");
+  EXPECT_EQ(stored, vt::load_config(kSmallConfig));
+}
+
+TEST_F(CliSmallRun, SeriesReadsWithPlainH5py) {
+  if (!python_has("h5py") || !python_has("numpy")) GTEST_SKIP() << "no h5py for /usr/bin/python3";
+  const std::string script =
+      "import h5py\n"
+      "f = h5py.File(" + std::string("'") + out_ + "/results.h5', 'r')\n"
+      "phi = f['series']['phi'][:]\n"
+      "n = {len(f['series'][k][:]) for k in f['series']}\n"
+      "print(len(phi), len(n), f['series']['sigma_z'].attrs['unit'])\n";
+  const std::string output = run_python(*dir_, script);
+  const SeriesData series = read_series(out_ + "/results.h5");
+  const std::string expected = std::to_string(series.columns.at("phi").size()) + " 1 Pa\n";
+  EXPECT_EQ(output, expected);
+}
+
+// ---------------------------------------------------------------------------
+// Other runs of the small config. Runs whose thread count does not matter use
+// --threads 1: OpenMP threads that spin-wait slow down badly on a busy machine.
+
+TEST(CliRun, WithoutVibrationShearContinuesPastA) {
+  const ScratchDir dir;
+  const std::string out = dir.file("out");
+  const CliResult r = run_cli(
+      dir, {"run", kSmallConfig, "--out", out, "--quiet", "--threads", "1", "--set",
+            "vibration.enabled=false"});
+  ASSERT_EQ(r.code, 0) << r;
+  const Json summary = read_json(out + "/summary.json");
+  EXPECT_EQ(summary.at("status").text, "completed");
+  const Json& stages = summary.at("stages");
+  EXPECT_FALSE(stages.has("vibration"));
+  ASSERT_EQ(stages.keys.size(), 3u);
+  EXPECT_EQ(stages.keys[0], "compaction");
+  EXPECT_EQ(stages.keys[1], "shear");
+  EXPECT_TRUE(contains(stages.keys[2], "shear") && contains(stages.keys[2], "A"))
+      << "final stage '" << stages.keys[2] << "'";
+  EXPECT_GT(stages.values[2].at("steps").number(), 0.0);
+  EXPECT_TRUE(std::isfinite(summary.at("phi_B_deg").number()));
+
+  const SeriesData series = read_series(out + "/results.h5");
+  ASSERT_GT(check_series_shape(series), 10u);
+  for (double phase : series.columns.at("phase")) ASSERT_NE(phase, 3.0);
+}
+
+TEST(CliRun, RefusesToOverwriteWithoutForce) {
+  const ScratchDir dir;
+  const std::string out = dir.file("out");
+  const CliResult first =
+      run_cli(dir, {"run", kSmallConfig, "--out", out, "--quiet", "--threads", "1"});
+  ASSERT_EQ(first.code, 0) << first;
+  const std::string summary_before = read_text(out + "/summary.json");
+
+  const CliResult again = run_cli(dir, {"run", kSmallConfig, "--out", out, "--quiet"});
+  EXPECT_EQ(again.code, 2) << again;
+  EXPECT_TRUE(contains(again.err, "--force")) << again;
+  EXPECT_EQ(again.err.rfind("error:", 0), 0u) << again;
+  EXPECT_EQ(read_text(out + "/summary.json"), summary_before) << "the earlier results changed";
+
+  const CliResult forced =
+      run_cli(dir, {"run", kSmallConfig, "--out", out, "--quiet", "--threads", "1", "--force"});
+  EXPECT_EQ(forced.code, 0) << forced;
+  EXPECT_EQ(read_json(out + "/summary.json").at("status").text, "completed");
+}
+
+TEST(CliThreads, OneAndTwoThreadsGiveIdenticalResults) {
+  const ScratchDir dir;
+  std::vector<Json> summaries;
+  std::vector<std::vector<double>> sigma_z;
+  for (const char* threads : {"1", "2"}) {
+    const std::string out = dir.file(std::string("out") + threads);
+    const CliResult r =
+        run_cli(dir, {"run", kSmallConfig, "--out", out, "--quiet", "--threads", threads});
+    ASSERT_EQ(r.code, 0) << r;
+    summaries.push_back(read_json(out + "/summary.json"));
+    sigma_z.push_back(read_series(out + "/results.h5").columns.at("sigma_z"));
+  }
+  EXPECT_EQ(summaries[0].at("threads").number(), 1.0);
+  EXPECT_EQ(summaries[1].at("threads").number(), 2.0);
+  for (const char* key : {"phi_A_deg", "phi_B_deg", "eps_v_B"})
+    EXPECT_EQ(summaries[0].at(key).text, summaries[1].at(key).text) << key;
+  ASSERT_EQ(sigma_z[0].size(), sigma_z[1].size());
+  ASSERT_FALSE(sigma_z[0].empty());
+  EXPECT_EQ(std::memcmp(sigma_z[0].data(), sigma_z[1].data(), sigma_z[0].size() * sizeof(double)),
+            0)
+      << "sigma_z differs bitwise between 1 and 2 threads";
+}
+
+TEST(CliThreads, NonPositiveThreadCountIsBadInput) {
+  const ScratchDir dir;
+  const std::string out = dir.file("out");
+  const CliResult r = run_cli(dir, {"run", kSmallConfig, "--out", out, "--threads", "0"});
+  EXPECT_EQ(r.code, 2) << r;
+  EXPECT_TRUE(contains(r.err, "--threads")) << r;
+  EXPECT_FALSE(has_results(out));
+}
+
+// ---------------------------------------------------------------------------
+// --dry-run, info, --help.
+
+TEST(CliDryRun, PrintsEveryKeyWithItsUnitAndRunsNothing) {
+  const ScratchDir dir;
+  const std::string out = dir.file("out");
+  const CliResult r = run_cli(dir, {"run", kSmallConfig, "--out", out, "--dry-run", "--set",
+                                    "vibration.amplitude=1.47"});
+  ASSERT_EQ(r.code, 0) << r;
+  EXPECT_FALSE(has_results(out));
+  EXPECT_TRUE(!fs::exists(out) || fs::is_empty(out)) << "--dry-run wrote into --out";
+
+  // key -> unit ("" for flags, which have none).
+  const std::vector<std::pair<std::string, std::string>> expected = {
+      {"particles.count", "1"},
+      {"particles.radius", "m"},
+      {"particles.density", "kg/m^3"},
+      {"particles.young", "Pa"},
+      {"particles.tangential_ratio", "1"},
+      {"particles.damping_ratio", "1"},
+      {"particles.friction", "1"},
+      {"particles.compaction_friction", "1"},
+      {"particles.initial_file", "path"},
+      {"cell.size", "m"},
+      {"cell.wall_friction", "1"},
+      {"cell.wall_young", "Pa"},
+      {"compaction.pressure", "Pa"},
+      {"compaction.stress_tolerance", "1"},
+      {"compaction.unbalanced_tolerance", "1"},
+      {"compaction.max_time", "s"},
+      {"servo.stress_damping", "1"},
+      {"servo.memory", "1"},
+      {"servo.max_velocity", "m/s"},
+      {"servo.count_dashpots", ""},
+      {"integrator.dt_fraction", "1"},
+      {"integrator.local_damping", "1"},
+      {"integrator.skin", "1"},
+      {"shear.inertial_number", "1"},
+      {"shear.axial_strain", "1"},
+      {"vibration.enabled", ""},
+      {"vibration.amplitude", "1/s"},
+      {"vibration.frequency", "Hz"},
+      {"vibration.duration", "s"},
+      {"vibration.window_periods", "periods"},
+      {"vibration.strain_damping", "1"},
+      {"output.sample_every", "steps"},
+      {"output.log_interval", "s"},
+      {"random.seed", "1"},
+  };
+  std::map<std::string, std::string> printed;  // key -> rest of its line
+  for (const std::string& line : lines_of(r.out)) {
+    if (line.empty() || line[0] == '#') continue;
+    const auto equals = line.find(" = ");
+    ASSERT_NE(equals, std::string::npos) << "unexpected line: " << line;
+    std::string key = line.substr(0, equals);
+    key.erase(key.find_last_not_of(' ') + 1);
+    printed[key] = line.substr(equals + 3);
+  }
+  for (const auto& [key, unit] : expected) {
+    SCOPED_TRACE(key);
+    ASSERT_TRUE(printed.count(key)) << "--dry-run does not print " << key << "\n" << r.out;
+    if (!unit.empty()) {
+      EXPECT_TRUE(contains(printed[key], "[" + unit + "]")) << printed[key];
+    }
+  }
+  // Every key of the config, none missing: to_toml writes each once.
+  std::size_t keys_in_toml = 0;
+  for (const std::string& line : lines_of(vt::to_toml(vt::Config{})))
+    if (!line.empty() && line[0] != '#' && line[0] != '[' && contains(line, " = ")) ++keys_in_toml;
+  EXPECT_EQ(printed.size(), keys_in_toml);
+  EXPECT_EQ(printed.size(), expected.size());
+  // The values are the resolved ones: the file's and the override.
+  EXPECT_EQ(printed["particles.count"].substr(0, 4), "200 ");
+  EXPECT_EQ(printed["vibration.amplitude"].substr(0, 5), "1.47 ");
+  EXPECT_EQ(printed["shear.axial_strain"].substr(0, 6), "0.002 ");
+}
+
+TEST(CliInfo, PrintsVersionBuildAndDependencies) {
+  const ScratchDir dir;
+  const CliResult r = run_cli(dir, {"info"});
+  ASSERT_EQ(r.code, 0) << r;
+  EXPECT_TRUE(contains(r.out, std::string("vibrotriax ") + VIBROTRIAX_VERSION)) << r;
+  EXPECT_TRUE(contains(r.out, VIBROTRIAX_BUILD_TYPE)) << r;
+  for (const char* item : {"build type", "SIMD", "OpenMP", "HDF5", "Eigen", "fmt", "toml++",
+                           "CLI11"})
+    EXPECT_TRUE(contains(r.out, item)) << item << " missing from\n" << r.out;
+  // The versions are those the binary was built against.
+  EXPECT_TRUE(contains(r.out, std::to_string(H5_VERS_MAJOR) + "." + std::to_string(H5_VERS_MINOR) +
+                                  "." + std::to_string(H5_VERS_RELEASE)))
+      << r.out;
+  EXPECT_TRUE(contains(r.out, std::to_string(EIGEN_WORLD_VERSION) + "." +
+                                  std::to_string(EIGEN_MAJOR_VERSION) + "." +
+                                  std::to_string(EIGEN_MINOR_VERSION)))
+      << r.out;
+}
+
+TEST(CliHelp, AppAndRunHelpExitZero) {
+  const ScratchDir dir;
+  const CliResult app = run_cli(dir, {"--help"});
+  EXPECT_EQ(app.code, 0) << app;
+  EXPECT_TRUE(contains(app.out, "run")) << app;
+  EXPECT_TRUE(contains(app.out, "info")) << app;
+  const CliResult run = run_cli(dir, {"run", "--help"});
+  EXPECT_EQ(run.code, 0) << run;
+  for (const char* option : {"--out", "--force", "--threads", "--set", "--dry-run", "--quiet"})
+    EXPECT_TRUE(contains(run.out, option)) << option << " missing from\n" << run.out;
+}
+
+TEST(CliHelp, NoSubcommandIsBadInput) {
+  const ScratchDir dir;
+  const CliResult r = run_cli(dir, {});
+  EXPECT_EQ(r.code, 2) << r;
+}
+
+// ---------------------------------------------------------------------------
+// Bad input: exit 2, one line "error: ..." naming the problem, no results.
+
+struct BadInput {
+  std::string name;
+  std::string config;  // a config file's text; empty: configs/small.toml
+  std::vector<std::string> sets;
+  std::vector<std::string> expected;                      // substrings of stderr
+  std::vector<std::pair<std::string, std::string>> files;  // extra files (name, text)
+};
+
+// In config text, --set values and expectations, @DIR@ is the scratch directory.
+std::string expand(std::string text, const std::string& dir) {
+  for (std::size_t at; (at = text.find("@DIR@")) != std::string::npos;) text.replace(at, 5, dir);
+  return text;
+}
+
+std::ostream& operator<<(std::ostream& os, const BadInput& b) { return os << b.name; }
+
+class CliBadInput : public ::testing::TestWithParam<BadInput> {};
+
+TEST_P(CliBadInput, ExitsTwoWithOneErrorLine) {
+  const BadInput& c = GetParam();
+  const ScratchDir dir("bad_" + c.name);
+  const std::string d = dir.path().string();
+  for (const auto& [name, text] : c.files) write_text(dir.file(name), expand(text, d));
+  std::string config = kSmallConfig;
+  if (!c.config.empty()) {
+    config = dir.file("case.toml");
+    write_text(config, expand(c.config, d));
+  }
+  const std::string out = dir.file("out");
+  std::vector<std::string> args{"run", config, "--out", out, "--quiet"};
+  for (const std::string& set : c.sets) {
+    args.push_back("--set");
+    args.push_back(expand(set, d));
+  }
+  const CliResult r = run_cli(dir, args);
+  EXPECT_EQ(r.code, 2) << r;
+  const std::vector<std::string> lines = lines_of(r.err);
+  ASSERT_EQ(lines.size(), 1u) << "expected exactly one error line\n" << r;
+  EXPECT_EQ(lines[0].rfind("error: ", 0), 0u) << r;
+  for (const std::string& part : c.expected)
+    EXPECT_TRUE(contains(r.err, expand(part, d))) << "stderr lacks '" << expand(part, d) << "'\n"
+                                                   << r;
+  EXPECT_FALSE(has_results(out)) << "bad input must not write results";
+}
+
+const char kGoodCsvHead[] = "x,y,z,r\n0.05,0.05,0.05,0.01\n";
+
+INSTANTIATE_TEST_SUITE_P(
+    CliTable, CliBadInput,
+    ::testing::Values(
+        BadInput{"unknown_key", "[particles]\ncount = 200\nradiuss = 0.01\n", {},
+                 {"particles.radiuss", "case.toml:3"}, {}},
+        BadInput{"unknown_section", "[particle]\ncount = 200\n", {},
+                 {"'particle'", "case.toml:1"}, {}},
+        BadInput{"wrong_type_string", "[particles]\ncount = \"many\"\n", {},
+                 {"particles.count", "integer", "case.toml:2"}, {}},
+        BadInput{"wrong_type_float_count", "[particles]\ncount = 200.5\n", {},
+                 {"particles.count", "integer", "case.toml:2"}, {}},
+        BadInput{"wrong_type_set", "", {"vibration.enabled=3"}, {"vibration.enabled", "boolean"},
+                 {}},
+        BadInput{"negative_radius", "[particles]\nradius = -0.01\n", {},
+                 {"particles.radius", "case.toml:2"}, {}},
+        BadInput{"zero_radius_set", "", {"particles.radius=0"}, {"particles.radius"}, {}},
+        BadInput{"zero_modulus", "", {"particles.young=0"}, {"particles.young"}, {}},
+        BadInput{"zero_wall_modulus", "", {"cell.wall_young=0"}, {"cell.wall_young"}, {}},
+        BadInput{"dt_fraction_one", "", {"integrator.dt_fraction=1"},
+                 {"integrator.dt_fraction"}, {}},
+        BadInput{"count_far_too_large", "", {"particles.count=5000"},
+                 {"particles.count", "cell.size"}, {}},
+        // BUG (src/config.cpp:44/413 with src/cli/run_command.cpp:75-76):
+        // 400 spheres fill 0.34 of the cell, under the 0.45 that validate()
+        // accepts, but random_cloud() cannot place them (it stops at ~0.31
+        // here); its runtime_error reaches run_command's catch-all, which
+        // exits 1 (run failed) and prints a blank line before "error:".
+        // Bad input should exit 2. Fails until that is fixed.
+        BadInput{"count_cannot_be_placed", "", {"particles.count=400"},
+                 {"particles.count", "cell.size"}, {}},
+        BadInput{"window_longer_than_vibration", "", {"vibration.window_periods=10"},
+                 {"vibration.window_periods", "vibration.duration"}, {}},
+        BadInput{"missing_initial_file", "", {"particles.initial_file=@DIR@/missing.csv"},
+                 {"@DIR@/missing.csv"}, {}},
+        BadInput{"missing_initial_file_in_config",
+                 "[particles]\ncount = 2\ninitial_file = \"missing.csv\"\n", {},
+                 {"missing.csv", "particles.initial_file"}, {}},
+        // A directory stands for an unreadable file (permissions do not stop root).
+        BadInput{"unreadable_initial_file", "", {"particles.initial_file=@DIR@/adir.csv"},
+                 {"@DIR@/adir.csv"}, {{"adir.csv/.keep", ""}}},
+        BadInput{"set_without_equals", "", {"particles.count"}, {"particles.count", "key=value"},
+                 {}},
+        BadInput{"set_without_key", "", {"=3"}, {"key=value"}, {}},
+        BadInput{"unknown_set_key", "", {"particles.colour=3"}, {"particles.colour"}, {}},
+        BadInput{"malformed_toml_value", "[particles]\ncount = 200\nradius = = 0.01\n", {},
+                 {"case.toml:3"}, {}},
+        BadInput{"malformed_toml_header", "[particles\ncount = 200\n", {}, {"case.toml:1"}, {}},
+        // BUG (src/cli/run_command.cpp:75-76): read_packing_csv's errors are
+        // bad input, but they are thrown inside run_experiment and reach the
+        // catch-all, which exits 1 and prints a blank line before "error:".
+        // The three CSV cases fail on the exit code and the line count.
+        BadInput{"csv_malformed_row", "", {"particles.initial_file=@DIR@/bad.csv"},
+                 {"@DIR@/bad.csv:3"},
+                 {{"bad.csv", std::string(kGoodCsvHead) + "0.1,0.1,abc,0.01\n"}}},
+        BadInput{"csv_sphere_outside_cell", "", {"particles.initial_file=@DIR@/outside.csv"},
+                 {"@DIR@/outside.csv:3"},
+                 {{"outside.csv", std::string(kGoodCsvHead) + "0.1,0.1,0.165,0.01\n"}}},
+        BadInput{"csv_non_positive_radius", "", {"particles.initial_file=@DIR@/neg.csv"},
+                 {"@DIR@/neg.csv:3"},
+                 {{"neg.csv", std::string(kGoodCsvHead) + "0.1,0.1,0.1,0\n"}}}),
+    [](const ::testing::TestParamInfo<BadInput>& param_info) { return param_info.param.name; });
+
+TEST(CliBadInputFile, MissingConfigFileIsNamed) {
+  const ScratchDir dir;
+  const std::string config = dir.file("no_such.toml");
+  const std::string out = dir.file("out");
+  const CliResult r = run_cli(dir, {"run", config, "--out", out, "--quiet"});
+  EXPECT_EQ(r.code, 2) << r;
+  ASSERT_EQ(lines_of(r.err).size(), 1u) << r;
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r;
+  EXPECT_TRUE(contains(r.err, config)) << r;
+  EXPECT_FALSE(has_results(out));
+}
+
+// ---------------------------------------------------------------------------
+// Runs that fail: exit 1, the cause named, results.h5 readable and
+// summary.json with status "failed".
+
+void check_failed_outputs(const std::string& out) {
+  ASSERT_TRUE(fs::exists(out + "/summary.json"));
+  const Json summary = read_json(out + "/summary.json");
+  EXPECT_EQ(summary.at("status").text, "failed");
+  ASSERT_TRUE(summary.has("error"));
+  EXPECT_FALSE(summary.at("error").text.empty());
+  ASSERT_TRUE(fs::exists(out + "/results.h5"));
+  SeriesData series;
+  ASSERT_NO_THROW(series = read_series(out + "/results.h5"));
+  for (const auto& [name, unit] : kSeriesUnits) EXPECT_TRUE(series.columns.count(name)) << name;
+  EXPECT_GE(check_series_shape(series), 1u);
+}
+
+TEST(CliFailure, BlowUpExitsOneNamingStepParticleAndQuantity) {
+  // An explicit dashpot is stable only for dt < (2 / omega)(sqrt(1 + z^2) - z):
+  // a damping ratio of 5 cuts that to ~0.1 of the undamped limit, so dt = 0.5
+  // dt_cr is far too large and the first dense contacts explode.
+  const ScratchDir dir;
+  const std::string out = dir.file("out");
+  const CliResult r = run_cli(
+      dir, {"run", kSmallConfig, "--out", out, "--quiet", "--threads", "1", "--set",
+            "particles.damping_ratio=5"});
+  ASSERT_EQ(r.code, 1) << r;
+  EXPECT_TRUE(contains(r.err, "error:")) << r;
+  const std::regex names(R"(step [0-9]+.*particle [0-9]+.*\b(x|y|z|vx|vy|vz|wx|wy|wz|fx|fy|fz) = )");
+  EXPECT_TRUE(std::regex_search(r.err, names)) << "stderr should name step, particle, quantity\n"
+                                               << r;
+  check_failed_outputs(out);
+  std::smatch step;
+  const std::string err = r.err;
+  if (std::regex_search(err, step, std::regex("step ([0-9]+)"))) {
+    const SeriesData series = read_series(out + "/results.h5");
+    ASSERT_FALSE(series.columns.at("step").empty());
+    EXPECT_LE(series.columns.at("step").back(), std::stod(step[1].str()));
+  }
+}
+
+TEST(CliFailure, CompactionThatDoesNotConvergeExitsOneNamingTheKey) {
+  const ScratchDir dir;
+  const std::string out = dir.file("out");
+  const CliResult r = run_cli(
+      dir, {"run", kSmallConfig, "--out", out, "--quiet", "--threads", "1", "--set",
+            "compaction.max_time=0.01"});
+  ASSERT_EQ(r.code, 1) << r;
+  EXPECT_TRUE(contains(r.err, "error:")) << r;
+  EXPECT_TRUE(contains(r.err, "compaction.max_time")) << r;
+  check_failed_outputs(out);
+}
+
+}  // namespace

@@ -1,0 +1,293 @@
+// Wall motion (SPEC 4): the imposed axial strain rate (exact, and with Yade's
+// optional lag), and the stress servo on a synthetic spring-dashpot sample.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "vibrotriax/contact_law.hpp"
+#include "vibrotriax/servo.hpp"
+#include "vibrotriax/simulation.hpp"
+#include "vibrotriax/walls.hpp"
+
+namespace {
+
+// The reference vibration (SPEC 5) and the step of the reference material at
+// f = 0.5: dt = 0.5 r sqrt(rho / E) = 1.58e-5 s.
+constexpr double kAv = 0.735;                 // 1/s, strain-rate amplitude
+constexpr double kFreq = 125.0;               // Hz
+constexpr double kOmega = 2.0 * std::numbers::pi * kFreq;
+constexpr double kDt = 1.58e-5;               // s
+constexpr double kAd = kAv / kOmega;          // strain amplitude, 9.36e-4
+
+// Compression-positive strain increment of eps_dot = A_v sin(omega t) over
+// [t0, t1], integrated exactly.
+double sine_increment(double t0, double t1) {
+  return kAv / kOmega * (std::cos(kOmega * t0) - std::cos(kOmega * t1));
+}
+
+// The imposed length: d(l)/dt = -eps_dot l, so l = l0 exp(-A_d (1 - cos omega t)).
+double imposed_length(double l0, double t) {
+  return l0 * std::exp(-kAd * (1.0 - std::cos(kOmega * t)));
+}
+
+vt::Cell strain_cell() {
+  vt::Cell cell = vt::Cell::cube(0.3, vt::WallMode::Stress);
+  cell.walls[4].mode = cell.walls[5].mode = vt::WallMode::StrainRate;
+  // Off-origin, so "symmetric about the centre" is not "symmetric about 0".
+  cell.walls[4].position = 0.02;
+  cell.walls[5].position = 0.31;
+  return cell;
+}
+
+TEST(StrainDrive, FollowsImposedRateExactly) {
+  vt::Cell cell = strain_cell();
+  const vt::Cell initial = cell;
+  const double l0 = cell.length(2), centre = 0.5 * (cell.low(2) + cell.high(2));
+  const int steps = static_cast<int>(std::ceil(10.0 / (kFreq * kDt)));   // ten periods
+  double worst = 0.0;
+  for (int k = 0; k < steps; ++k) {
+    const double t0 = k * kDt, t1 = (k + 1) * kDt;
+    const double before = cell.length(2);
+    vt::strain_step(cell, 2, sine_increment(t0, t1), 0.0, kDt);
+    // d(l_z)/dt = eps_dot l_z exactly (to rounding): the length after the
+    // step matches the closed form, with no accumulation over ~5000 steps.
+    const double rel = cell.length(2) / imposed_length(l0, t1) - 1.0;
+    worst = std::max(worst, std::abs(rel));
+    ASSERT_LT(std::abs(rel), 1e-12) << "step " << k;
+    // The two walls move symmetrically about the fixed centre...
+    EXPECT_NEAR(0.5 * (cell.low(2) + cell.high(2)), centre, 1e-13) << "step " << k;
+    EXPECT_EQ(cell.walls[4].velocity, -cell.walls[5].velocity);
+    // ... and their velocities are those of this step's motion.
+    EXPECT_NEAR((cell.walls[5].velocity - cell.walls[4].velocity) * kDt,
+                cell.length(2) - before, 1e-15);
+  }
+  std::printf("[ measured ] strain drive: max |l_z / closed form - 1| = %.3e over %d steps\n",
+              worst, steps);
+  // After ten whole periods (to within a fraction of a step) the length is back.
+  EXPECT_NEAR(cell.length(2) / l0, 1.0, 1e-5);
+  // The other axes are not touched by the axial drive.
+  for (int w = 0; w < 4; ++w) {
+    EXPECT_EQ(cell.walls[w].position, initial.walls[w].position);
+    EXPECT_EQ(cell.walls[w].velocity, initial.walls[w].velocity);
+  }
+}
+
+TEST(StrainDrive, SimulationAppliesTheProtocolIncrementEachStep) {
+  // The same drive through Simulation::advance_one_step (one free sphere in
+  // the middle, far from every wall, so no wall feels a contact).
+  vt::Simulation sim;
+  sim.particles.resize(1);
+  sim.particles.id[0] = 0;
+  sim.cell = strain_cell();
+  for (int w = 0; w < 4; ++w) sim.cell.walls[w].mode = vt::WallMode::Fixed;
+  sim.particles.set_sphere(0, vt::Vec3(0.15, 0.15, 0.165), 0.01, 1000.0);
+  sim.dt = kDt;
+  sim.neighbors = vt::NeighborList(0.002);
+  const double l0 = sim.cell.length(2);
+  const int steps = 2000;
+  for (int k = 0; k < steps; ++k) {
+    sim.strain_increment = {0.0, 0.0, sine_increment(k * kDt, (k + 1) * kDt)};
+    sim.advance_one_step();
+    ASSERT_NEAR(sim.cell.length(2) / imposed_length(l0, (k + 1) * kDt), 1.0, 1e-12) << k;
+  }
+  EXPECT_EQ(sim.cell.length(0), 0.3);
+  EXPECT_EQ(sim.cell.length(1), 0.3);
+}
+
+TEST(StrainDrive, YadeLagDeliversAbout63PercentAt125Hz) {
+  // Yade relaxes the wall velocity towards the target, v += (v_t - v)(1 - 0.99):
+  // a first-order lag with time constant tau = dt / (1 - 0.99) = 100 dt.
+  // Its gain at omega is 1 / sqrt(1 + (omega tau)^2): with omega tau = 1.24,
+  // 0.63 at 125 Hz, what Yade delivers.
+  const double lag = 0.99, tau = kDt / (1.0 - lag);
+  const double expected = 1.0 / std::sqrt(1.0 + kOmega * tau * kOmega * tau);
+  vt::Cell cell = strain_cell();
+  const double l0 = cell.length(2);
+  const double period_steps = 1.0 / (kFreq * kDt);   // 506.3
+  const int settle = static_cast<int>(10 * period_steps);   // 10 periods = 40 tau
+  const int measure = static_cast<int>(10 * period_steps);
+  double eps_min = 1e9, eps_max = -1e9, eps_sum = 0.0;
+  for (int k = 0; k < settle + measure; ++k) {
+    vt::strain_step(cell, 2, sine_increment(k * kDt, (k + 1) * kDt), lag, kDt);
+    if (k < settle) continue;
+    const double eps = -std::log(cell.length(2) / l0);   // compression positive
+    eps_min = std::min(eps_min, eps);
+    eps_max = std::max(eps_max, eps);
+    eps_sum += eps;
+  }
+  const double ratio = 0.5 * (eps_max - eps_min) / kAd;
+  std::printf("[ measured ] Yade lag 0.99 at 125 Hz: delivered / imposed amplitude = %.4f "
+              "(first-order formula %.4f)\n",
+              ratio, expected);
+  EXPECT_GT(ratio, 0.60);
+  EXPECT_LT(ratio, 0.66);
+  EXPECT_NEAR(ratio / expected, 1.0, 0.02);
+  // The lag passes the mean strain unchanged (gain 1 at zero frequency).
+  EXPECT_NEAR(eps_sum / measure / kAd, 1.0, 0.02);
+  // Still symmetric about the centre.
+  EXPECT_NEAR(0.5 * (cell.low(2) + cell.high(2)), 0.165, 1e-13);
+
+  // Without the lag (the default) the full amplitude is delivered.
+  vt::Cell exact = strain_cell();
+  double ex_min = 1e9, ex_max = -1e9;
+  for (int k = 0; k < measure; ++k) {
+    vt::strain_step(exact, 2, sine_increment(k * kDt, (k + 1) * kDt), 0.0, kDt);
+    const double eps = -std::log(exact.length(2) / l0);
+    ex_min = std::min(ex_min, eps);
+    ex_max = std::max(ex_max, eps);
+  }
+  EXPECT_NEAR(0.5 * (ex_max - ex_min) / kAd, 1.0, 1e-4);
+}
+
+// ---------------------------------------------------------------------------
+// The stress servo against a synthetic sample.
+// ---------------------------------------------------------------------------
+
+// A wall (x-high, wall 1) pressed by a linear spring-dashpot "sample" with the
+// stiffness and damping of ~30 wall contacts of the reference material:
+// F = K (x0 - x) - C v, v the wall's outward velocity (the contacts'
+// separation rate). C / K = 3.9e-5 s, 2.5 dt.
+struct SyntheticSample {
+  double K, C, x0;
+  double force(const vt::Wall& w) const { return K * (x0 - w.position) - C * w.velocity; }
+  void load(vt::Wall& w) const {
+    w.normal_force = force(w);
+    w.stiffness = K;
+    w.damping = C;
+  }
+};
+
+SyntheticSample reference_sample(int contacts) {
+  const vt::Material m;
+  const double r = 0.01, mass = 1000.0 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  const vt::ContactConstants k = vt::wall_constants(r, mass, m);
+  return {contacts * k.normal_stiffness, contacts * k.normal_damping, 0.3};
+}
+
+constexpr double kTargetForce = 40e3 * 0.3 * 0.3;   // 40 kPa on a 0.3 m face, N
+
+struct ServoRun {
+  double max_error_tail;   // max |F - F_target| / F_target over the last `tail` steps
+  double max_speed;        // max |wall velocity| over the run
+  int saturated_tail;      // steps at the velocity limit among the last `tail`
+};
+
+ServoRun run_servo(const vt::ServoParams& params, int steps, int tail) {
+  const SyntheticSample s = reference_sample(30);
+  EXPECT_NEAR(s.C / s.K, 3.9e-5, 0.05e-5);
+  vt::Wall wall;
+  wall.mode = vt::WallMode::Stress;
+  wall.position = s.x0;   // touching with zero force: the servo must push in
+  ServoRun out{0.0, 0.0, 0};
+  for (int k = 0; k < steps; ++k) {
+    s.load(wall);
+    if (k >= steps - tail) {
+      out.max_error_tail =
+          std::max(out.max_error_tail, std::abs(wall.normal_force - kTargetForce) / kTargetForce);
+    }
+    vt::servo_step(wall, 1, kTargetForce, params, kDt);
+    out.max_speed = std::max(out.max_speed, std::abs(wall.velocity));
+    if (k >= steps - tail && std::abs(wall.velocity) >= params.max_velocity * (1 - 1e-9))
+      ++out.saturated_tail;
+  }
+  return out;
+}
+
+TEST(Servo, CountingDashpotsConvergesOnThisMaterial) {
+  // K_eff = K + C / dt: a move delta changes the spring force by K delta and
+  // the dashpot force by C delta / dt, both counted, so the step is right.
+  vt::ServoParams params;   // stress_damping 0.25, memory 0.8, v_max 1 m/s
+  params.count_dashpots = true;
+  const ServoRun run = run_servo(params, 2000, 500);
+  std::printf("[ measured ] servo with dashpots: max rel. error over the last 500 of 2000 steps "
+              "%.3e, max speed %.3f m/s\n",
+              run.max_error_tail, run.max_speed);
+  EXPECT_LT(run.max_error_tail, 1e-3);
+  EXPECT_LE(run.max_speed, params.max_velocity * (1 + 1e-12));
+  EXPECT_EQ(run.saturated_tail, 0);
+}
+
+TEST(Servo, YadeRuleWithoutDashpotsChattersOnThisMaterial) {
+  // Yade's K_eff = K: the dashpots (C / K = 2.5 dt) turn each correction into
+  // a force the next step over-corrects; the linearised loop is unstable and
+  // the wall chatters at the velocity limit. This is why the dashpot term
+  // exists: the same run as above does NOT converge.
+  vt::ServoParams params;
+  params.count_dashpots = false;
+  const ServoRun run = run_servo(params, 2000, 500);
+  std::printf("[ measured ] servo without dashpots (Yade): max rel. error over the last 500 steps "
+              "%.3e, %d of them at the velocity limit\n",
+              run.max_error_tail, run.saturated_tail);
+  EXPECT_GT(run.max_error_tail, 1e-3);
+  EXPECT_GT(run.saturated_tail, 100);   // chatter, not a slow approach
+  EXPECT_LE(run.max_speed, params.max_velocity * (1 + 1e-12));
+}
+
+TEST(Servo, FilteredMotionNeverExceedsTheVelocityLimit) {
+  // A huge, persistent force error: the raw correction saturates at
+  // v_max dt every step, and the filter T = 0.75 delta + 0.8 T_prev would
+  // build it up to 3.75 v_max dt (Yade's behaviour). The limit applies to the
+  // filtered motion, so the wall moves by at most v_max dt.
+  vt::ServoParams params;
+  params.max_velocity = 0.5;
+  const double limit = params.max_velocity * kDt;
+  for (const int w : {0, 1, 2, 3, 4, 5}) {
+    for (const double sign : {+1.0, -1.0}) {
+      vt::Wall wall;
+      wall.mode = vt::WallMode::Stress;
+      wall.position = 0.1;
+      int at_limit = 0;
+      for (int k = 0; k < 200; ++k) {
+        wall.stiffness = 1e3;   // soft, so the raw correction is far beyond the limit
+        wall.damping = 0.0;
+        wall.normal_force = kTargetForce * (1.0 + sign);   // 2x target, or zero force
+        const double before = wall.position;
+        vt::servo_step(wall, w, kTargetForce, params, kDt);
+        const double moved = wall.position - before;
+        // The engine's filtered translation is capped exactly; the position
+        // difference carries the rounding of a 0.1 m coordinate (~1e-12 limit).
+        ASSERT_LE(std::abs(wall.translation), limit) << "wall " << w << " step " << k;
+        ASSERT_LE(std::abs(moved), limit * (1 + 1e-9)) << "wall " << w << " step " << k;
+        ASSERT_LE(std::abs(wall.velocity), params.max_velocity * (1 + 1e-12));
+        // Too much force: outward (away from the cell); too little: inward.
+        EXPECT_GT(moved * sign * -vt::Cell::inward_sign(w), 0.0);
+        if (std::abs(std::abs(moved) - limit) <= 1e-9 * limit) ++at_limit;
+      }
+      EXPECT_GE(at_limit, 198) << "wall " << w;   // saturated after the filter's start-up
+    }
+  }
+}
+
+TEST(Servo, WallWithoutContactsAdvancesInwardAtTheLimit) {
+  // No contacts (K_w = C_w = 0, no force): the wall closes in on the sample
+  // at v_max. The filter starts at 0.75 v_max dt, then sits on the limit.
+  vt::ServoParams params;
+  const double limit = params.max_velocity * kDt;
+  vt::Cell cell = vt::Cell::cube(0.3, vt::WallMode::Stress);
+  for (int k = 0; k < 50; ++k) {
+    for (int w = 0; w < 6; ++w) {
+      vt::Wall& wall = cell.walls[w];
+      wall.normal_force = wall.stiffness = wall.damping = 0.0;
+      const double before = wall.position;
+      vt::servo_step(wall, w, kTargetForce, params, kDt);
+      const double inward = (wall.position - before) * vt::Cell::inward_sign(w);
+      if (k == 0)
+        EXPECT_NEAR(inward, (1.0 - params.stress_damping) * limit, 1e-9 * limit);
+      else
+        EXPECT_NEAR(inward, limit, 1e-9 * limit) << "wall " << w << " step " << k;
+    }
+  }
+  // Every wall advanced by (49 + 0.75) v_max dt.
+  for (int axis = 0; axis < 3; ++axis)
+    EXPECT_NEAR(cell.length(axis), 0.3 - 2.0 * 49.75 * limit, 1e-12);
+  // A wall with no contacts and no target (zero force wanted) stays put.
+  vt::Wall idle;
+  idle.position = 0.3;
+  vt::servo_step(idle, 1, 0.0, params, kDt);
+  EXPECT_EQ(idle.position, 0.3);
+}
+
+}  // namespace
