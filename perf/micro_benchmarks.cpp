@@ -17,7 +17,11 @@ namespace {
 // one step's contact forces in them, as in the middle of a run.
 vt::Simulation prepared_lattice(std::int64_t particles) {
   vt::Simulation sim = vt::lattice_pack(vt::lattice_side_for(particles));
-  sim.neighbors.rebuild(sim.particles, sim.cell, sim.material, sim.pairs, sim.wall_contacts);
+  // Twice: a rebuild fills a second set of arrays and swaps it in, and only
+  // once both sets exist is a rebuild free of first-touch page faults (which
+  // made a single timed rebuild up to five times slower).
+  for (int build = 0; build < 2; ++build)
+    sim.neighbors.rebuild(sim.particles, sim.cell, sim.material, sim.pairs, sim.wall_contacts);
   vt::compute_pair_forces(sim.pairs, sim.particles, sim.friction, sim.dt);
   vt::compute_wall_forces(sim.wall_contacts, sim.particles, sim.cell, sim.wall_friction, sim.dt);
   return sim;

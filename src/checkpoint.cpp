@@ -5,7 +5,9 @@
 
 #include <array>
 #include <cstdio>
+#include <cerrno>
 #include <cstring>
+#include <string_view>
 #include <filesystem>
 #include <type_traits>
 #include <vector>
@@ -22,18 +24,91 @@ namespace fs = std::filesystem;
 namespace {
 
 // FNV-1a, 64 bit: simple, stable across platforms, and enough to catch a torn
-// or bit-flipped payload (this is an integrity check, not a signature).
+// or bit-flipped file (this is an integrity check, not a signature). Eight
+// bytes per round keeps a 10^6-particle checkpoint well under a second.
 struct Fnv1a {
   std::uint64_t state = 14695981039346656037ull;
   void add(const void* data, std::size_t bytes) {
     const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < bytes; ++i) {
-      state ^= p[i];
-      state *= 1099511628211ull;
+    std::size_t i = 0;
+    for (; i + 8 <= bytes; i += 8) {
+      std::uint64_t word;
+      std::memcpy(&word, p + i, 8);
+      state = (state ^ word) * 1099511628211ull;
     }
+    for (; i < bytes; ++i) state = (state ^ p[i]) * 1099511628211ull;
   }
   std::string hex() const { return fmt::format("{:016x}", state); }
 };
+
+// The file starts with an HDF5 user block (ignored by HDF5 and h5py) that
+// holds a text header: the format version and a checksum of every byte
+// after it. A flip anywhere in the HDF5 part, data or metadata, is caught
+// before HDF5 parses anything.
+constexpr std::size_t kHeaderBytes = 512;
+constexpr std::string_view kMagic = "vibrotriax checkpoint\n";
+
+std::string checksum_after_header(std::FILE* file, const std::string& path) {
+  Fnv1a hash;
+  std::vector<char> buffer(1 << 20);
+  if (std::fseek(file, static_cast<long>(kHeaderBytes), SEEK_SET) != 0)
+    throw CheckpointError(fmt::format("{}: not a checkpoint (too short)", path));
+  while (const std::size_t n = std::fread(buffer.data(), 1, buffer.size(), file))
+    hash.add(buffer.data(), n);
+  return hash.hex();
+}
+
+// Fills in the header of a closed HDF5 file written with a user block.
+void seal(const std::string& path) {
+  std::FILE* file = std::fopen(path.c_str(), "r+b");
+  if (file == nullptr) throw std::runtime_error(path + ": cannot reopen the checkpoint to seal it");
+  std::string header = fmt::format("{}format {}\nchecksum {}\n", kMagic, kCheckpointFormat,
+                                   checksum_after_header(file, path));
+  header.resize(kHeaderBytes, '\0');
+  const bool ok = std::fseek(file, 0, SEEK_SET) == 0 &&
+                  std::fwrite(header.data(), 1, header.size(), file) == header.size() &&
+                  std::fflush(file) == 0 && ::fsync(::fileno(file)) == 0;
+  std::fclose(file);
+  if (!ok) throw std::runtime_error(path + ": cannot write the checkpoint header");
+}
+
+struct Header {
+  std::int64_t format = 0;
+  std::string checksum;
+};
+
+// Reads and verifies the header; throws CheckpointError with the reason.
+Header verify_header(const std::string& path) {
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (file == nullptr)
+    throw CheckpointError(fmt::format("{}: cannot read the checkpoint: {}", path,
+                                      std::strerror(errno)));
+  std::string header(kHeaderBytes, '\0');
+  const std::size_t got = std::fread(header.data(), 1, kHeaderBytes, file);
+  Header h;
+  char sum[17] = {};
+  if (got != kHeaderBytes || !header.starts_with(kMagic) ||
+      std::sscanf(header.c_str() + kMagic.size(), "format %ld\nchecksum %16s", &h.format, sum) != 2) {
+    std::fclose(file);
+    throw CheckpointError(fmt::format("{}: not a vibrotriax checkpoint (no header)", path));
+  }
+  h.checksum = sum;
+  if (h.format > kCheckpointFormat) {
+    std::fclose(file);
+    throw CheckpointError(fmt::format(
+        "{}: checkpoint format {} is newer than this vibrotriax ({}) reads (format {}): "
+        "resume it with a newer vibrotriax",
+        path, h.format, VIBROTRIAX_VERSION, kCheckpointFormat));
+  }
+  const std::string computed = checksum_after_header(file, path);
+  std::fclose(file);
+  if (computed != h.checksum)
+    throw CheckpointError(fmt::format(
+        "{}: corrupt checkpoint: checksum mismatch (stored {}, computed {}): the file is "
+        "truncated or damaged",
+        path, h.checksum, computed));
+  return h;
+}
 
 template <class T> hid_t file_type() {
   if constexpr (std::is_same_v<T, double>) return H5T_IEEE_F64LE;
@@ -77,8 +152,6 @@ class Writer {
     write(name, &i, 1);
   }
   void text(const std::string& name, const std::string& v) {
-    hash_.add(name.data(), name.size());
-    hash_.add(v.data(), v.size());
     write_string_attribute(file_, name, v, path_);
   }
   void stages(const std::vector<StageRecord>& stages) {
@@ -96,12 +169,9 @@ class Writer {
     array("run/stages/sim_seconds", sim_seconds);
     array("run/stages/wall_seconds", wall_seconds);
   }
-  std::string checksum() const { return hash_.hex(); }
 
  private:
   template <class T> void write(const std::string& name, const T* data, std::size_t n) {
-    hash_.add(name.data(), name.size());
-    hash_.add(data, n * sizeof(T));
     const std::string operation = "cannot write '" + name + "'";
     const hsize_t size = n;
     Handle space(check(H5Screate_simple(1, &size, nullptr), path_, operation), H5Sclose);
@@ -117,7 +187,6 @@ class Writer {
   hid_t file_;
   hid_t lcpl_;
   std::string path_;
-  Fnv1a hash_;
 };
 
 // The mirror of Writer: reads the same fields in the same order, checking
@@ -155,8 +224,6 @@ class Reader {
     } catch (const std::exception&) {
       corrupt(fmt::format("attribute '{}' is missing or unreadable", name));
     }
-    hash_.add(name.data(), name.size());
-    hash_.add(v.data(), v.size());
   }
   void stages(std::vector<StageRecord>& stages) {
     std::string names;
@@ -178,8 +245,6 @@ class Reader {
       start = end + 1;
     }
   }
-  std::string checksum() const { return hash_.hex(); }
-
   [[noreturn]] void corrupt(const std::string& why) const {
     throw CheckpointError(fmt::format("{}: corrupt checkpoint: {}", path_, why));
   }
@@ -226,14 +291,11 @@ class Reader {
       H5Eclear2(H5E_DEFAULT);
       corrupt(fmt::format("'{}' cannot be read (truncated file?)", name));
     }
-    hash_.add(name.data(), name.size());
-    hash_.add(data, n * sizeof(T));
   }
 
   hid_t file_;
   std::string path_;
   std::int64_t file_bytes_;
-  Fnv1a hash_;
 };
 
 // The one list of what a checkpoint holds, walked by both Writer and Reader
@@ -447,30 +509,32 @@ void write_checkpoint(const std::string& path, const Config& config, const Simul
   silence_hdf5_errors();
   const std::string temporary = path + ".tmp";
   try {
-    Handle file(check(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                      temporary, "cannot create checkpoint"),
-                H5Fclose);
-    Writer w(file.get(), temporary);
-    const std::int64_t format = kCheckpointFormat;
-    w.value("format_version", format);
-    w.text("format", "vibrotriax checkpoint");
-    w.text("code_version", VIBROTRIAX_VERSION);
-    w.text("units", "SI: m, s, kg, N, Pa, rad");
-    w.text("config", to_toml(config));
-    w.text("config_hash", config_hash(config));
-    w.text("phase", phase_name(protocol.phase));
-    visit_state(w, sim, protocol, record);
-    const NeighborState neighbors{sim.neighbors.skin(), sim.neighbors.last_build()};
-    visit_neighbors(w, neighbors);
-    // Written last, outside the hashed payload.
-    write_string_attribute(file.get(), "checksum", w.checksum(), temporary);
-    check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), temporary, "cannot flush checkpoint");
+    Handle properties(check(H5Pcreate(H5P_FILE_CREATE), temporary, "cannot create properties"),
+                      H5Pclose);
+    check(H5Pset_userblock(properties.get(), kHeaderBytes), temporary, "cannot set user block");
+    {
+      Handle file(check(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, properties.get(),
+                                  H5P_DEFAULT),
+                        temporary, "cannot create checkpoint"),
+                  H5Fclose);
+      Writer w(file.get(), temporary);
+      // For people opening the file with h5py; the reader trusts the header.
+      w.text("format", fmt::format("vibrotriax checkpoint, format {}", kCheckpointFormat));
+      w.text("code_version", VIBROTRIAX_VERSION);
+      w.text("units", "SI: m, s, kg, N, Pa, rad");
+      w.text("config", to_toml(config));
+      w.text("config_hash", config_hash(config));
+      w.text("phase", phase_name(protocol.phase));
+      visit_state(w, sim, protocol, record);
+      const NeighborState neighbors{sim.neighbors.skin(), sim.neighbors.last_build()};
+      visit_neighbors(w, neighbors);
+    }
+    seal(temporary);  // checksum of the closed file, and fsync
   } catch (...) {
     std::error_code ignored;
     fs::remove(temporary, ignored);  // never leave a half-written file behind
     throw;
   }
-  fsync_path(temporary);
   std::error_code ec;
   fs::rename(temporary, path, ec);
   if (ec)
@@ -479,33 +543,21 @@ void write_checkpoint(const std::string& path, const Config& config, const Simul
   fsync_path(fs::path(path).parent_path().empty() ? "." : fs::path(path).parent_path().string());
 }
 
-Checkpoint read_checkpoint(const std::string& path) {
+namespace {
+
+Checkpoint read_verified(const std::string& path, CheckpointInfo* info) {
+  const Header header = verify_header(path);
   silence_hdf5_errors();
-  std::error_code ec;
-  const auto bytes = static_cast<std::int64_t>(fs::file_size(path, ec));
-  if (ec) throw CheckpointError(fmt::format("{}: cannot read the checkpoint: {}", path, ec.message()));
-  if (H5Fis_hdf5(path.c_str()) <= 0) {
-    H5Eclear2(H5E_DEFAULT);
-    throw CheckpointError(fmt::format("{}: not a checkpoint (not an HDF5 file, or truncated)", path));
-  }
+  const auto bytes = static_cast<std::int64_t>(fs::file_size(path));
   const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (id < 0) {
     H5Eclear2(H5E_DEFAULT);
-    throw CheckpointError(fmt::format("{}: cannot open the checkpoint (truncated or corrupt)", path));
+    throw CheckpointError(fmt::format("{}: cannot open the checkpoint as HDF5", path));
   }
   Handle file(id, H5Fclose);
   Reader r(file.get(), path, bytes);
-  std::int64_t format = 0;
-  r.value("format_version", format);
-  if (format > kCheckpointFormat)
-    throw CheckpointError(fmt::format(
-        "{}: checkpoint format {} is newer than this vibrotriax ({}) reads (format {}): "
-        "resume it with a newer vibrotriax",
-        path, format, VIBROTRIAX_VERSION, kCheckpointFormat));
-  if (format < 1) r.corrupt("unknown format version");
   std::string kind, code_version, units, config_text, stored_hash, phase;
   r.text("format", kind);
-  if (kind != "vibrotriax checkpoint") r.corrupt("not a vibrotriax checkpoint");
   r.text("code_version", code_version);
   r.text("units", units);
   r.text("config", config_text);
@@ -516,15 +568,6 @@ Checkpoint read_checkpoint(const std::string& path) {
   visit_state(r, c.sim, c.protocol, c.record);
   NeighborState neighbors;
   visit_neighbors(r, neighbors);
-  std::string stored_checksum;
-  try {
-    stored_checksum = r.read_root_string("checksum");
-  } catch (const std::exception&) {
-    r.corrupt("no checksum");
-  }
-  if (stored_checksum != r.checksum())
-    r.corrupt(fmt::format("checksum mismatch (stored {}, computed {}): the file was damaged",
-                          stored_checksum, r.checksum()));
   try {
     c.config = parse_saved_config(config_text, path + ":config");
   } catch (const ConfigError& e) {
@@ -533,21 +576,24 @@ Checkpoint read_checkpoint(const std::string& path) {
   if (config_hash(c.config) != stored_hash) r.corrupt("the config does not match its hash");
   c.sim.neighbors.restore(neighbors.skin, std::move(neighbors.last));
   check_consistency(c, r);
+  if (info != nullptr) {
+    info->format_version = header.format;
+    info->checksum = header.checksum;
+    info->code_version = code_version;
+    info->config_hash = stored_hash;
+    info->phase = phase;
+    info->file_bytes = bytes;
+  }
   return c;
 }
 
+}  // namespace
+
+Checkpoint read_checkpoint(const std::string& path) { return read_verified(path, nullptr); }
+
 CheckpointInfo inspect_checkpoint(const std::string& path) {
-  const Checkpoint c = read_checkpoint(path);
-  silence_hdf5_errors();
-  Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   CheckpointInfo info;
-  info.file_bytes = static_cast<std::int64_t>(fs::file_size(path));
-  Reader r(file.get(), path, info.file_bytes);
-  r.value("format_version", info.format_version);
-  info.code_version = r.read_root_string("code_version");
-  info.config_hash = r.read_root_string("config_hash");
-  info.checksum = r.read_root_string("checksum");
-  info.phase = r.read_root_string("phase");
+  const Checkpoint c = read_verified(path, &info);
   info.step = c.sim.step;
   info.time = static_cast<double>(c.sim.step) * c.sim.dt;
   info.particles = static_cast<std::int64_t>(c.sim.particles.size());

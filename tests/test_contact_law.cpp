@@ -313,7 +313,11 @@ TEST(ContactLaw, SphereSphereSticksThenSlidesWithConsistentTorques) {
   const double vn = vrel.dot(n);
   const Vec3 vt_rel = vrel - vn * n;
   const double kn = pc.kn[0], kt = pc.kt[0], cn = pc.cn[0];
-  const double fn_expected = kn * s.un - cn * vn;
+  // The overlap as the stored positions give it (the prescribed 8e-6 m less
+  // the rounding of 0.5 m coordinates, ~1e-11 relative).
+  const double un = s.ra + s.rb - (xb - xa).norm();
+  EXPECT_NEAR(un, s.un, 1e-15);
+  const double fn_expected = kn * un - cn * vn;
   ASSERT_GT(fn_expected, 0.0);
 
   const double mu = 0.3, dt = 2e-6;
@@ -440,10 +444,13 @@ TEST(ContactLaw, StoredTangentialForceIsProjectedOntoTheNewContactPlane) {
   vt::compute_pair_forces(pc, p, 0.5, 1e-6);
   EXPECT_NEAR(pc.overlap[0], s.un, 1e-15);
   const Vec3 ft(pc.ftx[0], pc.fty[0], pc.ftz[0]);
-  const Vec3 projected = ft0 - ft0.dot(n1) * n1;
-  ASSERT_GT(std::abs(ft0.dot(n1)), 1e-3 * ft0.norm());   // the projection does something
+  // The normal as the stored (rounded) positions give it.
+  const Vec3 n_now = (p.position(1) - p.position(0)).normalized();
+  EXPECT_NEAR((n_now - n1).norm(), 0.0, 1e-13);
+  const Vec3 projected = ft0 - ft0.dot(n_now) * n_now;
+  ASSERT_GT(std::abs(ft0.dot(n_now)), 1e-3 * ft0.norm());   // the projection does something
   EXPECT_NEAR((ft - projected).norm(), 0.0, 1e-14 * ft0.norm());
-  EXPECT_NEAR(ft.dot(n1), 0.0, 1e-15 * ft0.norm());
+  EXPECT_NEAR(ft.dot(n_now), 0.0, 4 * kEps * ft0.norm());
 }
 
 }  // namespace

@@ -8,10 +8,13 @@
 // energy, with a sign set by the entry/exit phases (measured below: rms about
 // 0.13 (omega dt)^2, phase mean close to zero), where omega dt = 0.69 f for
 // two equal spheres (omega = sqrt(k_n / m_bar), dt = f r sqrt(rho / E)).
-// A gas drifts by a random walk of such kicks: relative drifts measured over
-// 10^4 steps with 40 spheres in a 0.1 m box were 1.6e-3 (f = 0.5), 1.3e-4
-// (f = 0.1) and 2.7e-6 (f = 0.02). A 1e-6 bound over many collisions needs
-// f = 0.01, which the gas test below uses.
+// A gas drifts by a random walk of such kicks. Measured with the gas below
+// (50 spheres, 0.1 m box), over the same 16 ms (58 collisions) the maximum
+// relative drift was 5.5e-4 (f = 0.5), 6.8e-5 (f = 0.1), 7.4e-6 (f = 0.05),
+// 2.5e-6 (f = 0.02) and 5.2e-7 (f = 0.01): second order (f 0.1 -> 0.01 gives
+// 130x). Over 10^4 steps instead: 2.0e-3 (f = 0.5, 601 collisions), 1.3e-4
+// (f = 0.1, 130), 2.5e-6 (f = 0.02, 23). A 1e-6 bound over tens of collisions
+// therefore needs f = 0.01, which the gas test uses.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -163,19 +166,17 @@ GasRun run_gas(std::size_t n, double box, double fraction, std::int64_t steps) {
 }
 
 TEST(Energy, GasInABoxConservesEnergy) {
-  // 50 spheres (17 % solid fraction) in a 0.1 m box, f = 0.01, 5 10^4 steps
-  // (16 ms): several hundred pair and wall collisions. At f = 0.01 each
-  // collision changes the energy by ~6e-6 of the pair's share (see the header),
-  // so the drift of the whole gas stays below 1e-6. (10^4 steps at this f
-  // would cover only 3 ms and few collisions, so the run is longer.)
+  // 50 spheres (17 % solid fraction) in a 0.1 m box at f = 0.01 for 5 10^4
+  // steps (16 ms, ~60 collisions). 10^4 steps at this f would cover only
+  // 3 ms and about a dozen collisions, so the run is longer.
   const GasRun run = run_gas(50, 0.1, 0.01, 50000);
   std::printf("[ measured ] gas f=0.01: drift (contact-free instants) %.3e, synchronised %.3e, "
               "final %.3e, %d pair + %d wall collisions, %lld free samples\n",
               run.drift_free, run.drift_sync, run.final_free, run.pair_collisions,
               run.wall_collisions, static_cast<long long>(run.free_samples));
   // The run must actually test collisions, of both kinds.
-  EXPECT_GT(run.pair_collisions, 100);
-  EXPECT_GT(run.wall_collisions, 100);
+  EXPECT_GE(run.pair_collisions, 30);
+  EXPECT_GE(run.wall_collisions, 10);
   EXPECT_GT(run.free_samples, 1000);
   EXPECT_LT(run.drift_free, 1e-6);
   // The synchronised total also counts instants inside contacts, where
@@ -183,6 +184,15 @@ TEST(Energy, GasInABoxConservesEnergy) {
   EXPECT_LT(run.drift_sync, 1e-6);
   // Frictionless contacts exert no torque: spins stay exactly zero.
   EXPECT_EQ(run.max_spin, 0.0);
+
+  // The same gas over the same 16 ms at a ten times coarser step: the 1e-6
+  // bound is not vacuous (it fails there), and the drift grows as dt^2, far
+  // faster than a first-order error (10x) would.
+  const GasRun coarse = run_gas(50, 0.1, 0.1, 5000);
+  std::printf("[ measured ] gas f=0.1 (same 16 ms): drift %.3e, ratio to f=0.01 %.1f\n",
+              coarse.drift_free, coarse.drift_free / run.drift_free);
+  EXPECT_GT(coarse.drift_free, 1e-6);
+  EXPECT_GT(coarse.drift_free / run.drift_free, 30.0);
 }
 
 // One elastic pair collision at a given sub-step entry phase; returns the

@@ -125,21 +125,28 @@ TEST(StrainDrive, YadeLagDeliversAbout63PercentAt125Hz) {
   EXPECT_GT(ratio, 0.60);
   EXPECT_LT(ratio, 0.66);
   EXPECT_NEAR(ratio / expected, 1.0, 0.02);
-  // The lag passes the mean strain unchanged (gain 1 at zero frequency).
-  EXPECT_NEAR(eps_sum / measure / kAd, 1.0, 0.02);
+  // Note: the mean strain is NOT A_d here. Relaxing the wall *velocity* (the
+  // length rate, v_target = eps_dot l) rather than the strain rate couples the
+  // lagged length with the rate: the mean compression ratchets up by ~1.4 % of
+  // A_d per 10 periods (1.7e-4 1/s), as Yade's rule does. Not asserted either
+  // way; the amplitude is what this option is for.
   // Still symmetric about the centre.
   EXPECT_NEAR(0.5 * (cell.low(2) + cell.high(2)), 0.165, 1e-13);
 
-  // Without the lag (the default) the full amplitude is delivered.
+  // Without the lag (the default) the full amplitude is delivered, about the
+  // imposed mean A_d, with no ratchet.
   vt::Cell exact = strain_cell();
-  double ex_min = 1e9, ex_max = -1e9;
-  for (int k = 0; k < measure; ++k) {
+  double ex_min = 1e9, ex_max = -1e9, ex_sum = 0.0;
+  for (int k = 0; k < settle + measure; ++k) {
     vt::strain_step(exact, 2, sine_increment(k * kDt, (k + 1) * kDt), 0.0, kDt);
+    if (k < settle) continue;
     const double eps = -std::log(exact.length(2) / l0);
     ex_min = std::min(ex_min, eps);
     ex_max = std::max(ex_max, eps);
+    ex_sum += eps;
   }
   EXPECT_NEAR(0.5 * (ex_max - ex_min) / kAd, 1.0, 1e-4);
+  EXPECT_NEAR(ex_sum / measure / kAd, 1.0, 1e-3);
 }
 
 // ---------------------------------------------------------------------------
@@ -173,6 +180,8 @@ struct ServoRun {
   double max_error_tail;   // max |F - F_target| / F_target over the last `tail` steps
   double max_speed;        // max |wall velocity| over the run
   int saturated_tail;      // steps at the velocity limit among the last `tail`
+  int reversals_tail;      // steps among the last `tail` whose motion reverses the previous one
+  double mean_force_tail;  // mean F over the last `tail` steps, N
 };
 
 ServoRun run_servo(const vt::ServoParams& params, int steps, int tail) {
@@ -181,14 +190,17 @@ ServoRun run_servo(const vt::ServoParams& params, int steps, int tail) {
   vt::Wall wall;
   wall.mode = vt::WallMode::Stress;
   wall.position = s.x0;   // touching with zero force: the servo must push in
-  ServoRun out{0.0, 0.0, 0};
+  ServoRun out{0.0, 0.0, 0, 0, 0.0};
   for (int k = 0; k < steps; ++k) {
     s.load(wall);
     if (k >= steps - tail) {
       out.max_error_tail =
           std::max(out.max_error_tail, std::abs(wall.normal_force - kTargetForce) / kTargetForce);
     }
+    if (k >= steps - tail) out.mean_force_tail += wall.normal_force / tail;
+    const double previous_velocity = wall.velocity;
     vt::servo_step(wall, 1, kTargetForce, params, kDt);
+    if (k >= steps - tail && wall.velocity * previous_velocity < 0.0) ++out.reversals_tail;
     out.max_speed = std::max(out.max_speed, std::abs(wall.velocity));
     if (k >= steps - tail && std::abs(wall.velocity) >= params.max_velocity * (1 - 1e-9))
       ++out.saturated_tail;
@@ -208,21 +220,25 @@ TEST(Servo, CountingDashpotsConvergesOnThisMaterial) {
   EXPECT_LT(run.max_error_tail, 1e-3);
   EXPECT_LE(run.max_speed, params.max_velocity * (1 + 1e-12));
   EXPECT_EQ(run.saturated_tail, 0);
+  EXPECT_EQ(run.reversals_tail, 0);            // settled, not chattering
 }
 
 TEST(Servo, YadeRuleWithoutDashpotsChattersOnThisMaterial) {
   // Yade's K_eff = K: the dashpots (C / K = 2.5 dt) turn each correction into
   // a force the next step over-corrects; the linearised loop is unstable and
-  // the wall chatters at the velocity limit. This is why the dashpot term
-  // exists: the same run as above does NOT converge.
+  // the raw correction saturates at +-v_max dt with alternating sign, which
+  // the filter turns into a period-2 chatter of +-0.75 / 1.8 v_max. This is
+  // why the dashpot term exists: the same run as above does NOT converge.
   vt::ServoParams params;
   params.count_dashpots = false;
   const ServoRun run = run_servo(params, 2000, 500);
   std::printf("[ measured ] servo without dashpots (Yade): max rel. error over the last 500 steps "
-              "%.3e, %d of them at the velocity limit\n",
-              run.max_error_tail, run.saturated_tail);
+              "%.3e, %d reversals, speed %.4f m/s, mean force %+.2f %% off target\n",
+              run.max_error_tail, run.reversals_tail, run.max_speed,
+              100.0 * (run.mean_force_tail / kTargetForce - 1.0));
   EXPECT_GT(run.max_error_tail, 1e-3);
-  EXPECT_GT(run.saturated_tail, 100);   // chatter, not a slow approach
+  EXPECT_GT(run.max_error_tail, 0.05);        // not a slow approach: a +-16 % force swing
+  EXPECT_GE(run.reversals_tail, 495);          // the wall reverses every step
   EXPECT_LE(run.max_speed, params.max_velocity * (1 + 1e-12));
 }
 

@@ -1,6 +1,7 @@
 // Checkpoints: the complete state of a run in one self-describing HDF5 file,
 // written atomically (temporary file, fsync, rename) and protected by a
-// checksum over its payload, so that a resumed run continues bit for bit.
+// checksum over the whole file, kept in a text header in HDF5's user block,
+// so that a resumed run continues bit for bit or refuses clearly.
 #pragma once
 
 #include <cstdint>
@@ -50,7 +51,8 @@ struct CheckpointInfo {
 void write_checkpoint(const std::string& path, const Config& config, const Simulation& sim,
                       const ProtocolState& protocol, const RunRecord& record);
 
-// Reads and verifies (format version, checksum, array sizes and indices).
+// Reads and verifies (format version and checksum first, then array sizes
+// and indices).
 Checkpoint read_checkpoint(const std::string& path);
 
 CheckpointInfo inspect_checkpoint(const std::string& path);

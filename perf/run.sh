@@ -1,0 +1,136 @@
+#!/usr/bin/env bash
+# Builds the SIMD binary (build/, Release, -march=native) and a scalar one
+# (build-scalar/, no -march, no auto-vectorisation), runs `vibrotriax bench`
+# over the table of workloads, sizes and thread counts with both, and writes
+# perf/results/: one JSON per case, table.md and cost_per_particle_step.png.
+#   perf/run.sh           lattice 10^3..10^6 and reference, 1 and 2 threads
+#   perf/run.sh --quick   lattice 10^3, 10^4 and reference, 1 thread (~2 min)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+quick=0
+case "${1:-}" in
+  --quick) quick=1 ;;
+  "") ;;
+  *) echo "usage: perf/run.sh [--quick]" >&2; exit 2 ;;
+esac
+
+./scripts/build.sh
+# -fno-tree-vectorize is what one would try first; VIBROTRIAX_SCALAR adds the
+# flags that also stop GCC from vectorising the `omp simd` loops.
+cmake -S . -B build-scalar -DCMAKE_BUILD_TYPE=Release -DVIBROTRIAX_NATIVE=OFF \
+  -DVIBROTRIAX_SCALAR=ON -DVIBROTRIAX_TESTS=OFF -DCMAKE_CXX_FLAGS=-fno-tree-vectorize >/dev/null
+cmake --build build-scalar -j"$(nproc)" --target vibrotriax
+
+results=perf/results
+mkdir -p "$results"
+rm -f "$results"/*.json
+
+# Cases as "workload particles steps". About 5e7 particle-steps each (a few
+# seconds at 50-150 ns per particle-step), fewer at 10^6 where the lattice
+# alone takes a few seconds to set up. The reference sample first needs
+# ~15-25 s to reach point A, every time.
+if ((quick)); then
+  cases=("lattice 1000 20000" "lattice 10000 2000" "reference 1200 5000")
+  thread_counts=(1)
+else
+  cases=("lattice 1000 50000" "lattice 10000 5000" "lattice 100000 500" "lattice 1000000 50"
+         "reference 1200 20000")
+  thread_counts=(1 2)
+fi
+
+for build in simd scalar; do
+  binary=build/vibrotriax
+  [[ $build == scalar ]] && binary=build-scalar/vibrotriax
+  for threads in "${thread_counts[@]}"; do
+    for c in "${cases[@]}"; do
+      read -r workload particles steps <<<"$c"
+      # Enough warm-up for the first neighbour build and the page faults.
+      warmup=$((steps / 10 > 5 ? steps / 10 : 5))
+      size_option=(--particles "$particles")
+      [[ $workload == reference ]] && size_option=()
+      json="$results/${build}_${workload}_${particles}_t${threads}.json"
+      echo "== $build, $workload, N ~ $particles, $threads thread(s), $steps steps"
+      "$binary" bench --workload "$workload" "${size_option[@]}" --steps "$steps" \
+        --warmup "$warmup" --threads "$threads" --json "$json" | grep -E 'particle-steps/s|cpu/wall'
+    done
+  done
+done
+
+# The table and the figure, from the JSON files alone.
+/usr/bin/python3 - "$results" "$(nproc)" "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)" <<'PY'
+import glob, json, os, sys
+
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+results, cpus, cpu_model = sys.argv[1], sys.argv[2], sys.argv[3].strip()
+runs = []
+for path in sorted(glob.glob(os.path.join(results, "*.json"))):
+    with open(path) as f:
+        run = json.load(f)
+    run["build"] = os.path.basename(path).split("_")[0]
+    runs.append(run)
+by_key = {(r["workload"], r["particles"], r["threads"], r["build"]): r for r in runs}
+order = sorted({k[:3] for k in by_key}, key=lambda k: (k[0] != "lattice", k[1], k[2]))
+stages = ["neighbor_build", "contact_kernel", "force_sum", "integration", "walls", "other"]
+
+lines = [
+    "# vibrotriax: cost per particle-step",
+    "",
+    f"{cpu_model}, {cpus} CPUs. simd = `build/` (-march=native); scalar = `build-scalar/` "
+    "(no -march, auto-vectorisation off). Stage shares are % of the timed wall time; "
+    "*other* is time outside `advance_one_step` (protocol bookkeeping). cpu/wall near "
+    "the thread count means the threads had their cores.",
+    "",
+    "| workload | N | threads | build | particle-steps/s | ns/particle-step | SIMD/scalar "
+    "| bytes/particle | neighbour | contacts | sum | integrate | walls | other | cpu/wall |",
+    "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+]
+for workload, n, threads in order:
+    simd, scalar = by_key.get((workload, n, threads, "simd")), by_key.get((workload, n, threads, "scalar"))
+    for build, r in (("simd", simd), ("scalar", scalar)):
+        if r is None:
+            continue
+        ratio = ""
+        if build == "simd" and scalar is not None:
+            ratio = f"{r['particle_steps_per_second'] / scalar['particle_steps_per_second']:.2f}"
+        shares = [100.0 * r["stages"][s] / r["wall_seconds"] for s in stages]
+        lines.append(
+            f"| {workload} | {n} | {threads} | {build} | {r['particle_steps_per_second']:.3g} "
+            f"| {r['ns_per_particle_step']:.1f} | {ratio} | {r['bytes_per_particle']:.0f} | "
+            + " | ".join(f"{s:.1f}" for s in shares)
+            + f" | {r['cpu_per_wall']:.2f} |")
+lines += ["", "SIMD ISA per build: " + ", ".join(
+    sorted({f"{r['build']}: {r['simd']}" for r in runs})) + "."]
+with open(os.path.join(results, "table.md"), "w") as f:
+    f.write("\n".join(lines) + "\n")
+print("\n".join(lines))
+
+fig, ax = plt.subplots(figsize=(7, 4.5))
+for build, style in (("simd", "-"), ("scalar", "--")):
+    for threads in sorted({r["threads"] for r in runs}):
+        lattice = sorted((r for r in runs if r["build"] == build and r["threads"] == threads
+                          and r["workload"] == "lattice"), key=lambda r: r["particles"])
+        if not lattice:
+            continue
+        line, = ax.plot([r["particles"] for r in lattice],
+                        [r["ns_per_particle_step"] for r in lattice], style, marker="o",
+                        label=f"lattice, {build}, {threads} thread{'s' if threads > 1 else ''}")
+        reference = [r for r in runs if r["build"] == build and r["threads"] == threads
+                     and r["workload"] == "reference"]
+        for r in reference:
+            ax.plot(r["particles"], r["ns_per_particle_step"], "*", markersize=12,
+                    color=line.get_color(), label=f"reference, {build}, {threads} thr.")
+ax.set_xscale("log")
+ax.set_ylim(bottom=0)
+ax.set_xlabel("particles N")
+ax.set_ylabel("wall ns per particle-step")
+ax.set_title("vibrotriax bench: cost per particle-step")
+ax.grid(True, which="both", alpha=0.3)
+ax.legend(fontsize=7)
+fig.tight_layout()
+fig.savefig(os.path.join(results, "cost_per_particle_step.png"), dpi=120)
+PY
+echo "wrote $results/table.md and $results/cost_per_particle_step.png"

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# Which loops of the step's kernels GCC vectorised, and why the others not:
+# recompiles src/contact_kernel.cpp, src/force_sum.cpp and src/integrator.cpp
+# with the flags of a configured build plus -fopt-info-vec-optimized
+# -fopt-info-vec-missed, and prints a short summary per source line.
+#   perf/vectorization_report.sh [BUILD_DIR]     (default: build)
+#   perf/vectorization_report.sh build-scalar    (should list no vectorised loop)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build_dir=${1:-build}
+flags_file=$build_dir/CMakeFiles/vibrotriax_core.dir/flags.make
+if [[ ! -f $flags_file ]]; then
+  echo "no $flags_file: configure $build_dir first (scripts/build.sh, or perf/run.sh)" >&2
+  exit 2
+fi
+# The Makefile generator writes the exact compile line of the library here.
+flag() { sed -n "s/^$1 = //p" "$flags_file"; }
+cxx=$(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$build_dir/CMakeCache.txt")
+defines=$(flag CXX_DEFINES)
+includes=$(flag CXX_INCLUDES)
+cxx_flags=$(flag CXX_FLAGS)
+echo "compiler: $cxx"
+echo "flags:    $cxx_flags"
+
+for source in src/contact_kernel.cpp src/force_sum.cpp src/integrator.cpp; do
+  echo
+  echo "$source"
+  # shellcheck disable=SC2086  # the flag strings are lists of words
+  "${cxx:-c++}" $defines $includes $cxx_flags -fopt-info-vec-optimized -fopt-info-vec-missed \
+    -c "$source" -o /dev/null 2>&1 |
+    awk -v src="$source" '
+      # Only the messages about this file, not the inlined library headers.
+      index($0, src ":") != 1 { next }
+      {
+        split($0, where, ":"); line = where[2] + 0
+      }
+      /optimized: loop vectorized using/ {
+        match($0, /using [0-9]+ byte/); bytes = substr($0, RSTART + 6, RLENGTH - 11)
+        if (!((line, bytes) in seen)) {
+          seen[line, bytes] = 1
+          sizes[line] = sizes[line] (sizes[line] ? ", " : "") bytes
+        }
+        loops[line] = 1; next
+      }
+      /missed: couldn.t vectorize loop/ { pending = line; loops[line] = 1; next }
+      /missed: not vectorized:/ && pending {
+        if (!(pending in reason)) {
+          r = $0; sub(/.*not vectorized: /, "", r); reason[pending] = substr(r, 1, 60)
+        }
+        pending = 0; next
+      }
+      /gather/ { ++gathers } /scatter/ { ++scatters }
+      END {
+        for (l in loops)
+          print l "|" (l in sizes ? "VECTORISED (" sizes[l] " byte vectors)" \
+                                 : "not vectorised: " (l in reason ? reason[l] : "?"))
+        if (gathers + scatters)
+          printf "%d|gather/scatter statements in the vectorised code: %d gathers, %d scatters\n", \
+                 1e8, gathers, scatters
+      }' |
+    sort -n -t'|' -k1,1 |
+    while IFS='|' read -r line status; do
+      if ((line == 100000000)); then echo "  $status"; continue; fi
+      text=$(sed -n "${line}p" "$source" | sed 's/^ *//')
+      printf '  line %4d  %-46.46s  %s\n' "$line" "$text" "$status"
+    done
+done
+echo
+echo "Several byte sizes on one line: the main loop uses the widest, the epilogue the others."

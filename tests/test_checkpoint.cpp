@@ -1,0 +1,172 @@
+// Checkpoints in-process: a written and re-read state is the same bits, and
+// a run continued from a checkpoint ends bitwise where the uninterrupted run
+// ends, from compaction, shear and vibration alike.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include "vibrotriax/checkpoint.hpp"
+#include "vibrotriax/config.hpp"
+#include "vibrotriax/experiment.hpp"
+#include "vibrotriax/protocol.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+vt::Config small_config() {
+  return vt::load_config(std::string(VT_SOURCE_DIR) + "/configs/small.toml");
+}
+
+template <class V> bool same_bits(const V& a, const V& b) {
+  return a.size() == b.size() &&
+         std::memcmp(a.data(), b.data(), a.size() * sizeof(typename V::value_type)) == 0;
+}
+
+// Every array and scalar of the state, compared bit for bit.
+void expect_same_state(const vt::Simulation& a, const vt::Simulation& b, const std::string& where) {
+  const auto& p = a.particles;
+  const auto& q = b.particles;
+  for (auto m : {&vt::Particles::x, &vt::Particles::y, &vt::Particles::z, &vt::Particles::vx,
+                 &vt::Particles::vy, &vt::Particles::vz, &vt::Particles::wx, &vt::Particles::wy,
+                 &vt::Particles::wz, &vt::Particles::fx, &vt::Particles::fy, &vt::Particles::fz,
+                 &vt::Particles::tx, &vt::Particles::ty, &vt::Particles::tz,
+                 &vt::Particles::radius, &vt::Particles::mass, &vt::Particles::inertia})
+    EXPECT_TRUE(same_bits(p.*m, q.*m)) << where;
+  EXPECT_TRUE(same_bits(p.id, q.id)) << where;
+  const auto& c = a.pairs;
+  const auto& d = b.pairs;
+  EXPECT_TRUE(same_bits(c.a, d.a) && same_bits(c.b, d.b)) << where;
+  for (auto m : {&vt::PairContacts::kn, &vt::PairContacts::kt, &vt::PairContacts::cn,
+                 &vt::PairContacts::ftx, &vt::PairContacts::fty, &vt::PairContacts::ftz,
+                 &vt::PairContacts::overlap, &vt::PairContacts::fx, &vt::PairContacts::tbz})
+    EXPECT_TRUE(same_bits(c.*m, d.*m)) << where;
+  EXPECT_TRUE(same_bits(a.wall_contacts.ftx, b.wall_contacts.ftx)) << where;
+  EXPECT_TRUE(same_bits(a.wall_contacts.particle, b.wall_contacts.particle)) << where;
+  for (int w = 0; w < 6; ++w) {
+    EXPECT_EQ(a.cell.walls[w].position, b.cell.walls[w].position) << where;
+    EXPECT_EQ(a.cell.walls[w].velocity, b.cell.walls[w].velocity) << where;
+    EXPECT_EQ(a.cell.walls[w].translation, b.cell.walls[w].translation) << where;
+    EXPECT_EQ(a.cell.walls[w].mode, b.cell.walls[w].mode) << where;
+  }
+  EXPECT_EQ(a.step, b.step) << where;
+  EXPECT_EQ(a.friction, b.friction) << where;
+  EXPECT_EQ(a.neighbors.builds(), b.neighbors.builds()) << where;
+  EXPECT_TRUE(same_bits(a.neighbors.last_build().x, b.neighbors.last_build().x)) << where;
+}
+
+std::string temp_dir(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("vt_checkpoint_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+}  // namespace
+
+TEST(Checkpoint, RoundTripRestoresEveryBit) {
+  const vt::Config config = small_config();
+  vt::Simulation sim = vt::build_simulation(config);
+  vt::Protocol protocol(config, sim);
+  while (sim.step < 12000) protocol.advance();  // mid-shear: friction on, tangential forces set
+  vt::RunRecord record;
+  record.stages.push_back({"compaction", 9441, 0.15, 0.3});
+  record.series_rows = 42;
+
+  const std::string path = temp_dir("roundtrip") + "/state.h5";
+  vt::write_checkpoint(path, config, sim, protocol.state, record);
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  const vt::Checkpoint back = vt::read_checkpoint(path);
+
+  expect_same_state(sim, back.sim, "after reading back");
+  EXPECT_EQ(back.config, config);
+  EXPECT_EQ(back.protocol.phase, vt::Phase::Shear);
+  EXPECT_EQ(back.protocol.phase_start_step, protocol.state.phase_start_step);
+  EXPECT_EQ(back.protocol.reference_length, protocol.state.reference_length);
+  EXPECT_EQ(back.protocol.lateral_sum, protocol.state.lateral_sum);
+  ASSERT_EQ(back.record.stages.size(), 1u);
+  EXPECT_EQ(back.record.stages[0].name, "compaction");
+  EXPECT_EQ(back.record.stages[0].steps, 9441);
+  EXPECT_EQ(back.record.series_rows, 42);
+  double tangential = 0.0;
+  for (double f : back.sim.pairs.ftx) tangential += std::abs(f);
+  EXPECT_GT(tangential, 0.0) << "the saved state should carry tangential forces";
+
+  const vt::CheckpointInfo info = vt::inspect_checkpoint(path);
+  EXPECT_EQ(info.step, 12000);
+  EXPECT_EQ(info.phase, "shear");
+  EXPECT_EQ(info.particles, 200);
+  EXPECT_EQ(info.config_hash, vt::config_hash(config));
+}
+
+TEST(Checkpoint, ContinuingFromACheckpointIsBitExactInEveryPhase) {
+  const vt::Config config = small_config();
+  const std::string dir = temp_dir("continue");
+  // One uninterrupted run, saving at a step of each phase on the way.
+  const std::map<std::int64_t, vt::Phase> saves{
+      {3000, vt::Phase::Compaction}, {15000, vt::Phase::Shear}, {23500, vt::Phase::Vibration}};
+  vt::Simulation reference = vt::build_simulation(config);
+  vt::Protocol protocol(config, reference);
+  while (!protocol.finished()) {
+    protocol.advance();
+    if (saves.count(reference.step)) {
+      EXPECT_EQ(protocol.state.phase, saves.at(reference.step));
+      vt::write_checkpoint(dir + "/" + std::to_string(reference.step) + ".h5", config, reference,
+                           protocol.state, {});
+    }
+  }
+  for (const auto& [step, phase] : saves) {
+    vt::Checkpoint c = vt::read_checkpoint(dir + "/" + std::to_string(step) + ".h5");
+    vt::Protocol resumed(c.config, c.sim, c.protocol);
+    while (!resumed.finished()) resumed.advance();
+    expect_same_state(reference, c.sim, "resumed from step " + std::to_string(step));
+    EXPECT_EQ(resumed.state.window_sum, protocol.state.window_sum);
+    EXPECT_EQ(resumed.state.sigma_z_a, protocol.state.sigma_z_a);
+  }
+}
+
+TEST(Checkpoint, RejectsDamagedFilesWithAClearError) {
+  const vt::Config config = small_config();
+  vt::Simulation sim = vt::build_simulation(config);
+  vt::Protocol protocol(config, sim);
+  for (int s = 0; s < 500; ++s) protocol.advance();
+  const std::string dir = temp_dir("damaged");
+  const std::string good = dir + "/good.h5";
+  vt::write_checkpoint(good, config, sim, protocol.state, {});
+  const auto size = fs::file_size(good);
+  std::string bytes(size, '\0');
+  std::ifstream(good, std::ios::binary).read(bytes.data(), static_cast<std::streamsize>(size));
+
+  auto expect_rejected = [&](const std::string& name, const std::string& content) {
+    const std::string path = dir + "/" + name;
+    std::ofstream(path, std::ios::binary) << content;
+    try {
+      vt::read_checkpoint(path);
+      ADD_FAILURE() << name << " was accepted";
+    } catch (const vt::CheckpointError& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    }
+  };
+  expect_rejected("truncated.h5", bytes.substr(0, size / 2));
+  expect_rejected("empty.h5", "");
+  expect_rejected("text.h5", "this is not a checkpoint\n");
+  // Flip one bit at many places through the file, data and HDF5 metadata
+  // alike: the whole-file checksum catches each one before HDF5 parses it.
+  int rejected = 0, tried = 0;
+  for (std::size_t at = size / 10; at < size; at += size / 10, ++tried) {
+    std::string flipped = bytes;
+    flipped[at] = static_cast<char>(flipped[at] ^ 0x10);
+    const std::string path = dir + "/flipped.h5";
+    std::ofstream(path, std::ios::binary) << flipped;
+    try {
+      vt::read_checkpoint(path);
+    } catch (const vt::CheckpointError&) {
+      ++rejected;
+    }
+  }
+  EXPECT_EQ(rejected, tried);
+  EXPECT_GE(tried, 9);
+}
