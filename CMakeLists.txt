@@ -20,9 +20,12 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
 
 set(VT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
-# sqrt without errno lets the contact loops vectorise; IEEE semantics (and
-# so bitwise reproducibility) are otherwise untouched: no -ffast-math.
-set(VT_MATH -fno-math-errno)
+# sqrt without errno lets the contact loops vectorise. No FMA contraction
+# (GCC contracts by default even in ISO mode): a vector body and its scalar
+# remainder could then round differently, and which elements fall in the
+# remainder depends on the thread count. IEEE semantics otherwise untouched:
+# no -ffast-math, so results are bitwise reproducible.
+set(VT_MATH -fno-math-errno -ffp-contract=off)
 set(VT_ARCH "")
 if(VIBROTRIAX_NATIVE)
   set(VT_ARCH -march=native)

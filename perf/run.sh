@@ -26,16 +26,18 @@ results=perf/results
 mkdir -p "$results"
 rm -f "$results"/*.json
 
-# Cases as "workload particles steps". About 5e7 particle-steps each (a few
-# seconds at 50-150 ns per particle-step), fewer at 10^6 where the lattice
-# alone takes a few seconds to set up. The reference sample first needs
-# ~15-25 s to reach point A, every time.
+# Cases as "workload particles steps": each timed run about 2e7
+# particle-steps (1-3 s at 50-150 ns per particle-step), and the fastest of
+# three kept, as other processes on a shared machine steal time at random.
+# Fewer steps at 10^6, where building the lattice alone takes seconds. The
+# reference sample first needs ~15-25 s to reach point A, every time.
+repeat=3
 if ((quick)); then
-  cases=("lattice 1000 20000" "lattice 10000 2000" "reference 1200 5000")
+  cases=("lattice 1000 10000" "lattice 10000 1000" "reference 1200 3000")
   thread_counts=(1)
 else
-  cases=("lattice 1000 50000" "lattice 10000 5000" "lattice 100000 500" "lattice 1000000 50"
-         "reference 1200 20000")
+  cases=("lattice 1000 20000" "lattice 10000 2000" "lattice 100000 200" "lattice 1000000 20"
+         "reference 1200 5000")
   thread_counts=(1 2)
 fi
 
@@ -50,9 +52,9 @@ for build in simd scalar; do
       size_option=(--particles "$particles")
       [[ $workload == reference ]] && size_option=()
       json="$results/${build}_${workload}_${particles}_t${threads}.json"
-      echo "== $build, $workload, N ~ $particles, $threads thread(s), $steps steps"
+      echo "== $build, $workload, N ~ $particles, $threads thread(s), $repeat x $steps steps"
       "$binary" bench --workload "$workload" "${size_option[@]}" --steps "$steps" \
-        --warmup "$warmup" --threads "$threads" --json "$json" | grep -E 'particle-steps/s|cpu/wall'
+        --warmup "$warmup" --repeat "$repeat" --threads "$threads" --json "$json" | grep -E 'particle-steps/s|cpu/wall'
     done
   done
 done
@@ -80,9 +82,10 @@ lines = [
     "# vibrotriax: cost per particle-step",
     "",
     f"{cpu_model}, {cpus} CPUs. simd = `build/` (-march=native); scalar = `build-scalar/` "
-    "(no -march, auto-vectorisation off). Stage shares are % of the timed wall time; "
-    "*other* is time outside `advance_one_step` (protocol bookkeeping). cpu/wall near "
-    "the thread count means the threads had their cores.",
+    "(no -march, auto-vectorisation off). Each row is the fastest of "
+    f"{max(r['repeat'] for r in runs)} timed runs. Stage shares are % of the timed wall "
+    "time; *other* is time outside `advance_one_step` (protocol bookkeeping). cpu/wall "
+    "near the thread count means the threads had their cores.",
     "",
     "| workload | N | threads | build | particle-steps/s | ns/particle-step | SIMD/scalar "
     "| bytes/particle | neighbour | contacts | sum | integrate | walls | other | cpu/wall |",

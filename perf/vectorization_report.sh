@@ -26,7 +26,7 @@ for source in src/contact_kernel.cpp src/force_sum.cpp src/integrator.cpp; do
   echo
   echo "$source"
   # shellcheck disable=SC2086  # the flag strings are lists of words
-  "${cxx:-c++}" $defines $includes $cxx_flags -fopt-info-vec-optimized -fopt-info-vec-missed \
+  summary=$("${cxx:-c++}" $defines $includes $cxx_flags -fopt-info-vec-optimized -fopt-info-vec-missed \
     -c "$source" -o /dev/null 2>&1 |
     awk -v src="$source" '
       # Only the messages about this file, not the inlined library headers.
@@ -63,7 +63,9 @@ for source in src/contact_kernel.cpp src/force_sum.cpp src/integrator.cpp; do
       if ((line == 100000000)); then echo "  $status"; continue; fi
       text=$(sed -n "${line}p" "$source" | sed 's/^ *//')
       printf '  line %4d  %-46.46s  %s\n' "$line" "$text" "$status"
-    done
+    done)
+  # With the loop and SLP vectorisers off (the scalar build) GCC says nothing.
+  echo "${summary:-  no message: the vectoriser did not run on this file}"
 done
 echo
 echo "Several byte sizes on one line: the main loop uses the widest, the epilogue the others."

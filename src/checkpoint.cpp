@@ -422,11 +422,13 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec) {
 // The neighbour list's private state goes through a plain struct.
 struct NeighborState {
   double skin = 0.0;
+  std::int64_t reorder_every = 0;
   NeighborList::LastBuild last;
 };
 
 template <class Archive, class N> void visit_neighbors(Archive& ar, N& n) {
   ar.value("neighbors/skin", n.skin);
+  ar.value("neighbors/reorder_every", n.reorder_every);
   ar.array("neighbors/x", n.last.x);
   ar.array("neighbors/y", n.last.y);
   ar.array("neighbors/z", n.last.z);
@@ -526,7 +528,8 @@ void write_checkpoint(const std::string& path, const Config& config, const Simul
       w.text("config_hash", config_hash(config));
       w.text("phase", phase_name(protocol.phase));
       visit_state(w, sim, protocol, record);
-      const NeighborState neighbors{sim.neighbors.skin(), sim.neighbors.last_build()};
+      const NeighborState neighbors{sim.neighbors.skin(), sim.neighbors.reorder_every(),
+                                  sim.neighbors.last_build()};
       visit_neighbors(w, neighbors);
     }
     seal(temporary);  // checksum of the closed file, and fsync
@@ -574,7 +577,7 @@ Checkpoint read_verified(const std::string& path, CheckpointInfo* info) {
     r.corrupt(fmt::format("its config is invalid: {}", e.what()));
   }
   if (config_hash(c.config) != stored_hash) r.corrupt("the config does not match its hash");
-  c.sim.neighbors.restore(neighbors.skin, std::move(neighbors.last));
+  c.sim.neighbors.restore(neighbors.skin, neighbors.reorder_every, std::move(neighbors.last));
   check_consistency(c, r);
   if (info != nullptr) {
     info->format_version = header.format;

@@ -88,6 +88,8 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
   VT_KEY(integrator, dt_fraction, "1", kOpenFraction, "time step as a fraction of dt_cr");
   VT_KEY(integrator, local_damping, "1", kFraction, "Cundall local damping d; 0 disables it");
   VT_KEY(integrator, skin, "1", kPositive, "Verlet skin, in units of the smallest radius");
+  VT_KEY(integrator, reorder_every, "builds", kNonNegative,
+         "neighbour-list builds between renumberings of the particles in cell order; 0: never");
   VT_KEY(shear, inertial_number, "1", kPositive, "I = eps_dot (2 r) / sqrt(P / rho) of the shear");
   VT_KEY(shear, axial_strain, "1", kOpenFraction, "|eps_z| at point A, where vibration starts");
   VT_KEY(vibration, enabled, "", kAnyValue, "vibrate after point A");

@@ -58,6 +58,16 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
   const double *__restrict wx = p.wx.data(), *__restrict wy = p.wy.data(),
                *__restrict wz = p.wz.data();
   const double* __restrict radius = p.radius.data();
+  const double *__restrict kn = pc.kn.data(), *__restrict kt = pc.kt.data(),
+               *__restrict cn = pc.cn.data();
+  double *__restrict ftx = pc.ftx.data(), *__restrict fty = pc.fty.data(),
+         *__restrict ftz = pc.ftz.data();
+  double *__restrict overlap_out = pc.overlap.data(), *__restrict fn_out = pc.normal_force.data();
+  double *__restrict fx = pc.fx.data(), *__restrict fy = pc.fy.data(), *__restrict fz = pc.fz.data();
+  double *__restrict tax = pc.tax.data(), *__restrict tay = pc.tay.data(),
+         *__restrict taz = pc.taz.data();
+  double *__restrict tbx = pc.tbx.data(), *__restrict tby = pc.tby.data(),
+         *__restrict tbz = pc.tbz.data();
   const std::size_t n = pc.size();
 
 #pragma omp parallel for simd schedule(static)
@@ -80,79 +90,103 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
     const double vrz = (vz[j] - lb * cbz) - (vz[i] + la * caz);
     const double spin_n = (wx[i] + wx[j]) * nx + (wy[i] + wy[j]) * ny + (wz[i] + wz[j]) * nz;
 
-    const TangentialUpdate f =
-        contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, pc.kn[c], pc.kt[c], pc.cn[c],
-                      friction, dt, pc.ftx[c], pc.fty[c], pc.ftz[c]);
-    pc.ftx[c] = f.ftx;
-    pc.fty[c] = f.fty;
-    pc.ftz[c] = f.ftz;
-    pc.overlap[c] = overlap;
-    pc.normal_force[c] = f.fn;
-    pc.fx[c] = f.fn * nx + f.ftx;
-    pc.fy[c] = f.fn * ny + f.fty;
-    pc.fz[c] = f.fn * nz + f.ftz;
+    const TangentialUpdate f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn[c],
+                                             kt[c], cn[c], friction, dt, ftx[c], fty[c], ftz[c]);
+    ftx[c] = f.ftx;
+    fty[c] = f.fty;
+    ftz[c] = f.ftz;
+    overlap_out[c] = overlap;
+    fn_out[c] = f.fn;
+    fx[c] = f.fn * nx + f.ftx;
+    fy[c] = f.fn * ny + f.fty;
+    fz[c] = f.fn * nz + f.ftz;
     // Torques from the branch vectors: only F_t has a moment; on a the force
     // is -F at la n, on b it is F at -lb n, both giving -l (n x F_t).
     const double mx = ny * f.ftz - nz * f.fty, my = nz * f.ftx - nx * f.ftz,
                  mz = nx * f.fty - ny * f.ftx;
-    pc.tax[c] = -la * mx;
-    pc.tay[c] = -la * my;
-    pc.taz[c] = -la * mz;
-    pc.tbx[c] = -lb * mx;
-    pc.tby[c] = -lb * my;
-    pc.tbz[c] = -lb * mz;
+    tax[c] = -la * mx;
+    tay[c] = -la * my;
+    taz[c] = -la * mz;
+    tbx[c] = -lb * mx;
+    tby[c] = -lb * my;
+    tbz[c] = -lb * mz;
   }
 }
 
 void compute_wall_forces(WallContacts& wc, const Particles& p, Cell& cell, double friction,
                          double dt) {
-  const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
   const std::size_t n = wc.size();
-  for (Wall& w : cell.walls) w.normal_force = w.stiffness = w.damping = 0.0;
-
-  // Few slots (the sample's surface), and each adds into its wall: a serial
-  // loop in slot order keeps the wall sums deterministic.
-  for (std::size_t c = 0; c < n; ++c) {
-    const Index i = wc.particle[c];
-    const int w = wc.wall[c];
-    const int k = Cell::axis_of(w);
-    const double sign = Cell::inward_sign(w);       // n from the wall to the sphere
-    Wall& wall = cell.walls[w];
-    const double distance = sign * (pos[k][i] - wall.position);
-    const double overlap = p.radius[i] - distance;
-    const double l = p.radius[i] - 0.5 * overlap;
-    double n3[3] = {0.0, 0.0, 0.0};
-    n3[k] = sign;
-    // Sphere contact-point velocity v + w x (-l n) minus the wall's velocity.
-    const double cx = p.wy[i] * n3[2] - p.wz[i] * n3[1];
-    const double cy = p.wz[i] * n3[0] - p.wx[i] * n3[2];
-    const double cz = p.wx[i] * n3[1] - p.wy[i] * n3[0];
-    double vr[3] = {p.vx[i] - l * cx, p.vy[i] - l * cy, p.vz[i] - l * cz};
-    vr[k] -= wall.velocity;
-    const double spin_n = p.wx[i] * n3[0] + p.wy[i] * n3[1] + p.wz[i] * n3[2];
-
-    const TangentialUpdate f =
-        contact_force(n3[0], n3[1], n3[2], overlap, vr[0], vr[1], vr[2], spin_n, wc.kn[c],
-                      wc.kt[c], wc.cn[c], friction, dt, wc.ftx[c], wc.fty[c], wc.ftz[c]);
-    wc.ftx[c] = f.ftx;
-    wc.fty[c] = f.fty;
-    wc.ftz[c] = f.ftz;
-    wc.overlap[c] = overlap;
-    wc.normal_force[c] = f.fn;
-    wc.fx[c] = f.fn * n3[0] + f.ftx;
-    wc.fy[c] = f.fn * n3[1] + f.fty;
-    wc.fz[c] = f.fn * n3[2] + f.ftz;
-    const double mx = n3[1] * f.ftz - n3[2] * f.fty, my = n3[2] * f.ftx - n3[0] * f.ftz,
-                 mz = n3[0] * f.fty - n3[1] * f.ftx;
-    wc.tx[c] = -l * mx;
-    wc.ty[c] = -l * my;
-    wc.tz[c] = -l * mz;
-    if (overlap > 0.0) {
-      wall.normal_force += f.fn;
-      wall.stiffness += wc.kn[c];
-      wall.damping += wc.cn[c];
-    }
+  // The six walls as small arrays the loop can index.
+  double wall_position[6], wall_velocity[6];
+  for (int w = 0; w < 6; ++w) {
+    wall_position[w] = cell.walls[w].position;
+    wall_velocity[w] = cell.walls[w].velocity;
   }
+  const Index* __restrict particle = wc.particle.data();
+  const std::int8_t* __restrict wall = wc.wall.data();
+  const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
+  const double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(),
+               *__restrict vz = p.vz.data();
+  const double *__restrict wx = p.wx.data(), *__restrict wy = p.wy.data(),
+               *__restrict wz = p.wz.data();
+  const double* __restrict radius = p.radius.data();
+  const double *__restrict kn = wc.kn.data(), *__restrict kt = wc.kt.data(),
+               *__restrict cn = wc.cn.data();
+  double *__restrict ftx = wc.ftx.data(), *__restrict fty = wc.fty.data(),
+         *__restrict ftz = wc.ftz.data();
+  double *__restrict overlap_out = wc.overlap.data(), *__restrict fn_out = wc.normal_force.data();
+  double *__restrict fx = wc.fx.data(), *__restrict fy = wc.fy.data(), *__restrict fz = wc.fz.data();
+  double *__restrict tx = wc.tx.data(), *__restrict ty = wc.ty.data(), *__restrict tz = wc.tz.data();
+
+  // The sphere is "b", the wall "a"; n points from the wall into the cell,
+  // along the wall's axis, so two of its components are zero.
+#pragma omp simd
+  for (std::size_t c = 0; c < n; ++c) {
+    const Index i = particle[c];
+    const int w = wall[c];
+    const int axis = w >> 1;
+    const double sign = (w & 1) ? -1.0 : 1.0;
+    const double nx = axis == 0 ? sign : 0.0, ny = axis == 1 ? sign : 0.0,
+                 nz = axis == 2 ? sign : 0.0;
+    const double coordinate = axis == 0 ? x[i] : (axis == 1 ? y[i] : z[i]);
+    const double distance = sign * (coordinate - wall_position[w]);
+    const double overlap = radius[i] - distance;
+    const double l = radius[i] - 0.5 * overlap;
+    // Sphere contact-point velocity v + w x (-l n), minus the wall's velocity.
+    const double cx = wy[i] * nz - wz[i] * ny, cy = wz[i] * nx - wx[i] * nz,
+                 cz = wx[i] * ny - wy[i] * nx;
+    const double vw = wall_velocity[w];
+    const double vrx = vx[i] - l * cx - (axis == 0 ? vw : 0.0);
+    const double vry = vy[i] - l * cy - (axis == 1 ? vw : 0.0);
+    const double vrz = vz[i] - l * cz - (axis == 2 ? vw : 0.0);
+    const double spin_n = wx[i] * nx + wy[i] * ny + wz[i] * nz;
+
+    const TangentialUpdate f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn[c],
+                                             kt[c], cn[c], friction, dt, ftx[c], fty[c], ftz[c]);
+    ftx[c] = f.ftx;
+    fty[c] = f.fty;
+    ftz[c] = f.ftz;
+    overlap_out[c] = overlap;
+    fn_out[c] = f.fn;
+    fx[c] = f.fn * nx + f.ftx;
+    fy[c] = f.fn * ny + f.fty;
+    fz[c] = f.fn * nz + f.ftz;
+    const double mx = ny * f.ftz - nz * f.fty, my = nz * f.ftx - nx * f.ftz,
+                 mz = nx * f.fty - ny * f.ftx;
+    tx[c] = -l * mx;
+    ty[c] = -l * my;
+    tz[c] = -l * mz;
+  }
+
+  // Each wall's sums, in slot order so they do not depend on anything else.
+  for (Wall& w : cell.walls) w.normal_force = w.stiffness = w.damping = 0.0;
+  for (std::size_t c = 0; c < n; ++c)
+    if (overlap_out[c] > 0.0) {
+      Wall& w = cell.walls[wall[c]];
+      w.normal_force += fn_out[c];
+      w.stiffness += kn[c];
+      w.damping += cn[c];
+    }
 }
 
 }  // namespace vt

@@ -58,7 +58,7 @@ Simulation build_simulation(const Config& c) {
   sim.wall_friction = c.cell.wall_friction;
   double r_min = INFINITY;
   for (const Sphere& s : spheres) r_min = std::min(r_min, s.radius);
-  sim.neighbors = NeighborList(c.integrator.skin * r_min);
+  sim.neighbors = NeighborList(c.integrator.skin * r_min, c.integrator.reorder_every);
   return sim;
 }
 
@@ -106,7 +106,22 @@ JsonObject RunSummary::to_json() const {
       .add("wall_seconds", wall_seconds)
       .add("particle_steps_per_second", particle_steps_per_second())
       .add("neighbor_builds", neighbor_builds);
+  JsonObject profile;
+  for (const auto& [name, seconds] : times.named()) profile.add(name, seconds);
+  j.add("profile_seconds", profile);
   return j;
+}
+
+std::string RunSummary::profile_text() const {
+  const double total = times.total();
+  std::string s = fmt::format("  time per stage of the step (this session, {} steps):\n", session_steps);
+  for (const auto& [name, seconds] : times.named())
+    s += fmt::format("    {:<16} {:>8.3f} s  {:5.1f} %  {:8.1f} ns/particle-step\n", name, seconds,
+                     total > 0 ? 100.0 * seconds / total : 0.0,
+                     session_steps > 0 ? 1e9 * seconds / (static_cast<double>(session_steps) *
+                                                           static_cast<double>(particles))
+                                       : 0.0);
+  return s;
 }
 
 std::string RunSummary::to_text() const {
@@ -192,6 +207,7 @@ enum class Series { Create, Continue };
 RunSummary execute(const Config& config, Simulation& sim, Protocol& protocol, RunRecord record,
                    Series series_start, const RunOptions& options) {
   const auto session_start = Clock::now();
+  const std::int64_t first_step = sim.step;
   const double pressure = config.compaction.pressure;
   const std::int64_t every = sample_interval(config, sim.dt);
   const fs::path out(options.out_dir);
@@ -324,6 +340,7 @@ RunSummary execute(const Config& config, Simulation& sim, Protocol& protocol, Ru
   summary.neighbor_builds = sim.neighbors.builds();
   summary.wall_seconds = record.wall_seconds + seconds_since(session_start);
   summary.times = sim.times;
+  summary.session_steps = sim.step - first_step;
   if (series) series->flush();
   write_summary();
   return summary;

@@ -30,22 +30,32 @@ std::size_t advance(Particles& p, const Cell& cell, double dt, double d) {
   const std::size_t n = p.size();
   const double xlo = cell.low(0), xhi = cell.high(0), ylo = cell.low(1), yhi = cell.high(1),
                zlo = cell.low(2), zhi = cell.high(2);
+  // Raw restrict pointers: through the vectors the compiler cannot prove the
+  // arrays distinct and falls back to gathers and scatters.
+  double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
+  double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(), *__restrict vz = p.vz.data();
+  double *__restrict wx = p.wx.data(), *__restrict wy = p.wy.data(), *__restrict wz = p.wz.data();
+  const double *__restrict fx = p.fx.data(), *__restrict fy = p.fy.data(),
+               *__restrict fz = p.fz.data();
+  const double *__restrict tx = p.tx.data(), *__restrict ty = p.ty.data(),
+               *__restrict tz = p.tz.data();
+  const double *__restrict mass = p.mass.data(), *__restrict inertia = p.inertia.data();
   std::size_t bad = 0;
 #pragma omp parallel for simd schedule(static) reduction(+ : bad)
   for (std::size_t i = 0; i < n; ++i) {
-    const double inv_m = 1.0 / p.mass[i], inv_i = 1.0 / p.inertia[i];
-    p.vx[i] += dt * damped(p.fx[i] * inv_m, p.vx[i], dt, d);
-    p.vy[i] += dt * damped(p.fy[i] * inv_m, p.vy[i], dt, d);
-    p.vz[i] += dt * damped(p.fz[i] * inv_m, p.vz[i], dt, d);
-    p.wx[i] += dt * damped(p.tx[i] * inv_i, p.wx[i], dt, d);
-    p.wy[i] += dt * damped(p.ty[i] * inv_i, p.wy[i], dt, d);
-    p.wz[i] += dt * damped(p.tz[i] * inv_i, p.wz[i], dt, d);
-    p.x[i] += dt * p.vx[i];
-    p.y[i] += dt * p.vy[i];
-    p.z[i] += dt * p.vz[i];
+    const double inv_m = 1.0 / mass[i], inv_i = 1.0 / inertia[i];
+    vx[i] += dt * damped(fx[i] * inv_m, vx[i], dt, d);
+    vy[i] += dt * damped(fy[i] * inv_m, vy[i], dt, d);
+    vz[i] += dt * damped(fz[i] * inv_m, vz[i], dt, d);
+    wx[i] += dt * damped(tx[i] * inv_i, wx[i], dt, d);
+    wy[i] += dt * damped(ty[i] * inv_i, wy[i], dt, d);
+    wz[i] += dt * damped(tz[i] * inv_i, wz[i], dt, d);
+    x[i] += dt * vx[i];
+    y[i] += dt * vy[i];
+    z[i] += dt * vz[i];
     // Written so that NaN fails the test too.
-    const bool inside = p.x[i] >= xlo && p.x[i] <= xhi && p.y[i] >= ylo && p.y[i] <= yhi &&
-                        p.z[i] >= zlo && p.z[i] <= zhi && std::isfinite(p.wx[i] + p.wy[i] + p.wz[i]);
+    const bool inside = x[i] >= xlo && x[i] <= xhi && y[i] >= ylo && y[i] <= yhi &&
+                        z[i] >= zlo && z[i] <= zhi && std::isfinite(wx[i] + wy[i] + wz[i]);
     bad += inside ? 0 : 1;
   }
   return bad;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <utility>
 
 namespace vt {
@@ -43,8 +44,81 @@ bool NeighborList::needs_rebuild(const Particles& p, const Cell& cell) const {
   return 2.0 * max_particle > skin_ || max_particle + max_wall > skin_;
 }
 
-void NeighborList::rebuild(const Particles& p, const Cell& cell, const Material& material,
+void NeighborList::bin(const Particles& p) {
+  const std::size_t n = p.size();
+  double r_max = 0.0;
+  std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+  const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
+  for (std::size_t i = 0; i < n; ++i) {
+    r_max = std::max(r_max, p.radius[i]);
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], pos[k][i]);
+      hi[k] = std::max(hi[k], pos[k][i]);
+    }
+  }
+  if (n == 0) lo = hi = {0.0, 0.0, 0.0};
+  cells_.build(p, lo, hi, 2.0 * r_max + skin_);
+}
+
+void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& walls) {
+  // Cell order: the cell list's scatter already lists the particles cell by
+  // cell. New particle k is old particle cells_.sorted[k].
+  bin(p);
+  const std::size_t n = p.size();
+  new_index_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) new_index_[cells_.sorted[k]] = static_cast<Index>(k);
+  p.permute(cells_.sorted, scratch_);
+
+  // Renumber the old slots, keeping a < b: when a pair's ends swap, the
+  // stored force on "b" becomes the force on the other sphere, so it flips.
+  // Then sort them by the new keys, so the merge below works unchanged.
+  const std::size_t m = pairs.size();
+  keyed_.resize(m);
+  for (std::size_t c = 0; c < m; ++c) {
+    Index a = new_index_[pairs.a[c]], b = new_index_[pairs.b[c]];
+    if (a > b) {
+      std::swap(a, b);
+      pairs.ftx[c] = -pairs.ftx[c];
+      pairs.fty[c] = -pairs.fty[c];
+      pairs.ftz[c] = -pairs.ftz[c];
+    }
+    pairs.a[c] = a;
+    pairs.b[c] = b;
+    keyed_[c] = {pair_key(a, b), static_cast<Index>(c)};
+  }
+  std::sort(keyed_.begin(), keyed_.end());
+  // Through the double scratch: every index and wall number is exact in a
+  // double, and one buffer serves all arrays without allocating.
+  auto apply = [&](auto& array) {
+    scratch_.resize(m);
+    for (std::size_t c = 0; c < m; ++c) scratch_[c] = static_cast<double>(array[keyed_[c].second]);
+    for (std::size_t c = 0; c < m; ++c)
+      array[c] = static_cast<std::decay_t<decltype(array[0])>>(scratch_[c]);
+  };
+  for (auto* v : {&pairs.ftx, &pairs.fty, &pairs.ftz}) apply(*v);
+  for (auto* v : {&pairs.a, &pairs.b}) apply(*v);
+
+  const std::size_t k = walls.size();
+  keyed_.resize(k);
+  for (std::size_t c = 0; c < k; ++c) {
+    walls.particle[c] = new_index_[walls.particle[c]];
+    keyed_[c] = {pair_key(walls.particle[c], walls.wall[c]), static_cast<Index>(c)};
+  }
+  std::sort(keyed_.begin(), keyed_.end());
+  auto apply_walls = [&](auto& array) {
+    scratch_.resize(k);
+    for (std::size_t c = 0; c < k; ++c) scratch_[c] = static_cast<double>(array[keyed_[c].second]);
+    for (std::size_t c = 0; c < k; ++c)
+      array[c] = static_cast<std::decay_t<decltype(array[0])>>(scratch_[c]);
+  };
+  for (auto* v : {&walls.ftx, &walls.fty, &walls.ftz}) apply_walls(*v);
+  apply_walls(walls.particle);
+  apply_walls(walls.wall);
+}
+
+void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& material,
                            PairContacts& pairs, WallContacts& walls) {
+  if (reorder_every_ > 0 && last_.builds % reorder_every_ == 0) reorder(p, pairs, walls);
   build_pairs(p, material, next_pairs_);
   build_walls(p, cell, material, next_walls_);
 
@@ -81,18 +155,7 @@ void NeighborList::rebuild(const Particles& p, const Cell& cell, const Material&
 
 void NeighborList::build_pairs(const Particles& p, const Material& material, PairContacts& out) {
   const std::size_t n = p.size();
-  double r_max = 0.0;
-  std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
-  const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
-  for (std::size_t i = 0; i < n; ++i) {
-    r_max = std::max(r_max, p.radius[i]);
-    for (int k = 0; k < 3; ++k) {
-      lo[k] = std::min(lo[k], pos[k][i]);
-      hi[k] = std::max(hi[k], pos[k][i]);
-    }
-  }
-  if (n == 0) lo = hi = {0.0, 0.0, 0.0};
-  cells_.build(p, lo, hi, 2.0 * r_max + skin_);
+  bin(p);
 
   // Two passes over the same search, count then fill, so both run in
   // parallel and write disjoint ranges: the list is the same for any

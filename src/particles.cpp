@@ -11,6 +11,19 @@ void Particles::resize(std::size_t n) {
   id.resize(n, 0);
 }
 
+void Particles::permute(const AlignedVector<std::int32_t>& order, AlignedVector<double>& scratch) {
+  const std::size_t n = size();
+  scratch.resize(n);
+  for (auto* a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz,
+                  &radius, &mass, &inertia}) {
+    for (std::size_t k = 0; k < n; ++k) scratch[k] = (*a)[order[k]];
+    a->swap(scratch);
+  }
+  // Ids are integers below 2^53, exact in a double.
+  for (std::size_t k = 0; k < n; ++k) scratch[k] = static_cast<double>(id[order[k]]);
+  for (std::size_t k = 0; k < n; ++k) id[k] = static_cast<std::int64_t>(scratch[k]);
+}
+
 void Particles::set_sphere(std::size_t i, const Vec3& position, double r, double density) {
   set_position(i, position);
   radius[i] = r;

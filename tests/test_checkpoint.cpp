@@ -105,19 +105,24 @@ TEST(Checkpoint, RoundTripRestoresEveryBit) {
 TEST(Checkpoint, ContinuingFromACheckpointIsBitExactInEveryPhase) {
   const vt::Config config = small_config();
   const std::string dir = temp_dir("continue");
-  // One uninterrupted run, saving at a step of each phase on the way.
-  const std::map<std::int64_t, vt::Phase> saves{
-      {3000, vt::Phase::Compaction}, {15000, vt::Phase::Shear}, {23500, vt::Phase::Vibration}};
+  // One uninterrupted run, saving on the way at a step inside each phase:
+  // 3000 steps into compaction, 2000 into shear, 1000 into vibration.
+  std::map<std::int64_t, vt::Phase> saves;
   vt::Simulation reference = vt::build_simulation(config);
   vt::Protocol protocol(config, reference);
   while (!protocol.finished()) {
     protocol.advance();
-    if (saves.count(reference.step)) {
-      EXPECT_EQ(protocol.state.phase, saves.at(reference.step));
+    const std::int64_t into_stage = reference.step - protocol.state.phase_start_step;
+    const vt::Phase phase = protocol.state.phase;
+    if ((phase == vt::Phase::Compaction && into_stage == 3000) ||
+        (phase == vt::Phase::Shear && into_stage == 2000) ||
+        (phase == vt::Phase::Vibration && into_stage == 1000)) {
+      saves[reference.step] = phase;
       vt::write_checkpoint(dir + "/" + std::to_string(reference.step) + ".h5", config, reference,
                            protocol.state, {});
     }
   }
+  ASSERT_EQ(saves.size(), 3u);
   for (const auto& [step, phase] : saves) {
     vt::Checkpoint c = vt::read_checkpoint(dir + "/" + std::to_string(step) + ".h5");
     vt::Protocol resumed(c.config, c.sim, c.protocol);

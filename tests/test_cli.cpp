@@ -1,11 +1,10 @@
 // The command line, end to end: the real `vibrotriax` binary is run through
 // the shell with stdout and stderr captured to files, and its outputs are
 // read back with the HDF5 C library, a small JSON reader of our own and (when
-// available) Python's h5py, not with the project's own readers.
+// available) Python's h5py, not with the project's own readers. The helpers
+// shared with test_checkpoint_cli.cpp are in cli_test_support.hpp.
 #include <gtest/gtest.h>
 #include <hdf5.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <Eigen/Core>
 #include <algorithm>
@@ -15,122 +14,22 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <map>
 #include <numbers>
-#include <optional>
 #include <regex>
-#include <sstream>
-#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "cli_test_support.hpp"
 #include "vibrotriax/config.hpp"
 
 namespace {
 
-namespace fs = std::filesystem;
-
-const std::string kCli = VT_CLI_PATH;
-const std::string kSmallConfig = std::string(VT_SOURCE_DIR) + "/configs/small.toml";
+using namespace vt_cli_test;
 
 // ---------------------------------------------------------------------------
-// Helpers: scratch directories, running the binary, reading files.
-
-// A fresh directory, removed afterwards.
-class ScratchDir {
- public:
-  explicit ScratchDir(const std::string& tag) {
-    path_ = fs::path(::testing::TempDir()) /
-            ("vt_cli_" + tag + "_" + std::to_string(getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ScratchDir() : ScratchDir(current_test_tag()) {}
-  ~ScratchDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-
- private:
-  static std::string current_test_tag() {
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string tag = std::string(test->test_suite_name()) + "_" + test->name();
-    for (char& c : tag)
-      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-    return tag;
-  }
-  fs::path path_;
-};
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void write_text(const std::string& path, const std::string& text) {
-  fs::create_directories(fs::path(path).parent_path());
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  ASSERT_TRUE(out.good()) << "cannot write " << path;
-}
-
-std::string shell_quote(const std::string& text) {
-  std::string quoted = "'";
-  for (char c : text) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return quoted + "'";
-}
-
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
-
-struct CliResult {
-  int code = -1;  // exit status, or -1 when the process did not exit normally
-  std::string out;
-  std::string err;
-};
-
-std::ostream& operator<<(std::ostream& os, const CliResult& r) {
-  return os << "exit code " << r.code << "\n--- stdout ---\n" << r.out << "--- stderr ---\n"
-            << r.err << "--------------";
-}
-
-// Runs `vibrotriax ARGS...` through the shell with stdout and stderr captured
-// into files in `dir` (fresh names on every call).
-CliResult run_cli(const ScratchDir& dir, const std::vector<std::string>& args) {
-  static int calls = 0;
-  ++calls;
-  const std::string out_path = dir.file("cli_stdout_" + std::to_string(calls) + ".txt");
-  const std::string err_path = dir.file("cli_stderr_" + std::to_string(calls) + ".txt");
-  // Passive OpenMP waiting unless the caller chose otherwise: spinning
-  // barriers crawl when the machine is busy (as under a parallel ctest).
-  std::string command = "OMP_WAIT_POLICY=\"${OMP_WAIT_POLICY:-PASSIVE}\" " + shell_quote(kCli);
-  // Appended piece by piece: `" " + std::string&&` trips GCC 12's -Wrestrict.
-  for (const std::string& arg : args) command.append(" ").append(shell_quote(arg));
-  command.append(" >").append(shell_quote(out_path));
-  command.append(" 2>").append(shell_quote(err_path)).append(" </dev/null");
-  const int status = std::system(command.c_str());
-  CliResult result;
-  result.code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  result.out = read_text(out_path);
-  result.err = read_text(err_path);
-  fs::remove(out_path);
-  fs::remove(err_path);
-  return result;
-}
+// Python, for reading the outputs with h5py.
 
 bool python_has(const std::string& module) {
   const std::string command = "/usr/bin/python3 -c 'import " + module + "' >/dev/null 2>&1";
@@ -154,233 +53,7 @@ std::string run_python(const ScratchDir& dir, const std::string& script) {
 }
 
 // ---------------------------------------------------------------------------
-// A small JSON reader, independent of the project's writer. Numbers keep
-// their text so that two runs can be compared character by character.
-
-struct Json {
-  enum class Kind { Null, Boolean, Number, String, Array, Object } kind = Kind::Null;
-  bool boolean = false;
-  std::string text;               // a string's value, a number's literal text
-  std::vector<std::string> keys;  // an object's keys, in order
-  std::vector<Json> values;       // an object's values or an array's items
-
-  const Json* find(const std::string& key) const {
-    for (std::size_t i = 0; i < keys.size(); ++i)
-      if (keys[i] == key) return &values[i];
-    return nullptr;
-  }
-  bool has(const std::string& key) const { return find(key) != nullptr; }
-  const Json& at(const std::string& key) const {
-    const Json* value = find(key);
-    if (value == nullptr) throw std::runtime_error("JSON: no key '" + key + "'");
-    return *value;
-  }
-  double number() const {
-    if (kind != Kind::Number) throw std::runtime_error("JSON: not a number");
-    return std::strtod(text.c_str(), nullptr);
-  }
-};
-
-class JsonParser {
- public:
-  explicit JsonParser(const std::string& text) : s_(text) {}
-  Json parse() {
-    Json value = parse_value();
-    skip_space();
-    if (i_ != s_.size()) fail("trailing characters");
-    return value;
-  }
-
- private:
-  [[noreturn]] void fail(const std::string& what) const {
-    throw std::runtime_error("JSON: " + what + " at offset " + std::to_string(i_));
-  }
-  void skip_space() {
-    while (i_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[i_]))) ++i_;
-  }
-  bool consume(char c) {
-    skip_space();
-    if (i_ < s_.size() && s_[i_] == c) {
-      ++i_;
-      return true;
-    }
-    return false;
-  }
-  void expect(char c) {
-    if (!consume(c)) fail(std::string("expected '") + c + "'");
-  }
-  bool literal(const char* word) {
-    const std::size_t n = std::strlen(word);
-    if (s_.compare(i_, n, word) != 0) return false;
-    i_ += n;
-    return true;
-  }
-  std::string parse_string() {
-    expect('"');
-    std::string out;
-    while (true) {
-      if (i_ >= s_.size()) fail("unterminated string");
-      const char c = s_[i_++];
-      if (c == '"') return out;
-      if (c != '\\') {
-        out += c;
-        continue;
-      }
-      if (i_ >= s_.size()) fail("bad escape");
-      const char e = s_[i_++];
-      switch (e) {
-        case '"': out += '"'; break;
-        case '\\': out += '\\'; break;
-        case '/': out += '/'; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
-        case 'n': out += '\n'; break;
-        case 'r': out += '\r'; break;
-        case 't': out += '\t'; break;
-        case 'u': {
-          if (i_ + 4 > s_.size()) fail("bad \\u escape");
-          const unsigned code = std::stoul(s_.substr(i_, 4), nullptr, 16);
-          i_ += 4;
-          out += code < 0x80 ? static_cast<char>(code) : '?';  // enough for these tests
-          break;
-        }
-        default: fail("bad escape");
-      }
-    }
-  }
-  Json parse_value() {
-    skip_space();
-    if (i_ >= s_.size()) fail("unexpected end");
-    Json v;
-    const char c = s_[i_];
-    if (c == '{') {
-      v.kind = Json::Kind::Object;
-      ++i_;
-      if (consume('}')) return v;
-      do {
-        skip_space();
-        v.keys.push_back(parse_string());
-        expect(':');
-        v.values.push_back(parse_value());
-      } while (consume(','));
-      expect('}');
-    } else if (c == '[') {
-      v.kind = Json::Kind::Array;
-      ++i_;
-      if (consume(']')) return v;
-      do v.values.push_back(parse_value());
-      while (consume(','));
-      expect(']');
-    } else if (c == '"') {
-      v.kind = Json::Kind::String;
-      v.text = parse_string();
-    } else if (literal("true")) {
-      v.kind = Json::Kind::Boolean;
-      v.boolean = true;
-    } else if (literal("false")) {
-      v.kind = Json::Kind::Boolean;
-    } else if (literal("null")) {
-      v.kind = Json::Kind::Null;
-    } else {
-      const std::size_t start = i_;
-      while (i_ < s_.size() && (std::isdigit(static_cast<unsigned char>(s_[i_])) ||
-                                std::strchr("+-.eE", s_[i_]) != nullptr))
-        ++i_;
-      if (i_ == start) fail("unexpected character");
-      v.kind = Json::Kind::Number;
-      v.text = s_.substr(start, i_ - start);
-      char* end = nullptr;
-      std::strtod(v.text.c_str(), &end);
-      if (end != v.text.c_str() + v.text.size()) fail("bad number '" + v.text + "'");
-    }
-    return v;
-  }
-
-  const std::string& s_;
-  std::size_t i_ = 0;
-};
-
-Json read_json(const std::string& path) { return JsonParser(read_text(path)).parse(); }
-
-// ---------------------------------------------------------------------------
-// results.h5 through the HDF5 C library.
-
-struct SeriesData {
-  std::map<std::string, std::vector<double>> columns;
-  std::map<std::string, std::string> units;
-  std::map<std::string, bool> one_dimensional;
-  std::optional<std::string> config;  // the root attribute
-};
-
-std::optional<std::string> read_string_attribute(hid_t object, const char* name) {
-  if (H5Aexists(object, name) <= 0) return std::nullopt;
-  const hid_t attribute = H5Aopen(object, name, H5P_DEFAULT);
-  if (attribute < 0) return std::nullopt;
-  const hid_t type = H5Aget_type(attribute);
-  std::optional<std::string> value;
-  if (H5Tget_class(type) == H5T_STRING) {
-    if (H5Tis_variable_str(type) > 0) {
-      const hid_t memory = H5Tcopy(H5T_C_S1);
-      H5Tset_size(memory, H5T_VARIABLE);
-      H5Tset_cset(memory, H5Tget_cset(type));
-      char* text = nullptr;
-      if (H5Aread(attribute, memory, &text) >= 0 && text != nullptr) {
-        value = std::string(text);
-        H5free_memory(text);
-      }
-      H5Tclose(memory);
-    } else {
-      std::string text(H5Tget_size(type), '\0');
-      if (H5Aread(attribute, type, text.data()) >= 0) value = text.substr(0, text.find('\0'));
-    }
-  }
-  H5Tclose(type);
-  H5Aclose(attribute);
-  return value;
-}
-
-// Every dataset of the `series` group as doubles (HDF5 converts the int64
-// columns), with its `unit` attribute. Throws when the file cannot be read.
-SeriesData read_series(const std::string& path) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (file < 0) throw std::runtime_error("cannot open " + path + " with HDF5");
-  SeriesData data;
-  data.config = read_string_attribute(file, "config");
-  const hid_t group = H5Gopen2(file, "series", H5P_DEFAULT);
-  if (group < 0) {
-    H5Fclose(file);
-    throw std::runtime_error(path + " has no group 'series'");
-  }
-  H5G_info_t info;
-  H5Gget_info(group, &info);
-  for (hsize_t i = 0; i < info.nlinks; ++i) {
-    char name[256] = {};
-    H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, name, sizeof name,
-                       H5P_DEFAULT);
-    const hid_t dataset = H5Dopen2(group, name, H5P_DEFAULT);
-    if (dataset < 0) throw std::runtime_error(std::string("cannot open series/") + name);
-    const hid_t space = H5Dget_space(dataset);
-    const int rank = H5Sget_simple_extent_ndims(space);
-    const hssize_t count = H5Sget_simple_extent_npoints(space);
-    std::vector<double> values(static_cast<std::size_t>(std::max<hssize_t>(count, 0)));
-    if (!values.empty() &&
-        H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
-      throw std::runtime_error(std::string("cannot read series/") + name);
-    data.columns[name] = std::move(values);
-    data.one_dimensional[name] = rank == 1;
-    if (const auto unit = read_string_attribute(dataset, "unit")) data.units[name] = *unit;
-    H5Sclose(space);
-    H5Dclose(dataset);
-  }
-  H5Gclose(group);
-  H5Fclose(file);
-  return data;
-}
-
-bool has_results(const fs::path& dir) {
-  return fs::exists(dir / "results.h5") || fs::exists(dir / "summary.json");
-}
+// The series of results.h5.
 
 // The columns the series must hold, with their units.
 const std::vector<std::pair<std::string, std::string>> kSeriesUnits = {

@@ -5,6 +5,7 @@
 // the angular-momentum balance, and the rotation / projection of the stored
 // tangential force with the contact plane.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <cmath>
 #include <cstdio>
@@ -26,6 +27,22 @@ constexpr double kRadius = 0.01;    // m (SPEC 1)
 constexpr double kDensity = 1000;   // kg/m^3
 constexpr double kYoung = 1e8;      // Pa
 constexpr double kEps = std::numeric_limits<double>::epsilon();
+
+// These tests step a handful of spheres thousands of times: OpenMP's
+// fork/join per parallel loop then costs more than the work (milliseconds per
+// step on busy cores). The engine's results do not depend on the thread count
+// (fixed static schedules, per-particle sums in slot order), so the stepping
+// tests run on one thread and restore the setting afterwards.
+class OneThread {
+ public:
+  OneThread() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
+  ~OneThread() { omp_set_num_threads(saved_); }
+  OneThread(const OneThread&) = delete;
+  OneThread& operator=(const OneThread&) = delete;
+
+ private:
+  int saved_;
+};
 
 double sphere_mass(double r) { return kDensity * 4.0 / 3.0 * std::numbers::pi * r * r * r; }
 
@@ -64,6 +81,7 @@ struct Impact {
 // Two spheres approach along an oblique axis with relative speed `speed`,
 // starting `gap` apart; runs until the contact has opened again.
 Impact head_on_impact(double ra, double rb, double beta_n, double speed, double fraction) {
+  const OneThread one_thread;
   vt::Simulation sim = empty_simulation(2, beta_n, 1e-3);
   const Vec3 n = Vec3(1.0, 2.0, 2.0) / 3.0;  // a -> b
   const Vec3 centre(0.5, 0.5, 0.5);
@@ -265,6 +283,42 @@ TEST(ContactLaw, SlidingOnWallReachesCoulombLimitExactly) {
   EXPECT_GT(wc.overlap[0], 0.0);
   const Vec3 fresh(wc.ftx[0], wc.fty[0], wc.ftz[0]);
   EXPECT_NEAR((fresh - (-kt * dt * v)).norm(), 0.0, 4 * kEps * increment);
+}
+
+TEST(ContactLaw, WallDashpotUsesTheRelativeNormalVelocity) {
+  // The servo's walls move: the dashpot must see the sphere's velocity
+  // relative to the wall, v_n = (v - v_wall) . n, positive when separating.
+  // A wall receding from a resting sphere unloads it by c_n |v_wall|, one
+  // advancing into it loads it by as much (what K_eff's C_w / dt term counts).
+  for (const int w : {1, 4}) {            // x-high and z-low walls
+    for (const double speed : {+0.01, -0.01}) {
+      vt::Simulation sim = empty_simulation(1, 0.3, 1e-3);
+      const double u0 = 1e-5;
+      const int axis = vt::Cell::axis_of(w);
+      const double inward = vt::Cell::inward_sign(w);
+      Vec3 pos(0.5, 0.5, 0.5);
+      pos[axis] = sim.cell.walls[w].position + inward * (kRadius - u0);
+      sim.particles.set_sphere(0, pos, kRadius, kDensity);
+      rebuild(sim);
+      vt::WallContacts& wc = sim.wall_contacts;
+      ASSERT_EQ(wc.size(), 1u);
+      ASSERT_EQ(wc.wall[0], w);
+      // speed > 0: the wall moves outward (away from the sphere).
+      sim.cell.walls[w].velocity = -inward * speed;
+      vt::compute_wall_forces(wc, sim.particles, sim.cell, 0.0, 1e-6);
+      const double un = wc.overlap[0];
+      EXPECT_NEAR(un, u0, 1e-15);
+      const double expected = wc.kn[0] * un - wc.cn[0] * speed;
+      EXPECT_NEAR(wc.normal_force[0], expected, 1e-12 * std::abs(expected))
+          << "wall " << w << " speed " << speed;
+      EXPECT_NEAR(sim.cell.walls[w].normal_force, expected, 1e-12 * std::abs(expected));
+      EXPECT_EQ(sim.cell.walls[w].damping, wc.cn[0]);
+      // The force on the sphere points into the cell, with no tangential part.
+      const Vec3 f(wc.fx[0], wc.fy[0], wc.fz[0]);
+      EXPECT_NEAR(f[axis], inward * expected, 1e-12 * std::abs(expected));
+      EXPECT_EQ(f.norm(), std::abs(f[axis]));
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------

@@ -5,8 +5,9 @@
 // potential V(u) = k u^2 / 2 for u > 0 (zero otherwise) has a jump in V'' at
 // u = 0, and a contact switches on and off between steps. Each collision
 // therefore changes the energy by O((omega dt)^2) of the colliding pair's
-// energy, with a sign set by the entry/exit phases (measured below: rms about
-// 0.13 (omega dt)^2, phase mean close to zero), where omega dt = 0.69 f for
+// energy, with a sign set by the entry/exit phases (measured below: rms up to
+// 0.14 (omega dt)^2, max 0.25 (omega dt)^2, phase mean ~1e-3 of the rms; the
+// constant varies with how t_c / dt falls), where omega dt = 0.69 f for
 // two equal spheres (omega = sqrt(k_n / m_bar), dt = f r sqrt(rho / E)).
 // A gas drifts by a random walk of such kicks. Measured with the gas below
 // (50 spheres, 0.1 m box), over the same 16 ms (58 collisions) the maximum
@@ -16,6 +17,7 @@
 // (f = 0.1, 130), 2.5e-6 (f = 0.02, 23). A 1e-6 bound over tens of collisions
 // therefore needs f = 0.01, which the gas test uses.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -34,6 +36,22 @@ namespace {
 using vt::Vec3;
 
 constexpr double kRadius = 0.01, kDensity = 1000, kYoung = 1e8;
+
+// These tests step a few dozen spheres 10^4-10^5 times: OpenMP's
+// fork/join per parallel loop then costs more than the work (milliseconds per
+// step on busy cores). The engine's results do not depend on the thread count
+// (fixed static schedules, per-particle sums in slot order), so the stepping
+// tests run on one thread and restore the setting afterwards.
+class OneThread {
+ public:
+  OneThread() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
+  ~OneThread() { omp_set_num_threads(saved_); }
+  OneThread(const OneThread&) = delete;
+  OneThread& operator=(const OneThread&) = delete;
+
+ private:
+  int saved_;
+};
 
 // Small deterministic generator (identical sequence on every platform).
 struct SplitMix {
@@ -166,6 +184,7 @@ GasRun run_gas(std::size_t n, double box, double fraction, std::int64_t steps) {
 }
 
 TEST(Energy, GasInABoxConservesEnergy) {
+  const OneThread one_thread;
   // 50 spheres (17 % solid fraction) in a 0.1 m box at f = 0.01 for 5 10^4
   // steps (16 ms, ~60 collisions). 10^4 steps at this f would cover only
   // 3 ms and about a dozen collisions, so the run is longer.
@@ -227,6 +246,7 @@ double collision_energy_error(double fraction, double phase) {
 }
 
 TEST(Energy, CollisionEnergyErrorIsSecondOrderInTheTimeStep) {
+  const OneThread one_thread;
   // Why the gas drifts at all, and why f = 0.01 is needed for 1e-6: the
   // energy error of a single elastic collision, over entry phases, is bounded
   // by a constant times (omega dt)^2 and has no systematic sign.

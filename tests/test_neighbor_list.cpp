@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <random>
+#include <map>
 #include <set>
 
 #include "vibrotriax/neighbor_list.hpp"
@@ -148,4 +149,51 @@ TEST(NeighborList, CarriesTangentialForceAcrossRebuildAndIndexesEverySlotOnce) {
     EXPECT_EQ(as_a[c], 1);
     EXPECT_EQ(as_b[c], 1);
   }
+}
+
+TEST(NeighborList, ReorderingRenumbersInCellOrderAndKeepsEveryContactState) {
+  vt::Particles p = polydisperse_cloud(150, 0.15, 5);
+  // Shuffle the storage order, so that cell order is a real permutation.
+  vt::AlignedVector<vt::Index> shuffle(p.size());
+  for (std::size_t k = 0; k < p.size(); ++k) shuffle[k] = static_cast<vt::Index>(k);
+  std::shuffle(shuffle.begin(), shuffle.end(), std::mt19937_64(9));
+  vt::AlignedVector<double> scratch;
+  p.permute(shuffle, scratch);
+  std::map<std::int64_t, vt::Vec3> position_of;
+  for (std::size_t i = 0; i < p.size(); ++i) position_of[p.id[i]] = p.position(i);
+
+  const vt::Cell cell = vt::Cell::cube(0.15, vt::WallMode::Fixed);
+  vt::NeighborList neighbors(0.01, 0);
+  vt::PairContacts pairs;
+  vt::WallContacts walls;
+  neighbors.rebuild(p, cell, vt::Material{}, pairs, walls);
+  ASSERT_GT(pairs.size(), 30u);
+  // A stored force that is antisymmetric in the pair's ids, as the force on
+  // "b" is: if renumbering swaps the ends, it must flip sign.
+  auto expected = [&](vt::Index a, vt::Index b) { return static_cast<double>(p.id[b] - p.id[a]); };
+  for (std::size_t c = 0; c < pairs.size(); ++c) pairs.ftx[c] = expected(pairs.a[c], pairs.b[c]);
+  for (std::size_t c = 0; c < walls.size(); ++c) walls.fty[c] = 2.0 + p.id[walls.particle[c]];
+  const std::vector<std::int64_t> ids_before(p.id.begin(), p.id.end());
+  const std::size_t slots = pairs.size();
+
+  neighbors.restore(0.01, 1, neighbors.last_build());  // reorder at the next build
+  neighbors.rebuild(p, cell, vt::Material{}, pairs, walls);
+
+  EXPECT_NE(std::vector<std::int64_t>(p.id.begin(), p.id.end()), ids_before);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    EXPECT_EQ(p.position(i), position_of.at(p.id[i])) << "particle id " << p.id[i];
+  ASSERT_EQ(pairs.size(), slots);
+  for (std::size_t c = 0; c < pairs.size(); ++c) {
+    ASSERT_LT(pairs.a[c], pairs.b[c]);
+    EXPECT_EQ(pairs.ftx[c], expected(pairs.a[c], pairs.b[c]));
+  }
+  for (std::size_t c = 0; c < walls.size(); ++c)
+    EXPECT_EQ(walls.fty[c], 2.0 + p.id[walls.particle[c]]);
+  // Cell order: consecutive particles are mostly spatial neighbours now.
+  double jump_before = 0.0, jump_after = 0.0;
+  for (std::size_t k = 1; k < p.size(); ++k) {
+    jump_after += (p.position(k) - p.position(k - 1)).norm();
+    jump_before += (position_of.at(ids_before[k]) - position_of.at(ids_before[k - 1])).norm();
+  }
+  EXPECT_LT(jump_after, 0.5 * jump_before);
 }

@@ -1,6 +1,7 @@
 // Wall motion (SPEC 4): the imposed axial strain rate (exact, and with Yade's
 // optional lag), and the stress servo on a synthetic spring-dashpot sample.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -13,6 +14,22 @@
 #include "vibrotriax/walls.hpp"
 
 namespace {
+
+// These tests step a handful of spheres thousands of times: OpenMP's
+// fork/join per parallel loop then costs more than the work (milliseconds per
+// step on busy cores). The engine's results do not depend on the thread count
+// (fixed static schedules, per-particle sums in slot order), so the stepping
+// tests run on one thread and restore the setting afterwards.
+class OneThread {
+ public:
+  OneThread() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
+  ~OneThread() { omp_set_num_threads(saved_); }
+  OneThread(const OneThread&) = delete;
+  OneThread& operator=(const OneThread&) = delete;
+
+ private:
+  int saved_;
+};
 
 // The reference vibration (SPEC 5) and the step of the reference material at
 // f = 0.5: dt = 0.5 r sqrt(rho / E) = 1.58e-5 s.
@@ -78,6 +95,7 @@ TEST(StrainDrive, FollowsImposedRateExactly) {
 TEST(StrainDrive, SimulationAppliesTheProtocolIncrementEachStep) {
   // The same drive through Simulation::advance_one_step (one free sphere in
   // the middle, far from every wall, so no wall feels a contact).
+  const OneThread one_thread;
   vt::Simulation sim;
   sim.particles.resize(1);
   sim.particles.id[0] = 0;
@@ -182,6 +200,7 @@ struct ServoRun {
   int saturated_tail;      // steps at the velocity limit among the last `tail`
   int reversals_tail;      // steps among the last `tail` whose motion reverses the previous one
   double mean_force_tail;  // mean F over the last `tail` steps, N
+  int last_unsettled;      // last step with |F - F_target| / F_target >= 1e-3
 };
 
 ServoRun run_servo(const vt::ServoParams& params, int steps, int tail) {
@@ -190,9 +209,10 @@ ServoRun run_servo(const vt::ServoParams& params, int steps, int tail) {
   vt::Wall wall;
   wall.mode = vt::WallMode::Stress;
   wall.position = s.x0;   // touching with zero force: the servo must push in
-  ServoRun out{0.0, 0.0, 0, 0, 0.0};
+  ServoRun out{0.0, 0.0, 0, 0, 0.0, -1};
   for (int k = 0; k < steps; ++k) {
     s.load(wall);
+    if (std::abs(wall.normal_force - kTargetForce) >= 1e-3 * kTargetForce) out.last_unsettled = k;
     if (k >= steps - tail) {
       out.max_error_tail =
           std::max(out.max_error_tail, std::abs(wall.normal_force - kTargetForce) / kTargetForce);
@@ -214,10 +234,13 @@ TEST(Servo, CountingDashpotsConvergesOnThisMaterial) {
   vt::ServoParams params;   // stress_damping 0.25, memory 0.8, v_max 1 m/s
   params.count_dashpots = true;
   const ServoRun run = run_servo(params, 2000, 500);
-  std::printf("[ measured ] servo with dashpots: max rel. error over the last 500 of 2000 steps "
-              "%.3e, max speed %.3f m/s\n",
-              run.max_error_tail, run.max_speed);
+  std::printf("[ measured ] servo with dashpots: within 1e-3 from step %d on, max rel. error over "
+              "the last 500 of 2000 steps %.3e, max speed %.3f m/s\n",
+              run.last_unsettled + 1, run.max_error_tail, run.max_speed);
   EXPECT_LT(run.max_error_tail, 1e-3);
+  // Within 1e-3 for good after ~16 steps (8 of them at the velocity limit,
+  // closing the 1.2e-4 m gap to the equilibrium overlap).
+  EXPECT_LT(run.last_unsettled, 50);
   EXPECT_LE(run.max_speed, params.max_velocity * (1 + 1e-12));
   EXPECT_EQ(run.saturated_tail, 0);
   EXPECT_EQ(run.reversals_tail, 0);            // settled, not chattering
@@ -239,6 +262,7 @@ TEST(Servo, YadeRuleWithoutDashpotsChattersOnThisMaterial) {
   EXPECT_GT(run.max_error_tail, 1e-3);
   EXPECT_GT(run.max_error_tail, 0.05);        // not a slow approach: a +-16 % force swing
   EXPECT_GE(run.reversals_tail, 495);          // the wall reverses every step
+  EXPECT_EQ(run.last_unsettled, 1999);         // never settles
   EXPECT_LE(run.max_speed, params.max_velocity * (1 + 1e-12));
 }
 

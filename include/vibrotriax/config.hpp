@@ -53,6 +53,7 @@ struct Config {
     double dt_fraction = 0.5;           // dt = f dt_cr
     double local_damping = 0.2;         // Cundall non-viscous damping d
     double skin = 0.2;                  // Verlet skin, in units of the smallest radius
+    std::int64_t reorder_every = 20;    // neighbour builds between spatial reorderings; 0: never
     bool operator==(const Integrator&) const = default;
   } integrator;
 

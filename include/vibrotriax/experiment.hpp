@@ -41,10 +41,12 @@ struct RunSummary {
   double wall_seconds = 0.0;
   std::int64_t neighbor_builds = 0;
   StageTimes times;                     // this session's step breakdown
+  std::int64_t session_steps = 0;       // steps run in this session
 
   double particle_steps_per_second() const;
   JsonObject to_json() const;
   std::string to_text() const;
+  std::string profile_text() const;     // the step breakdown, for --profile
 };
 
 struct RunOptions {

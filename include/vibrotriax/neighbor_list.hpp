@@ -27,14 +27,20 @@ class NeighborList {
     std::int64_t builds = 0;
   };
 
-  explicit NeighborList(double skin = 0.0) : skin_(skin) {}
+  // `reorder_every`: every that many builds (and at the first), particles
+  // are renumbered in cell order first, so that neighbours in space are
+  // neighbours in memory (0: never).
+  explicit NeighborList(double skin = 0.0, std::int64_t reorder_every = 0)
+      : skin_(skin), reorder_every_(reorder_every) {}
 
   double skin() const { return skin_; }
   std::int64_t builds() const { return last_.builds; }
   const LastBuild& last_build() const { return last_; }
   // For restoring a checkpoint.
-  void restore(double skin, LastBuild last) {
+  std::int64_t reorder_every() const { return reorder_every_; }
+  void restore(double skin, std::int64_t reorder_every, LastBuild last) {
     skin_ = skin;
+    reorder_every_ = reorder_every;
     last_ = std::move(last);
   }
 
@@ -43,21 +49,29 @@ class NeighborList {
   bool needs_rebuild(const Particles& p, const Cell& cell) const;
 
   // Rebuilds both candidate lists, carrying the tangential forces of slots
-  // that survive, and recomputes the contact constants.
-  void rebuild(const Particles& p, const Cell& cell, const Material& material,
-               PairContacts& pairs, WallContacts& walls);
+  // that survive, and recomputes the contact constants. May renumber the
+  // particles (see reorder_every); Particles::id keeps their identity.
+  void rebuild(Particles& p, const Cell& cell, const Material& material, PairContacts& pairs,
+               WallContacts& walls);
 
  private:
+  void reorder(Particles& p, PairContacts& pairs, WallContacts& walls);
+  void bin(const Particles& p);
   void build_pairs(const Particles& p, const Material& material, PairContacts& out);
   void build_walls(const Particles& p, const Cell& cell, const Material& material,
                    WallContacts& out);
 
   double skin_;
+  std::int64_t reorder_every_;
   LastBuild last_;
   CellList cells_;
   AlignedVector<Index> count_;               // per-particle scratch
   PairContacts next_pairs_;                  // built here, then swapped in
   WallContacts next_walls_;
+  // Scratch for reordering, kept to avoid reallocating.
+  AlignedVector<Index> new_index_;
+  AlignedVector<double> scratch_;
+  std::vector<std::pair<std::uint64_t, Index>> keyed_;
 };
 
 // Brute-force O(N^2) twin of the pair candidate search, for tests.

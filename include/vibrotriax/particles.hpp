@@ -37,6 +37,9 @@ struct Particles {
   void set_velocity(std::size_t i, const Vec3& v) { vx[i] = v.x(); vy[i] = v.y(); vz[i] = v.z(); }
   void set_spin(std::size_t i, const Vec3& w) { wx[i] = w.x(); wy[i] = w.y(); wz[i] = w.z(); }
 
+  // Renumbers: new particle k is old particle order[k]. `scratch` is reused.
+  void permute(const AlignedVector<std::int32_t>& order, AlignedVector<double>& scratch);
+
   // Adds sphere i's mass and moment of inertia (2/5 m r^2) from its radius.
   void set_sphere(std::size_t i, const Vec3& position, double r, double density);
 };

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "vibrotriax/contact_law.hpp"
 #include "vibrotriax/contacts.hpp"
@@ -30,6 +31,14 @@ struct StageTimes {
          walls = 0.0, output = 0.0;
   double total() const {
     return neighbor_build + contact_kernel + force_sum + integration + walls + output;
+  }
+  std::array<std::pair<const char*, double>, 6> named() const {
+    return {{{"neighbor_build", neighbor_build},
+             {"contact_kernel", contact_kernel},
+             {"force_sum", force_sum},
+             {"integration", integration},
+             {"walls", walls},
+             {"output", output}}};
   }
 };
 

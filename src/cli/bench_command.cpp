@@ -36,6 +36,7 @@ struct BenchArgs {
   std::int64_t particles = 10000;
   std::int64_t steps = 1000;
   std::int64_t warmup = 100;
+  int repeat = 1;
   int threads = 0;
   std::string json;
 };
@@ -88,8 +89,9 @@ struct PointAState {
 
 // Compaction and monotonic shear of the reference sample from scratch, up to
 // the step at which the shear stage ends at point A (~15 s of wall time).
-// TODO: replace by loading a cached point-A checkpoint once checkpoints exist;
-// the benchmark then only needs the saved (Simulation, ProtocolState) pair.
+// TODO: replace by loading a cached point-A checkpoint once checkpoints exist
+// (checkpoint.hpp: read_checkpoint gives the same Simulation and
+// ProtocolState pair; key the cache by config_hash).
 PointAState make_point_a_state(const Config& config) {
   Simulation sim = build_simulation(config);
   Protocol protocol(config, sim);
@@ -114,11 +116,9 @@ struct Measurement {
   double cpu_per_wall = 0.0;
 };
 
-// `warmup` untimed steps (first neighbour build, caches, page faults), then
-// `steps` timed ones; the stage timers restart with the timed steps.
+// `steps` timed steps; the stage timers restart with them.
 template <class Step>
-Measurement measure(Simulation& sim, Step&& step, std::int64_t warmup, std::int64_t steps) {
-  for (std::int64_t s = 0; s < warmup; ++s) step();
+Measurement measure(Simulation& sim, Step& step, std::int64_t steps) {
   sim.times = {};
   const std::int64_t builds_before = sim.neighbors.builds();
   const double cpu_before = cpu_seconds();
@@ -128,6 +128,20 @@ Measurement measure(Simulation& sim, Step&& step, std::int64_t warmup, std::int6
   const double wall = std::chrono::duration<double>(stop - start).count();
   return {steps, wall, sim.times, sim.neighbors.builds() - builds_before,
           (cpu_seconds() - cpu_before) / wall};
+}
+
+// `warmup` untimed steps (first neighbour build, caches, page faults), then
+// the fastest of `repeat` timed runs of `steps`: on a shared machine, the one
+// least disturbed by other processes.
+template <class Step>
+Measurement fastest_run(Simulation& sim, Step step, const BenchArgs& args) {
+  for (std::int64_t s = 0; s < args.warmup; ++s) step();
+  Measurement best;
+  for (int k = 0; k < args.repeat; ++k) {
+    const Measurement m = measure(sim, step, args.steps);
+    if (k == 0 || m.wall_seconds < best.wall_seconds) best = m;
+  }
+  return best;
 }
 
 struct Stage {
@@ -142,6 +156,7 @@ struct BenchResult {
   std::int64_t particles = 0;
   int lattice_side = 0;        // lattice workload only
   int threads = 1;
+  int repeat = 1;
   double dt = 0.0;
   Measurement m;
   std::int64_t pair_contacts = 0, wall_contacts = 0, pair_slots = 0;
@@ -189,7 +204,7 @@ BenchResult bench_lattice(const BenchArgs& args) {
   r.particles = static_cast<std::int64_t>(sim.particles.size());
   r.description = fmt::format("simple-cubic {}^3, fixed walls", r.lattice_side);
   r.dt = sim.dt;
-  r.m = measure(sim, [&] { sim.advance_one_step(); }, args.warmup, args.steps);
+  r.m = fastest_run(sim, [&] { sim.advance_one_step(); }, args);
   count_contacts(sim, r);
   r.peak_rss = peak_rss_bytes();
   return r;
@@ -210,15 +225,16 @@ BenchResult bench_reference(const BenchArgs& args) {
   Protocol protocol(config, sim, state.protocol);
   // The final stage starts at point A, so all of it is ahead.
   const std::int64_t remaining = std::llround(config.vibration.duration / sim.dt);
-  if (args.warmup + args.steps > remaining)
+  const std::int64_t needed = args.warmup + args.repeat * args.steps;
+  if (needed > remaining)
     throw std::invalid_argument(fmt::format(
-        "--warmup + --steps = {} exceeds the {} steps of the vibration stage",
-        args.warmup + args.steps, remaining));
+        "--warmup + --repeat x --steps = {} exceeds the {} steps of the vibration stage",
+        needed, remaining));
   r.particles = static_cast<std::int64_t>(sim.particles.size());
   r.description = fmt::format("reference sample from point A, {}",
                               config.vibration.enabled ? "vibration" : "shear past A");
   r.dt = sim.dt;
-  r.m = measure(sim, [&] { protocol.advance(); }, args.warmup, args.steps);
+  r.m = fastest_run(sim, [&] { protocol.advance(); }, args);
   count_contacts(sim, r);
   r.peak_rss = peak_rss_bytes();
   return r;
@@ -228,8 +244,8 @@ std::string to_text(const BenchResult& r) {
   std::string s;
   s += fmt::format("bench {}: {} particles ({}), {} thread{}, SIMD {}\n", r.workload, r.particles,
                    r.description, r.threads, r.threads == 1 ? "" : "s", simd_isa());
-  s += fmt::format("  {} timed steps in {:.3f} s, dt = {:.4g} s\n", r.m.steps, r.m.wall_seconds,
-                   r.dt);
+  s += fmt::format("  {} timed steps in {:.3f} s (fastest of {}), dt = {:.4g} s\n", r.m.steps,
+                   r.m.wall_seconds, r.repeat, r.dt);
   s += fmt::format("  cpu/wall            {:.2f} (load average {:.2f} at the start)\n",
                    r.m.cpu_per_wall, r.load);
   s += fmt::format("  particle-steps/s    {:.4g}  ({:.1f} ns per particle-step)\n",
@@ -262,6 +278,7 @@ JsonObject to_json(const BenchResult& r) {
       .add("particles", r.particles);
   if (r.lattice_side > 0) j.add("lattice_side", r.lattice_side);
   j.add("steps", r.m.steps)
+      .add("repeat", r.repeat)
       .add("wall_seconds", r.m.wall_seconds)
       .add("particle_steps_per_second", r.particle_steps_per_second())
       .add("ns_per_particle_step", r.ns_per_particle_step())
@@ -291,6 +308,7 @@ int bench(const BenchArgs& args) {
   try {
     BenchResult r = args.workload == "reference" ? bench_reference(args) : bench_lattice(args);
     r.threads = omp_get_max_threads();
+    r.repeat = args.repeat;
     r.load = load;
     fmt::print("{}", to_text(r));
     if (!args.json.empty()) write_file_atomically(args.json, to_json(r).dump() + "\n");
@@ -325,6 +343,10 @@ Command add_bench_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--warmup", args->warmup, "Untimed steps before the timed ones")
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--repeat", args->repeat,
+                  "Timed runs of --steps each; the fastest is reported")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--threads", args->threads, "OpenMP threads (default: all cores)")
       ->check(CLI::PositiveNumber);

@@ -22,6 +22,8 @@ void add_session_options(CLI::App& cmd, SessionArgs& args) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd.add_flag("--quiet", args.quiet, "No progress output");
+  cmd.add_flag("--profile", args.profile,
+               "Print the time spent in each stage of the step (also in summary.json)");
 }
 
 int run_session(const SessionArgs& args, const std::string& out_dir, double log_interval,
@@ -41,8 +43,8 @@ int run_session(const SessionArgs& args, const std::string& out_dir, double log_
   options.keep_checkpoints = args.keep;
   try {
     const RunSummary summary = run(options);
-    fmt::print("{}results: {}/results.h5, {}/summary.json\n", summary.to_text(), out_dir,
-               out_dir);
+    fmt::print("{}{}results: {}/results.h5, {}/summary.json\n", summary.to_text(),
+               args.profile ? summary.profile_text() : "", out_dir, out_dir);
     return 0;
   } catch (const ConfigError& e) {
     fmt::print(stderr, "error: {}\n", e.what());

@@ -18,6 +18,7 @@ struct SessionArgs {
   std::string checkpoint_every = "600";
   int keep = 3;
   bool quiet = false;
+  bool profile = false;
 };
 
 // Adds --threads, --checkpoint-every, --keep and --quiet to a subcommand.

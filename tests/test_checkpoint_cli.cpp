@@ -1,0 +1,1109 @@
+// Checkpoints and restarts through the real command line: `run
+// --checkpoint-every`, `resume`, `inspect`, forks with `run
+// --from-checkpoint`, SIGINT/SIGTERM and kill -9. Every restarted run must
+// end with outputs equal to an uninterrupted run's, bit for bit (results.h5,
+// the physics of summary.json, the final checkpoint). The outputs are read
+// with the HDF5 C library and the JSON reader of cli_test_support.hpp, not
+// with the project's own readers.
+//
+// Two reference runs are shared by all tests (built on first use): the small
+// config with a periodic checkpoint every 2000 steps, and the same config
+// with a vibration of 0.4 s (~25,000 steps, checkpoints every 1000 steps)
+// that leaves time to stop a run in the middle of its vibration.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <regex>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "cli_test_support.hpp"
+
+namespace {
+
+using namespace vt_cli_test;
+
+// Bounds on every wait: one CLI run, and reaching a point of a run.
+constexpr double kRunSeconds = 120.0;
+constexpr double kReachSeconds = 60.0;
+
+// ---------------------------------------------------------------------------
+// Checkpoint files of a run directory.
+
+// The step of DIR/checkpoints/step-<12 digits>.h5, or -1 for any other name.
+std::int64_t periodic_step(const fs::path& file) {
+  static const std::regex name(R"(step-([0-9]{12})\.h5)");
+  std::smatch match;
+  const std::string filename = file.filename().string();
+  if (!std::regex_match(filename, match, name)) return -1;
+  return std::stoll(match[1].str());
+}
+
+// The periodic checkpoints of a run directory, by step.
+std::map<std::int64_t, fs::path> periodic_checkpoints(const fs::path& run_dir) {
+  std::map<std::int64_t, fs::path> files;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(run_dir / "checkpoints", ec))
+    if (const std::int64_t step = periodic_step(entry.path()); step >= 0)
+      files[step] = entry.path();
+  return files;
+}
+
+std::int64_t newest_periodic_step(const fs::path& run_dir) {
+  const auto files = periodic_checkpoints(run_dir);
+  return files.empty() ? -1 : files.rbegin()->first;
+}
+
+std::set<std::string> checkpoint_names(const fs::path& run_dir) {
+  std::set<std::string> names;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(run_dir / "checkpoints", ec))
+    names.insert(entry.path().filename().string());
+  return names;
+}
+
+// The "name   value" lines of `vibrotriax inspect`, by name.
+std::map<std::string, std::string> inspect_fields(const std::string& out) {
+  std::map<std::string, std::string> fields;
+  static const std::regex line(R"(^([a-z][a-z ]*[a-z])\s{2,}(.*)$)");
+  for (const std::string& text : lines_of(out)) {
+    std::smatch match;
+    if (std::regex_match(text, match, line)) fields[match[1].str()] = match[2].str();
+  }
+  return fields;
+}
+
+// `vibrotriax inspect FILE` must succeed; returns its fields.
+std::map<std::string, std::string> inspect_ok(const ScratchDir& scratch, const std::string& file) {
+  const CliResult r = run_cli_bounded(scratch, {"inspect", file}, 30);
+  EXPECT_EQ(r.code, 0) << r;
+  return inspect_fields(r.out);
+}
+
+std::int64_t inspected_step(const ScratchDir& scratch, const std::string& file) {
+  const auto fields = inspect_ok(scratch, file);
+  const auto it = fields.find("step");
+  return it == fields.end() ? -1 : std::stoll(it->second);
+}
+
+// ---------------------------------------------------------------------------
+// Reference runs.
+
+enum class Stage { Compaction, Shear, Vibration };
+
+const char* stage_name(Stage stage) {
+  switch (stage) {
+    case Stage::Compaction: return "compaction";
+    case Stage::Shear: return "shear";
+    case Stage::Vibration: return "vibration";
+  }
+  return "?";
+}
+
+struct ReferenceRun {
+  std::unique_ptr<ScratchDir> scratch;
+  std::string out;                  // the run directory
+  std::vector<std::string> sets;    // --set arguments of the config
+  std::string every;                // its --checkpoint-every
+  CliResult result;
+  std::map<std::string, std::int64_t> named_steps;  // end-compaction.h5 -> step, ...
+  std::int64_t end_compaction_step = -1, point_a_step = -1, final_step = -1;
+
+  // The step of a checkpoint file of this run (named or periodic).
+  std::int64_t step_of(const fs::path& file) const {
+    if (const std::int64_t step = periodic_step(file); step >= 0) return step;
+    const auto it = named_steps.find(file.filename().string());
+    return it == named_steps.end() ? -1 : it->second;
+  }
+  // The periodic checkpoint of `stage` nearest the middle of the stage.
+  std::optional<std::pair<std::int64_t, fs::path>> mid_stage_checkpoint(Stage stage) const {
+    const std::int64_t lo = stage == Stage::Compaction ? 0
+                            : stage == Stage::Shear    ? end_compaction_step
+                                                       : point_a_step;
+    const std::int64_t hi = stage == Stage::Compaction ? end_compaction_step
+                            : stage == Stage::Shear    ? point_a_step
+                                                       : final_step;
+    std::optional<std::pair<std::int64_t, fs::path>> best;
+    for (const auto& [step, path] : periodic_checkpoints(out))
+      if (step > lo && step < hi &&
+          (!best || std::llabs(2 * step - lo - hi) < std::llabs(2 * best->first - lo - hi)))
+        best = {step, path};
+    return best;
+  }
+  // `run CONFIG SETS... EXTRA...` with the reference's config.
+  std::vector<std::string> run_args(const std::string& out_dir,
+                                    const std::vector<std::string>& extra) const {
+    std::vector<std::string> args{"run", kSmallConfig};
+    for (const std::string& set : sets) args.insert(args.end(), {"--set", set});
+    args.insert(args.end(), {"--out", out_dir, "--threads", "1", "--quiet"});
+    args.insert(args.end(), extra.begin(), extra.end());
+    return args;
+  }
+};
+
+std::unique_ptr<ReferenceRun> make_reference(const std::string& tag,
+                                             const std::vector<std::string>& sets,
+                                             const std::string& every,
+                                             const std::string& keep = "1000") {
+  auto ref = std::make_unique<ReferenceRun>();
+  ref->scratch = std::make_unique<ScratchDir>("ckref_" + tag);
+  ref->out = ref->scratch->file("run");
+  ref->sets = sets;
+  ref->every = every;
+  ref->result = run_cli_bounded(*ref->scratch,
+                                ref->run_args(ref->out, {"--checkpoint-every", every, "--keep", keep}),
+                                kRunSeconds);
+  if (ref->result.code != 0) return ref;
+  for (const char* name : {"end-compaction.h5", "point-A.h5", "final.h5"})
+    ref->named_steps[name] =
+        inspected_step(*ref->scratch, (fs::path(ref->out) / "checkpoints" / name).string());
+  ref->end_compaction_step = ref->named_steps["end-compaction.h5"];
+  ref->point_a_step = ref->named_steps["point-A.h5"];
+  ref->final_step = ref->named_steps["final.h5"];
+  return ref;
+}
+
+// configs/small.toml, a periodic checkpoint every 2000 steps, all kept.
+const ReferenceRun& small_reference() {
+  static const std::unique_ptr<ReferenceRun> ref = make_reference("small", {}, "2000steps");
+  return *ref;
+}
+
+// The small config with a vibration of 0.4 s, checkpoints every 1000 steps.
+const std::vector<std::string> kLongVibration = {"vibration.duration=0.4",
+                                                 "vibration.window_periods=10"};
+const ReferenceRun& long_reference() {
+  static const std::unique_ptr<ReferenceRun> ref =
+      make_reference("long", kLongVibration, "1000steps");
+  return *ref;
+}
+
+#define ASSERT_REFERENCE_OK(ref)                                                     \
+  do {                                                                               \
+    ASSERT_EQ((ref).result.code, 0) << "the reference run failed\n" << (ref).result; \
+    ASSERT_GT((ref).end_compaction_step, 0);                                         \
+    ASSERT_GT((ref).point_a_step, (ref).end_compaction_step);                        \
+    ASSERT_GT((ref).final_step, (ref).point_a_step);                                 \
+  } while (0)
+
+// A copy of the reference's run directory as it stood when the checkpoint at
+// `step` was written: every checkpoint newer than it removed, nothing else
+// touched (results.h5 and summary.json stay those of the finished run).
+// Returns the names of the checkpoints removed.
+std::vector<std::string> copy_run_as_of(const ReferenceRun& ref, std::int64_t step,
+                                        const std::string& dest) {
+  fs::copy(ref.out, dest, fs::copy_options::recursive);
+  std::vector<std::string> removed;
+  for (const auto& entry : fs::directory_iterator(fs::path(dest) / "checkpoints")) {
+    const std::int64_t file_step = ref.step_of(entry.path());
+    EXPECT_GE(file_step, 0) << "unexpected file " << entry.path();
+    if (file_step > step) removed.push_back(entry.path().filename().string());
+  }
+  for (const std::string& name : removed) fs::remove(fs::path(dest) / "checkpoints" / name);
+  return removed;
+}
+
+// ---------------------------------------------------------------------------
+// Comparisons with the reference.
+
+bool same_bits(double a, double b) {
+  if (std::isnan(a) && std::isnan(b)) return true;
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+// Every column of the series, sample for sample, bitwise (NaN equals NaN);
+// with `prefix_only`, `got` may be shorter (a run stopped early).
+void expect_same_series(const std::string& expected_path, const std::string& got_path,
+                        bool prefix_only = false) {
+  SCOPED_TRACE("series of " + got_path + " against " + expected_path);
+  SeriesData expected, got;
+  ASSERT_NO_THROW(expected = read_series(expected_path));
+  ASSERT_NO_THROW(got = read_series(got_path)) << got_path << " is not readable";
+  ASSERT_FALSE(expected.columns.empty());
+  std::vector<std::string> expected_names, got_names;
+  for (const auto& [name, values] : expected.columns) expected_names.push_back(name);
+  for (const auto& [name, values] : got.columns) got_names.push_back(name);
+  ASSERT_EQ(got_names, expected_names) << "the series have different columns";
+  EXPECT_EQ(got.units, expected.units);
+  EXPECT_EQ(got.config, expected.config) << "the root attribute 'config' differs";
+  const std::size_t rows = expected.columns.begin()->second.size();
+  for (const auto& [name, values] : expected.columns) {
+    const std::vector<double>& other = got.columns.at(name);
+    if (prefix_only) {
+      EXPECT_LE(other.size(), values.size()) << "series/" << name << " has more rows";
+      EXPECT_GE(other.size(), 1u) << "series/" << name << " is empty";
+    } else {
+      EXPECT_EQ(values.size(), rows) << "series/" << name;
+      EXPECT_EQ(other.size(), values.size()) << "series/" << name << ": row count differs";
+    }
+    const std::size_t n = std::min(other.size(), values.size());
+    for (std::size_t i = 0; i < n; ++i)
+      if (!same_bits(values[i], other[i])) {
+        ADD_FAILURE() << "series/" << name << " differs first at row " << i << " (of " << n
+                      << "): expected " << values[i] << ", got " << other[i];
+        break;
+      }
+  }
+}
+
+// Wall-clock fields, which may differ between two runs of the same physics.
+bool is_wall_clock(const std::string& path) {
+  static const std::set<std::string> top = {"wall_seconds", "particle_steps_per_second",
+                                            "threads", "profile_seconds"};
+  if (top.count(path)) return true;
+  return path.starts_with("stages.") && path.ends_with(".wall_seconds");
+}
+
+void compare_json(const Json& expected, const Json& got, const std::string& path) {
+  if (is_wall_clock(path)) return;
+  const std::string where = path.empty() ? "<root>" : path;
+  ASSERT_EQ(static_cast<int>(got.kind), static_cast<int>(expected.kind)) << where;
+  switch (expected.kind) {
+    case Json::Kind::Object:
+      EXPECT_EQ(got.keys, expected.keys) << "the keys of " << where << " differ";
+      for (std::size_t i = 0; i < expected.keys.size(); ++i)
+        if (const Json* other = got.find(expected.keys[i]))
+          compare_json(expected.values[i], *other,
+                       path.empty() ? expected.keys[i] : path + "." + expected.keys[i]);
+      break;
+    case Json::Kind::Array:
+      ASSERT_EQ(got.values.size(), expected.values.size()) << where;
+      for (std::size_t i = 0; i < expected.values.size(); ++i)
+        compare_json(expected.values[i], got.values[i], path + "[" + std::to_string(i) + "]");
+      break;
+    case Json::Kind::Boolean: EXPECT_EQ(got.boolean, expected.boolean) << where; break;
+    default: EXPECT_EQ(got.text, expected.text) << where;  // numbers: the literal text
+  }
+}
+
+// The physics of summary.json: these keys exactly (their number text), and
+// every other field that is not wall-clock time.
+void expect_same_summary(const std::string& expected_path, const std::string& got_path) {
+  SCOPED_TRACE("summary " + got_path + " against " + expected_path);
+  ASSERT_TRUE(fs::exists(got_path));
+  Json expected, got;
+  ASSERT_NO_THROW(expected = read_json(expected_path));
+  ASSERT_NO_THROW(got = read_json(got_path));
+  EXPECT_EQ(got.at("status").text, "completed");
+  for (const char* key :
+       {"phi_A_deg", "phi_B_deg", "delta_phi_deg", "sigma_z_A", "sigma_z_B", "eps_v_A", "eps_v_B",
+        "compaction_stress_error", "compaction_unbalanced_force", "total_steps",
+        "lateral_stress_mean_shear", "lateral_stress_mean_final"}) {
+    ASSERT_TRUE(expected.has(key)) << key;
+    ASSERT_TRUE(got.has(key)) << key;
+    EXPECT_EQ(got.at(key).kind, Json::Kind::Number) << key;
+    EXPECT_EQ(got.at(key).text, expected.at(key).text) << key;
+  }
+  const Json& stages = expected.at("stages");
+  ASSERT_TRUE(got.has("stages"));
+  ASSERT_EQ(got.at("stages").keys, stages.keys);
+  for (std::size_t i = 0; i < stages.keys.size(); ++i)
+    for (const char* key : {"steps", "sim_seconds"})
+      EXPECT_EQ(got.at("stages").values[i].at(key).text, stages.values[i].at(key).text)
+          << "stages." << stages.keys[i] << "." << key;
+  compare_json(expected, got, "");
+}
+
+// Everything in an HDF5 file: each dataset's raw bytes in its stored type
+// (with a description of type and shape), and the root's string attributes.
+struct H5Contents {
+  std::map<std::string, std::string> shapes;
+  std::map<std::string, std::vector<unsigned char>> bytes;
+  std::map<std::string, std::string> root_attributes;
+};
+
+void collect_datasets(hid_t group, const std::string& prefix, H5Contents& contents) {
+  H5G_info_t info;
+  if (H5Gget_info(group, &info) < 0) throw std::runtime_error("cannot list " + prefix);
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    char name[512] = {};
+    H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, name, sizeof name, H5P_DEFAULT);
+    const std::string path = prefix + name;
+    const hid_t object = H5Oopen(group, name, H5P_DEFAULT);
+    if (object < 0) throw std::runtime_error("cannot open " + path);
+    if (H5Iget_type(object) == H5I_GROUP) {
+      collect_datasets(object, path + "/", contents);
+    } else if (H5Iget_type(object) == H5I_DATASET) {
+      const hid_t type = H5Dget_type(object);
+      const hid_t space = H5Dget_space(object);
+      const hssize_t n = H5Sget_simple_extent_npoints(space);
+      const std::size_t size = H5Tget_size(type);
+      contents.shapes[path] = "class " + std::to_string(H5Tget_class(type)) + ", " +
+                              std::to_string(size) + " bytes x " + std::to_string(n) +
+                              ", rank " + std::to_string(H5Sget_simple_extent_ndims(space));
+      std::vector<unsigned char> data(static_cast<std::size_t>(std::max<hssize_t>(n, 0)) * size);
+      if (!data.empty() && H5Dread(object, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) < 0)
+        throw std::runtime_error("cannot read " + path);
+      contents.bytes[path] = std::move(data);
+      H5Sclose(space);
+      H5Tclose(type);
+    }
+    H5Oclose(object);
+  }
+}
+
+herr_t collect_attribute(hid_t location, const char* name, const H5A_info_t*, void* data) {
+  auto& attributes = *static_cast<std::map<std::string, std::string>*>(data);
+  attributes[name] = read_string_attribute(location, name).value_or("<not a string>");
+  return 0;
+}
+
+H5Contents read_h5_contents(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file < 0) throw std::runtime_error("cannot open " + path + " with HDF5");
+  H5Contents contents;
+  try {
+    collect_datasets(file, "", contents);
+    hsize_t index = 0;
+    H5Aiterate2(file, H5_INDEX_NAME, H5_ITER_INC, &index, collect_attribute,
+                &contents.root_attributes);
+  } catch (...) {
+    H5Fclose(file);
+    throw;
+  }
+  H5Fclose(file);
+  return contents;
+}
+
+// Two checkpoints of the same state: every dataset bitwise equal, except the
+// wall-clock records of run/ (and the checksum, which covers them).
+void expect_same_checkpoint(const std::string& expected_path, const std::string& got_path) {
+  SCOPED_TRACE("checkpoint " + got_path + " against " + expected_path);
+  ASSERT_TRUE(fs::exists(got_path)) << got_path << " is missing";
+  H5Contents expected, got;
+  ASSERT_NO_THROW(expected = read_h5_contents(expected_path));
+  ASSERT_NO_THROW(got = read_h5_contents(got_path));
+  static const std::set<std::string> wall_clock = {"run/wall_seconds", "run/stage_wall_seconds",
+                                                   "run/stages/wall_seconds"};
+  for (const char* group :
+       {"particles/", "pairs/", "wall_contacts/", "walls/", "protocol/", "simulation/"}) {
+    const bool present = std::any_of(expected.bytes.begin(), expected.bytes.end(),
+                                     [&](const auto& d) { return d.first.starts_with(group); });
+    EXPECT_TRUE(present) << "the checkpoint has no datasets under " << group;
+  }
+  std::vector<std::string> expected_names, got_names;
+  for (const auto& [name, shape] : expected.shapes) expected_names.push_back(name);
+  for (const auto& [name, shape] : got.shapes) got_names.push_back(name);
+  ASSERT_EQ(got_names, expected_names) << "the checkpoints hold different datasets";
+  for (const auto& [name, data] : expected.bytes) {
+    if (wall_clock.count(name)) continue;
+    EXPECT_EQ(got.shapes.at(name), expected.shapes.at(name)) << name;
+    EXPECT_TRUE(got.bytes.at(name) == data) << name << " differs";
+  }
+  auto without_checksum = [](std::map<std::string, std::string> attributes) {
+    attributes.erase("checksum");
+    return attributes;
+  };
+  EXPECT_EQ(without_checksum(got.root_attributes), without_checksum(expected.root_attributes));
+}
+
+// results.h5, summary.json and the named checkpoints `checkpoints` of a
+// restarted run equal the reference's.
+void expect_same_outputs(const ReferenceRun& ref, const std::string& got_dir,
+                         const std::vector<std::string>& checkpoints) {
+  expect_same_series(ref.out + "/results.h5", got_dir + "/results.h5");
+  expect_same_summary(ref.out + "/summary.json", got_dir + "/summary.json");
+  for (const std::string& name : checkpoints)
+    expect_same_checkpoint(ref.out + "/checkpoints/" + name, got_dir + "/checkpoints/" + name);
+}
+
+// ---------------------------------------------------------------------------
+// Damaging files.
+
+std::vector<char> read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void write_bytes(const std::string& path, const std::vector<char>& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (!out.good()) throw std::runtime_error("cannot write " + path);
+}
+
+// A copy of `source` cut to the given fraction of its size (a torn write).
+void write_truncated_copy(const std::string& source, const std::string& dest, double fraction) {
+  std::vector<char> bytes = read_bytes(source);
+  bytes.resize(static_cast<std::size_t>(static_cast<double>(bytes.size()) * fraction));
+  write_bytes(dest, bytes);
+}
+
+void flip_byte(const std::string& path, std::size_t offset) {
+  std::vector<char> bytes = read_bytes(path);
+  if (offset >= bytes.size()) throw std::runtime_error("offset past the end of " + path);
+  bytes[offset] = static_cast<char>(~static_cast<unsigned char>(bytes[offset]));
+  write_bytes(path, bytes);
+}
+
+// Where a (contiguous) dataset's values are in the file, and their size.
+std::pair<std::size_t, std::size_t> dataset_location(const std::string& path,
+                                                     const std::string& name) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file < 0) throw std::runtime_error("cannot open " + path);
+  const hid_t dataset = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+  const haddr_t offset = dataset < 0 ? HADDR_UNDEF : H5Dget_offset(dataset);
+  const hsize_t size = dataset < 0 ? 0 : H5Dget_storage_size(dataset);
+  if (dataset >= 0) H5Dclose(dataset);
+  H5Fclose(file);
+  if (offset == HADDR_UNDEF || size == 0)
+    throw std::runtime_error(name + " of " + path + " has no contiguous storage");
+  return {static_cast<std::size_t>(offset), static_cast<std::size_t>(size)};
+}
+
+void rewrite_int64_dataset(const std::string& path, const std::string& name, std::int64_t value) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (file < 0) throw std::runtime_error("cannot open " + path + " for writing");
+  const hid_t dataset = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+  fprintf(stderr, "exists=%d name=[%s]\n", (int)H5Lexists(file, name.c_str(), H5P_DEFAULT), name.c_str());
+  H5Eprint2(H5E_DEFAULT, stderr);
+  const herr_t status =
+      dataset < 0 ? -1
+                  : H5Dwrite(dataset, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &value);
+  if (dataset >= 0) H5Dclose(dataset);
+  H5Fclose(file);
+  if (status < 0) { fprintf(stderr, "f=%lld d=%lld s=%d\n", (long long)file, (long long)dataset, (int)status); throw std::runtime_error("cannot rewrite " + name + " of " + path); }
+}
+
+// Replaces a variable-length string attribute of the root group.
+void rewrite_root_string_attribute(const std::string& path, const std::string& name,
+                                   const std::string& text) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (file < 0) throw std::runtime_error("cannot open " + path + " for writing");
+  const hid_t attribute = H5Aopen(file, name.c_str(), H5P_DEFAULT);
+  const hid_t stored = attribute < 0 ? -1 : H5Aget_type(attribute);
+  herr_t status = -1;
+  if (stored >= 0 && H5Tis_variable_str(stored) > 0) {
+    const hid_t memory = H5Tcopy(H5T_C_S1);
+    H5Tset_size(memory, H5T_VARIABLE);
+    H5Tset_cset(memory, H5Tget_cset(stored));
+    const char* value = text.c_str();
+    status = H5Awrite(attribute, memory, &value);
+    H5Tclose(memory);
+  }
+  if (stored >= 0) H5Tclose(stored);
+  if (attribute >= 0) H5Aclose(attribute);
+  H5Fclose(file);
+  if (status < 0) throw std::runtime_error("cannot rewrite attribute " + name + " of " + path);
+}
+
+std::string read_root_string(const std::string& path, const std::string& name) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file < 0) throw std::runtime_error("cannot open " + path);
+  const auto value = read_string_attribute(file, name.c_str());
+  H5Fclose(file);
+  if (!value) throw std::runtime_error(path + " has no string attribute " + name);
+  return *value;
+}
+
+// The path in "stopped by SIG... after writing PATH".
+std::string written_checkpoint(const std::string& err) {
+  std::smatch match;
+  static const std::regex written(R"(after writing (\S+))");
+  return std::regex_search(err, match, written) ? match[1].str() : std::string();
+}
+
+std::vector<std::string> resume_args(const std::string& dir, const std::string& every,
+                                     const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args{"resume", dir, "--threads", "1", "--quiet",
+                                "--checkpoint-every", every, "--keep", "1000"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return args;
+}
+
+// ===========================================================================
+// 1. Restart equality: resume from the middle of each stage.
+
+std::ostream& operator<<(std::ostream& os, Stage stage) { return os << stage_name(stage); }
+
+class CheckpointCliRestart : public ::testing::TestWithParam<Stage> {};
+
+TEST_P(CheckpointCliRestart, ResumeFromMidStageEqualsTheUninterruptedRun) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const Stage stage = GetParam();
+  const auto chosen = ref.mid_stage_checkpoint(stage);
+  ASSERT_TRUE(chosen.has_value()) << "no periodic checkpoint inside the " << stage_name(stage);
+  const ScratchDir scratch;
+  const std::string dir = scratch.file("run");
+  const std::vector<std::string> removed = copy_run_as_of(ref, chosen->first, dir);
+  ASSERT_TRUE(std::count(removed.begin(), removed.end(), "final.h5"));
+
+  const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every), kRunSeconds);
+  ASSERT_EQ(r.code, 0) << r;
+  EXPECT_TRUE(contains(r.out, chosen->second.filename().string() + " (step " +
+                                  std::to_string(chosen->first) + ", " + stage_name(stage) + ")"))
+      << "resume did not start from the newest checkpoint\n" << r;
+  // Every checkpoint the resumed run wrote again equals the reference's.
+  expect_same_outputs(ref, dir, removed);
+}
+
+INSTANTIATE_TEST_SUITE_P(Stages, CheckpointCliRestart,
+                         ::testing::Values(Stage::Compaction, Stage::Shear, Stage::Vibration),
+                         [](const ::testing::TestParamInfo<Stage>& param_info) {
+                           return std::string(stage_name(param_info.param));
+                         });
+
+TEST(CheckpointCliRestartThreads, TwoThreadsFromMidShearEqualTheOneThreadRun) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const auto chosen = ref.mid_stage_checkpoint(Stage::Shear);
+  ASSERT_TRUE(chosen.has_value());
+  const ScratchDir scratch;
+  const std::string dir = scratch.file("run");
+  copy_run_as_of(ref, chosen->first, dir);
+  std::vector<std::string> args = resume_args(dir, ref.every);
+  args[3] = "2";  // --threads 2
+  const CliResult r = run_cli_bounded(scratch, args, kRunSeconds);
+  ASSERT_EQ(r.code, 0) << r;
+  EXPECT_EQ(read_json(dir + "/summary.json").at("threads").text, "2");
+  expect_same_outputs(ref, dir, {"point-A.h5", "final.h5"});
+}
+
+TEST(CheckpointCliRestartChain, ResumeInterruptedAndResumedAgainEqualsTheUninterruptedRun) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const auto chosen = ref.mid_stage_checkpoint(Stage::Compaction);
+  ASSERT_TRUE(chosen.has_value());
+  const ScratchDir scratch;
+  const std::string dir = scratch.file("run");
+  copy_run_as_of(ref, chosen->first, dir);
+
+  // First resume, stopped by SIGTERM once it has written a checkpoint in the shear.
+  {
+    CliProcess first(scratch, resume_args(dir, ref.every));
+    const bool reached = wait_until(
+        [&] { return newest_periodic_step(dir) > ref.end_compaction_step || !first.running(); },
+        kReachSeconds);
+    ASSERT_TRUE(reached) << "the first resume wrote no checkpoint in the shear in time";
+    ASSERT_TRUE(first.running()) << "the first resume ended before it could be stopped\n"
+                                 << first.wait(1);
+    first.send(SIGTERM);
+    const CliResult r = first.wait(kRunSeconds);
+    ASSERT_EQ(r.code, 128 + SIGTERM) << r;
+    EXPECT_TRUE(contains(r.err, "continue with: vibrotriax resume " + dir)) << r;
+    const std::string written = written_checkpoint(r.err);
+    ASSERT_TRUE(fs::exists(written)) << r;
+    EXPECT_EQ(inspect_ok(scratch, written)["phase"], "shear");
+  }
+  // Second resume, to the end.
+  const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every), kRunSeconds);
+  ASSERT_EQ(r.code, 0) << r;
+  EXPECT_TRUE(contains(r.out, ", shear)")) << r;
+  expect_same_outputs(ref, dir, {"point-A.h5", "final.h5"});
+}
+
+// ===========================================================================
+// 2. kill -9 in the middle of the vibration, then resume.
+
+TEST(CheckpointCliKill, KillNineDuringVibrationThenResumeEqualsTheUninterruptedRun) {
+  const ReferenceRun& ref = long_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const ScratchDir scratch;
+  const std::string dir = scratch.file("run");
+  CliProcess run(scratch, ref.run_args(dir, {"--checkpoint-every", ref.every}));
+  // Well into the vibration: a few periodic checkpoints past point A.
+  const std::int64_t target = ref.point_a_step + 3000;
+  const bool reached =
+      wait_until([&] { return newest_periodic_step(dir) > target || !run.running(); },
+                 kReachSeconds);
+  ASSERT_TRUE(reached) << "no checkpoint past step " << target << " in time";
+  ASSERT_TRUE(run.running()) << "the run ended before it could be killed\n" << run.wait(1);
+  run.send(SIGKILL);
+  const CliResult killed = run.wait(30);
+  ASSERT_EQ(killed.signal, SIGKILL) << killed;
+  EXPECT_FALSE(fs::exists(dir + "/summary.json")) << "a killed run cannot have summarised";
+
+  const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every), kRunSeconds);
+  ASSERT_EQ(r.code, 0) << r;
+  EXPECT_TRUE(contains(r.out, ", vibration)")) << r;
+  expect_same_outputs(ref, dir, {"final.h5"});
+}
+
+// ===========================================================================
+// 3. A crash during a checkpoint write: a stale temporary file and a torn
+// newest checkpoint.
+
+TEST(CheckpointCliTornWrite, SkipsTheTornNewestAndIgnoresTheTemporary) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const auto chosen = ref.mid_stage_checkpoint(Stage::Shear);
+  ASSERT_TRUE(chosen.has_value());
+  const auto periodic = periodic_checkpoints(ref.out);
+  auto next = periodic.upper_bound(chosen->first);
+  ASSERT_NE(next, periodic.end());
+  const auto torn = *next;
+  ASSERT_NE(++next, periodic.end());
+  const auto in_progress = *next;
+
+  const ScratchDir scratch;
+  const std::string dir = scratch.file("run");
+  copy_run_as_of(ref, chosen->first, dir);
+  const std::string torn_path = dir + "/checkpoints/" + torn.second.filename().string();
+  const std::string tmp_path =
+      dir + "/checkpoints/" + in_progress.second.filename().string() + ".tmp";
+  write_truncated_copy(torn.second.string(), torn_path, 0.5);
+  write_truncated_copy(in_progress.second.string(), tmp_path, 0.5);
+
+  const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every), kRunSeconds);
+  ASSERT_EQ(r.code, 0) << r;
+  EXPECT_TRUE(contains(r.err, "skipping")) << "resume must say that it skipped the torn file\n"
+                                           << r;
+  EXPECT_TRUE(contains(r.err, torn_path)) << "the skipping line must name the torn file\n" << r;
+  EXPECT_TRUE(contains(r.out, chosen->second.filename().string() + " (step " +
+                                  std::to_string(chosen->first)))
+      << "resume must start from the newest valid checkpoint\n" << r;
+  expect_same_outputs(ref, dir, {"point-A.h5", "final.h5", torn.second.filename().string()});
+  for (const std::string& name : checkpoint_names(dir))
+    EXPECT_FALSE(name.ends_with(".tmp")) << name << " left behind";
+}
+
+// ===========================================================================
+// 4. SIGTERM and SIGINT in each stage.
+
+struct SignalCase {
+  int signal;
+  Stage stage;
+};
+
+std::ostream& operator<<(std::ostream& os, const SignalCase& c) {
+  return os << (c.signal == SIGINT ? "SIGINT" : "SIGTERM") << " in the " << stage_name(c.stage);
+}
+
+class CheckpointCliSignal : public ::testing::TestWithParam<SignalCase> {};
+
+TEST_P(CheckpointCliSignal, StopsWithACheckpointAndResumesToTheUninterruptedResult) {
+  const SignalCase c = GetParam();
+  // The vibration of the small config is too short to be sure to stop a run
+  // inside it: that stage uses the long-vibration reference.
+  const ReferenceRun& ref = c.stage == Stage::Vibration ? long_reference() : small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const std::int64_t after = c.stage == Stage::Compaction ? 0
+                             : c.stage == Stage::Shear    ? ref.end_compaction_step
+                                                          : ref.point_a_step;
+  const ScratchDir scratch;
+  const std::string dir = scratch.file("run");
+  CliResult r;
+  {
+    CliProcess run(scratch, ref.run_args(dir, {"--checkpoint-every", "1000steps"}));
+    const bool reached =
+        wait_until([&] { return newest_periodic_step(dir) > after || !run.running(); },
+                   kReachSeconds);
+    ASSERT_TRUE(reached) << "no checkpoint in the " << stage_name(c.stage) << " in time";
+    ASSERT_TRUE(run.running()) << "the run ended before the signal\n" << run.wait(1);
+    run.send(c.signal);
+    r = run.wait(kRunSeconds);
+  }
+  const std::string signal_name = c.signal == SIGINT ? "SIGINT" : "SIGTERM";
+  EXPECT_EQ(r.code, 128 + c.signal) << r;
+  EXPECT_TRUE(contains(r.err, "stopped by " + signal_name + " after writing ")) << r;
+  EXPECT_TRUE(contains(r.err, "continue with: vibrotriax resume " + dir)) << r;
+  const std::string written = written_checkpoint(r.err);
+  ASSERT_TRUE(!written.empty() && fs::exists(written)) << "no checkpoint named or written\n" << r;
+  EXPECT_EQ(inspect_ok(scratch, written)["phase"], stage_name(c.stage))
+      << "the signal was meant to arrive in the " << stage_name(c.stage);
+  // The samples so far are readable and are those of the uninterrupted run.
+  expect_same_series(ref.out + "/results.h5", dir + "/results.h5", /*prefix_only=*/true);
+  if (fs::exists(dir + "/summary.json")) {
+    EXPECT_NE(read_json(dir + "/summary.json").at("status").text, "completed");
+  }
+
+  const CliResult resumed = run_cli_bounded(scratch, resume_args(dir, "1000steps"), kRunSeconds);
+  ASSERT_EQ(resumed.code, 0) << resumed;
+  EXPECT_TRUE(contains(resumed.out, fs::path(written).filename().string())) << resumed;
+  expect_same_outputs(ref, dir, {"point-A.h5", "final.h5"});
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Stages, CheckpointCliSignal,
+    ::testing::Values(SignalCase{SIGTERM, Stage::Compaction}, SignalCase{SIGINT, Stage::Compaction},
+                      SignalCase{SIGTERM, Stage::Shear}, SignalCase{SIGINT, Stage::Shear},
+                      SignalCase{SIGTERM, Stage::Vibration}, SignalCase{SIGINT, Stage::Vibration}),
+    [](const ::testing::TestParamInfo<SignalCase>& param_info) {
+      return std::string(param_info.param.signal == SIGINT ? "SIGINT_" : "SIGTERM_") +
+             stage_name(param_info.param.stage);
+    });
+
+// ===========================================================================
+// 5. Corrupt and mismatched files: exit 2 and one error line from both
+// `inspect` and `resume --from`, never a crash or a hang.
+
+struct BadFile {
+  std::string name;
+  std::vector<std::string> expected_any;  // stderr holds at least one of these
+};
+
+// Makes the bad file of case `name` at `path` from the good checkpoint `good`.
+void make_bad_file(const std::string& name, const std::string& good, const std::string& path) {
+  if (name == "missing") return;
+  if (name == "empty") return write_bytes(path, {});
+  if (name == "text") return write_text(path, "this is not a checkpoint\n");
+  if (name == "truncated") return write_truncated_copy(good, path, 0.5);
+  fs::copy_file(good, path);
+  if (name == "flipped_middle_byte") return flip_byte(path, fs::file_size(path) / 2);
+  if (name == "flipped_payload_byte") {
+    const auto [offset, size] = dataset_location(path, "particles/x");
+    return flip_byte(path, offset + size / 2);
+  }
+  if (name == "newer_format") return rewrite_int64_dataset(path, "format_version", 99);
+  if (name == "tampered_config") {
+    const std::string config = read_root_string(path, "config");
+    const std::regex amplitude(R"(amplitude = [^\n#]*)");
+    const std::string tampered = std::regex_replace(config, amplitude, "amplitude = 1.2 ");
+    ASSERT_NE(tampered, config) << "no vibration.amplitude in the stored config";
+    return rewrite_root_string_attribute(path, "config", tampered);
+  }
+  FAIL() << "unknown case " << name;
+}
+
+struct BadFileCase {
+  BadFile file;
+  bool resume;  // resume --from, else inspect
+};
+
+std::ostream& operator<<(std::ostream& os, const BadFileCase& c) {
+  return os << c.file.name << (c.resume ? " (resume --from)" : " (inspect)");
+}
+
+class CheckpointCliBadFile : public ::testing::TestWithParam<BadFileCase> {};
+
+TEST_P(CheckpointCliBadFile, ExitsTwoWithOneErrorLine) {
+  const BadFileCase& c = GetParam();
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const auto good = ref.mid_stage_checkpoint(Stage::Shear);
+  ASSERT_TRUE(good.has_value());
+  const ScratchDir scratch;
+  const std::string bad = scratch.file(c.file.name + ".h5");
+  make_bad_file(c.file.name, good->second.string(), bad);
+  if (HasFatalFailure()) return;
+
+  std::string dir;
+  std::string results_before, summary_before;
+  std::set<std::string> checkpoints_before;
+  CliResult r;
+  if (c.resume) {
+    dir = scratch.file("run");
+    copy_run_as_of(ref, good->first, dir);
+    results_before = read_text(dir + "/results.h5");
+    summary_before = read_text(dir + "/summary.json");
+    checkpoints_before = checkpoint_names(dir);
+    r = run_cli_bounded(scratch, {"resume", dir, "--from", bad, "--threads", "1", "--quiet"}, 60);
+  } else {
+    r = run_cli_bounded(scratch, {"inspect", bad}, 60);
+  }
+  ASSERT_FALSE(r.timed_out) << r;
+  EXPECT_EQ(r.signal, 0) << "crashed\n" << r;
+  EXPECT_EQ(r.code, 2) << r;
+  const std::vector<std::string> lines = lines_of(r.err);
+  ASSERT_EQ(lines.size(), 1u) << "expected exactly one error line\n" << r;
+  EXPECT_EQ(lines[0].rfind("error: ", 0), 0u) << r;
+  EXPECT_TRUE(contains(r.err, bad)) << "the message must name the file\n" << r;
+  EXPECT_TRUE(std::any_of(c.file.expected_any.begin(), c.file.expected_any.end(),
+                          [&](const std::string& part) { return contains(r.err, part); }))
+      << "stderr names none of " << ::testing::PrintToString(c.file.expected_any) << "\n"
+      << r;
+  if (c.resume) {
+    EXPECT_TRUE(read_text(dir + "/results.h5") == results_before) << "results.h5 changed";
+    EXPECT_EQ(read_text(dir + "/summary.json"), summary_before) << "summary.json changed";
+    EXPECT_EQ(checkpoint_names(dir), checkpoints_before) << "the checkpoints changed";
+  }
+}
+
+const std::vector<BadFile> kBadFiles = {
+    {"missing", {"cannot read the checkpoint"}},
+    {"empty", {"not a checkpoint"}},
+    {"text", {"not a checkpoint"}},
+    {"truncated", {"truncated"}},
+    // Wherever the byte lands, the checksum or HDF5 must reject the file.
+    {"flipped_middle_byte", {"checksum", "corrupt", "truncated"}},
+    {"flipped_payload_byte", {"checksum"}},
+    {"newer_format", {"newer"}},
+    // The checksum covers the stored config text, so it is the first check
+    // to fail; the message must name the checksum (hash) or the config.
+    {"tampered_config", {"checksum", "hash", "config"}},
+};
+
+std::vector<BadFileCase> bad_file_cases() {
+  std::vector<BadFileCase> cases;
+  for (const BadFile& f : kBadFiles)
+    for (bool resume : {false, true}) cases.push_back({f, resume});
+  return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(Files, CheckpointCliBadFile, ::testing::ValuesIn(bad_file_cases()),
+                         [](const ::testing::TestParamInfo<BadFileCase>& param_info) {
+                           return param_info.param.file.name +
+                                  (param_info.param.resume ? "_resume" : "_inspect");
+                         });
+
+TEST(CheckpointCliBadFileNewer, MessageSaysNewerAndNamesBothFormats) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const ScratchDir scratch;
+  const std::string bad = scratch.file("newer.h5");
+  make_bad_file("newer_format", ref.out + "/checkpoints/point-A.h5", bad);
+  const CliResult r = run_cli_bounded(scratch, {"inspect", bad}, 60);
+  EXPECT_EQ(r.code, 2) << r;
+  EXPECT_TRUE(contains(r.err, "format 99")) << r;
+  EXPECT_TRUE(contains(r.err, "newer")) << r;
+}
+
+// A valid checkpoint of another run (another config) cannot continue this
+// run's results: results.h5 would hold one config's samples up to the
+// checkpoint and another's after it, under the first one's `config`.
+// BUG (src/cli/resume_command.cpp:32-42 with src/experiment.cpp:216-217):
+// resume never compares the checkpoint's config with the run's (results.h5
+// root attribute `config`); it exits 0 and continues DIR/results.h5 with the
+// other run's physics (phi_B_deg of the other run in DIR/summary.json) while
+// the file's `config` still says vibration.amplitude = 0.735. Fails until
+// that is checked.
+TEST(CheckpointCliBadFileMismatch, ResumeFromAnotherRunsCheckpointIsRefused) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const ScratchDir scratch;
+  // Another run: the same sample to point A, another vibration after it.
+  const std::string other = scratch.file("other");
+  const CliResult fork = run_cli_bounded(
+      scratch, {"run", "--from-checkpoint", ref.out + "/checkpoints/point-A.h5", "--set",
+                "vibration.amplitude=1.2", "--out", other, "--threads", "1", "--quiet",
+                "--checkpoint-every", "never"},
+      kRunSeconds);
+  ASSERT_EQ(fork.code, 0) << fork;
+  const std::string foreign = other + "/checkpoints/point-A.h5";
+  ASSERT_TRUE(fs::exists(foreign));
+
+  const std::string dir = scratch.file("run");
+  copy_run_as_of(ref, ref.point_a_step, dir);
+  const std::string results_before = read_text(dir + "/results.h5");
+  const CliResult r = run_cli_bounded(
+      scratch, {"resume", dir, "--from", foreign, "--threads", "1", "--quiet"}, kRunSeconds);
+  EXPECT_EQ(r.code, 2) << r;
+  EXPECT_TRUE(contains(r.err, "config")) << r;
+  EXPECT_TRUE(read_text(dir + "/results.h5") == results_before) << "results.h5 changed";
+}
+
+// ===========================================================================
+// inspect on good checkpoints.
+
+TEST(CheckpointCliInspect, PrintsTheVerifiedStateOfACheckpoint) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const ScratchDir scratch;
+  const Json summary = read_json(ref.out + "/summary.json");
+  auto fields = inspect_ok(scratch, ref.out + "/checkpoints/final.h5");
+  EXPECT_EQ(fields["phase"], "vibration");
+  EXPECT_EQ(fields["step"], summary.at("total_steps").text);
+  EXPECT_EQ(fields["particles"], "200");
+  EXPECT_EQ(fields["format"], std::string("1 (written by vibrotriax ") + VIBROTRIAX_VERSION + ")");
+  EXPECT_TRUE(std::regex_match(fields["config hash"], std::regex("[0-9a-f]{16}")))
+      << fields["config hash"];
+  EXPECT_TRUE(std::regex_match(fields["checksum"], std::regex("[0-9a-f]{16} \\(verified\\)")))
+      << fields["checksum"];
+  EXPECT_TRUE(std::regex_match(fields["contacts"], std::regex("[1-9][0-9]* touching pairs.*")))
+      << fields["contacts"];
+  ASSERT_TRUE(fields.count("time"));
+  const double time = std::strtod(fields["time"].c_str(), nullptr);
+  EXPECT_NEAR(time, summary.at("total_steps").number() * summary.at("dt").number(), 1e-6);
+
+  auto at_end_of_compaction = inspect_ok(scratch, ref.out + "/checkpoints/end-compaction.h5");
+  EXPECT_EQ(std::stoll(at_end_of_compaction["step"]),
+            std::stoll(summary.at("stages").at("compaction").at("steps").text));
+  EXPECT_EQ(at_end_of_compaction["config hash"], fields["config hash"]);
+  EXPECT_NE(at_end_of_compaction["checksum"], fields["checksum"]);
+}
+
+// ===========================================================================
+// 6. Forks from a saved state.
+
+// configs/small.toml with vibration.amplitude = 1.2, run from the start;
+// periodic checkpoints every 0.05 s of simulated time, the last two kept.
+const ReferenceRun& amplitude_reference() {
+  static const std::unique_ptr<ReferenceRun> ref =
+      make_reference("amplitude", {"vibration.amplitude=1.2"}, "0.05sim", "2");
+  return *ref;
+}
+
+TEST(CheckpointCliFork, FromPointAWithAnotherAmplitudeEqualsAStandaloneRun) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const ReferenceRun& standalone = amplitude_reference();
+  ASSERT_REFERENCE_OK(standalone);
+  const ScratchDir scratch;
+  const std::string point_a = ref.out + "/checkpoints/point-A.h5";
+  for (const bool with_config : {false, true}) {
+    SCOPED_TRACE(with_config ? "with the config file" : "with the saved config");
+    const std::string out = scratch.file(with_config ? "fork_config" : "fork");
+    std::vector<std::string> args{"run"};
+    if (with_config) args.push_back(kSmallConfig);
+    args.insert(args.end(), {"--from-checkpoint", point_a, "--set", "vibration.amplitude=1.2",
+                             "--out", out, "--threads", "1", "--quiet"});
+    const CliResult r = run_cli_bounded(scratch, args, kRunSeconds);
+    ASSERT_EQ(r.code, 0) << r;
+    expect_same_summary(standalone.out + "/summary.json", out + "/summary.json");
+    expect_same_checkpoint(standalone.out + "/checkpoints/final.h5", out + "/checkpoints/final.h5");
+    // The fork's config is the new one.
+    const SeriesData series = read_series(out + "/results.h5");
+    ASSERT_TRUE(series.config.has_value());
+    EXPECT_TRUE(contains(*series.config, "amplitude = 1.2")) << *series.config;
+  }
+}
+
+TEST(CheckpointCliFork, FromPointARefusesKeysThatCannotChangeAnyMore) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const ScratchDir scratch;
+  for (const std::string key : {"particles.count", "shear.axial_strain"}) {
+    SCOPED_TRACE(key);
+    const std::string value = key == "particles.count" ? "100" : "0.003";
+    const std::string out = scratch.file("fork_" + key);
+    const CliResult r = run_cli_bounded(
+        scratch, {"run", "--from-checkpoint", ref.out + "/checkpoints/point-A.h5", "--set",
+                  key + "=" + value, "--out", out, "--threads", "1", "--quiet"},
+        kRunSeconds);
+    EXPECT_EQ(r.code, 2) << r;
+    ASSERT_EQ(lines_of(r.err).size(), 1u) << r;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r;
+    EXPECT_TRUE(contains(r.err, key)) << "the message must name the key\n" << r;
+    EXPECT_FALSE(has_results(out));
+  }
+}
+
+// BUG (src/experiment.cpp:141 with src/experiment.cpp:271-282 and
+// src/protocol.cpp:131): end-compaction.h5 is written after protocol.advance()
+// has already called begin_shear(), so its saved phase is "shear"
+// (`vibrotriax inspect` prints "phase shear" at the compaction's last step)
+// and check_fork_config, which allows shear.* only when
+// state.phase == Phase::Compaction, refuses the fork with exit 2: "shear.axial_strain
+// = 0.003 differs from the checkpoint's ... (shear); only vibration.* and
+// output.* may". Note too that begin_shear() has already set sim.friction =
+// particles.friction (src/protocol.cpp:57), so a fork changing
+// particles.friction from there would not take effect even once allowed.
+TEST(CheckpointCliFork, FromEndOfCompactionAllowsShearKeys) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const ScratchDir scratch;
+  const std::string out = scratch.file("fork");
+  const CliResult r = run_cli_bounded(
+      scratch, {"run", "--from-checkpoint", ref.out + "/checkpoints/end-compaction.h5", "--set",
+                "shear.axial_strain=0.003", "--out", out, "--threads", "1", "--quiet"},
+      kRunSeconds);
+  ASSERT_EQ(r.code, 0) << r;
+  // The same as a run with that strain from the start.
+  const std::string standalone = scratch.file("standalone");
+  const CliResult s = run_cli_bounded(
+      scratch, {"run", kSmallConfig, "--set", "shear.axial_strain=0.003", "--out", standalone,
+                "--threads", "1", "--quiet"},
+      kRunSeconds);
+  ASSERT_EQ(s.code, 0) << s;
+  expect_same_summary(standalone + "/summary.json", out + "/summary.json");
+}
+
+// ===========================================================================
+// 7. The schedule: --keep, --checkpoint-every forms and bad values.
+
+// The steps of the periodic checkpoints of a schedule every `period` steps:
+// its multiples up to the end, except where a stage ended (those get the
+// named checkpoint).
+std::vector<std::int64_t> scheduled_steps(const ReferenceRun& run, std::int64_t period) {
+  std::vector<std::int64_t> steps;
+  for (std::int64_t step = period; step <= run.final_step; step += period)
+    if (step != run.end_compaction_step && step != run.point_a_step && step != run.final_step)
+      steps.push_back(step);
+  return steps;
+}
+
+TEST(CheckpointCliSchedule, KeepTwoKeepsTheTwoNewestPeriodicAndTheNamedCheckpoints) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const ScratchDir scratch;
+  const std::string dir = scratch.file("run");
+  const CliResult r =
+      run_cli_bounded(scratch, ref.run_args(dir, {"--checkpoint-every", "2000steps", "--keep", "2"}),
+                      kRunSeconds);
+  ASSERT_EQ(r.code, 0) << r;
+  // Every periodic checkpoint of the reference (which kept them all), newest two.
+  const auto all = periodic_checkpoints(ref.out);
+  ASSERT_GE(all.size(), 3u);
+  std::set<std::string> expected{"end-compaction.h5", "point-A.h5", "final.h5"};
+  for (auto it = std::prev(all.end(), 2); it != all.end(); ++it)
+    expected.insert(it->second.filename().string());
+  EXPECT_EQ(checkpoint_names(dir), expected);
+  // And the reference's periodic files are those of the schedule.
+  std::vector<std::int64_t> steps;
+  for (const auto& [step, path] : all) steps.push_back(step);
+  EXPECT_EQ(steps, scheduled_steps(ref, 2000));
+  expect_same_summary(ref.out + "/summary.json", dir + "/summary.json");
+}
+
+TEST(CheckpointCliSchedule, SimulatedTimeScheduleWritesOnMultiplesOfItsPeriod) {
+  const ReferenceRun& run = amplitude_reference();
+  ASSERT_REFERENCE_OK(run);
+  const Json summary = read_json(run.out + "/summary.json");
+  const std::int64_t period = std::llround(0.05 / summary.at("dt").number());
+  const std::vector<std::int64_t> steps = scheduled_steps(run, period);
+  ASSERT_GE(steps.size(), 2u);
+  std::set<std::string> expected{"end-compaction.h5", "point-A.h5", "final.h5"};
+  for (auto it = std::prev(steps.end(), 2); it != steps.end(); ++it)
+    expected.insert("step-" + std::string(12 - std::to_string(*it).size(), '0') +
+                    std::to_string(*it) + ".h5");
+  EXPECT_EQ(checkpoint_names(run.out), expected) << "period " << period << " steps";
+}
+
+TEST(CheckpointCliSchedule, BadCheckpointEveryIsBadInputNamingTheAcceptedForms) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const ScratchDir scratch;
+  auto check = [&](const CliResult& r, const std::string& value) {
+    EXPECT_EQ(r.code, 2) << r;
+    EXPECT_TRUE(contains(r.err, "--checkpoint-every")) << r;
+    EXPECT_TRUE(contains(r.err, "'" + value + "'")) << r;
+    for (const char* form : {"600s", "10min", "2h", "20000steps", "0.05sim", "never"})
+      EXPECT_TRUE(contains(r.err, form)) << "the message must name the form " << form << "\n" << r;
+  };
+  for (const std::string value : {"5parsecs", "0", "-600", "1.5steps", "steps", "10 min", ""}) {
+    SCOPED_TRACE("--checkpoint-every '" + value + "'");
+    const std::string out = scratch.file("run_" + std::to_string(std::hash<std::string>{}(value)));
+    const CliResult r = run_cli_bounded(
+        scratch, {"run", kSmallConfig, "--out", out, "--quiet", "--checkpoint-every", value}, 60);
+    check(r, value);
+    EXPECT_FALSE(has_results(out)) << "bad input must not write results";
+  }
+  // resume too, before it touches the run.
+  const std::string dir = scratch.file("resume");
+  copy_run_as_of(ref, ref.point_a_step, dir);
+  const std::string results_before = read_text(dir + "/results.h5");
+  const CliResult r = run_cli_bounded(
+      scratch, {"resume", dir, "--quiet", "--checkpoint-every", "5parsecs"}, 60);
+  check(r, "5parsecs");
+  EXPECT_TRUE(read_text(dir + "/results.h5") == results_before) << "results.h5 changed";
+  EXPECT_FALSE(fs::exists(dir + "/checkpoints/final.h5"));
+}
+
+TEST(CheckpointCliSchedule, KeepMustBePositive) {
+  const ScratchDir scratch;
+  const std::string out = scratch.file("run");
+  const CliResult r = run_cli_bounded(
+      scratch, {"run", kSmallConfig, "--out", out, "--quiet", "--keep", "0"}, 60);
+  EXPECT_EQ(r.code, 2) << r;
+  EXPECT_TRUE(contains(r.err, "--keep")) << r;
+  EXPECT_FALSE(has_results(out));
+}
+
+}  // namespace
