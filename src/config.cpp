@@ -100,6 +100,11 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
   VT_KEY(vibration, strain_damping, "1", kFraction, "Yade's lag on the wall velocity; 0: exact");
   VT_KEY(output, sample_every, "steps", kNonNegative, "steps between samples; 0: ~20 per period");
   VT_KEY(output, log_interval, "s", kPositive, "wall-clock time between plain log lines");
+  VT_KEY(output, snapshot_every, "steps", kNonNegative,
+         "steps between particle snapshots in snapshots.h5/.xdmf; 0: none");
+  VT_KEY(output, snapshot_stage_ends, "", kAnyValue,
+         "also a snapshot at the start and at each stage end");
+  VT_KEY(output, snapshot_contacts, "", kAnyValue, "snapshots include the contact network");
   VT_KEY(random, seed, "1", kNonNegative, "seed of the random cloud");
 
 #undef VT_KEY

@@ -15,6 +15,7 @@
 #include "vibrotriax/packing.hpp"
 #include "vibrotriax/protocol.hpp"
 #include "vibrotriax/series_record.hpp"
+#include "vibrotriax/snapshot_file.hpp"
 #include "vibrotriax/stop_signal.hpp"
 
 namespace vt {
@@ -233,6 +234,25 @@ RunSummary execute(const Config& config, Simulation& sim, Protocol& protocol, Ru
                                             record.series_rows);
     store = std::make_unique<CheckpointStore>(options.out_dir, options.keep_checkpoints);
   }
+  std::unique_ptr<SnapshotFile> snapshots;
+  const Config::Output& output = config.output;
+  if (writes_files && (output.snapshot_every > 0 || output.snapshot_stage_ends)) {
+    const std::string path = (out / "snapshots.h5").string();
+    if (series_start == Series::Create || !fs::exists(path))
+      snapshots = std::make_unique<SnapshotFile>(path, output.snapshot_contacts);
+    else
+      snapshots = std::make_unique<SnapshotFile>(SnapshotFile::Reopen{}, path,
+                                                 output.snapshot_contacts, sim.step);
+  }
+  // A frame on every snapshot step and, if asked, at the start and each stage end.
+  auto snapshot = [&](bool stage_boundary) {
+    const bool due = (output.snapshot_every > 0 && sim.step % output.snapshot_every == 0) ||
+                     (stage_boundary && output.snapshot_stage_ends);
+    if (!snapshots || !due) return;
+    const auto t = Clock::now();
+    snapshots->write(sim);
+    sim.times.output += seconds_since(t);
+  };
   auto record_sample = [&] {
     if (series)
       series->append(series_row(sim, protocol.state.phase,
@@ -266,7 +286,10 @@ RunSummary execute(const Config& config, Simulation& sim, Protocol& protocol, Ru
 
   if (options.progress) options.progress->begin(stage_label(protocol.state, config));
   try {
-    if (series_start == Series::Create) record_sample();
+    if (series_start == Series::Create) {
+      record_sample();
+      snapshot(true);
+    }
     while (!protocol.finished()) {
       const std::string label = stage_label(protocol.state, config);
       const bool stage_ended = protocol.advance();
@@ -275,6 +298,7 @@ RunSummary execute(const Config& config, Simulation& sim, Protocol& protocol, Ru
         record_sample();
         sim.times.output += seconds_since(t);
       }
+      snapshot(stage_ended);
       if (options.progress && (sim.step & 63) == 0) {
         const std::string detail =
             protocol.state.phase == Phase::Compaction

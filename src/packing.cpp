@@ -15,7 +15,7 @@ namespace vt {
 
 std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
                                  std::uint64_t seed) {
-  if (!(size > 2.0 * radius))
+  if (!(size >= 2.0 * radius))
     throw std::runtime_error(fmt::format(
         "a sphere of radius {} m does not fit in a cube of side {} m (cell.size)", radius, size));
   std::mt19937_64 rng(seed);

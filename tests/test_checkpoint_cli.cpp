@@ -190,6 +190,14 @@ const ReferenceRun& long_reference() {
   return *ref;
 }
 
+// configs/small.toml with vibration.amplitude = 1.2, run from the start;
+// periodic checkpoints every 0.05 s of simulated time, the last two kept.
+const ReferenceRun& amplitude_reference() {
+  static const std::unique_ptr<ReferenceRun> ref =
+      make_reference("amplitude", {"vibration.amplitude=1.2"}, "0.05sim", "2");
+  return *ref;
+}
+
 #define ASSERT_REFERENCE_OK(ref)                                                     \
   do {                                                                               \
     ASSERT_EQ((ref).result.code, 0) << "the reference run failed\n" << (ref).result; \
@@ -237,7 +245,7 @@ void expect_same_series(const std::string& expected_path, const std::string& got
   for (const auto& [name, values] : got.columns) got_names.push_back(name);
   ASSERT_EQ(got_names, expected_names) << "the series have different columns";
   EXPECT_EQ(got.units, expected.units);
-  EXPECT_EQ(got.config, expected.config) << "the root attribute 'config' differs";
+  EXPECT_TRUE(got.config == expected.config) << "the root attribute 'config' differs";
   const std::size_t rows = expected.columns.begin()->second.size();
   for (const auto& [name, values] : expected.columns) {
     const std::vector<double>& other = got.columns.at(name);
@@ -253,6 +261,32 @@ void expect_same_series(const std::string& expected_path, const std::string& got
       if (!same_bits(values[i], other[i])) {
         ADD_FAILURE() << "series/" << name << " differs first at row " << i << " (of " << n
                       << "): expected " << values[i] << ", got " << other[i];
+        break;
+      }
+  }
+}
+
+// A series that starts from a saved state (a fork): every column equals the
+// `expected` series' rows from the one at the fork's first step to the end.
+void expect_series_continues(const std::string& expected_path, const std::string& got_path) {
+  SCOPED_TRACE("series of " + got_path + " against the tail of " + expected_path);
+  SeriesData expected, got;
+  ASSERT_NO_THROW(expected = read_series(expected_path));
+  ASSERT_NO_THROW(got = read_series(got_path)) << got_path << " is not readable";
+  ASSERT_TRUE(got.columns.count("step") && !got.columns.at("step").empty());
+  const std::vector<double>& steps = expected.columns.at("step");
+  const auto first = std::find(steps.begin(), steps.end(), got.columns.at("step").front());
+  ASSERT_NE(first, steps.end()) << "the reference has no sample at the fork's first step";
+  const auto offset = static_cast<std::size_t>(first - steps.begin());
+  EXPECT_EQ(got.units, expected.units);
+  for (const auto& [name, values] : expected.columns) {
+    ASSERT_TRUE(got.columns.count(name)) << "series/" << name << " is missing";
+    const std::vector<double>& other = got.columns.at(name);
+    ASSERT_EQ(other.size(), values.size() - offset) << "series/" << name;
+    for (std::size_t i = 0; i < other.size(); ++i)
+      if (!same_bits(values[offset + i], other[i])) {
+        ADD_FAILURE() << "series/" << name << " differs first at row " << i << ": expected "
+                      << values[offset + i] << ", got " << other[i];
         break;
       }
   }
@@ -379,8 +413,9 @@ H5Contents read_h5_contents(const std::string& path) {
 }
 
 // Two checkpoints of the same state: every dataset bitwise equal, except the
-// wall-clock records of run/ (and the checksum, which covers them).
-void expect_same_checkpoint(const std::string& expected_path, const std::string& got_path) {
+// wall-clock records of run/; every root attribute equal.
+void expect_same_checkpoint(const std::string& expected_path, const std::string& got_path,
+                            const std::set<std::string>& also_ignored = {}) {
   SCOPED_TRACE("checkpoint " + got_path + " against " + expected_path);
   ASSERT_TRUE(fs::exists(got_path)) << got_path << " is missing";
   H5Contents expected, got;
@@ -399,15 +434,20 @@ void expect_same_checkpoint(const std::string& expected_path, const std::string&
   for (const auto& [name, shape] : got.shapes) got_names.push_back(name);
   ASSERT_EQ(got_names, expected_names) << "the checkpoints hold different datasets";
   for (const auto& [name, data] : expected.bytes) {
-    if (wall_clock.count(name)) continue;
+    if (wall_clock.count(name) || also_ignored.count(name)) continue;
     EXPECT_EQ(got.shapes.at(name), expected.shapes.at(name)) << name;
     EXPECT_TRUE(got.bytes.at(name) == data) << name << " differs";
   }
-  auto without_checksum = [](std::map<std::string, std::string> attributes) {
-    attributes.erase("checksum");
-    return attributes;
-  };
-  EXPECT_EQ(without_checksum(got.root_attributes), without_checksum(expected.root_attributes));
+  std::vector<std::string> expected_attributes, got_attributes;
+  for (const auto& [name, value] : expected.root_attributes) expected_attributes.push_back(name);
+  for (const auto& [name, value] : got.root_attributes) got_attributes.push_back(name);
+  EXPECT_EQ(got_attributes, expected_attributes) << "the root attributes differ";
+  for (const auto& [name, value] : expected.root_attributes) {
+    const auto it = got.root_attributes.find(name);
+    if (it != got.root_attributes.end()) {
+      EXPECT_TRUE(it->second == value) << "the root attribute '" << name << "' differs";
+    }
+  }
 }
 
 // results.h5, summary.json and the named checkpoints `checkpoints` of a
@@ -464,19 +504,45 @@ std::pair<std::size_t, std::size_t> dataset_location(const std::string& path,
   return {static_cast<std::size_t>(offset), static_cast<std::size_t>(size)};
 }
 
-void rewrite_int64_dataset(const std::string& path, const std::string& name, std::int64_t value) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-  if (file < 0) throw std::runtime_error("cannot open " + path + " for writing");
-  const hid_t dataset = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
-  fprintf(stderr, "exists=%d name=[%s]\n", (int)H5Lexists(file, name.c_str(), H5P_DEFAULT), name.c_str());
-  H5Eprint2(H5E_DEFAULT, stderr);
-  const herr_t status =
-      dataset < 0 ? -1
-                  : H5Dwrite(dataset, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &value);
-  if (dataset >= 0) H5Dclose(dataset);
-  H5Fclose(file);
-  if (status < 0) { fprintf(stderr, "f=%lld d=%lld s=%d\n", (long long)file, (long long)dataset, (int)status); throw std::runtime_error("cannot rewrite " + name + " of " + path); }
+// The checkpoint's own header: the first 512 bytes of the file (HDF5's user
+// block) hold "vibrotriax checkpoint\nformat N\nchecksum HEX\n", the checksum
+// covering every byte after the header.
+constexpr std::size_t kHeaderBytes = 512;
+
+std::string read_header(const std::string& path) {
+  std::vector<char> bytes = read_bytes(path);
+  bytes.resize(std::min(bytes.size(), kHeaderBytes));
+  std::string header(bytes.begin(), bytes.end());
+  return header.substr(0, header.find('\0'));
+}
+
+// Replaces the header's text (padded with NULs to its fixed size).
+void write_header(const std::string& path, const std::string& header) {
+  std::vector<char> bytes = read_bytes(path);
+  if (bytes.size() < kHeaderBytes || header.size() > kHeaderBytes)
+    throw std::runtime_error("no room for a header in " + path);
+  std::fill(bytes.begin(), bytes.begin() + kHeaderBytes, '\0');
+  std::copy(header.begin(), header.end(), bytes.begin());
+  write_bytes(path, bytes);
+}
+
+// The header's checksum of the bytes after it: FNV-1a over 64-bit
+// little-endian words, then the remaining bytes one by one (as
+// src/checkpoint.cpp computes it), 16 hex digits.
+std::string checksum_after_header(const std::string& path) {
+  const std::vector<char> bytes = read_bytes(path);
+  std::uint64_t state = 14695981039346656037ull;
+  std::size_t i = kHeaderBytes;
+  for (; i + 8 <= bytes.size(); i += 8) {
+    std::uint64_t word;
+    std::memcpy(&word, bytes.data() + i, 8);
+    state = (state ^ word) * 1099511628211ull;
+  }
+  for (; i < bytes.size(); ++i)
+    state = (state ^ static_cast<unsigned char>(bytes[i])) * 1099511628211ull;
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(state));
+  return hex;
 }
 
 // Replaces a variable-length string attribute of the root group.
@@ -554,7 +620,7 @@ TEST_P(CheckpointCliRestart, ResumeFromMidStageEqualsTheUninterruptedRun) {
   expect_same_outputs(ref, dir, removed);
 }
 
-INSTANTIATE_TEST_SUITE_P(Stages, CheckpointCliRestart,
+INSTANTIATE_TEST_SUITE_P(CheckpointCliStages, CheckpointCliRestart,
                          ::testing::Values(Stage::Compaction, Stage::Shear, Stage::Vibration),
                          [](const ::testing::TestParamInfo<Stage>& param_info) {
                            return std::string(stage_name(param_info.param));
@@ -697,11 +763,14 @@ TEST_P(CheckpointCliSignal, StopsWithACheckpointAndResumesToTheUninterruptedResu
   const std::int64_t after = c.stage == Stage::Compaction ? 0
                              : c.stage == Stage::Shear    ? ref.end_compaction_step
                                                           : ref.point_a_step;
+  const std::string every = c.stage == Stage::Compaction ? "500steps" : "1000steps";
   const ScratchDir scratch;
   const std::string dir = scratch.file("run");
   CliResult r;
   {
-    CliProcess run(scratch, ref.run_args(dir, {"--checkpoint-every", "1000steps"}));
+    // In the compaction (the shortest stage, ~5,000 steps here) the first
+    // checkpoint comes early, so that the signal is sure to arrive in it.
+    CliProcess run(scratch, ref.run_args(dir, {"--checkpoint-every", every}));
     const bool reached =
         wait_until([&] { return newest_periodic_step(dir) > after || !run.running(); },
                    kReachSeconds);
@@ -724,14 +793,14 @@ TEST_P(CheckpointCliSignal, StopsWithACheckpointAndResumesToTheUninterruptedResu
     EXPECT_NE(read_json(dir + "/summary.json").at("status").text, "completed");
   }
 
-  const CliResult resumed = run_cli_bounded(scratch, resume_args(dir, "1000steps"), kRunSeconds);
+  const CliResult resumed = run_cli_bounded(scratch, resume_args(dir, every), kRunSeconds);
   ASSERT_EQ(resumed.code, 0) << resumed;
   EXPECT_TRUE(contains(resumed.out, fs::path(written).filename().string())) << resumed;
   expect_same_outputs(ref, dir, {"point-A.h5", "final.h5"});
 }
 
 INSTANTIATE_TEST_SUITE_P(
-    Stages, CheckpointCliSignal,
+    CheckpointCliStages, CheckpointCliSignal,
     ::testing::Values(SignalCase{SIGTERM, Stage::Compaction}, SignalCase{SIGINT, Stage::Compaction},
                       SignalCase{SIGTERM, Stage::Shear}, SignalCase{SIGINT, Stage::Shear},
                       SignalCase{SIGTERM, Stage::Vibration}, SignalCase{SIGINT, Stage::Vibration}),
@@ -759,15 +828,33 @@ void make_bad_file(const std::string& name, const std::string& good, const std::
   if (name == "flipped_middle_byte") return flip_byte(path, fs::file_size(path) / 2);
   if (name == "flipped_payload_byte") {
     const auto [offset, size] = dataset_location(path, "particles/x");
-    return flip_byte(path, offset + size / 2);
+    flip_byte(path, offset + size / 2);
+    // The flip is in the values (HDF5 reads them changed), not elsewhere.
+    EXPECT_NE(read_h5_contents(path).bytes.at("particles/x"),
+              read_h5_contents(good).bytes.at("particles/x"));
+    return;
   }
-  if (name == "newer_format") return rewrite_int64_dataset(path, "format_version", 99);
-  if (name == "tampered_config") {
+  if (name == "newer_format") {
+    const std::string header = read_header(path);
+    const std::string newer = std::regex_replace(header, std::regex("\nformat [0-9]+\n"),
+                                                 "\nformat 99\n");
+    ASSERT_NE(newer, header) << "no format line in the header:\n" << header;
+    return write_header(path, newer);
+  }
+  if (name == "tampered_config" || name == "tampered_config_resealed") {
     const std::string config = read_root_string(path, "config");
     const std::regex amplitude(R"(amplitude = [^\n#]*)");
     const std::string tampered = std::regex_replace(config, amplitude, "amplitude = 1.2 ");
     ASSERT_NE(tampered, config) << "no vibration.amplitude in the stored config";
-    return rewrite_root_string_attribute(path, "config", tampered);
+    rewrite_root_string_attribute(path, "config", tampered);
+    if (name == "tampered_config") return;
+    // As if the tamperer knew the checksum too: only the config hash is left
+    // to notice.
+    const std::string header = read_header(path);
+    const std::string resealed = std::regex_replace(
+        header, std::regex("\nchecksum [0-9a-f]+\n"), "\nchecksum " + checksum_after_header(path) + "\n");
+    ASSERT_NE(resealed, header) << "no checksum line in the header:\n" << header;
+    return write_header(path, resealed);
   }
   FAIL() << "unknown case " << name;
 }
@@ -828,16 +915,19 @@ TEST_P(CheckpointCliBadFile, ExitsTwoWithOneErrorLine) {
 
 const std::vector<BadFile> kBadFiles = {
     {"missing", {"cannot read the checkpoint"}},
-    {"empty", {"not a checkpoint"}},
-    {"text", {"not a checkpoint"}},
+    {"empty", {"not a vibrotriax checkpoint", "not a checkpoint"}},
+    {"text", {"not a vibrotriax checkpoint", "not a checkpoint"}},
     {"truncated", {"truncated"}},
     // Wherever the byte lands, the checksum or HDF5 must reject the file.
-    {"flipped_middle_byte", {"checksum", "corrupt", "truncated"}},
+    {"flipped_middle_byte", {"checksum", "corrupt"}},
+    // In the values of particles/x.
     {"flipped_payload_byte", {"checksum"}},
     {"newer_format", {"newer"}},
     // The checksum covers the stored config text, so it is the first check
-    // to fail; the message must name the checksum (hash) or the config.
+    // to fail: the message names the checksum (a hash) or the config.
     {"tampered_config", {"checksum", "hash", "config"}},
+    // With the checksum recomputed, the config hash must catch it.
+    {"tampered_config_resealed", {"config does not match its hash"}},
 };
 
 std::vector<BadFileCase> bad_file_cases() {
@@ -847,7 +937,7 @@ std::vector<BadFileCase> bad_file_cases() {
   return cases;
 }
 
-INSTANTIATE_TEST_SUITE_P(Files, CheckpointCliBadFile, ::testing::ValuesIn(bad_file_cases()),
+INSTANTIATE_TEST_SUITE_P(CheckpointCliFiles, CheckpointCliBadFile, ::testing::ValuesIn(bad_file_cases()),
                          [](const ::testing::TestParamInfo<BadFileCase>& param_info) {
                            return param_info.param.file.name +
                                   (param_info.param.resume ? "_resume" : "_inspect");
@@ -868,25 +958,22 @@ TEST(CheckpointCliBadFileNewer, MessageSaysNewerAndNamesBothFormats) {
 // A valid checkpoint of another run (another config) cannot continue this
 // run's results: results.h5 would hold one config's samples up to the
 // checkpoint and another's after it, under the first one's `config`.
-// BUG (src/cli/resume_command.cpp:32-42 with src/experiment.cpp:216-217):
-// resume never compares the checkpoint's config with the run's (results.h5
-// root attribute `config`); it exits 0 and continues DIR/results.h5 with the
-// other run's physics (phi_B_deg of the other run in DIR/summary.json) while
-// the file's `config` still says vibration.amplitude = 0.735. Fails until
-// that is checked.
+// BUG (src/cli/resume_command.cpp:32-41 and src/experiment.cpp:233): resume
+// reads the --from checkpoint and calls resume_experiment() without comparing
+// its config (or config hash) with the run's (the `config` root attribute of
+// DIR/results.h5); execute() reopens the series with SeriesFile::Reopen, which
+// checks only the row count. It exits 0, rewrites DIR/results.h5 with the
+// other run's vibration after point A and DIR/summary.json with the other
+// run's phi_B_deg, while results.h5 still says vibration.amplitude = 0.735.
+// This test fails until resume refuses such a checkpoint (exit 2).
 TEST(CheckpointCliBadFileMismatch, ResumeFromAnotherRunsCheckpointIsRefused) {
   const ReferenceRun& ref = small_reference();
   ASSERT_REFERENCE_OK(ref);
   const ScratchDir scratch;
   // Another run: the same sample to point A, another vibration after it.
-  const std::string other = scratch.file("other");
-  const CliResult fork = run_cli_bounded(
-      scratch, {"run", "--from-checkpoint", ref.out + "/checkpoints/point-A.h5", "--set",
-                "vibration.amplitude=1.2", "--out", other, "--threads", "1", "--quiet",
-                "--checkpoint-every", "never"},
-      kRunSeconds);
-  ASSERT_EQ(fork.code, 0) << fork;
-  const std::string foreign = other + "/checkpoints/point-A.h5";
+  const ReferenceRun& other = amplitude_reference();
+  ASSERT_REFERENCE_OK(other);
+  const std::string foreign = other.out + "/checkpoints/point-A.h5";
   ASSERT_TRUE(fs::exists(foreign));
 
   const std::string dir = scratch.file("run");
@@ -932,14 +1019,6 @@ TEST(CheckpointCliInspect, PrintsTheVerifiedStateOfACheckpoint) {
 // ===========================================================================
 // 6. Forks from a saved state.
 
-// configs/small.toml with vibration.amplitude = 1.2, run from the start;
-// periodic checkpoints every 0.05 s of simulated time, the last two kept.
-const ReferenceRun& amplitude_reference() {
-  static const std::unique_ptr<ReferenceRun> ref =
-      make_reference("amplitude", {"vibration.amplitude=1.2"}, "0.05sim", "2");
-  return *ref;
-}
-
 TEST(CheckpointCliFork, FromPointAWithAnotherAmplitudeEqualsAStandaloneRun) {
   const ReferenceRun& ref = small_reference();
   ASSERT_REFERENCE_OK(ref);
@@ -957,7 +1036,11 @@ TEST(CheckpointCliFork, FromPointAWithAnotherAmplitudeEqualsAStandaloneRun) {
     const CliResult r = run_cli_bounded(scratch, args, kRunSeconds);
     ASSERT_EQ(r.code, 0) << r;
     expect_same_summary(standalone.out + "/summary.json", out + "/summary.json");
-    expect_same_checkpoint(standalone.out + "/checkpoints/final.h5", out + "/checkpoints/final.h5");
+    // The fork's results.h5 is its own, begun at point A: its row count
+    // (run/series_rows) is not the standalone run's.
+    expect_same_checkpoint(standalone.out + "/checkpoints/final.h5", out + "/checkpoints/final.h5",
+                           {"run/series_rows"});
+    expect_series_continues(standalone.out + "/results.h5", out + "/results.h5");
     // The fork's config is the new one.
     const SeriesData series = read_series(out + "/results.h5");
     ASSERT_TRUE(series.config.has_value());
@@ -985,16 +1068,18 @@ TEST(CheckpointCliFork, FromPointARefusesKeysThatCannotChangeAnyMore) {
   }
 }
 
-// BUG (src/experiment.cpp:141 with src/experiment.cpp:271-282 and
-// src/protocol.cpp:131): end-compaction.h5 is written after protocol.advance()
-// has already called begin_shear(), so its saved phase is "shear"
-// (`vibrotriax inspect` prints "phase shear" at the compaction's last step)
-// and check_fork_config, which allows shear.* only when
-// state.phase == Phase::Compaction, refuses the fork with exit 2: "shear.axial_strain
-// = 0.003 differs from the checkpoint's ... (shear); only vibration.* and
-// output.* may". Note too that begin_shear() has already set sim.friction =
-// particles.friction (src/protocol.cpp:57), so a fork changing
-// particles.friction from there would not take effect even once allowed.
+// BUG (src/experiment.cpp:157 with src/experiment.cpp:295/322 and
+// src/protocol.cpp:131): end-compaction.h5 is saved after protocol.advance()
+// has already called begin_shear(), so its saved phase is "shear" (`inspect`
+// prints "phase shear" for it) and check_fork_config(), which allows shear.*
+// only when state.phase == Phase::Compaction, refuses the fork with exit 2:
+// "shear.axial_strain = 0.003 differs from the checkpoint's shear.axial_strain
+// = 0.002, and it cannot change after the state was saved (shear); only
+// vibration.* and output.* may". So no checkpoint at all allows a shear.*
+// fork. Note also that begin_shear() has already set sim.friction =
+// particles.friction (src/protocol.cpp:57) in that state, so allowing
+// particles.friction there would also need the fork to re-apply it.
+// This test fails until that is fixed.
 TEST(CheckpointCliFork, FromEndOfCompactionAllowsShearKeys) {
   const ReferenceRun& ref = small_reference();
   ASSERT_REFERENCE_OK(ref);
@@ -1081,7 +1166,9 @@ TEST(CheckpointCliSchedule, BadCheckpointEveryIsBadInputNamingTheAcceptedForms) 
     SCOPED_TRACE("--checkpoint-every '" + value + "'");
     const std::string out = scratch.file("run_" + std::to_string(std::hash<std::string>{}(value)));
     const CliResult r = run_cli_bounded(
-        scratch, {"run", kSmallConfig, "--out", out, "--quiet", "--checkpoint-every", value}, 60);
+        scratch,
+        {"run", kSmallConfig, "--out", out, "--quiet", "--threads", "1", "--checkpoint-every", value},
+        60);
     check(r, value);
     EXPECT_FALSE(has_results(out)) << "bad input must not write results";
   }
@@ -1090,7 +1177,7 @@ TEST(CheckpointCliSchedule, BadCheckpointEveryIsBadInputNamingTheAcceptedForms) 
   copy_run_as_of(ref, ref.point_a_step, dir);
   const std::string results_before = read_text(dir + "/results.h5");
   const CliResult r = run_cli_bounded(
-      scratch, {"resume", dir, "--quiet", "--checkpoint-every", "5parsecs"}, 60);
+      scratch, {"resume", dir, "--quiet", "--threads", "1", "--checkpoint-every", "5parsecs"}, 60);
   check(r, "5parsecs");
   EXPECT_TRUE(read_text(dir + "/results.h5") == results_before) << "results.h5 changed";
   EXPECT_FALSE(fs::exists(dir + "/checkpoints/final.h5"));
@@ -1100,7 +1187,7 @@ TEST(CheckpointCliSchedule, KeepMustBePositive) {
   const ScratchDir scratch;
   const std::string out = scratch.file("run");
   const CliResult r = run_cli_bounded(
-      scratch, {"run", kSmallConfig, "--out", out, "--quiet", "--keep", "0"}, 60);
+      scratch, {"run", kSmallConfig, "--out", out, "--quiet", "--threads", "1", "--keep", "0"}, 60);
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "--keep")) << r;
   EXPECT_FALSE(has_results(out));

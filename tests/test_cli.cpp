@@ -196,18 +196,22 @@ TEST_F(CliSmallRun, SeriesIsCompleteAndConsistent) {
       ASSERT_GE(phase[i], phase[i - 1]) << "phase must not decrease";
     }
     ASSERT_NEAR(t[i], step[i] * dt, 1e-12 * std::abs(step[i] * dt));
-    // BUG (src/experiment.cpp:166, `if (stage_ended || ...) record();` runs
-    // after protocol.advance(), which sets Phase::Finished at src/protocol.cpp:155):
-    // the last sample is recorded with phase = 4, which the column's own
-    // description ("1 compaction, 2 shear, 3 vibration") does not allow.
-    // This check fails (on the last row only) until that is fixed.
     ASSERT_TRUE(phase[i] == 1.0 || phase[i] == 2.0 || phase[i] == 3.0) << "phase " << phase[i];
   }
   EXPECT_EQ(phase.front(), 1.0);
   EXPECT_NE(std::find(phase.begin(), phase.end(), 2.0), phase.end());
   EXPECT_NE(std::find(phase.begin(), phase.end(), 3.0), phase.end());
+  // Everything is finite, except where undefined: phi for a tensile sigma_z
+  // (wall dashpots early in compaction), and the unbalanced force (+inf)
+  // while the cloud has no contact at all.
+  const std::vector<double>& sigma_z = series.columns.at("sigma_z");
+  const std::vector<double>& coordination = series.columns.at("coordination_number");
   for (const auto& [name, values] : series.columns)
-    for (double v : values) ASSERT_TRUE(std::isfinite(v)) << "series/" << name;
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      if (name == "phi" && sigma_z[i] < 0.0) continue;
+      if (name == "unbalanced_force" && coordination[i] == 0.0 && values[i] == INFINITY) continue;
+      ASSERT_TRUE(std::isfinite(values[i])) << "series/" << name << " row " << i;
+    }
 
   // The root attribute holds the resolved config, which reads back.
   ASSERT_TRUE(series.config.has_value());
@@ -346,6 +350,7 @@ TEST(CliDryRun, PrintsEveryKeyWithItsUnitAndRunsNothing) {
       {"integrator.dt_fraction", "1"},
       {"integrator.local_damping", "1"},
       {"integrator.skin", "1"},
+      {"integrator.reorder_every", "builds"},
       {"shear.inertial_number", "1"},
       {"shear.axial_strain", "1"},
       {"vibration.enabled", ""},

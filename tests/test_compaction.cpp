@@ -34,20 +34,24 @@ TEST(Compaction, ServoConvergesOnTheReferenceSample) {
 
   // Hold: keep servoing all six walls (friction on, as in phase 2); the
   // stresses stay at P and the walls creep, they do not chatter at the
-  // velocity limit. (Without friction the packing keeps rearranging and
-  // single events reach about 1 % for a few steps; the mean stays at P.)
+  // velocity limit. Switching friction on jolts the packing for a few
+  // hundred steps (up to ~0.3 %); after that the servo keeps it within
+  // 0.1 % and it settles. (Without friction the packing keeps rearranging
+  // and single events reach about 1 % for a few steps.)
   for (int w : {4, 5}) sim.cell.walls[w].mode = vt::WallMode::Stress;
-  double max_speed = 0.0, max_error = 0.0;
+  double max_speed = 0.0, max_error_after_jolt = 0.0;
   for (int s = 0; s < 3000; ++s) {
     sim.advance_one_step();
     for (const vt::Wall& w : sim.cell.walls) max_speed = std::max(max_speed, std::abs(w.velocity));
     for (int k = 0; k < 3; ++k)
-      max_error = std::max(max_error, std::abs(sim.cell.stress(k) - p) / p);
+      if (s >= 500)
+        max_error_after_jolt =
+            std::max(max_error_after_jolt, std::abs(sim.cell.stress(k) - p) / p);
   }
   EXPECT_LT(max_speed, 0.005 * config.servo.max_velocity);
-  EXPECT_LT(max_error, 2e-3);
+  EXPECT_LT(max_error_after_jolt, 1e-3);
   for (int k = 0; k < 3; ++k)
-    EXPECT_LT(std::abs(sim.cell.stress(k) - p) / p, 1e-3) << "axis " << k << " after holding";
+    EXPECT_LT(std::abs(sim.cell.stress(k) - p) / p, 1e-4) << "axis " << k << " after holding";
 }
 
 TEST(Compaction, YadeRuleWithoutDashpotsDoesNotConvergeHere) {
@@ -56,11 +60,14 @@ TEST(Compaction, YadeRuleWithoutDashpotsDoesNotConvergeHere) {
   config.compaction.max_time = 0.5;  // the servo above needs about 0.3 s
   vt::Simulation sim = vt::build_simulation(config);
   vt::Protocol protocol(config, sim);
-  EXPECT_THROW(
-      {
-        while (protocol.state.phase == vt::Phase::Compaction) protocol.advance();
-      },
-      std::runtime_error);
+  try {
+    while (protocol.state.phase == vt::Phase::Compaction) protocol.advance();
+    ADD_FAILURE() << "Yade's rule converged";
+  } catch (const vt::BlowUp& e) {
+    ADD_FAILURE() << "expected non-convergence, got a blow-up: " << e.what();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("did not converge"), std::string::npos) << e.what();
+  }
   // It chatters: walls still move at a large fraction of the velocity
   // limit (about 0.4 m/s, as Yade does on this case).
   double max_speed = 0.0;

@@ -174,6 +174,7 @@ TEST(ConfigRoundTrip, ToTomlWritesEveryKeyOnceInStructOrder) {
       "compaction.stress_tolerance", "compaction.unbalanced_tolerance", "compaction.max_time",
       "servo.stress_damping", "servo.memory", "servo.max_velocity", "servo.count_dashpots",
       "integrator.dt_fraction", "integrator.local_damping", "integrator.skin",
+      "integrator.reorder_every",
       "shear.inertial_number", "shear.axial_strain", "vibration.enabled", "vibration.amplitude",
       "vibration.frequency", "vibration.duration", "vibration.window_periods",
       "vibration.strain_damping", "output.sample_every", "output.log_interval", "random.seed"};

@@ -76,6 +76,11 @@ struct Config {
   struct Output {
     std::int64_t sample_every = 0;      // steps; 0: about 20 samples per period
     double log_interval = 5.0;          // s of wall time between plain log lines
+    // ParaView snapshots (DIR/snapshots.h5 + .xdmf): every N steps (0: off),
+    // at each stage end, and optionally with the contact network.
+    std::int64_t snapshot_every = 0;
+    bool snapshot_stage_ends = false;
+    bool snapshot_contacts = false;
     bool operator==(const Output&) const = default;
   } output;
 
