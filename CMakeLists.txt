@@ -28,7 +28,10 @@ set(VT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
 set(VT_MATH -fno-math-errno -ffp-contract=off)
 set(VT_ARCH "")
 if(VIBROTRIAX_NATIVE)
-  set(VT_ARCH -march=native)
+  # No hardware gathers: the contact loop reads ~20 scattered values per
+  # slot, and on the AMD EPYC (Zen) machines we run on, scalar loads feeding
+  # vector arithmetic are measurably faster (about 30 %) than vgather.
+  set(VT_ARCH -march=native "-mtune-ctrl=^use_gather_2parts,^use_gather_4parts,^use_gather")
 endif()
 
 file(GLOB VT_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp)

@@ -398,7 +398,7 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec) {
   ar.value("protocol/phase", st.phase);
   ar.value("protocol/finished", st.finished);
   ar.value("protocol/past_point_a", st.past_point_a);
-  ar.value("protocol/final_stage_pending", st.final_stage_pending);
+  ar.value("protocol/next_stage_pending", st.next_stage_pending);
   ar.value("protocol/phase_start_step", st.phase_start_step);
   ar.array("protocol/reference_length", st.reference_length);
   ar.value("protocol/compaction_stress_error", st.compaction_stress_error);

@@ -190,7 +190,10 @@ double seconds_since(Clock::time_point start) {
 }
 
 std::string stage_label(const ProtocolState& st, const Config& config) {
-  if (st.final_stage_pending) return config.vibration.enabled ? "vibration" : "shear past A";
+  if (st.next_stage_pending) {
+    if (st.phase == Phase::Compaction) return "shear";
+    return config.vibration.enabled ? "vibration" : "shear past A";
+  }
   if (st.past_point_a) return "shear past A";
   return phase_name(st.phase);
 }
@@ -379,6 +382,22 @@ RunSummary run_experiment(const Config& config, const RunOptions& options) {
 }
 
 RunSummary resume_experiment(Checkpoint checkpoint, const RunOptions& options) {
+  // The series to continue must be this checkpoint's run, not another's.
+  if (!options.out_dir.empty()) {
+    const std::string results = (fs::path(options.out_dir) / "results.h5").string();
+    std::string stored;
+    try {
+      stored = config_hash(parse_saved_config(read_root_attribute(results, "config"), results));
+    } catch (const std::exception& e) {
+      throw CheckpointError(fmt::format("cannot continue {}: {}", results, e.what()));
+    }
+    if (stored != config_hash(checkpoint.config))
+      throw CheckpointError(fmt::format(
+          "the checkpoint belongs to another run: its config (hash {}) differs from the one "
+          "{} was written with (hash {}); to start a new run from it use "
+          "`vibrotriax run --from-checkpoint FILE --out NEWDIR`",
+          config_hash(checkpoint.config), results, stored));
+  }
   Protocol protocol(checkpoint.config, checkpoint.sim, checkpoint.protocol);
   return execute(checkpoint.config, checkpoint.sim, protocol, checkpoint.record,
                  Series::Continue, options);

@@ -63,7 +63,6 @@ void Protocol::begin_shear() {
 }
 
 void Protocol::begin_final_stage() {
-  state.final_stage_pending = false;
   state.phase_start_step = sim_.step;
   state.window_sum = 0.0;
   state.window_steps = 0;
@@ -103,7 +102,13 @@ double Protocol::progress() const {
 }
 
 bool Protocol::advance() {
-  if (state.final_stage_pending) begin_final_stage();
+  if (state.next_stage_pending) {
+    state.next_stage_pending = false;
+    if (state.phase == Phase::Compaction)
+      begin_shear();
+    else
+      begin_final_stage();
+  }
   const double dt = sim_.dt;
   // The axial strain of this step, integrated exactly over [t, t + dt].
   if (state.phase == Phase::Shear) {
@@ -128,7 +133,7 @@ bool Protocol::advance() {
       if (unbalanced < config_.compaction.unbalanced_tolerance) {
         state.compaction_stress_error = error;
         state.compaction_unbalanced = unbalanced;
-        begin_shear();
+        state.next_stage_pending = true;
         return true;
       }
     }
@@ -165,7 +170,7 @@ bool Protocol::advance() {
     state.sigma_z_a = d.stress[2];
     state.eps_v_a = d.volumetric_strain;
     state.eps_z_a = eps_z;
-    state.final_stage_pending = true;
+    state.next_stage_pending = true;
     return true;
   }
   return false;

@@ -309,7 +309,12 @@ void write_case_list(const Sweep& sweep, const std::string& out) {
     text += fmt::format("{},{},{},{},{}\n", c.index, c.seed, c.value_index, c.amplitude,
                         c.frequency);
   fs::create_directories(out);
-  write_file_atomically((fs::path(out) / kCaseList).string(), text);
+  // Every task of a job array writes the same list at once: each through a
+  // file of its own, renamed into place, so that no two share a temporary.
+  const std::string path = (fs::path(out) / kCaseList).string();
+  const std::string own = fmt::format("{}.{}", path, ::getpid());
+  write_file_atomically(own, text);
+  fs::rename(own, path);
 }
 
 namespace {

@@ -585,12 +585,11 @@ std::string written_checkpoint(const std::string& err) {
   return std::regex_search(err, match, written) ? match[1].str() : std::string();
 }
 
+// `resume DIR` with the reference's schedule, every periodic checkpoint kept.
 std::vector<std::string> resume_args(const std::string& dir, const std::string& every,
-                                     const std::vector<std::string>& extra = {}) {
-  std::vector<std::string> args{"resume", dir, "--threads", "1", "--quiet",
-                                "--checkpoint-every", every, "--keep", "1000"};
-  args.insert(args.end(), extra.begin(), extra.end());
-  return args;
+                                     const std::string& threads = "1") {
+  return {"resume", dir, "--threads", threads, "--quiet", "--checkpoint-every", every,
+          "--keep", "1000"};
 }
 
 // ===========================================================================
@@ -634,9 +633,7 @@ TEST(CheckpointCliRestartThreads, TwoThreadsFromMidShearEqualTheOneThreadRun) {
   const ScratchDir scratch;
   const std::string dir = scratch.file("run");
   copy_run_as_of(ref, chosen->first, dir);
-  std::vector<std::string> args = resume_args(dir, ref.every);
-  args[3] = "2";  // --threads 2
-  const CliResult r = run_cli_bounded(scratch, args, kRunSeconds);
+  const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every, "2"), kRunSeconds);
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_EQ(read_json(dir + "/summary.json").at("threads").text, "2");
   expect_same_outputs(ref, dir, {"point-A.h5", "final.h5"});

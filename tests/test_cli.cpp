@@ -361,6 +361,9 @@ TEST(CliDryRun, PrintsEveryKeyWithItsUnitAndRunsNothing) {
       {"vibration.strain_damping", "1"},
       {"output.sample_every", "steps"},
       {"output.log_interval", "s"},
+      {"output.snapshot_every", "steps"},
+      {"output.snapshot_stage_ends", ""},
+      {"output.snapshot_contacts", ""},
       {"random.seed", "1"},
   };
   std::map<std::string, std::string> printed;  // key -> rest of its line

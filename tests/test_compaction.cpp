@@ -15,7 +15,10 @@ TEST(Compaction, ServoConvergesOnTheReferenceSample) {
   vt::Config config;
   vt::Simulation sim = vt::build_simulation(config);
   vt::Protocol protocol(config, sim);
-  while (protocol.state.phase == vt::Phase::Compaction) protocol.advance();
+  while (!protocol.advance()) {
+  }
+  ASSERT_EQ(protocol.state.phase, vt::Phase::Compaction);
+  ASSERT_TRUE(protocol.state.next_stage_pending);
 
   const double p = config.compaction.pressure;
   EXPECT_LT(protocol.state.compaction_stress_error, 1e-3);
@@ -24,8 +27,7 @@ TEST(Compaction, ServoConvergesOnTheReferenceSample) {
   // The protocol's switch happened on the state we see.
   for (int k = 0; k < 3; ++k)
     EXPECT_LT(std::abs(sim.cell.stress(k) - p) / p, 1e-3) << "axis " << k;
-  EXPECT_EQ(protocol.state.reference_length[2], sim.cell.length(2));
-  EXPECT_EQ(sim.friction, config.particles.friction);
+  EXPECT_EQ(sim.friction, config.particles.compaction_friction);
   // A real packing: solid fraction of a frictionless random packing.
   const vt::Diagnostics d = vt::measure(sim, protocol.state.reference_length, p);
   EXPECT_GT(1.0 - d.porosity, 0.58);
@@ -38,6 +40,12 @@ TEST(Compaction, ServoConvergesOnTheReferenceSample) {
   // hundred steps (up to ~0.3 %); after that the servo keeps it within
   // 0.1 % and it settles. (Without friction the packing keeps rearranging
   // and single events reach about 1 % for a few steps.)
+  // The shear begins with the next step: friction on, reference lengths set.
+  const double lz = sim.cell.length(2);
+  protocol.advance();
+  EXPECT_EQ(protocol.state.phase, vt::Phase::Shear);
+  EXPECT_EQ(protocol.state.reference_length[2], lz);
+  EXPECT_EQ(sim.friction, config.particles.friction);
   for (int w : {4, 5}) sim.cell.walls[w].mode = vt::WallMode::Stress;
   double max_speed = 0.0, max_error_after_jolt = 0.0;
   for (int s = 0; s < 3000; ++s) {

@@ -177,7 +177,9 @@ TEST(ConfigRoundTrip, ToTomlWritesEveryKeyOnceInStructOrder) {
       "integrator.reorder_every",
       "shear.inertial_number", "shear.axial_strain", "vibration.enabled", "vibration.amplitude",
       "vibration.frequency", "vibration.duration", "vibration.window_periods",
-      "vibration.strain_damping", "output.sample_every", "output.log_interval", "random.seed"};
+      "vibration.strain_damping", "output.sample_every", "output.log_interval",
+      "output.snapshot_every", "output.snapshot_stage_ends", "output.snapshot_contacts",
+      "random.seed"};
   EXPECT_EQ(written_keys(Config{}), expected);
 }
 

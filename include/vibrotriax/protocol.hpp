@@ -20,10 +20,11 @@ struct ProtocolState {
   Phase phase = Phase::Compaction;
   bool finished = false;                     // the last stage is over
   bool past_point_a = false;                 // shear continued without vibration
-  // Point A was reached at the last step; the final stage (vibration, or
-  // shear past A) begins with the next step. A checkpoint taken here can be
-  // forked with other vibration parameters.
-  bool final_stage_pending = false;
+  // The current stage ended at the last step (compaction converged, or
+  // point A reached); the next one begins with the next step. A checkpoint
+  // taken here belongs to the stage that ended, so it can be forked with
+  // other parameters for the stages still to come.
+  bool next_stage_pending = false;
   std::int64_t phase_start_step = 0;         // step at which the current stage began
   std::array<double, 3> reference_length{};  // L_i, strains are ln(l_i / L_i)
   // Compaction's end.

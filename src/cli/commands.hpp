@@ -23,5 +23,8 @@ Command add_resume_command(CLI::App& app);
 Command add_inspect_command(CLI::App& app);
 Command add_info_command(CLI::App& app);
 Command add_bench_command(CLI::App& app);
+Command add_sweep_command(CLI::App& app);
+Command add_sweep_collect_command(CLI::App& app);
+Command add_plot_command(CLI::App& app);
 
 }  // namespace vt::cli

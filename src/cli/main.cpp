@@ -17,6 +17,9 @@ int main(int argc, char** argv) {
       vt::cli::add_inspect_command(app),
       vt::cli::add_info_command(app),
       vt::cli::add_bench_command(app),
+      vt::cli::add_sweep_command(app),
+      vt::cli::add_sweep_collect_command(app),
+      vt::cli::add_plot_command(app),
   };
   try {
     app.parse(argc, argv);

@@ -49,6 +49,9 @@ int run_session(const SessionArgs& args, const std::string& out_dir, double log_
   } catch (const ConfigError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 2;
+  } catch (const CheckpointError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 2;
   } catch (const Interrupted& e) {
     fmt::print(stderr,
                "\nstopped by {} after writing {}\n  continue with: vibrotriax resume {}\n",
