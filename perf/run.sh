@@ -26,35 +26,38 @@ results=perf/results
 mkdir -p "$results"
 rm -f "$results"/*.json
 
-# Cases as "workload particles steps": each timed run about 2e7
-# particle-steps (1-3 s at 50-150 ns per particle-step), and the fastest of
-# three kept, as other processes on a shared machine steal time at random.
-# Fewer steps at 10^6, where building the lattice alone takes seconds. The
-# reference sample first needs ~15-25 s to reach point A, every time.
-repeat=3
+# Cases as "workload particles steps": each timed run about 1e7
+# particle-steps (0.5-2 s at 50-200 ns per particle-step), and the fastest of
+# five kept: other processes on a shared machine steal time at random, and
+# short runs give more chances of an undisturbed one. Fewer steps at 10^6,
+# where building the lattice alone takes seconds. The reference sample first
+# needs ~15-25 s to reach point A, every time.
+repeat=5
 if ((quick)); then
-  cases=("lattice 1000 10000" "lattice 10000 1000" "reference 1200 3000")
+  cases=("lattice 1000 10000" "lattice 10000 1000" "reference 1200 2000")
   thread_counts=(1)
 else
-  cases=("lattice 1000 20000" "lattice 10000 2000" "lattice 100000 200" "lattice 1000000 20"
-         "reference 1200 5000")
+  cases=("lattice 1000 10000" "lattice 10000 1000" "lattice 100000 100" "lattice 1000000 10"
+         "reference 1200 3000")
   thread_counts=(1 2)
 fi
 
-for build in simd scalar; do
-  binary=build/vibrotriax
-  [[ $build == scalar ]] && binary=build-scalar/vibrotriax
-  for threads in "${thread_counts[@]}"; do
-    for c in "${cases[@]}"; do
-      read -r workload particles steps <<<"$c"
-      # Enough warm-up for the first neighbour build and the page faults.
-      warmup=$((steps / 10 > 5 ? steps / 10 : 5))
-      size_option=(--particles "$particles")
-      [[ $workload == reference ]] && size_option=()
+# The two builds back to back on each case, so that both see the same load.
+for threads in "${thread_counts[@]}"; do
+  for c in "${cases[@]}"; do
+    read -r workload particles steps <<<"$c"
+    # Enough warm-up for the first neighbour build and the page faults.
+    warmup=$((steps / 10 > 5 ? steps / 10 : 5))
+    size_option=(--particles "$particles")
+    [[ $workload == reference ]] && size_option=()
+    for build in simd scalar; do
+      binary=build/vibrotriax
+      [[ $build == scalar ]] && binary=build-scalar/vibrotriax
       json="$results/${build}_${workload}_${particles}_t${threads}.json"
       echo "== $build, $workload, N ~ $particles, $threads thread(s), $repeat x $steps steps"
       "$binary" bench --workload "$workload" "${size_option[@]}" --steps "$steps" \
-        --warmup "$warmup" --repeat "$repeat" --threads "$threads" --json "$json" | grep -E 'particle-steps/s|cpu/wall'
+        --warmup "$warmup" --repeat "$repeat" --threads "$threads" --json "$json" |
+        grep -E 'particle-steps/s|cpu/wall'
     done
   done
 done

@@ -28,8 +28,9 @@ void CellList::build(const Particles& p, const std::array<double, 3>& lo,
     int c[3];
     for (int k = 0; k < 3; ++k) {
       const double f = std::floor((pos[k][i] - origin[k]) * inv_width[k]);
-      // Clamp in floating point first: a wild coordinate must not overflow int.
-      c[k] = static_cast<int>(std::clamp(f, 0.0, static_cast<double>(dims[k] - 1)));
+      // Clamp in floating point first: a wild coordinate must not overflow
+      // int, and a NaN (which clamp passes through) goes to cell 0.
+      c[k] = f >= 0.0 ? static_cast<int>(std::min(f, static_cast<double>(dims[k] - 1))) : 0;
     }
     cell_of[i] = cell_index(c[0], c[1], c[2]);
   }

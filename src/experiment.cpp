@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <memory>
 #include <numbers>
@@ -205,6 +206,14 @@ std::string stage_checkpoint_name(const std::string& stage) {
   return "final";
 }
 
+// The fault a test asks for: particle `id` goes NaN (position and
+// velocity), as if its own update had failed in the last step.
+void inject_nan(Simulation& sim, std::int64_t id) {
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t i = 0; i < sim.particles.size(); ++i)
+    if (sim.particles.id[i] == id) sim.particles.x[i] = sim.particles.vx[i] = nan;
+}
+
 enum class Series { Create, Continue };
 
 // The run loop shared by fresh, resumed and forked runs.
@@ -296,6 +305,7 @@ RunSummary execute(const Config& config, Simulation& sim, Protocol& protocol, Ru
     while (!protocol.finished()) {
       const std::string label = stage_label(protocol.state, config);
       const bool stage_ended = protocol.advance();
+      if (sim.step == options.inject_nan_step) inject_nan(sim, options.inject_nan_particle);
       if (stage_ended || sim.step % every == 0) {
         const auto t = Clock::now();
         record_sample();

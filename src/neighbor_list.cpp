@@ -25,22 +25,30 @@ void build_b_index(PairContacts& pc, std::size_t n, AlignedVector<Index>& cursor
 
 }  // namespace
 
-bool NeighborList::needs_rebuild(const Particles& p, const Cell& cell) const {
-  if (last_.builds == 0 || last_.x.size() != p.size()) return true;
+double NeighborList::max_displacement(const Particles& p) const {
+  if (last_.builds == 0 || last_.x.size() != p.size()) return INFINITY;
   double max_sq = 0.0;
+  bool finite = true;
   const std::size_t n = p.size();
-#pragma omp parallel for simd reduction(max : max_sq) schedule(static)
+  const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
+  const double *__restrict x0 = last_.x.data(), *__restrict y0 = last_.y.data(),
+               *__restrict z0 = last_.z.data();
+#pragma omp parallel for simd reduction(max : max_sq) reduction(&& : finite) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    const double dx = p.x[i] - last_.x[i], dy = p.y[i] - last_.y[i], dz = p.z[i] - last_.z[i];
-    max_sq = std::max(max_sq, dx * dx + dy * dy + dz * dz);
+    const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    // std::max would drop a NaN; keep it visible separately.
+    finite = finite && std::isfinite(d2);
+    max_sq = std::max(max_sq, d2);
   }
+  return finite ? std::sqrt(max_sq) : NAN;
+}
+
+bool NeighborList::needs_rebuild(double max_particle, const Cell& cell) const {
+  if (!(max_particle <= skin_)) return true;  // also infinite (never built) and NaN
   double max_wall = 0.0;
   for (int w = 0; w < 6; ++w)
     max_wall = std::max(max_wall, std::abs(cell.walls[w].position - last_.walls[w]));
-  const double max_particle = std::sqrt(max_sq);
-  // A NaN displacement compares false: force a rebuild so the blow-up check
-  // downstream sees it rather than a stale list.
-  if (!(max_particle == max_particle)) return true;
   return 2.0 * max_particle > skin_ || max_particle + max_wall > skin_;
 }
 

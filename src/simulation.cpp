@@ -1,6 +1,7 @@
 #include "vibrotriax/simulation.hpp"
 
 #include <chrono>
+#include <cmath>
 
 #include <fmt/format.h>
 
@@ -29,9 +30,18 @@ inline void lap(double& total, Clock::time_point& since) {
 
 }  // namespace
 
+void Simulation::blow_up() const {
+  const BadParticle bad = find_bad_particle(particles, cell);
+  throw BlowUp(step, particles.id[bad.index], bad.quantity, bad.value);
+}
+
 void Simulation::advance_one_step() {
   auto t = Clock::now();
-  if (neighbors.needs_rebuild(particles, cell))
+  // A position that is not finite stops the run here, before the contact
+  // kernel spreads it to the neighbours, so the report names its source.
+  const double moved = neighbors.max_displacement(particles);
+  if (std::isnan(moved)) blow_up();
+  if (neighbors.needs_rebuild(moved, cell))
     neighbors.rebuild(particles, cell, material, pairs, wall_contacts);
   lap(times.neighbor_build, t);
   compute_pair_forces(pairs, particles, friction, dt);
@@ -41,10 +51,7 @@ void Simulation::advance_one_step() {
   lap(times.force_sum, t);
   const std::size_t escaped = advance(particles, cell, dt, local_damping);
   lap(times.integration, t);
-  if (escaped != 0) {
-    const BadParticle bad = find_bad_particle(particles, cell);
-    throw BlowUp(step, particles.id[bad.index], bad.quantity, bad.value);
-  }
+  if (escaped != 0) blow_up();
   // Targets from the faces as they are now, before any wall moves.
   const std::array<double, 3> area{cell.area(0), cell.area(1), cell.area(2)};
   for (int w = 0; w < 6; ++w) {

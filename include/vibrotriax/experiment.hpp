@@ -54,6 +54,10 @@ struct RunOptions {
   Progress* progress = nullptr; // optional
   CheckpointSchedule checkpoints;
   int keep_checkpoints = 3;
+  // Fault injection for tests: after this step, particle (id) gets a NaN
+  // position and velocity; the next step must detect and report it. -1: off.
+  std::int64_t inject_nan_step = -1;
+  std::int64_t inject_nan_particle = 0;
 };
 
 // Stopped by SIGINT or SIGTERM after writing a checkpoint.

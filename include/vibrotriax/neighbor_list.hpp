@@ -46,7 +46,13 @@ class NeighborList {
 
   // True once a pair or a particle-wall gap may have closed by more than the
   // skin since the last build: 2 max|dx| > skin, or max|dx| + max|dwall| > skin.
-  bool needs_rebuild(const Particles& p, const Cell& cell) const;
+  bool needs_rebuild(const Particles& p, const Cell& cell) const {
+    return needs_rebuild(max_displacement(p), cell);
+  }
+  bool needs_rebuild(double max_displacement, const Cell& cell) const;
+  // The largest particle displacement since the last build (infinite before
+  // the first); NaN if a position is not finite.
+  double max_displacement(const Particles& p) const;
 
   // Rebuilds both candidate lists, carrying the tangential forces of slots
   // that survive, and recomputes the contact constants. May renumber the

@@ -67,6 +67,9 @@ struct Simulation {
   // One step: refresh the neighbour lists if needed, contact forces, sums,
   // integration, then the walls react to the forces they felt.
   void advance_one_step();
+
+ private:
+  [[noreturn]] void blow_up() const;
 };
 
 }  // namespace vt

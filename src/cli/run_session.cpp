@@ -22,6 +22,9 @@ void add_session_options(CLI::App& cmd, SessionArgs& args) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd.add_flag("--quiet", args.quiet, "No progress output");
+  // Hidden: for the fault-injection tests only.
+  cmd.add_option("--inject-nan", args.inject_nan, "STEP:ID: make particle ID's velocity NaN")
+      ->group("");
   cmd.add_flag("--profile", args.profile,
                "Print the time spent in each stage of the step (also in summary.json)");
 }
@@ -33,6 +36,12 @@ int run_session(const SessionArgs& args, const std::string& out_dir, double log_
     options.checkpoints = CheckpointSchedule::parse(args.checkpoint_every);
   } catch (const std::invalid_argument& e) {
     fmt::print(stderr, "error: {}\n", e.what());
+    return 2;
+  }
+  if (!args.inject_nan.empty() &&
+      std::sscanf(args.inject_nan.c_str(), "%ld:%ld", &options.inject_nan_step,
+                  &options.inject_nan_particle) != 2) {
+    fmt::print(stderr, "error: --inject-nan expects STEP:ID, got '{}'\n", args.inject_nan);
     return 2;
   }
   if (args.threads > 0) omp_set_num_threads(args.threads);

@@ -19,6 +19,7 @@ struct SessionArgs {
   int keep = 3;
   bool quiet = false;
   bool profile = false;
+  std::string inject_nan;   // "STEP:ID", fault injection for tests (hidden)
 };
 
 // Adds --threads, --checkpoint-every, --keep and --quiet to a subcommand.
