@@ -34,6 +34,27 @@ if(VIBROTRIAX_NATIVE)
   set(VT_ARCH -march=native "-mtune-ctrl=^use_gather_2parts,^use_gather_4parts,^use_gather")
 endif()
 
+# ---- Hardening: sanitizers and fuzzing (fuzz/README.md, scripts/sanitize.sh) ----
+# VIBROTRIAX_SANITIZE: AddressSanitizer + UndefinedBehaviorSanitizer on the
+# library, the CLI and the tests (GCC or clang). Any UB report aborts.
+# VIBROTRIAX_FUZZ: libFuzzer targets under fuzz/ (clang only); the library is
+# instrumented for coverage and built with ASan + UBSan as well.
+# Both build without -march=native (GCC's -mtune-ctrl is unknown to clang,
+# and a sanitized build is for finding bugs, not for speed).
+option(VIBROTRIAX_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VIBROTRIAX_FUZZ "Build the libFuzzer targets of fuzz/ (needs clang)" OFF)
+set(VT_SANITIZE_FLAGS "")
+if(VIBROTRIAX_SANITIZE OR VIBROTRIAX_FUZZ)
+  set(VT_ARCH "")
+  set(VT_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
+                        -fno-omit-frame-pointer -g)
+endif()
+if(VIBROTRIAX_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "VIBROTRIAX_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++ "
+                      "-DCMAKE_C_COMPILER=clang (see fuzz/README.md)")
+endif()
+# ---- end of the hardening options (targets at the end of this file) -------
+
 file(GLOB VT_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 add_library(vibrotriax_core STATIC ${VT_CORE_SOURCES})
 target_include_directories(vibrotriax_core PUBLIC include ${CLI11_INCLUDE_DIR})
@@ -41,6 +62,14 @@ target_include_directories(vibrotriax_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(vibrotriax_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
                       ${HDF5_C_LIBRARIES} fmt::fmt PkgConfig::TOMLPP)
 target_compile_options(vibrotriax_core PUBLIC ${VT_WARNINGS} ${VT_MATH} ${VT_ARCH})
+if(VT_SANITIZE_FLAGS)
+  # Hardening (see above): PUBLIC, so the CLI and the tests get them too.
+  target_compile_options(vibrotriax_core PUBLIC ${VT_SANITIZE_FLAGS})
+  target_link_options(vibrotriax_core PUBLIC ${VT_SANITIZE_FLAGS})
+  if(VIBROTRIAX_FUZZ)
+    target_compile_options(vibrotriax_core PRIVATE -fsanitize=fuzzer-no-link)
+  endif()
+endif()
 target_compile_definitions(vibrotriax_core PUBLIC
   VIBROTRIAX_VERSION="${PROJECT_VERSION}"
   VIBROTRIAX_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
@@ -81,3 +110,17 @@ if(VIBROTRIAX_BENCHMARKS)
   target_link_libraries(vibrotriax_micro PRIVATE vibrotriax_core benchmark::benchmark)
 endif()
 # ---- end of the performance harness ---------------------------------------
+
+# ---- Fuzz targets (fuzz/README.md) -----------------------------------------
+if(VIBROTRIAX_FUZZ)
+  foreach(target fuzz_config fuzz_checkpoint)
+    add_executable(${target} fuzz/${target}.cpp)
+    target_link_libraries(${target} PRIVATE vibrotriax_core)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
+    target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+  # Writes small real checkpoints for the seed corpus (fuzz/make_corpus.sh).
+  add_executable(fuzz_make_checkpoints fuzz/make_checkpoints.cpp)
+  target_link_libraries(fuzz_make_checkpoints PRIVATE vibrotriax_core)
+endif()
+# ---- end of the fuzz targets -------------------------------------------------

@@ -531,6 +531,9 @@ void write_checkpoint(const std::string& path, const Config& config, const Simul
       const NeighborState neighbors{sim.neighbors.skin(), sim.neighbors.reorder_every(),
                                   sim.neighbors.last_build()};
       visit_neighbors(w, neighbors);
+      // HDF5 caches most of the file and writes it at flush or close; a full
+      // disk shows only there, and the Handle's close cannot report it.
+      check(H5Fflush(file.get(), H5F_SCOPE_LOCAL), temporary, "cannot write checkpoint");
     }
     seal(temporary);  // checksum of the closed file, and fsync
   } catch (...) {

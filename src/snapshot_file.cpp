@@ -92,6 +92,20 @@ std::int64_t rows_of(hid_t group, const std::string& name, const std::string& pa
 
 std::string frame_group(std::int64_t step) { return fmt::format("/frames/step-{:012d}", step); }
 
+// The Polyvertex connectivity 0 .. N-1, once per file: ParaView's XDMF reader
+// makes cells only from explicit connectivity, and a grid of points without
+// cells shows nothing (except through Glyph).
+constexpr const char* kVertices = "/particle_vertices";
+
+void write_vertices(hid_t file, std::size_t n, const std::string& path) {
+  if (rows_of(file, kVertices, path) == static_cast<std::int64_t>(n)) return;
+  if (H5Lexists(file, kVertices, H5P_DEFAULT) > 0)
+    check(H5Ldelete(file, kVertices, H5P_DEFAULT), path, "cannot replace particle_vertices");
+  std::vector<std::int32_t> vertices(n);
+  for (std::size_t i = 0; i < n; ++i) vertices[i] = static_cast<std::int32_t>(i);
+  write_ints(file, kVertices, vertices, 1, path);
+}
+
 // The particle and wall data of one frame, in storage order.
 void write_particles(hid_t frame, const Simulation& sim, const std::string& path) {
   const Particles& p = sim.particles;
@@ -284,6 +298,7 @@ void SnapshotFile::write(const Simulation& sim) {
                          h5_path_);
   write_scalar_attribute(group.get(), "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, frame.time,
                          h5_path_);
+  write_vertices(file_, sim.particles.size(), h5_path_);
   write_particles(group.get(), sim, h5_path_);
   write_walls(group.get(), sim.cell, h5_path_);
   if (contacts_) frame.contacts = write_contacts(group.get(), sim.pairs, h5_path_);
@@ -305,9 +320,9 @@ void SnapshotFile::write_xdmf() {
     particles += open;
     particles += fmt::format(
         "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" "
-        "NodesPerElement=\"1\"/>\n      <Geometry GeometryType=\"XYZ\">\n        {}\n"
-        "      </Geometry>\n",
-        n, data_item(h5, at + "position", n + " 3", false));
+        "NodesPerElement=\"1\">\n        {}\n      </Topology>\n"
+        "      <Geometry GeometryType=\"XYZ\">\n        {}\n      </Geometry>\n",
+        n, data_item(h5, kVertices, n, true), data_item(h5, at + "position", n + " 3", false));
     particles += attribute("radius", "Scalar", "Node", data_item(h5, at + "radius", n, false));
     for (const char* vector : {"velocity", "spin", "force"})
       particles += attribute(vector, "Vector", "Node",

@@ -44,6 +44,11 @@ double SweepCase::acceleration_amplitude() const {
   return amplitude * 2.0 * std::numbers::pi * frequency;
 }
 
+std::string SweepCase::name() const {
+  return fmt::format("case {} (seed {}, A_v = {:.4g} 1/s, f_v = {:.4g} Hz)", index, seed,
+                     amplitude, frequency);
+}
+
 std::vector<SweepCase> Sweep::cases() const {
   std::vector<SweepCase> list;
   for (const std::int64_t seed : seeds)
@@ -162,7 +167,9 @@ class SweepReader {
     const auto n = count->get();
     for (std::int64_t i = 0; i < n; ++i) {
       const double s = static_cast<double>(i) / static_cast<double>(n - 1);
-      values.push_back(i == n - 1 ? to
+      // The ends exactly as written: exp(log(x)) need not be x.
+      values.push_back(i == 0       ? from
+                       : i == n - 1 ? to
                        : spacing == "linear"
                            ? from + s * (to - from)
                            : std::exp(std::log(from) + s * (std::log(to) - std::log(from))));
@@ -203,6 +210,9 @@ class SweepReader {
 }  // namespace
 
 Sweep load_sweep(const std::string& path) {
+  std::error_code error;
+  if (!fs::is_regular_file(path, error))
+    throw ConfigError(fmt::format("cannot read sweep file '{}'", path));
   toml::table root;
   try {
     root = toml::parse_file(path);
@@ -294,11 +304,6 @@ namespace {
 const char* kCaseList = "sweep-cases.csv";
 const char* kCaseListHeader = "case,seed,value_index,A_v,f_v";
 
-std::string describe_case(const SweepCase& c) {
-  return fmt::format("case {} (seed {}, A_v = {:.4g} 1/s, f_v = {:.4g} Hz)", c.index, c.seed,
-                     c.amplitude, c.frequency);
-}
-
 }  // namespace
 
 void write_case_list(const Sweep& sweep, const std::string& out) {
@@ -312,7 +317,9 @@ void write_case_list(const Sweep& sweep, const std::string& out) {
   // Every task of a job array writes the same list at once: each through a
   // file of its own, renamed into place, so that no two share a temporary.
   const std::string path = (fs::path(out) / kCaseList).string();
-  const std::string own = fmt::format("{}.{}", path, ::getpid());
+  char host[256] = {};
+  ::gethostname(host, sizeof host - 1);  // tasks on two nodes may share a pid
+  const std::string own = fmt::format("{}.{}.{}", path, host, ::getpid());
   write_file_atomically(own, text);
   fs::rename(own, path);
 }
@@ -688,7 +695,7 @@ SweepCollection collect_sweep(const std::string& out) {
     seeds.insert(c.seed);
     const std::string summary_path = (fs::path(sweep_case_dir(out, c.index)) / "summary.json").string();
     if (!fs::exists(summary_path)) {
-      collection.missing.push_back(describe_case(c) + ": not run (no summary.json)");
+      collection.missing.push_back(c.name() + ": not run (no summary.json)");
       continue;
     }
     try {
@@ -696,7 +703,7 @@ SweepCollection collect_sweep(const std::string& out) {
       const std::string status = summary.string_or_empty("status");
       if (status != "completed") {
         const std::string error = summary.string_or_empty("error");
-        collection.missing.push_back(fmt::format("{}: {}{}", describe_case(c),
+        collection.missing.push_back(fmt::format("{}: {}{}", c.name(),
                                                  status.empty() ? "no status" : status,
                                                  error.empty() ? "" : ": " + error));
         continue;
@@ -712,7 +719,7 @@ SweepCollection collect_sweep(const std::string& out) {
       row.wall_seconds = summary.number_at({"stages", "vibration", "wall_seconds"});
       collection.rows.push_back(row);
     } catch (const JsonError& e) {
-      collection.missing.push_back(fmt::format("{}: unreadable summary: {}", describe_case(c),
+      collection.missing.push_back(fmt::format("{}: unreadable summary: {}", c.name(),
                                                e.what()));
     }
   }

@@ -44,6 +44,7 @@ struct SweepCase {
 
   double strain_amplitude() const;        // A_d = A_v / (2 pi f_v)
   double acceleration_amplitude() const;  // A_a = A_v 2 pi f_v, 1/s^2
+  std::string name() const;  // "case 3 (seed 2, A_v = 0.5 1/s, f_v = 125 Hz)"
 };
 
 struct Sweep {

@@ -110,10 +110,11 @@ struct Measurement {
   double wall_seconds = 0.0;
   StageTimes times;
   std::int64_t rebuilds = 0;   // neighbour-list builds during the timed steps
-  // CPU seconds over wall seconds of the timed steps: about the thread count
-  // when the threads had their cores, less when other processes took them
-  // (or a thread slept at a barrier).
-  double cpu_per_wall = 0.0;
+  // CPU seconds of the timed steps, all threads. Over wall seconds, about
+  // the thread count when the threads had their cores, less when other
+  // processes took them (or a thread slept at a barrier).
+  double cpu_seconds = 0.0;
+  double cpu_per_wall() const { return cpu_seconds / wall_seconds; }
 };
 
 // `steps` timed steps; the stage timers restart with them.
@@ -127,7 +128,7 @@ Measurement measure(Simulation& sim, Step& step, std::int64_t steps) {
   const auto stop = std::chrono::steady_clock::now();
   const double wall = std::chrono::duration<double>(stop - start).count();
   return {steps, wall, sim.times, sim.neighbors.builds() - builds_before,
-          (cpu_seconds() - cpu_before) / wall};
+          cpu_seconds() - cpu_before};
 }
 
 // `warmup` untimed steps (first neighbour build, caches, page faults), then
@@ -176,14 +177,14 @@ struct BenchResult {
   }
   std::vector<Stage> stages() const {
     const StageTimes& t = m.times;
-    // Whatever the clock saw outside Simulation::advance_one_step: the
-    // protocol's bookkeeping (stresses, windows) and the loop itself.
     return {{"neighbor_build", "neighbour build", t.neighbor_build},
             {"contact_kernel", "contact kernel", t.contact_kernel},
             {"force_sum", "per-particle sum", t.force_sum},
             {"integration", "integration", t.integration},
             {"walls", "walls and servo", t.walls},
             {"output", "output", t.output},
+            // What the clock saw outside Simulation::advance_one_step: the
+            // protocol's bookkeeping (stresses, windows) and the loop itself.
             {"other", "other (outside the step)", m.wall_seconds - t.total()}};
   }
 };
@@ -247,7 +248,7 @@ std::string to_text(const BenchResult& r) {
   s += fmt::format("  {} timed steps in {:.3f} s (fastest of {}), dt = {:.4g} s\n", r.m.steps,
                    r.m.wall_seconds, r.repeat, r.dt);
   s += fmt::format("  cpu/wall            {:.2f} (load average {:.2f} at the start)\n",
-                   r.m.cpu_per_wall, r.load);
+                   r.m.cpu_per_wall(), r.load);
   s += fmt::format("  particle-steps/s    {:.4g}  ({:.1f} ns per particle-step)\n",
                    r.particle_steps_per_second(), r.ns_per_particle_step());
   s += fmt::format("  time per step       {:.4g} ms\n", 1e3 * r.seconds_per_step());
@@ -288,7 +289,8 @@ JsonObject to_json(const BenchResult& r) {
       .add("baseline_rss_bytes", r.baseline_rss)
       .add("bytes_per_particle", r.bytes_per_particle())
       .add("simd", simd_isa())
-      .add("cpu_per_wall", r.m.cpu_per_wall)
+      .add("cpu_seconds", r.m.cpu_seconds)
+      .add("cpu_per_wall", r.m.cpu_per_wall())
       .add("load_average", r.load)
       .add("stages", stages)
       .add("contacts", r.pair_contacts)

@@ -3,10 +3,16 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <hdf5.h>
 
 #include "cli/commands.hpp"
 
 int main(int argc, char** argv) {
+  // Before any other HDF5 call. Every file is closed explicitly before main
+  // returns; HDF5's exit handler would only close again a file whose close
+  // failed (a full disk), and HDF5 1.10 crashes doing that (SIGSEGV in
+  // H5F__close_cb from H5_term_library).
+  H5dont_atexit();
   CLI::App app{"vibrotriax: DEM triaxial test of a granular sample, sheared then vibrated"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(VIBROTRIAX_VERSION));

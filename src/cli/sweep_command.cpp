@@ -49,11 +49,6 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-std::string describe(const SweepCase& c) {
-  return fmt::format("case {} (seed {}, A_v = {:.4g} 1/s, f_v = {:.4g} Hz)", c.index, c.seed,
-                     c.amplitude, c.frequency);
-}
-
 int list_cases(const Sweep& sweep) {
   const auto cases = sweep.cases();
   fmt::print("# {}: vary = {}, {} value{} x {} seed{} = {} cases\n", sweep.path,
@@ -77,10 +72,12 @@ int run_one(const SweepArgs& args, const Sweep& sweep) {
     return 2;
   }
   const SweepCase& c = cases[static_cast<std::size_t>(args.case_index)];
+  // Line by line: stdout and stderr may share one log file (--jobs).
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   try {
     write_case_list(sweep, args.out);
     if (case_completed(sweep, args.out, c)) {
-      fmt::print("{} is already completed ({}/summary.json): skipped\n", describe(c),
+      fmt::print("{} is already completed ({}/summary.json): skipped\n", c.name(),
                  sweep_case_dir(args.out, c.index));
       return 0;
     }
@@ -88,7 +85,7 @@ int run_one(const SweepArgs& args, const Sweep& sweep) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 2;
   }
-  fmt::print("{}\n", describe(c));
+  fmt::print("{}\n", c.name());
   std::fflush(stdout);
   return run_session(args.session, sweep_case_dir(args.out, c.index),
                      sweep.base.output.log_interval, [&](const RunOptions& options) {
@@ -229,6 +226,8 @@ int run_all(const SweepArgs& args, const Sweep& sweep) {
       } catch (const JsonError& e) {
         outcome = e.what();
       }
+    } else if (stopped_by != 0 && code == 128 + stopped_by) {
+      outcome = "stopped after a checkpoint";
     } else {
       ++failed;
       outcome = fmt::format("FAILED (exit {}): {}  [log: {}]", code, last_line(task.log), task.log);
@@ -241,25 +240,27 @@ int run_all(const SweepArgs& args, const Sweep& sweep) {
       for (const double s : case_seconds) mean += s;
       mean /= static_cast<double>(case_seconds.size());
     }
-    fmt::print("[{}/{}] {}: {} in {}; ETA {}\n", finished, to_run, describe(task.c), outcome,
+    fmt::print("[{}/{}] {}: {} in {}; ETA {}\n", finished, to_run, task.c.name(), outcome,
                format_duration(seconds),
                format_duration(mean * static_cast<double>(left) / jobs));
     std::fflush(stdout);
   }
 
   const SweepCollection collection = collect_sweep(args.out);
+  if (stopped_by != 0) {
+    fmt::print(stderr,
+               "stopped by {} with {} of {} cases done: run the same command again to continue "
+               "(finished cases are kept, stopped ones resume from their checkpoints)\n",
+               stopped_by == SIGINT ? "SIGINT" : "SIGTERM", collection.rows.size(),
+               collection.cases);
+    return 128 + stopped_by;
+  }
   fmt::print("sweep done in {}: {} of {} cases in {}/sweep.csv, {}/sweep.h5{}\n",
              format_duration(seconds_since(start)), collection.rows.size(), collection.cases,
              args.out, args.out,
              sweep.seeds.size() > 1 ? fmt::format(", {}/sweep_stats.csv", args.out) : "");
+  std::fflush(stdout);
   for (const std::string& missing : collection.missing) fmt::print(stderr, "missing: {}\n", missing);
-  if (stopped_by != 0) {
-    fmt::print(stderr,
-               "stopped by {}: run the same command again to continue (finished cases are "
-               "kept, stopped ones resume from their checkpoints)\n",
-               stopped_by == SIGINT ? "SIGINT" : "SIGTERM");
-    return 128 + stopped_by;
-  }
   return failed == 0 && collection.missing.empty() ? 0 : 1;
 }
 
