@@ -111,7 +111,12 @@ if(VIBROTRIAX_BENCHMARKS)
 endif()
 # ---- end of the performance harness ---------------------------------------
 
-# ---- Fuzz targets (fuzz/README.md) -----------------------------------------
+# ---- Sanitizer build of the tests, and fuzz targets (fuzz/README.md) -------
+if(VIBROTRIAX_SANITIZE AND TARGET vibrotriax_tests AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 with -fsanitize=address warns "may be used uninitialized" inside
+  # libstdc++'s <regex> (std::function in _StateT), a known false positive.
+  target_compile_options(vibrotriax_tests PRIVATE -Wno-maybe-uninitialized)
+endif()
 if(VIBROTRIAX_FUZZ)
   foreach(target fuzz_config fuzz_checkpoint)
     add_executable(${target} fuzz/${target}.cpp)
@@ -123,4 +128,4 @@ if(VIBROTRIAX_FUZZ)
   add_executable(fuzz_make_checkpoints fuzz/make_checkpoints.cpp)
   target_link_libraries(fuzz_make_checkpoints PRIVATE vibrotriax_core)
 endif()
-# ---- end of the fuzz targets -------------------------------------------------
+# ---- end of the sanitizer tests and fuzz targets ---------------------------

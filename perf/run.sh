@@ -88,26 +88,31 @@ lines = [
     "(no -march, auto-vectorisation off). Each row is the fastest of "
     f"{max(r['repeat'] for r in runs)} timed runs. Stage shares are % of the timed wall "
     "time; *other* is time outside `advance_one_step` (protocol bookkeeping). cpu/wall "
-    "near the thread count means the threads had their cores.",
+    "near the thread count means the threads had their cores; when it is not, the "
+    "CPU ns/particle-step (CPU seconds of all threads, so it includes barrier spinning) "
+    "is the steadier figure at 1 thread.",
     "",
     "| workload | N | threads | build | particle-steps/s | ns/particle-step | SIMD/scalar "
-    "| bytes/particle | neighbour | contacts | sum | integrate | walls | other | cpu/wall |",
-    "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    "| bytes/particle | neighbour % | contacts % | sum % | integrate % | walls % | other % "
+    "| cpu/wall | CPU ns/particle-step | SIMD/scalar (CPU) |",
+    "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
 ]
 for workload, n, threads in order:
     simd, scalar = by_key.get((workload, n, threads, "simd")), by_key.get((workload, n, threads, "scalar"))
     for build, r in (("simd", simd), ("scalar", scalar)):
         if r is None:
             continue
-        ratio = ""
+        cpu_ns = 1e9 * r["cpu_seconds"] / (r["particles"] * r["steps"])
+        ratio = cpu_ratio = ""
         if build == "simd" and scalar is not None:
             ratio = f"{r['particle_steps_per_second'] / scalar['particle_steps_per_second']:.2f}"
+            cpu_ratio = f"{scalar['cpu_seconds'] / scalar['steps'] / (r['cpu_seconds'] / r['steps']):.2f}"
         shares = [100.0 * r["stages"][s] / r["wall_seconds"] for s in stages]
         lines.append(
             f"| {workload} | {n} | {threads} | {build} | {r['particle_steps_per_second']:.3g} "
             f"| {r['ns_per_particle_step']:.1f} | {ratio} | {r['bytes_per_particle']:.0f} | "
             + " | ".join(f"{s:.1f}" for s in shares)
-            + f" | {r['cpu_per_wall']:.2f} |")
+            + f" | {r['cpu_per_wall']:.2f} | {cpu_ns:.1f} | {cpu_ratio} |")
 lines += ["", "SIMD ISA per build: " + ", ".join(
     sorted({f"{r['build']}: {r['simd']}" for r in runs})) + "."]
 with open(os.path.join(results, "table.md"), "w") as f:

@@ -1,0 +1,77 @@
+// libFuzzer target: vt::read_checkpoint on a file holding the fuzz input must
+// either succeed or throw vt::CheckpointError naming the file; anything else
+// (another exception, a crash, a sanitizer report, a hang) is a bug.
+//
+// Mode byte (the input's first byte, not written):
+//   even: the rest is written as it is. Almost every mutation then fails the
+//         checksum, which is what a damaged file on disk looks like.
+//   odd:  the rest is written and its header (the first 512 bytes) is
+//         rewritten with a correct checksum of the body, so the HDF5 parser
+//         and the consistency checks see the mutated data. This models a
+//         deliberately forged file, not an accident: FNV-1a is no signature.
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "vibrotriax/checkpoint.hpp"
+
+namespace {
+
+constexpr std::size_t kHeaderBytes = 512;
+
+// The checkpoint format's checksum (src/checkpoint.cpp): FNV-1a over 8-byte
+// little-endian words, then the remaining bytes.
+std::uint64_t fnv1a(const std::uint8_t* p, std::size_t n) {
+  std::uint64_t state = 14695981039346656037ull;
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    std::uint64_t word;
+    std::memcpy(&word, p + i, 8);
+    state = (state ^ word) * 1099511628211ull;
+  }
+  for (; i < n; ++i) state = (state ^ p[i]) * 1099511628211ull;
+  return state;
+}
+
+const std::string& path() {
+  static const std::string p = [] {
+    const char* dir = std::getenv("TMPDIR");
+    return std::string(dir != nullptr ? dir : "/tmp") + "/vt_fuzz_checkpoint_" +
+           std::to_string(::getpid()) + ".h5";
+  }();
+  return p;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size == 0) return 0;
+  const bool reseal = (data[0] & 1) != 0;
+  std::string bytes(reinterpret_cast<const char*>(data + 1), size - 1);
+  if (reseal && bytes.size() >= kHeaderBytes) {
+    char header[kHeaderBytes] = {};
+    std::snprintf(header, sizeof header, "vibrotriax checkpoint\nformat 1\nchecksum %016llx\n",
+                  static_cast<unsigned long long>(
+                      fnv1a(reinterpret_cast<const std::uint8_t*>(bytes.data()) + kHeaderBytes,
+                            bytes.size() - kHeaderBytes)));
+    bytes.replace(0, kHeaderBytes, header, kHeaderBytes);
+  }
+  std::FILE* file = std::fopen(path().c_str(), "wb");
+  if (file == nullptr) std::abort();
+  if (!bytes.empty() && std::fwrite(bytes.data(), 1, bytes.size(), file) != bytes.size()) std::abort();
+  std::fclose(file);
+  try {
+    const vt::Checkpoint c = vt::read_checkpoint(path());
+    (void)c;
+  } catch (const vt::CheckpointError& e) {
+    if (std::strstr(e.what(), path().c_str()) == nullptr) {
+      std::fprintf(stderr, "fuzz_checkpoint: message does not name the file: %s\n", e.what());
+      std::abort();
+    }
+  }
+  return 0;
+}

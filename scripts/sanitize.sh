@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# Builds vibrotriax with AddressSanitizer + UndefinedBehaviorSanitizer into
+# build-sanitize/ (-DVIBROTRIAX_SANITIZE=ON, RelWithDebInfo, GCC) and runs the
+# fast part of the test suite there. Exits non-zero on any failed test or any
+# sanitizer report, from the test binary or from a `vibrotriax` child it ran.
+#
+#   scripts/sanitize.sh            # build, then the fast subset
+#   SANITIZE_ALL=1 scripts/sanitize.sh   # every test (much slower)
+#   BUILD_DIR=... JOBS=... CTEST_ARGS="-R Robustness" scripts/sanitize.sh
+#
+# Left out by default, because they only repeat long physics runs that the
+# other tests already cover under the sanitizers (each takes minutes here):
+# ReferenceExperiment.*, Determinism.*, Compaction.*.
+#
+# Sanitizer options (also written to build-sanitize/sanitizer-env.sh, so that
+# a test can be rerun by hand with the same settings):
+# - reports go to files (log_path), not to stderr: several tests check that
+#   stderr holds exactly one error line, and a report must not be mistaken for
+#   the program's own output. The script prints every report file and fails
+#   if there is one.
+# - exitcode=86 for both sanitizers: a report in a `vibrotriax` child can
+#   never look like its own exit codes (0, 1, 2, 130, 143).
+# - OpenMP: GCC's libgomp is not instrumented; ASan and UBSan do not report
+#   false positives in it (ThreadSanitizer would, which is why it is not
+#   used here). Its thread pool stays allocated until exit and is reachable,
+#   so LeakSanitizer does not report it either; lsan.supp is there should a
+#   libgomp or HDF5 version leak at exit (it is empty of real entries now).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+./scripts/install-deps.sh
+build_dir=${BUILD_DIR:-build-sanitize}
+jobs=${JOBS:-2}
+
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVIBROTRIAX_SANITIZE=ON >/dev/null
+cmake --build "$build_dir" -j"$jobs"
+
+log_dir="$root/$build_dir/sanitizer-logs"
+rm -rf "$log_dir"
+mkdir -p "$log_dir"
+common="log_path=$log_dir/report:exitcode=86:print_summary=1"
+export ASAN_OPTIONS="$common:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1"
+export UBSAN_OPTIONS="$common:print_stacktrace=1:halt_on_error=1"
+export LSAN_OPTIONS="suppressions=$root/scripts/lsan.supp:print_suppressions=0"
+export OMP_WAIT_POLICY=PASSIVE
+cat >"$build_dir/sanitizer-env.sh" <<EOF
+export ASAN_OPTIONS='$ASAN_OPTIONS'
+export UBSAN_OPTIONS='$UBSAN_OPTIONS'
+export LSAN_OPTIONS='$LSAN_OPTIONS'
+export OMP_WAIT_POLICY=PASSIVE
+EOF
+
+exclude='^(ReferenceExperiment|Determinism|Compaction)\.'
+ctest_filter=(-E "$exclude")
+[[ ${SANITIZE_ALL:-0} == 1 ]] && ctest_filter=()
+
+start=$(date +%s)
+status=0
+(cd "$build_dir" && ctest --output-on-failure -j1 --timeout 1200 "${ctest_filter[@]}" \
+   ${CTEST_ARGS:-}) || status=$?
+echo "sanitize: tests took $(( $(date +%s) - start )) s"
+
+reports=("$log_dir"/report*)
+if [[ -e ${reports[0]} ]]; then
+  echo "sanitize: ${#reports[@]} sanitizer report(s):" >&2
+  for r in "${reports[@]}"; do
+    echo "=== $r" >&2
+    cat "$r" >&2
+  done
+  status=1
+fi
+if ((status == 0)); then
+  echo "sanitize: clean (ASan + UBSan, no reports)"
+fi
+exit "$status"
