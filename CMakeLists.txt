@@ -48,6 +48,11 @@ if(VIBROTRIAX_SANITIZE OR VIBROTRIAX_FUZZ)
   set(VT_ARCH "")
   set(VT_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
                         -fno-omit-frame-pointer -g)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    # The instrumentation keeps clang from vectorising the `omp simd` loops,
+    # which it reports as a warning; irrelevant in a bug-finding build.
+    list(APPEND VT_SANITIZE_FLAGS -Wno-pass-failed)
+  endif()
 endif()
 if(VIBROTRIAX_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "VIBROTRIAX_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++ "

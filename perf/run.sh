@@ -63,14 +63,16 @@ for threads in "${thread_counts[@]}"; do
 done
 
 # The table and the figure, from the JSON files alone.
-/usr/bin/python3 - "$results" "$(nproc)" "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)" <<'PY'
+code=$(git describe --always --dirty 2>/dev/null || echo "not a git checkout")
+/usr/bin/python3 - "$results" "$(nproc)" "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)" \
+  "$code" <<'PY'
 import glob, json, os, sys
 
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-results, cpus, cpu_model = sys.argv[1], sys.argv[2], sys.argv[3].strip()
+results, cpus, cpu_model, code = sys.argv[1], sys.argv[2], sys.argv[3].strip(), sys.argv[4]
 runs = []
 for path in sorted(glob.glob(os.path.join(results, "*.json"))):
     with open(path) as f:
@@ -84,7 +86,7 @@ stages = ["neighbor_build", "contact_kernel", "force_sum", "integration", "walls
 lines = [
     "# vibrotriax: cost per particle-step",
     "",
-    f"{cpu_model}, {cpus} CPUs. simd = `build/` (-march=native); scalar = `build-scalar/` "
+    f"Code {code}. {cpu_model}, {cpus} CPUs. simd = `build/` (-march=native); scalar = `build-scalar/` "
     "(no -march, auto-vectorisation off). Each row is the fastest of "
     f"{max(r['repeat'] for r in runs)} timed runs. Stage shares are % of the timed wall "
     "time; *other* is time outside `advance_one_step` (protocol bookkeeping). cpu/wall "
