@@ -51,8 +51,8 @@ for threads in "${thread_counts[@]}"; do
     size_option=(--particles "$particles")
     [[ $workload == reference ]] && size_option=()
     for build in simd scalar; do
-      binary=build/vibrotriax
-      [[ $build == scalar ]] && binary=build-scalar/vibrotriax
+      binary="build/vibrotriax"
+      [[ $build == scalar ]] && binary="build-scalar/vibrotriax"
       json="$results/${build}_${workload}_${particles}_t${threads}.json"
       echo "== $build, $workload, N ~ $particles, $threads thread(s), $repeat x $steps steps"
       "$binary" bench --workload "$workload" "${size_option[@]}" --steps "$steps" \
@@ -115,6 +115,9 @@ for workload, n, threads in order:
             f"| {r['ns_per_particle_step']:.1f} | {ratio} | {r['bytes_per_particle']:.0f} | "
             + " | ".join(f"{s:.1f}" for s in shares)
             + f" | {r['cpu_per_wall']:.2f} | {cpu_ns:.1f} | {cpu_ratio} |")
+if int(cpus) <= max(r["threads"] for r in runs):
+    lines += ["", f"Only {cpus} CPUs: the multi-thread rows share them with everything else on "
+              "the machine and are not a measurement of thread scaling."]
 lines += ["", "SIMD ISA per build: " + ", ".join(
     sorted({f"{r['build']}: {r['simd']}" for r in runs})) + "."]
 with open(os.path.join(results, "table.md"), "w") as f:

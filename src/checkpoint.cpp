@@ -127,8 +127,10 @@ template <class T> hid_t memory_type() {
 // root attributes, and hashes names and bytes in the order written.
 class Writer {
  public:
-  Writer(hid_t file, const std::string& path) : file_(file), path_(path) {
-    lcpl_ = check(H5Pcreate(H5P_LINK_CREATE), path, "cannot create properties");
+  Writer(hid_t file, const std::string& path)
+      : file_(file),
+        lcpl_(check(H5Pcreate(H5P_LINK_CREATE), path, "cannot create properties")),
+        path_(path) {
     check(H5Pset_create_intermediate_group(lcpl_, 1), path, "cannot create properties");
   }
   ~Writer() { H5Pclose(lcpl_); }
