@@ -52,16 +52,26 @@ fi
 
 if [[ $what == all || $what == clang-tidy ]]; then
   echo "static-checks: clang-tidy"
-  # GCC-only flags in the compile commands that clang does not know.
-  extra=(--extra-arg=-Wno-unknown-warning-option --extra-arg=-Wno-ignored-optimization-argument
-         --extra-arg=-Wno-unused-command-line-argument)
+  # The compile commands are GCC's: drop the flag clang does not know
+  # (-mtune-ctrl=...) into a copy, and silence clang's notes on the rest.
+  tidy_db=$build/clang-tidy
+  mkdir -p "$tidy_db"
+  python3 - "$build/compile_commands.json" "$tidy_db/compile_commands.json" <<'PY'
+import json, re, sys
+commands = json.load(open(sys.argv[1]))
+for c in commands:
+    c["command"] = re.sub(r'"?-mtune-ctrl=[^ ]*', "", c["command"])
+json.dump(commands, open(sys.argv[2], "w"), indent=1)
+PY
+  extra=(-extra-arg=-Wno-unknown-warning-option -extra-arg=-Wno-unused-command-line-argument)
   log=$build/clang-tidy.log
-  if ! run-clang-tidy -quiet -j "$jobs" -p "$build" "${extra[@]}" \
+  if ! run-clang-tidy -quiet -j "$jobs" -p "$tidy_db" "${extra[@]}" \
        '^'"$(pwd)"'/src/' >"$log" 2>&1; then
     status=1
   fi
   # run-clang-tidy exits 0 on warnings: count them ourselves.
-  findings=$(grep -cE '^/.*: (warning|error):' "$log" || true)
+  sed -i 's/\x1b\[[0-9;]*m//g' "$log"  # clang-tidy's colours
+  findings=$(grep -E '^/.*: (warning|error):' "$log" | sort -u | wc -l)
   grep -E '^/.*: (warning|error):' "$log" | sort -u || true
   echo "static-checks: clang-tidy: $findings finding(s) (full output: $log)"
   ((findings == 0)) || status=1

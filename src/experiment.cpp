@@ -352,7 +352,12 @@ RunSummary execute(const Config& config, Simulation& sim, Protocol& protocol, Ru
     summary.total_steps = sim.step;
     summary.stages = record.stages;
     summary.wall_seconds = record.wall_seconds + seconds_since(session_start);
-    if (series) series->flush();
+    // The failure may be the series itself (disk full): still try to say so
+    // in summary.json, and report the original error.
+    try {
+      if (series) series->flush();
+    } catch (const std::exception&) {
+    }
     write_summary();
     throw;
   }
