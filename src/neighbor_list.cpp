@@ -80,6 +80,18 @@ void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& wall
   // Renumber the old slots, keeping a < b: when a pair's ends swap, the
   // stored force on "b" becomes the force on the other sphere, so it flips.
   // Then sort them by the new keys, so the merge below works unchanged.
+  // Puts an array of slots into the order of keyed_ (sorted new keys).
+  // Through the double scratch: every index and wall number is exact in a
+  // double, and one buffer serves all arrays without allocating.
+  auto apply = [&](auto& array) {
+    const std::size_t count = keyed_.size();
+    scratch_.resize(count);
+    for (std::size_t c = 0; c < count; ++c)
+      scratch_[c] = static_cast<double>(array[keyed_[c].second]);
+    for (std::size_t c = 0; c < count; ++c)
+      array[c] = static_cast<std::decay_t<decltype(array[0])>>(scratch_[c]);
+  };
+
   const std::size_t m = pairs.size();
   keyed_.resize(m);
   for (std::size_t c = 0; c < m; ++c) {
@@ -95,14 +107,6 @@ void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& wall
     keyed_[c] = {pair_key(a, b), static_cast<Index>(c)};
   }
   std::sort(keyed_.begin(), keyed_.end());
-  // Through the double scratch: every index and wall number is exact in a
-  // double, and one buffer serves all arrays without allocating.
-  auto apply = [&](auto& array) {
-    scratch_.resize(m);
-    for (std::size_t c = 0; c < m; ++c) scratch_[c] = static_cast<double>(array[keyed_[c].second]);
-    for (std::size_t c = 0; c < m; ++c)
-      array[c] = static_cast<std::decay_t<decltype(array[0])>>(scratch_[c]);
-  };
   for (auto* v : {&pairs.ftx, &pairs.fty, &pairs.ftz}) apply(*v);
   for (auto* v : {&pairs.a, &pairs.b}) apply(*v);
 
@@ -113,15 +117,9 @@ void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& wall
     keyed_[c] = {pair_key(walls.particle[c], walls.wall[c]), static_cast<Index>(c)};
   }
   std::sort(keyed_.begin(), keyed_.end());
-  auto apply_walls = [&](auto& array) {
-    scratch_.resize(k);
-    for (std::size_t c = 0; c < k; ++c) scratch_[c] = static_cast<double>(array[keyed_[c].second]);
-    for (std::size_t c = 0; c < k; ++c)
-      array[c] = static_cast<std::decay_t<decltype(array[0])>>(scratch_[c]);
-  };
-  for (auto* v : {&walls.ftx, &walls.fty, &walls.ftz}) apply_walls(*v);
-  apply_walls(walls.particle);
-  apply_walls(walls.wall);
+  for (auto* v : {&walls.ftx, &walls.fty, &walls.ftz}) apply(*v);
+  apply(walls.particle);
+  apply(walls.wall);
 }
 
 void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& material,
