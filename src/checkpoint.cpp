@@ -339,12 +339,9 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec) {
   ar.array("pairs/fx", pc.fx);
   ar.array("pairs/fy", pc.fy);
   ar.array("pairs/fz", pc.fz);
-  ar.array("pairs/tax", pc.tax);
-  ar.array("pairs/tay", pc.tay);
-  ar.array("pairs/taz", pc.taz);
-  ar.array("pairs/tbx", pc.tbx);
-  ar.array("pairs/tby", pc.tby);
-  ar.array("pairs/tbz", pc.tbz);
+  ar.array("pairs/mx", pc.mx);
+  ar.array("pairs/my", pc.my);
+  ar.array("pairs/mz", pc.mz);
   ar.array("pairs/a_begin", pc.a_begin);
   ar.array("pairs/b_begin", pc.b_begin);
   ar.array("pairs/b_slot", pc.b_slot);
@@ -363,9 +360,9 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec) {
   ar.array("wall_contacts/fx", wc.fx);
   ar.array("wall_contacts/fy", wc.fy);
   ar.array("wall_contacts/fz", wc.fz);
-  ar.array("wall_contacts/tx", wc.tx);
-  ar.array("wall_contacts/ty", wc.ty);
-  ar.array("wall_contacts/tz", wc.tz);
+  ar.array("wall_contacts/mx", wc.mx);
+  ar.array("wall_contacts/my", wc.my);
+  ar.array("wall_contacts/mz", wc.mz);
   ar.array("wall_contacts/particle_begin", wc.particle_begin);
 
   for (int w = 0; w < 6; ++w) {
@@ -452,8 +449,7 @@ void check_consistency(const Checkpoint& c, const Reader& reader) {
   const PairContacts& pc = c.sim.pairs;
   const std::size_t m = pc.size();
   for (const auto* a : {&pc.kn, &pc.kt, &pc.cn, &pc.ftx, &pc.fty, &pc.ftz, &pc.overlap,
-                        &pc.normal_force, &pc.fx, &pc.fy, &pc.fz, &pc.tax, &pc.tay, &pc.taz,
-                        &pc.tbx, &pc.tby, &pc.tbz})
+                        &pc.normal_force, &pc.fx, &pc.fy, &pc.fz, &pc.mx, &pc.my, &pc.mz})
     if (a->size() != m) reader.corrupt("pair arrays differ in length");
   if (pc.b.size() != m || pc.b_slot.size() != m || pc.a_begin.size() != n + 1 ||
       pc.b_begin.size() != n + 1)
@@ -470,7 +466,7 @@ void check_consistency(const Checkpoint& c, const Reader& reader) {
   const WallContacts& wc = c.sim.wall_contacts;
   const std::size_t k = wc.size();
   for (const auto* a : {&wc.kn, &wc.kt, &wc.cn, &wc.ftx, &wc.fty, &wc.ftz, &wc.overlap,
-                        &wc.normal_force, &wc.fx, &wc.fy, &wc.fz, &wc.tx, &wc.ty, &wc.tz})
+                        &wc.normal_force, &wc.fx, &wc.fy, &wc.fz, &wc.mx, &wc.my, &wc.mz})
     if (a->size() != k) reader.corrupt("wall contact arrays differ in length");
   if (wc.wall.size() != k || wc.particle_begin.size() != n + 1 || wc.particle_begin[0] != 0 ||
       static_cast<std::size_t>(wc.particle_begin[n]) != k)

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "vibrotriax/thread_share.hpp"
+
 namespace vt {
 
 namespace {
@@ -64,14 +66,12 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
          *__restrict ftz = pc.ftz.data();
   double *__restrict overlap_out = pc.overlap.data(), *__restrict fn_out = pc.normal_force.data();
   double *__restrict fx = pc.fx.data(), *__restrict fy = pc.fy.data(), *__restrict fz = pc.fz.data();
-  double *__restrict tax = pc.tax.data(), *__restrict tay = pc.tay.data(),
-         *__restrict taz = pc.taz.data();
-  double *__restrict tbx = pc.tbx.data(), *__restrict tby = pc.tby.data(),
-         *__restrict tbz = pc.tbz.data();
-  const std::size_t n = pc.size();
+  double *__restrict mx_out = pc.mx.data(), *__restrict my_out = pc.my.data(),
+         *__restrict mz_out = pc.mz.data();
+  const ItemRange mine = thread_share(pc.size());
 
-#pragma omp parallel for simd schedule(static)
-  for (std::size_t c = 0; c < n; ++c) {
+#pragma omp simd
+  for (std::size_t c = mine.begin; c < mine.end; ++c) {
     const Index i = a[c], j = b[c];
     const double dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
     const double distance = std::sqrt(dx * dx + dy * dy + dz * dz);
@@ -101,21 +101,16 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
     fy[c] = f.fn * ny + f.fty;
     fz[c] = f.fn * nz + f.ftz;
     // Torques from the branch vectors: only F_t has a moment; on a the force
-    // is -F at la n, on b it is F at -lb n, both giving -l (n x F_t).
-    const double mx = ny * f.ftz - nz * f.fty, my = nz * f.ftx - nx * f.ftz,
-                 mz = nx * f.fty - ny * f.ftx;
-    tax[c] = -la * mx;
-    tay[c] = -la * my;
-    taz[c] = -la * mz;
-    tbx[c] = -lb * mx;
-    tby[c] = -lb * my;
-    tbz[c] = -lb * mz;
+    // is -F at la n, on b it is F at -lb n, both giving -l (n x F_t). The
+    // per-particle sum multiplies by l.
+    mx_out[c] = nz * f.fty - ny * f.ftz;
+    my_out[c] = nx * f.ftz - nz * f.ftx;
+    mz_out[c] = ny * f.ftx - nx * f.fty;
   }
 }
 
-void compute_wall_forces(WallContacts& wc, const Particles& p, Cell& cell, double friction,
-                         double dt) {
-  const std::size_t n = wc.size();
+void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
+                         double friction, double dt) {
   // The six walls as small arrays the loop can index.
   double wall_position[6], wall_velocity[6];
   for (int w = 0; w < 6; ++w) {
@@ -136,12 +131,14 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, Cell& cell, doubl
          *__restrict ftz = wc.ftz.data();
   double *__restrict overlap_out = wc.overlap.data(), *__restrict fn_out = wc.normal_force.data();
   double *__restrict fx = wc.fx.data(), *__restrict fy = wc.fy.data(), *__restrict fz = wc.fz.data();
-  double *__restrict tx = wc.tx.data(), *__restrict ty = wc.ty.data(), *__restrict tz = wc.tz.data();
+  double *__restrict mx_out = wc.mx.data(), *__restrict my_out = wc.my.data(),
+         *__restrict mz_out = wc.mz.data();
 
   // The sphere is "b", the wall "a"; n points from the wall into the cell,
   // along the wall's axis, so two of its components are zero.
+  const ItemRange mine = thread_share(wc.size());
 #pragma omp simd
-  for (std::size_t c = 0; c < n; ++c) {
+  for (std::size_t c = mine.begin; c < mine.end; ++c) {
     const Index i = particle[c];
     const int w = wall[c];
     const int axis = w >> 1;
@@ -171,21 +168,21 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, Cell& cell, doubl
     fx[c] = f.fn * nx + f.ftx;
     fy[c] = f.fn * ny + f.fty;
     fz[c] = f.fn * nz + f.ftz;
-    const double mx = ny * f.ftz - nz * f.fty, my = nz * f.ftx - nx * f.ftz,
-                 mz = nx * f.fty - ny * f.ftx;
-    tx[c] = -l * mx;
-    ty[c] = -l * my;
-    tz[c] = -l * mz;
+    mx_out[c] = nz * f.fty - ny * f.ftz;
+    my_out[c] = nx * f.ftz - nz * f.ftx;
+    mz_out[c] = ny * f.ftx - nx * f.fty;
   }
+}
 
-  // Each wall's sums, in slot order so they do not depend on anything else.
+void sum_wall_forces(const WallContacts& wc, Cell& cell) {
+  // In slot order, so the sums do not depend on anything else.
   for (Wall& w : cell.walls) w.normal_force = w.stiffness = w.damping = 0.0;
-  for (std::size_t c = 0; c < n; ++c)
-    if (overlap_out[c] > 0.0) {
-      Wall& w = cell.walls[wall[c]];
-      w.normal_force += fn_out[c];
-      w.stiffness += kn[c];
-      w.damping += cn[c];
+  for (std::size_t c = 0; c < wc.size(); ++c)
+    if (wc.overlap[c] > 0.0) {
+      Wall& w = cell.walls[wc.wall[c]];
+      w.normal_force += wc.normal_force[c];
+      w.stiffness += wc.kn[c];
+      w.damping += wc.cn[c];
     }
 }
 

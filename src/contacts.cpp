@@ -6,7 +6,7 @@ void PairContacts::resize(std::size_t n) {
   a.resize(n);
   b.resize(n);
   for (auto* v : {&kn, &kt, &cn, &ftx, &fty, &ftz, &overlap, &normal_force, &fx, &fy, &fz,
-                  &tax, &tay, &taz, &tbx, &tby, &tbz})
+                  &mx, &my, &mz})
     v->resize(n, 0.0);
 }
 
@@ -14,7 +14,7 @@ void WallContacts::resize(std::size_t n) {
   particle.resize(n);
   wall.resize(n);
   for (auto* v : {&kn, &kt, &cn, &ftx, &fty, &ftz, &overlap, &normal_force, &fx, &fy, &fz,
-                  &tx, &ty, &tz})
+                  &mx, &my, &mz})
     v->resize(n, 0.0);
 }
 

@@ -5,6 +5,9 @@
 #include <limits>
 #include <numbers>
 
+#include "vibrotriax/force_sum.hpp"
+#include "vibrotriax/thread_share.hpp"
+
 namespace vt {
 
 double critical_time_step(const Particles& p, double young) {
@@ -24,12 +27,9 @@ inline double damped(double accel, double velocity, double dt, double d) {
   return accel * (1.0 - d * s);
 }
 
-}  // namespace
-
-std::size_t advance(Particles& p, const Cell& cell, double dt, double d) {
-  const std::size_t n = p.size();
-  const double xlo = cell.low(0), xhi = cell.high(0), ylo = cell.low(1), yhi = cell.high(1),
-               zlo = cell.low(2), zhi = cell.high(2);
+// Integrates particles [begin, end) from the forces the sum just wrote.
+std::size_t integrate(Particles& p, const CellBounds& box, double dt, double d,
+                      std::size_t begin, std::size_t end) {
   // Raw restrict pointers: through the vectors the compiler cannot prove the
   // arrays distinct and falls back to gathers and scatters.
   double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
@@ -40,9 +40,11 @@ std::size_t advance(Particles& p, const Cell& cell, double dt, double d) {
   const double *__restrict tx = p.tx.data(), *__restrict ty = p.ty.data(),
                *__restrict tz = p.tz.data();
   const double *__restrict mass = p.mass.data(), *__restrict inertia = p.inertia.data();
+  const double xlo = box.low[0], xhi = box.high[0], ylo = box.low[1], yhi = box.high[1],
+               zlo = box.low[2], zhi = box.high[2];
   std::size_t bad = 0;
-#pragma omp parallel for simd schedule(static) reduction(+ : bad)
-  for (std::size_t i = 0; i < n; ++i) {
+#pragma omp simd reduction(+ : bad)
+  for (std::size_t i = begin; i < end; ++i) {
     const double inv_m = 1.0 / mass[i], inv_i = 1.0 / inertia[i];
     vx[i] += dt * damped(fx[i] * inv_m, vx[i], dt, d);
     vy[i] += dt * damped(fy[i] * inv_m, vy[i], dt, d);
@@ -57,6 +59,27 @@ std::size_t advance(Particles& p, const Cell& cell, double dt, double d) {
     const bool inside = x[i] >= xlo && x[i] <= xhi && y[i] >= ylo && y[i] <= yhi &&
                         z[i] >= zlo && z[i] <= zhi && std::isfinite(wx[i] + wy[i] + wz[i]);
     bad += inside ? 0 : 1;
+  }
+  return bad;
+}
+
+}  // namespace
+
+CellBounds CellBounds::of(const Cell& cell) {
+  return {{cell.low(0), cell.low(1), cell.low(2)}, {cell.high(0), cell.high(1), cell.high(2)}};
+}
+
+std::size_t advance(Particles& p, const PairContacts& pc, const WallContacts& wc,
+                    const CellBounds& box, double dt, double d) {
+  // Blocks of particles small enough that their forces stay in L1 between
+  // the gather, which cannot vectorise, and the integration, which does.
+  constexpr std::size_t block = 256;
+  const ItemRange mine = thread_share(p.size(), block);
+  std::size_t bad = 0;
+  for (std::size_t begin = mine.begin; begin < mine.end; begin += block) {
+    const std::size_t end = std::min(mine.end, begin + block);
+    sum_forces(p, pc, wc, begin, end);
+    bad += integrate(p, box, dt, d, begin, end);
   }
   return bad;
 }

@@ -5,6 +5,8 @@
 #include <type_traits>
 #include <utility>
 
+#include "vibrotriax/thread_share.hpp"
+
 namespace vt {
 
 namespace {
@@ -29,12 +31,12 @@ double NeighborList::max_displacement(const Particles& p) const {
   if (last_.builds == 0 || last_.x.size() != p.size()) return INFINITY;
   double max_sq = 0.0;
   bool finite = true;
-  const std::size_t n = p.size();
+  const ItemRange mine = thread_share(p.size());
   const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
   const double *__restrict x0 = last_.x.data(), *__restrict y0 = last_.y.data(),
                *__restrict z0 = last_.z.data();
-#pragma omp parallel for simd reduction(max : max_sq) reduction(&& : finite) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+#pragma omp simd reduction(max : max_sq) reduction(&& : finite)
+  for (std::size_t i = mine.begin; i < mine.end; ++i) {
     const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
     const double d2 = dx * dx + dy * dy + dz * dz;
     // std::max would drop a NaN; keep it visible separately.
@@ -124,10 +126,27 @@ void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& wall
 
 void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& material,
                            PairContacts& pairs, WallContacts& walls) {
+  // Work-shared like the step: the pair search runs on every thread, the
+  // rest (sorting, merging, the wall list) on one; `single` ends with a
+  // barrier, so each part sees the previous one complete.
+#pragma omp single
   if (reorder_every_ > 0 && last_.builds % reorder_every_ == 0) reorder(p, pairs, walls);
   build_pairs(p, material, next_pairs_);
-  build_walls(p, cell, material, next_walls_);
+#pragma omp single
+  {
+    build_walls(p, cell, material, next_walls_);
+    merge_tangential_forces(pairs, walls);
+    std::swap(pairs, next_pairs_);
+    std::swap(walls, next_walls_);
+    last_.x.assign(p.x.begin(), p.x.end());
+    last_.y.assign(p.y.begin(), p.y.end());
+    last_.z.assign(p.z.begin(), p.z.end());
+    for (int w = 0; w < 6; ++w) last_.walls[w] = cell.walls[w].position;
+    ++last_.builds;
+  }
+}
 
+void NeighborList::merge_tangential_forces(const PairContacts& pairs, const WallContacts& walls) {
   // Carry the tangential force of every slot present in both sorted lists.
   std::size_t old = 0;
   for (std::size_t c = 0; c < next_pairs_.size(); ++c) {
@@ -149,19 +168,15 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
       next_walls_.ftz[c] = walls.ftz[old];
     }
   }
-  std::swap(pairs, next_pairs_);
-  std::swap(walls, next_walls_);
-
-  last_.x.assign(p.x.begin(), p.x.end());
-  last_.y.assign(p.y.begin(), p.y.end());
-  last_.z.assign(p.z.begin(), p.z.end());
-  for (int w = 0; w < 6; ++w) last_.walls[w] = cell.walls[w].position;
-  ++last_.builds;
 }
 
 void NeighborList::build_pairs(const Particles& p, const Material& material, PairContacts& out) {
   const std::size_t n = p.size();
-  bin(p);
+#pragma omp single
+  {
+    bin(p);
+    count_.resize(n + 1);
+  }
 
   // Two passes over the same search, count then fill, so both run in
   // parallel and write disjoint ranges: the list is the same for any
@@ -190,19 +205,22 @@ void NeighborList::build_pairs(const Particles& p, const Material& material, Pai
     }
   };
 
-  count_.resize(n + 1);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+  // 16 particles per unit: threads never write the same cache line of count_.
+  const ItemRange mine = thread_share(n, 16);
+  for (std::size_t i = mine.begin; i < mine.end; ++i) {
     Index k = 0;
     visit(i, [&](Index) { ++k; });
     count_[i] = k;
   }
-  out.a_begin.resize(n + 1);
-  out.a_begin[0] = 0;
-  for (std::size_t i = 0; i < n; ++i) out.a_begin[i + 1] = out.a_begin[i] + count_[i];
-  out.resize(static_cast<std::size_t>(out.a_begin[n]));
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+#pragma omp barrier
+#pragma omp single
+  {
+    out.a_begin.resize(n + 1);
+    out.a_begin[0] = 0;
+    for (std::size_t i = 0; i < n; ++i) out.a_begin[i + 1] = out.a_begin[i] + count_[i];
+    out.resize(static_cast<std::size_t>(out.a_begin[n]));
+  }
+  for (std::size_t i = mine.begin; i < mine.end; ++i) {
     Index slot = out.a_begin[i];
     visit(i, [&](Index j) { out.b[slot++] = j; });
     std::sort(out.b.begin() + out.a_begin[i], out.b.begin() + out.a_begin[i + 1]);
@@ -217,6 +235,8 @@ void NeighborList::build_pairs(const Particles& p, const Material& material, Pai
       out.ftx[s] = out.fty[s] = out.ftz[s] = 0.0;
     }
   }
+#pragma omp barrier
+#pragma omp single
   build_b_index(out, n, count_);
 }
 

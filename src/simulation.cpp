@@ -1,12 +1,13 @@
 #include "vibrotriax/simulation.hpp"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
+#include <omp.h>
 
 #include "vibrotriax/contact_kernel.hpp"
-#include "vibrotriax/force_sum.hpp"
 #include "vibrotriax/integrator.hpp"
 
 namespace vt {
@@ -36,22 +37,56 @@ void Simulation::blow_up() const {
 }
 
 void Simulation::advance_one_step() {
-  auto t = Clock::now();
-  // A position that is not finite stops the run here, before the contact
-  // kernel spreads it to the neighbours, so the report names its source.
-  const double moved = neighbors.max_displacement(particles);
-  if (std::isnan(moved)) blow_up();
-  if (neighbors.needs_rebuild(moved, cell))
-    neighbors.rebuild(particles, cell, material, pairs, wall_contacts);
-  lap(times.neighbor_build, t);
-  compute_pair_forces(pairs, particles, friction, dt);
-  compute_wall_forces(wall_contacts, particles, cell, wall_friction, dt);
-  lap(times.contact_kernel, t);
-  sum_forces(particles, pairs, wall_contacts);
-  lap(times.force_sum, t);
-  const std::size_t escaped = advance(particles, cell, dt, local_damping);
-  lap(times.integration, t);
-  if (escaped != 0) blow_up();
+  // One parallel region per step. Every loop is work-shared with static
+  // ownership (thread_share.hpp), and there are three barriers: after the
+  // displacement check (the rebuild decision needs all of it), after the
+  // contact kernels (the sums read every slot), and the region's end. A
+  // rebuild adds its own. Stage times are the master thread's view.
+  double moved = 0.0;
+  bool moved_is_nan = false;
+  std::size_t escaped = 0;
+  const CellBounds box = CellBounds::of(cell);
+#pragma omp parallel
+  {
+    const bool master = omp_get_thread_num() == 0;
+    auto t = Clock::now();
+    const double mine = neighbors.max_displacement(particles);
+#pragma omp critical(vt_displacement)
+    {
+      moved_is_nan = moved_is_nan || std::isnan(mine);
+      moved = std::max(moved, mine);
+    }
+#pragma omp barrier
+    // A position that is not finite stops the run (below, after the region)
+    // before the contact kernel spreads it, so the report names its source.
+    if (!moved_is_nan) {
+      if (neighbors.needs_rebuild(moved, cell))
+        neighbors.rebuild(particles, cell, material, pairs, wall_contacts);
+      if (master) lap(times.neighbor_build, t);
+      compute_pair_forces(pairs, particles, friction, dt);
+      compute_wall_forces(wall_contacts, particles, cell, wall_friction, dt);
+#pragma omp barrier
+      if (master) lap(times.contact_kernel, t);
+      const std::size_t bad = advance(particles, pairs, wall_contacts, box, dt, local_damping);
+#pragma omp atomic
+      escaped += bad;
+      if (master) lap(times.integration, t);
+      // The walls react to the forces they felt: one thread, while the others
+      // finish integrating (they read the cell only through `box`).
+#pragma omp single nowait
+      {
+        const auto w0 = Clock::now();
+        move_walls();
+        times.walls += std::chrono::duration<double>(Clock::now() - w0).count();
+      }
+    }
+  }
+  if (moved_is_nan || escaped != 0) blow_up();
+  ++step;
+}
+
+void Simulation::move_walls() {
+  sum_wall_forces(wall_contacts, cell);
   // Targets from the faces as they are now, before any wall moves.
   const std::array<double, 3> area{cell.area(0), cell.area(1), cell.area(2)};
   for (int w = 0; w < 6; ++w) {
@@ -62,8 +97,6 @@ void Simulation::advance_one_step() {
   for (int axis = 0; axis < 3; ++axis)
     if (cell.walls[2 * axis].mode == WallMode::StrainRate)
       strain_step(cell, axis, strain_increment[axis], strain_lag, dt);
-  lap(times.walls, t);
-  ++step;
 }
 
 }  // namespace vt

@@ -42,7 +42,7 @@ void expect_same_state(const vt::Simulation& a, const vt::Simulation& b, const s
   EXPECT_TRUE(same_bits(c.a, d.a) && same_bits(c.b, d.b)) << where;
   for (auto m : {&vt::PairContacts::kn, &vt::PairContacts::kt, &vt::PairContacts::cn,
                  &vt::PairContacts::ftx, &vt::PairContacts::fty, &vt::PairContacts::ftz,
-                 &vt::PairContacts::overlap, &vt::PairContacts::fx, &vt::PairContacts::tbz})
+                 &vt::PairContacts::overlap, &vt::PairContacts::fx, &vt::PairContacts::mz})
     EXPECT_TRUE(same_bits(c.*m, d.*m)) << where;
   EXPECT_TRUE(same_bits(a.wall_contacts.ftx, b.wall_contacts.ftx)) << where;
   EXPECT_TRUE(same_bits(a.wall_contacts.particle, b.wall_contacts.particle)) << where;

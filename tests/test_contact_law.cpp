@@ -199,7 +199,10 @@ TEST(ContactLaw, SlidingOnWallReachesCoulombLimitExactly) {
   const double mu = 0.4, dt = 1e-6;
   const double increment = kt * dt * v.norm();      // |dF_t| per step
   vt::Cell& cell = sim.cell;
-  auto call = [&] { vt::compute_wall_forces(wc, sim.particles, cell, mu, dt); };
+  auto call = [&] {
+    vt::compute_wall_forces(wc, sim.particles, cell, mu, dt);
+    vt::sum_wall_forces(wc, cell);
+  };
 
   call();
   const double un = wc.overlap[0];
@@ -247,9 +250,11 @@ TEST(ContactLaw, SlidingOnWallReachesCoulombLimitExactly) {
     // Torque on the sphere from the branch vector -(r - u_n/2) n.
     const double l = kRadius - 0.5 * un;
     const Vec3 torque = (-l * Vec3::UnitZ()).cross(total);
-    EXPECT_NEAR(wc.tx[0], torque.x(), 1e-14 * l * total.norm());
-    EXPECT_NEAR(wc.ty[0], torque.y(), 1e-14 * l * total.norm());
-    EXPECT_NEAR(wc.tz[0], torque.z(), 1e-14 * l * total.norm());
+    vt::sum_forces(sim.particles, sim.pairs, wc);
+    EXPECT_NEAR((sim.particles.force(0) - total).norm(), 0.0, 1e-15 * total.norm());
+    EXPECT_NEAR(sim.particles.tx[0], torque.x(), 1e-14 * l * total.norm());
+    EXPECT_NEAR(sim.particles.ty[0], torque.y(), 1e-14 * l * total.norm());
+    EXPECT_NEAR(sim.particles.tz[0], torque.z(), 1e-14 * l * total.norm());
     ft_prev = ft;
   }
 
@@ -306,6 +311,7 @@ TEST(ContactLaw, WallDashpotUsesTheRelativeNormalVelocity) {
       // speed > 0: the wall moves outward (away from the sphere).
       sim.cell.walls[w].velocity = -inward * speed;
       vt::compute_wall_forces(wc, sim.particles, sim.cell, 0.0, 1e-6);
+      vt::sum_wall_forces(wc, sim.cell);
       const double un = wc.overlap[0];
       EXPECT_NEAR(un, u0, 1e-15);
       const double expected = wc.kn[0] * un - wc.cn[0] * speed;
@@ -396,8 +402,12 @@ TEST(ContactLaw, SphereSphereSticksThenSlidesWithConsistentTorques) {
     const Vec3 fb(pc.fx[0], pc.fy[0], pc.fz[0]);
     EXPECT_NEAR((fb - (pc.normal_force[0] * n + ft)).norm(), 0.0, 1e-14 * fb.norm());
     const Vec3 fa = -fb;
-    // Torques from the branch vectors (R - u_n/2) n: +la n from a, -lb n from b.
-    const Vec3 ta(pc.tax[0], pc.tay[0], pc.taz[0]), tb(pc.tbx[0], pc.tby[0], pc.tbz[0]);
+    // The per-particle sums: the forces, and the torques from the branch
+    // vectors (R - u_n/2) n: +la n from a, -lb n from b.
+    vt::sum_forces(p, pc, wc);
+    EXPECT_NEAR((p.force(0) - fa).norm(), 0.0, 1e-15 * fb.norm());
+    EXPECT_NEAR((p.force(1) - fb).norm(), 0.0, 1e-15 * fb.norm());
+    const Vec3 ta = p.torque(0), tb = p.torque(1);
     const double tol = 1e-13 * s.rb * fb.norm();
     EXPECT_NEAR((ta - (la * n).cross(fa)).norm(), 0.0, tol) << "step " << k;
     EXPECT_NEAR((tb - (-lb * n).cross(fb)).norm(), 0.0, tol) << "step " << k;
@@ -407,14 +417,6 @@ TEST(ContactLaw, SphereSphereSticksThenSlidesWithConsistentTorques) {
     // la + lb = |x_b - x_a|: the two branch vectors end at the same point.)
     const Vec3 balance = ta + tb + (xa - xc).cross(fa) + (xb - xc).cross(fb);
     EXPECT_NEAR(balance.norm(), 0.0, tol) << "step " << k;
-    if (k == stick_steps + 20) {
-      // The per-particle sums carry the same force and torques.
-      vt::sum_forces(p, pc, wc);
-      EXPECT_NEAR((p.force(0) - fa).norm(), 0.0, 1e-15 * fb.norm());
-      EXPECT_NEAR((p.force(1) - fb).norm(), 0.0, 1e-15 * fb.norm());
-      EXPECT_NEAR((p.torque(0) - ta).norm(), 0.0, 1e-15 * ta.norm());
-      EXPECT_NEAR((p.torque(1) - tb).norm(), 0.0, 1e-15 * tb.norm());
-    }
   }
 
   // Separating the spheres drops the tangential state of the pair.
@@ -425,8 +427,9 @@ TEST(ContactLaw, SphereSphereSticksThenSlidesWithConsistentTorques) {
   EXPECT_EQ(pc.ftx[0], 0.0);
   EXPECT_EQ(pc.fty[0], 0.0);
   EXPECT_EQ(pc.ftz[0], 0.0);
-  EXPECT_EQ(pc.tax[0], 0.0);
-  EXPECT_EQ(pc.tbx[0], 0.0);
+  EXPECT_EQ(pc.mx[0], 0.0);
+  EXPECT_EQ(pc.my[0], 0.0);
+  EXPECT_EQ(pc.mz[0], 0.0);
 }
 
 // ---------------------------------------------------------------------------

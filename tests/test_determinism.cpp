@@ -1,5 +1,6 @@
 // Results do not depend on the thread count: forces are gathered per
-// particle in a fixed order, so 1, 2 and 3 threads give the same bits.
+// particle in a fixed order, so 1 to 4 threads give the same bits, rebuilds
+// of the neighbour list (work-shared too) included.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -23,7 +24,7 @@ struct ThreadCount {
 
 }  // namespace
 
-TEST(Determinism, BitwiseEqualStateWithOneTwoAndThreeThreads) {
+TEST(Determinism, BitwiseEqualStateWithOneToFourThreads) {
   // Start from a dense, sheared state with thousands of contacts (the
   // beginning of compaction is a dilute gas and would prove little).
   vt::Config config;
@@ -44,7 +45,8 @@ TEST(Determinism, BitwiseEqualStateWithOneTwoAndThreeThreads) {
   std::size_t touching = 0;
   for (double u : one.pairs.overlap) touching += u > 0.0;
   EXPECT_GT(touching, 2500u);
-  for (int threads : {2, 3}) {
+  EXPECT_GE(one.neighbors.builds() - start.neighbors.builds(), 2);
+  for (int threads : {2, 3, 4}) {
     const vt::Simulation other = run(threads);
     const auto& p = one.particles;
     const auto& q = other.particles;
@@ -55,6 +57,8 @@ TEST(Determinism, BitwiseEqualStateWithOneTwoAndThreeThreads) {
     EXPECT_TRUE(same_bits(p.wx, q.wx) && same_bits(p.wy, q.wy) && same_bits(p.wz, q.wz))
         << threads << " threads";
     EXPECT_TRUE(same_bits(one.pairs.ftx, other.pairs.ftx)) << threads << " threads";
+    EXPECT_TRUE(same_bits(p.fx, q.fx) && same_bits(p.tz, q.tz)) << threads << " threads";
+    EXPECT_EQ(one.neighbors.builds(), other.neighbors.builds()) << threads << " threads";
     for (int w = 0; w < 6; ++w)
       EXPECT_EQ(one.cell.walls[w].position, other.cell.walls[w].position);
   }

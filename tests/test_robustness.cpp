@@ -831,7 +831,7 @@ std::string index_problem(const vt::Checkpoint& c) {
   if (p.id.size() != n) return "particle ids";
   const auto& pc = c.sim.pairs;
   const std::size_t m = pc.size();
-  if (pc.b.size() != m || pc.b_slot.size() != m || pc.fx.size() != m || pc.tbz.size() != m ||
+  if (pc.b.size() != m || pc.b_slot.size() != m || pc.fx.size() != m || pc.mz.size() != m ||
       pc.kn.size() != m || pc.ftx.size() != m)
     return "pair arrays differ in length";
   if (pc.a_begin.size() != n + 1 || pc.b_begin.size() != n + 1) return "pair index length";
@@ -847,7 +847,7 @@ std::string index_problem(const vt::Checkpoint& c) {
         return "a pair offset out of range";
   const auto& wc = c.sim.wall_contacts;
   const std::size_t k = wc.size();
-  if (wc.wall.size() != k || wc.fx.size() != k || wc.tz.size() != k || wc.kn.size() != k ||
+  if (wc.wall.size() != k || wc.fx.size() != k || wc.mz.size() != k || wc.kn.size() != k ||
       wc.particle_begin.size() != n + 1)
     return "wall contact arrays differ in length";
   for (std::size_t s = 0; s < k; ++s)

@@ -7,14 +7,21 @@
 
 namespace vt {
 
+// Both kernels are work-shared: called by every thread of a parallel region,
+// each computes its static share of the slots (thread_share.hpp) and the
+// caller places the barrier; called outside one, they do all slots.
+
 // Sphere-sphere slots: overlap, normal force k_n u_n - c_n v_n (unclipped),
 // tangential force rotated with the contact plane, incremented by -k_t v_t dt
 // and capped at mu |F_n|; open slots get zero force and drop their state.
 void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt);
 
-// Sphere-wall slots, the same law against a moving plane; also accumulates
-// each wall's normal force, stiffness and damping sums (in slot order).
-void compute_wall_forces(WallContacts& wc, const Particles& p, Cell& cell, double friction,
-                         double dt);
+// Sphere-wall slots, the same law against a moving plane.
+void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
+                         double friction, double dt);
+
+// Each wall's normal force, stiffness and damping sums over its touching
+// slots (what the servo reads); serial, after compute_wall_forces.
+void sum_wall_forces(const WallContacts& wc, Cell& cell);
 
 }  // namespace vt

@@ -24,8 +24,10 @@ struct PairContacts {
   AlignedVector<double> overlap;                 // u_n, m (negative: open)
   AlignedVector<double> normal_force;            // F_n, N
   AlignedVector<double> fx, fy, fz;              // total force on b (on a: minus), N
-  AlignedVector<double> tax, tay, taz;           // torque on a, N m
-  AlignedVector<double> tbx, tby, tbz;           // torque on b, N m
+  // The torque per unit lever arm, -n x F_t, the same for both ends: an end
+  // of radius R feels (R - overlap/2) times it. One vector instead of two
+  // torques is three fewer stores per slot in the kernel.
+  AlignedVector<double> mx, my, mz;              // N
 
   // CSR: particle i's contacts as "a" are [a_begin[i], a_begin[i+1]); as "b"
   // they are b_slot[b_begin[i] .. b_begin[i+1]).
@@ -43,7 +45,7 @@ struct WallContacts {
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on the particle
   AlignedVector<double> overlap, normal_force;
   AlignedVector<double> fx, fy, fz;              // total force on the particle
-  AlignedVector<double> tx, ty, tz;              // torque on the particle
+  AlignedVector<double> mx, my, mz;              // torque per lever arm, as for pairs
   AlignedVector<Index> particle_begin;           // CSR by particle
 
   std::size_t size() const { return particle.size(); }

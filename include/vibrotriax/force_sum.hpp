@@ -8,6 +8,13 @@
 
 namespace vt {
 
-void sum_forces(Particles& p, const PairContacts& pc, const WallContacts& wc);
+// Particles [begin, end); the integrator calls it block by block, so that
+// the forces are still in L1 when it reads them.
+void sum_forces(Particles& p, const PairContacts& pc, const WallContacts& wc, std::size_t begin,
+                std::size_t end);
+
+inline void sum_forces(Particles& p, const PairContacts& pc, const WallContacts& wc) {
+  sum_forces(p, pc, wc, 0, p.size());
+}
 
 }  // namespace vt

@@ -2,8 +2,10 @@
 // non-viscous damping (Yade's NewtonIntegrator).
 #pragma once
 
+#include <array>
 #include <cstddef>
 
+#include "vibrotriax/contacts.hpp"
 #include "vibrotriax/particles.hpp"
 #include "vibrotriax/walls.hpp"
 
@@ -13,12 +15,23 @@ namespace vt {
 // sphere-sphere contact, as in Yade's PWaveTimeStep.
 double critical_time_step(const Particles& p, double young);
 
+// The cell's extent, copied before a step so that the walls may move while
+// some threads still integrate.
+struct CellBounds {
+  std::array<double, 3> low, high;
+  static CellBounds of(const Cell& cell);
+};
+
+// Sums each particle's contact forces and torques (force_sum.hpp), then
 // v(t+dt/2) = v(t-dt/2) + a dt, x(t+dt) = x(t) + v(t+dt/2) dt, and the same for
 // spins (I = 2/5 m r^2). Each acceleration component is scaled by
 // 1 - d sign(a_k v_k), with v_k estimated at time t as v(t-dt/2) + a_k dt/2
 // (Yade's cundallDamp2nd). Returns how many particles are not finite or lie
-// outside the cell afterwards (0 on a healthy step).
-std::size_t advance(Particles& p, const Cell& cell, double dt, double local_damping);
+// outside the cell afterwards (0 on a healthy step). Work-shared like the
+// contact kernels: inside a parallel region each thread does its share of
+// the particles and returns its part of the count.
+std::size_t advance(Particles& p, const PairContacts& pc, const WallContacts& wc,
+                    const CellBounds& box, double dt, double local_damping);
 
 // The first particle (storage index) that is not finite or has left the cell,
 // with the offending quantity's name; for the blow-up report.

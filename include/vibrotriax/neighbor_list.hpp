@@ -51,17 +51,20 @@ class NeighborList {
   }
   bool needs_rebuild(double max_displacement, const Cell& cell) const;
   // The largest particle displacement since the last build (infinite before
-  // the first); NaN if a position is not finite.
+  // the first); NaN if a position is not finite. Work-shared: inside a
+  // parallel region, each thread's answer covers its share of the particles.
   double max_displacement(const Particles& p) const;
 
   // Rebuilds both candidate lists, carrying the tangential forces of slots
   // that survive, and recomputes the contact constants. May renumber the
   // particles (see reorder_every); Particles::id keeps their identity.
+  // Called by every thread of a parallel region (or outside one).
   void rebuild(Particles& p, const Cell& cell, const Material& material, PairContacts& pairs,
                WallContacts& walls);
 
  private:
   void reorder(Particles& p, PairContacts& pairs, WallContacts& walls);
+  void merge_tangential_forces(const PairContacts& pairs, const WallContacts& walls);
   void bin(const Particles& p);
   void build_pairs(const Particles& p, const Material& material, PairContacts& out);
   void build_walls(const Particles& p, const Cell& cell, const Material& material,

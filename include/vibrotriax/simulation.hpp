@@ -69,6 +69,7 @@ struct Simulation {
   void advance_one_step();
 
  private:
+  void move_walls();
   [[noreturn]] void blow_up() const;
 };
 
