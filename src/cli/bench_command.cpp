@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -20,6 +21,8 @@
 #include <omp.h>
 
 #include "cli/commands.hpp"
+#include "vibrotriax/bench_cache.hpp"
+#include "vibrotriax/checkpoint.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/experiment.hpp"
 #include "vibrotriax/json_writer.hpp"
@@ -39,6 +42,12 @@ struct BenchArgs {
   int repeat = 1;
   int threads = 0;
   std::string json;
+  // Reference workload only: the config whose point A is timed (default: the
+  // built-in reference config, configs/paper.toml), the cache directory of
+  // point-A states, or a run's point-A checkpoint instead of either.
+  std::string config;
+  std::string cache;
+  std::string from_checkpoint;
 };
 
 // The instruction set the binary was compiled for (what the vectoriser could
@@ -79,30 +88,6 @@ double cpu_seconds() {
 double load_average() {
   double load[1] = {0.0};
   return getloadavg(load, 1) == 1 ? load[0] : -1.0;
-}
-
-// The reference sample at point A and the protocol state that continues it.
-struct PointAState {
-  Simulation sim;
-  ProtocolState protocol;
-};
-
-// Compaction and monotonic shear of the reference sample from scratch, up to
-// the step at which the shear stage ends at point A (~15 s of wall time).
-// TODO: replace by loading a cached point-A checkpoint once checkpoints exist
-// (checkpoint.hpp: read_checkpoint gives the same Simulation and
-// ProtocolState pair; key the cache by config_hash).
-PointAState make_point_a_state(const Config& config) {
-  Simulation sim = build_simulation(config);
-  Protocol protocol(config, sim);
-  for (;;) {
-    const bool shearing_to_a =
-        protocol.state.phase == Phase::Shear && !protocol.state.past_point_a;
-    if (protocol.advance() && shearing_to_a) break;
-    if (protocol.finished()) throw std::runtime_error("the protocol finished before point A");
-  }
-  ProtocolState state = protocol.state;
-  return {std::move(sim), state};
 }
 
 struct Measurement {
@@ -163,6 +148,9 @@ struct BenchResult {
   std::int64_t pair_contacts = 0, wall_contacts = 0, pair_slots = 0;
   std::int64_t baseline_rss = 0, peak_rss = 0;
   double load = 0.0;           // when the command started
+  // Reference workload: where point A came from (cache, prepared,
+  // checkpoint), the file, and the hash of the config that continues it.
+  std::string point_a_source, point_a_file, config_hash;
 
   double particle_steps() const {
     return static_cast<double>(particles) * static_cast<double>(m.steps);
@@ -177,15 +165,19 @@ struct BenchResult {
   }
   std::vector<Stage> stages() const {
     const StageTimes& t = m.times;
-    return {{"neighbor_build", "neighbour build", t.neighbor_build},
+    std::vector<Stage> stages{{"neighbor_build", "neighbour build", t.neighbor_build},
             {"contact_kernel", "contact kernel", t.contact_kernel},
             {"force_sum", "per-particle sum", t.force_sum},
             {"integration", "integration", t.integration},
-            {"walls", "walls and servo", t.walls},
-            {"output", "output", t.output},
-            // What the clock saw outside Simulation::advance_one_step: the
-            // protocol's bookkeeping (stresses, windows) and the loop itself.
-            {"other", "other (outside the step)", m.wall_seconds - t.total()}};
+            {"walls", "walls and servo", t.walls}};
+    // Output is a stage of a run, not of the bench (it writes no series, no
+    // snapshots, no checkpoints during the timed steps): listed only if
+    // something ever makes it nonzero, so the rows still add up.
+    if (t.output > 0.0) stages.push_back({"output", "output", t.output});
+    // What the clock saw outside Simulation::advance_one_step: the
+    // protocol's bookkeeping (stresses, windows) and the loop itself.
+    stages.push_back({"other", "other (outside the step)", m.wall_seconds - t.total()});
+    return stages;
   }
 };
 
@@ -211,19 +203,108 @@ BenchResult bench_lattice(const BenchArgs& args) {
   return r;
 }
 
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// The state to time and the config that continues it.
+struct PointA {
+  Config config;
+  PointAState state;
+  std::string source;  // "checkpoint", "cache" or "prepared"
+  std::string file;    // the checkpoint or cache file ("" if not cached)
+  std::string origin;  // for the description
+};
+
+// A run's point-A checkpoint (--from-checkpoint FILE or RUN_DIR); any problem
+// with it is bad input (exit 2).
+PointA point_a_from_checkpoint(const std::string& file_or_dir) {
+  const std::string path = find_point_a_checkpoint(file_or_dir);
+  Checkpoint c;
+  try {
+    c = read_checkpoint(path);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(e.what());
+  }
+  if (!is_point_a(c.protocol))
+    throw std::invalid_argument(fmt::format(
+        "{}: not a point-A state ({}{} at step {}): --from-checkpoint takes the checkpoint a "
+        "run writes when its shear reaches point A (RUN/checkpoints/point-A.h5), or the run "
+        "directory",
+        path, phase_name(c.protocol.phase), c.protocol.past_point_a ? " past point A" : "",
+        c.sim.step));
+  fmt::print("point A from checkpoint {} (step {})\n", path, c.sim.step);
+  return {std::move(c.config), {std::move(c.sim), c.protocol}, "checkpoint", path,
+          "checkpoint " + path};
+}
+
+// Point A of `--config` (or the built-in reference config) from the cache,
+// or prepared from scratch and cached. The cache is only an accelerator: a
+// file that does not load is prepared again, and one that cannot be written
+// leaves the bench running without it.
+PointA point_a_cached(const BenchArgs& args) {
+  PointA a;
+  try {
+    if (!args.config.empty()) a.config = load_config(args.config);
+  } catch (const std::exception& e) {  // ConfigError
+    throw std::invalid_argument(e.what());
+  }
+  a.origin = args.config.empty() ? "reference sample" : "sample of " + args.config;
+  std::string dir = args.cache;
+  if (dir.empty()) {
+    try {
+      dir = default_bench_cache_dir();
+    } catch (const std::exception& e) {
+      fmt::print("note: {}; point A will not be cached\n", e.what());
+    }
+  }
+  const std::string path = dir.empty() ? std::string() : point_a_cache_path(dir, a.config);
+  const auto start = std::chrono::steady_clock::now();
+  if (!path.empty()) {
+    std::string why;
+    if (load_cached_point_a(path, a.config, a.state, why)) {
+      fmt::print("point A from cache {} (step {}, loaded in {:.2f} s)\n", path, a.state.sim.step,
+                 seconds_since(start));
+      a.source = "cache";
+      a.file = path;
+      return a;
+    }
+    std::error_code ec;
+    if (std::filesystem::exists(path, ec))
+      fmt::print("note: the cached point A is unusable and is prepared again: {}\n", why);
+  }
+  // The built-in config is the 1200-sphere reference sample, whose
+  // preparation time is known; other configs take what they take.
+  const bool reference = config_hash(a.config) == config_hash(Config{});
+  fmt::print("preparing point A (compaction and shear{}){}\n", reference ? ", ~15 s" : "",
+             path.empty() ? std::string() : ", caching to " + path);
+  std::fflush(stdout);
+  a.state = run_to_point_a(a.config);
+  fmt::print("point A reached at step {} after {:.1f} s\n", a.state.sim.step,
+             seconds_since(start));
+  a.source = "prepared";
+  if (!path.empty()) {
+    try {
+      write_point_a_cache(path, a.config, a.state);
+      a.file = path;
+    } catch (const std::exception& e) {
+      fmt::print("note: point A not cached: {}\n", e.what());
+    }
+  }
+  return a;
+}
+
 BenchResult bench_reference(const BenchArgs& args) {
   BenchResult r;
   r.workload = "reference";
-  const Config config;
   r.baseline_rss = peak_rss_bytes();
-  fmt::print("preparing point A of the reference sample (compaction and shear, ~15 s)\n");
   std::fflush(stdout);
-  const auto start = std::chrono::steady_clock::now();
-  PointAState state = make_point_a_state(config);
-  fmt::print("point A reached at step {} after {:.1f} s\n", state.sim.step,
-             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  Simulation& sim = state.sim;
-  Protocol protocol(config, sim, state.protocol);
+  PointA a = args.from_checkpoint.empty() ? point_a_cached(args)
+                                          : point_a_from_checkpoint(args.from_checkpoint);
+  std::fflush(stdout);
+  const Config& config = a.config;
+  Simulation& sim = a.state.sim;
+  Protocol protocol(config, sim, a.state.protocol);
   // The final stage starts at point A, so all of it is ahead.
   const std::int64_t remaining = std::llround(config.vibration.duration / sim.dt);
   const std::int64_t needed = args.warmup + args.repeat * args.steps;
@@ -232,8 +313,11 @@ BenchResult bench_reference(const BenchArgs& args) {
         "--warmup + --repeat x --steps = {} exceeds the {} steps of the vibration stage",
         needed, remaining));
   r.particles = static_cast<std::int64_t>(sim.particles.size());
-  r.description = fmt::format("reference sample from point A, {}",
+  r.description = fmt::format("{} from point A, {}", a.origin,
                               config.vibration.enabled ? "vibration" : "shear past A");
+  r.point_a_source = a.source;
+  r.point_a_file = a.file;
+  r.config_hash = config_hash(config);
   r.dt = sim.dt;
   r.m = fastest_run(sim, [&] { protocol.advance(); }, args);
   count_contacts(sim, r);
@@ -278,6 +362,10 @@ JsonObject to_json(const BenchResult& r) {
       .add("description", r.description)
       .add("particles", r.particles);
   if (r.lattice_side > 0) j.add("lattice_side", r.lattice_side);
+  if (!r.point_a_source.empty())
+    j.add("point_a_source", r.point_a_source)
+        .add("point_a_file", r.point_a_file)
+        .add("config_hash", r.config_hash);
   j.add("steps", r.m.steps)
       .add("repeat", r.repeat)
       .add("wall_seconds", r.m.wall_seconds)
@@ -332,7 +420,7 @@ Command add_bench_command(CLI::App& app) {
       "bench", "Measure particle-steps per second and the step's stage breakdown");
   cmd->add_option("--workload", args->workload,
                   "lattice: simple-cubic pack, every neighbour in contact; reference: the "
-                  "default sample vibrating from point A (~15 s to prepare)")
+                  "default sample vibrating from point A (prepared once, ~15 s, then cached)")
       ->check(CLI::IsMember({"lattice", "reference"}))
       ->capture_default_str();
   CLI::Option* particles =
@@ -353,11 +441,28 @@ Command add_bench_command(CLI::App& app) {
   cmd->add_option("--threads", args->threads, "OpenMP threads (default: all cores)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--json", args->json, "Also write the results to this JSON file");
+  CLI::Option* config =
+      cmd->add_option("--config", args->config,
+                      "Reference workload: the config whose point A is timed (default: the "
+                      "built-in reference config, as configs/paper.toml)");
+  CLI::Option* cache =
+      cmd->add_option("--cache", args->cache,
+                      "Reference workload: directory of cached point-A states (default: "
+                      "$XDG_CACHE_HOME/vibrotriax or ~/.cache/vibrotriax)");
+  CLI::Option* from_checkpoint =
+      cmd->add_option("--from-checkpoint", args->from_checkpoint,
+                      "Reference workload: time from a run's point A instead, given as the "
+                      "run directory or its checkpoints/point-A.h5 (its config comes with it)");
+  from_checkpoint->excludes(config)->excludes(cache);
   // The reference sample has the size of its config; a --particles there
-  // would silently measure something else than asked.
-  cmd->callback([args, particles] {
+  // would silently measure something else than asked, and the options of
+  // the reference workload would be silently ignored by the lattice.
+  cmd->callback([args, particles, config, cache, from_checkpoint] {
     if (args->workload == "reference" && particles->count() > 0)
       throw CLI::ValidationError("--particles", "applies to the lattice workload only");
+    for (const CLI::Option* o : {config, cache, from_checkpoint})
+      if (args->workload != "reference" && o->count() > 0)
+        throw CLI::ValidationError(o->get_name(), "applies to the reference workload only");
   });
   return {cmd, [args] { return bench(*args); }};
 }
