@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "vibrotriax/contact_law.hpp"
 #include "vibrotriax/integrator.hpp"
 
 namespace vt {
@@ -23,12 +24,26 @@ int lattice_side_for(std::int64_t particles) {
   return best;
 }
 
+double lattice_wall_overlap(const Config& c) {
+  const Material material{c.particles.young, c.particles.tangential_ratio,
+                          c.particles.damping_ratio, c.cell.wall_young};
+  const double r = c.particles.radius;
+  // The mass only enters the damping, not k_n.
+  const double pair_kn = pair_constants(r, r, 1.0, 1.0, material).normal_stiffness;
+  const double wall_kn = wall_constants(r, 1.0, material).normal_stiffness;
+  // A static outer sphere: k_n(wall) u_wall = k_n(pair) u_pair along the
+  // axis; with E_wall = E, both k_n are E r and u_wall = u_pair exactly.
+  return lattice_pair_overlap * pair_kn / wall_kn;
+}
+
 Simulation lattice_pack(int per_side, const Config& c) {
   if (per_side < 1 || per_side > 1024)
     throw std::invalid_argument(fmt::format("lattice side {} is not in [1, 1024]", per_side));
   const double r = c.particles.radius;
   const double spacing = 2.0 * r - lattice_pair_overlap;
-  const double first = r - lattice_wall_overlap;   // outer centres from the low walls
+  // Outer centres from the low walls; the high walls the same distance past
+  // the last centres, so every wall contact carries the pair force.
+  const double first = r - lattice_wall_overlap(c);
   const std::size_t n = static_cast<std::size_t>(per_side);
 
   Simulation sim;
