@@ -4,7 +4,8 @@
 # over the table of workloads, sizes and thread counts with both, and writes
 # perf/results/: one JSON per case, table.md and cost_per_particle_step.png.
 #   perf/run.sh           lattice 10^3..10^6 and reference, 1 and 2 threads
-#   perf/run.sh --quick   lattice 10^3, 10^4 and reference, 1 thread (~2 min)
+#   perf/run.sh --quick   lattice 10^3, 10^4 and reference, 1 thread (~2 min;
+#                         less once the reference's point A is cached)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -30,8 +31,13 @@ rm -f "$results"/*.json
 # particle-steps (0.5-2 s at 50-200 ns per particle-step), and the fastest of
 # five kept: other processes on a shared machine steal time at random, and
 # short runs give more chances of an undisturbed one. Fewer steps at 10^6,
-# where building the lattice alone takes seconds. The reference sample first
-# needs ~15-25 s to reach point A, every time.
+# where building the lattice alone takes seconds. The reference sample's
+# point A (compaction and shear, ~15-25 s) is prepared by the first reference
+# bench only and cached in $XDG_CACHE_HOME/vibrotriax (or ~/.cache/vibrotriax;
+# `bench --cache DIR` elsewhere): the scalar build, the 2-thread rows and later
+# runs of this script load it in well under a second, and all of them time the
+# very same state. The cache file is keyed by the config hash, the code
+# version and the checkpoint format; one that does not load is prepared again.
 repeat=5
 if ((quick)); then
   cases=("lattice 1000 10000" "lattice 10000 1000" "reference 1200 2000")
@@ -57,7 +63,7 @@ for threads in "${thread_counts[@]}"; do
       echo "== $build, $workload, N ~ $particles, $threads thread(s), $repeat x $steps steps"
       "$binary" bench --workload "$workload" "${size_option[@]}" --steps "$steps" \
         --warmup "$warmup" --repeat "$repeat" --threads "$threads" --json "$json" |
-        grep -E 'particle-steps/s|cpu/wall'
+        grep -E 'particle-steps/s|cpu/wall|point A|note:'
     done
   done
 done
