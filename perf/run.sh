@@ -87,7 +87,7 @@ for path in sorted(glob.glob(os.path.join(results, "*.json"))):
     runs.append(run)
 by_key = {(r["workload"], r["particles"], r["threads"], r["build"]): r for r in runs}
 order = sorted({k[:3] for k in by_key}, key=lambda k: (k[0] != "lattice", k[1], k[2]))
-stages = ["neighbor_build", "contact_kernel", "force_sum", "integration", "walls", "other"]
+stages = ["neighbor_build", "contact_kernel", "sum_and_integration", "walls", "other"]
 
 lines = [
     "# vibrotriax: cost per particle-step",
@@ -101,9 +101,9 @@ lines = [
     "is the steadier figure at 1 thread.",
     "",
     "| workload | N | threads | build | particle-steps/s | ns/particle-step | SIMD/scalar "
-    "| bytes/particle | neighbour % | contacts % | sum % | integrate % | walls % | other % "
-    "| cpu/wall | CPU ns/particle-step | SIMD/scalar (CPU) |",
-    "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    "| bytes/particle | neighbour % | contacts % | sum + integrate % | walls % | other % "
+    "| barriers/step | serial % | cpu/wall | CPU ns/particle-step | SIMD/scalar (CPU) |",
+    "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
 ]
 for workload, n, threads in order:
     simd, scalar = by_key.get((workload, n, threads, "simd")), by_key.get((workload, n, threads, "scalar"))
@@ -120,6 +120,7 @@ for workload, n, threads in order:
             f"| {workload} | {n} | {threads} | {build} | {r['particle_steps_per_second']:.3g} "
             f"| {r['ns_per_particle_step']:.1f} | {ratio} | {r['bytes_per_particle']:.0f} | "
             + " | ".join(f"{s:.1f}" for s in shares)
+            + f" | {r['barriers_per_step']:.2f} | {100.0 * r['serial_fraction']:.2f}"
             + f" | {r['cpu_per_wall']:.2f} | {cpu_ns:.1f} | {cpu_ratio} |")
 if int(cpus) <= max(r["threads"] for r in runs):
     lines += ["", f"Only {cpus} CPUs: the multi-thread rows share them with everything else on "

@@ -1,8 +1,8 @@
 #include "vibrotriax/neighbor_list.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
-#include <type_traits>
 #include <utility>
 
 #include "vibrotriax/thread_share.hpp"
@@ -11,9 +11,18 @@ namespace vt {
 
 namespace {
 
-std::uint64_t pair_key(Index a, Index b) {
-  return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
-}
+// Adds the lifetime of a single-thread section to a total, for the serial
+// fraction that `bench` and `run --profile` report.
+struct SerialTimer {
+  explicit SerialTimer(double& total) : total_(total) {}
+  ~SerialTimer() {
+    total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+  SerialTimer(const SerialTimer&) = delete;
+  SerialTimer& operator=(const SerialTimer&) = delete;
+  double& total_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
 
 // Counting sort of the slots by their "b" particle, stable in slot order.
 void build_b_index(PairContacts& pc, std::size_t n, AlignedVector<Index>& cursor) {
@@ -81,22 +90,9 @@ void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& wall
 
   // Renumber the old slots, keeping a < b: when a pair's ends swap, the
   // stored force on "b" becomes the force on the other sphere, so it flips.
-  // Then sort them by the new keys, so the merge below works unchanged.
-  // Puts an array of slots into the order of keyed_ (sorted new keys).
-  // Through the double scratch: every index and wall number is exact in a
-  // double, and one buffer serves all arrays without allocating.
-  auto apply = [&](auto& array) {
-    const std::size_t count = keyed_.size();
-    scratch_.resize(count);
-    for (std::size_t c = 0; c < count; ++c)
-      scratch_[c] = static_cast<double>(array[keyed_[c].second]);
-    for (std::size_t c = 0; c < count; ++c)
-      array[c] = static_cast<std::decay_t<decltype(array[0])>>(scratch_[c]);
-  };
-
-  const std::size_t m = pairs.size();
-  keyed_.resize(m);
-  for (std::size_t c = 0; c < m; ++c) {
+  // The old slots need not be sorted again: the merge looks each one up in
+  // the new lists by particle.
+  for (std::size_t c = 0; c < pairs.size(); ++c) {
     Index a = new_index_[pairs.a[c]], b = new_index_[pairs.b[c]];
     if (a > b) {
       std::swap(a, b);
@@ -106,37 +102,40 @@ void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& wall
     }
     pairs.a[c] = a;
     pairs.b[c] = b;
-    keyed_[c] = {pair_key(a, b), static_cast<Index>(c)};
   }
-  std::sort(keyed_.begin(), keyed_.end());
-  for (auto* v : {&pairs.ftx, &pairs.fty, &pairs.ftz}) apply(*v);
-  for (auto* v : {&pairs.a, &pairs.b}) apply(*v);
-
-  const std::size_t k = walls.size();
-  keyed_.resize(k);
-  for (std::size_t c = 0; c < k; ++c) {
-    walls.particle[c] = new_index_[walls.particle[c]];
-    keyed_[c] = {pair_key(walls.particle[c], walls.wall[c]), static_cast<Index>(c)};
-  }
-  std::sort(keyed_.begin(), keyed_.end());
-  for (auto* v : {&walls.ftx, &walls.fty, &walls.ftz}) apply(*v);
-  apply(walls.particle);
-  apply(walls.wall);
+  for (std::size_t c = 0; c < walls.size(); ++c) walls.particle[c] = new_index_[walls.particle[c]];
 }
 
 void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& material,
                            PairContacts& pairs, WallContacts& walls) {
-  // Work-shared like the step: the pair search runs on every thread, the
-  // rest (sorting, merging, the wall list) on one; `single` ends with a
-  // barrier, so each part sees the previous one complete.
-#pragma omp single
-  if (reorder_every_ > 0 && last_.builds % reorder_every_ == 0) reorder(p, pairs, walls);
-  build_pairs(p, material, next_pairs_);
+  // Work-shared like the step: the pair search and the constants run on
+  // every thread, the rest (renumbering, prefix sums, merging, the wall
+  // list) on one; `single` ends with a barrier, so each part sees the
+  // previous one complete. kBarriersPerBuild counts them.
 #pragma omp single
   {
+    const SerialTimer timer(serial_seconds_);
+    if (reorder_every_ > 0 && last_.builds % reorder_every_ == 0) reorder(p, pairs, walls);
+  }
+  build_pairs(p, next_pairs_);
+#pragma omp single
+  {
+    const SerialTimer timer(serial_seconds_);
     build_walls(p, cell, material, next_walls_);
     merge_tangential_forces(pairs, walls);
-    std::swap(pairs, next_pairs_);
+    // Only the lists and the carried state were built aside; the constants
+    // and the per-step results are sized in place, so the spare copy costs
+    // 36 bytes per slot rather than a whole second set of arrays.
+    for (auto [live, spare] : {std::pair(&pairs.a, &next_pairs_.a), std::pair(&pairs.b, &next_pairs_.b),
+                               std::pair(&pairs.a_begin, &next_pairs_.a_begin),
+                               std::pair(&pairs.b_begin, &next_pairs_.b_begin),
+                               std::pair(&pairs.b_slot, &next_pairs_.b_slot)})
+      std::swap(*live, *spare);
+    for (auto [live, spare] : {std::pair(&pairs.ftx, &next_pairs_.ftx),
+                               std::pair(&pairs.fty, &next_pairs_.fty),
+                               std::pair(&pairs.ftz, &next_pairs_.ftz)})
+      std::swap(*live, *spare);
+    pairs.resize(pairs.a.size());
     std::swap(walls, next_walls_);
     last_.x.assign(p.x.begin(), p.x.end());
     last_.y.assign(p.y.begin(), p.y.end());
@@ -144,36 +143,49 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     for (int w = 0; w < 6; ++w) last_.walls[w] = cell.walls[w].position;
     ++last_.builds;
   }
+  const ItemRange mine = thread_share(pairs.size());
+  for (std::size_t s = mine.begin; s < mine.end; ++s) {
+    const Index i = pairs.a[s], j = pairs.b[s];
+    const ContactConstants k =
+        pair_constants(p.radius[i], p.radius[j], p.mass[i], p.mass[j], material);
+    pairs.kn[s] = k.normal_stiffness;
+    pairs.kt[s] = k.tangential_stiffness;
+    pairs.cn[s] = k.normal_damping;
+  }
+#pragma omp barrier
 }
 
 void NeighborList::merge_tangential_forces(const PairContacts& pairs, const WallContacts& walls) {
-  // Carry the tangential force of every slot present in both sorted lists.
-  std::size_t old = 0;
-  for (std::size_t c = 0; c < next_pairs_.size(); ++c) {
-    const std::uint64_t key = pair_key(next_pairs_.a[c], next_pairs_.b[c]);
-    while (old < pairs.size() && pair_key(pairs.a[old], pairs.b[old]) < key) ++old;
-    if (old < pairs.size() && pair_key(pairs.a[old], pairs.b[old]) == key) {
-      next_pairs_.ftx[c] = pairs.ftx[old];
-      next_pairs_.fty[c] = pairs.fty[old];
-      next_pairs_.ftz[c] = pairs.ftz[old];
-    }
+  // Every old slot that is still a candidate hands on its tangential force.
+  // The new slots of a particle are a short sorted range (its CSR row), so
+  // a scan finds the partner: no sort of the old slots, no key array.
+  PairContacts& next = next_pairs_;
+  for (std::size_t c = 0; c < pairs.size(); ++c) {
+    const Index a = pairs.a[c], b = pairs.b[c];
+    for (Index s = next.a_begin[a]; s < next.a_begin[a + 1] && next.b[s] <= b; ++s)
+      if (next.b[s] == b) {
+        next.ftx[s] = pairs.ftx[c];
+        next.fty[s] = pairs.fty[c];
+        next.ftz[s] = pairs.ftz[c];
+      }
   }
-  old = 0;
-  for (std::size_t c = 0; c < next_walls_.size(); ++c) {
-    const auto key = std::pair(next_walls_.particle[c], next_walls_.wall[c]);
-    while (old < walls.size() && std::pair(walls.particle[old], walls.wall[old]) < key) ++old;
-    if (old < walls.size() && std::pair(walls.particle[old], walls.wall[old]) == key) {
-      next_walls_.ftx[c] = walls.ftx[old];
-      next_walls_.fty[c] = walls.fty[old];
-      next_walls_.ftz[c] = walls.ftz[old];
-    }
+  WallContacts& next_walls = next_walls_;
+  for (std::size_t c = 0; c < walls.size(); ++c) {
+    const Index i = walls.particle[c];
+    for (Index s = next_walls.particle_begin[i]; s < next_walls.particle_begin[i + 1]; ++s)
+      if (next_walls.wall[s] == walls.wall[c]) {
+        next_walls.ftx[s] = walls.ftx[c];
+        next_walls.fty[s] = walls.fty[c];
+        next_walls.ftz[s] = walls.ftz[c];
+      }
   }
 }
 
-void NeighborList::build_pairs(const Particles& p, const Material& material, PairContacts& out) {
+void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
   const std::size_t n = p.size();
 #pragma omp single
   {
+    const SerialTimer timer(serial_seconds_);
     bin(p);
     count_.resize(n + 1);
   }
@@ -215,29 +227,29 @@ void NeighborList::build_pairs(const Particles& p, const Material& material, Pai
 #pragma omp barrier
 #pragma omp single
   {
+    const SerialTimer timer(serial_seconds_);
     out.a_begin.resize(n + 1);
     out.a_begin[0] = 0;
     for (std::size_t i = 0; i < n; ++i) out.a_begin[i + 1] = out.a_begin[i] + count_[i];
-    out.resize(static_cast<std::size_t>(out.a_begin[n]));
+    const auto m = static_cast<std::size_t>(out.a_begin[n]);
+    for (auto* v : {&out.a, &out.b}) v->resize(m);
+    for (auto* v : {&out.ftx, &out.fty, &out.ftz}) v->resize(m);
   }
   for (std::size_t i = mine.begin; i < mine.end; ++i) {
     Index slot = out.a_begin[i];
     visit(i, [&](Index j) { out.b[slot++] = j; });
     std::sort(out.b.begin() + out.a_begin[i], out.b.begin() + out.a_begin[i + 1]);
     for (Index s = out.a_begin[i]; s < out.a_begin[i + 1]; ++s) {
-      const Index j = out.b[s];
       out.a[s] = static_cast<Index>(i);
-      const ContactConstants k =
-          pair_constants(p.radius[i], p.radius[j], p.mass[i], p.mass[j], material);
-      out.kn[s] = k.normal_stiffness;
-      out.kt[s] = k.tangential_stiffness;
-      out.cn[s] = k.normal_damping;
       out.ftx[s] = out.fty[s] = out.ftz[s] = 0.0;
     }
   }
 #pragma omp barrier
 #pragma omp single
-  build_b_index(out, n, count_);
+  {
+    const SerialTimer timer(serial_seconds_);
+    build_b_index(out, n, count_);
+  }
 }
 
 void NeighborList::build_walls(const Particles& p, const Cell& cell, const Material& material,

@@ -43,8 +43,9 @@ void Simulation::advance_one_step() {
   // contact kernels (the sums read every slot), and the region's end. A
   // rebuild adds its own. Stage times are the master thread's view.
   double moved = 0.0;
-  bool moved_is_nan = false;
+  bool moved_is_nan = false, rebuilt = false;
   std::size_t escaped = 0;
+  const double serial_before = neighbors.serial_seconds();
   const CellBounds box = CellBounds::of(cell);
 #pragma omp parallel
   {
@@ -60,8 +61,10 @@ void Simulation::advance_one_step() {
     // A position that is not finite stops the run (below, after the region)
     // before the contact kernel spreads it, so the report names its source.
     if (!moved_is_nan) {
-      if (neighbors.needs_rebuild(moved, cell))
+      if (neighbors.needs_rebuild(moved, cell)) {
         neighbors.rebuild(particles, cell, material, pairs, wall_contacts);
+        if (master) rebuilt = true;
+      }
       if (master) lap(times.neighbor_build, t);
       compute_pair_forces(pairs, particles, friction, dt);
       compute_wall_forces(wall_contacts, particles, cell, wall_friction, dt);
@@ -70,17 +73,22 @@ void Simulation::advance_one_step() {
       const std::size_t bad = advance(particles, pairs, wall_contacts, box, dt, local_damping);
 #pragma omp atomic
       escaped += bad;
-      if (master) lap(times.integration, t);
+      if (master) lap(times.sum_and_integration, t);
       // The walls react to the forces they felt: one thread, while the others
       // finish integrating (they read the cell only through `box`).
 #pragma omp single nowait
       {
         const auto w0 = Clock::now();
         move_walls();
-        times.walls += std::chrono::duration<double>(Clock::now() - w0).count();
+        const double seconds = std::chrono::duration<double>(Clock::now() - w0).count();
+        times.walls += seconds;
+        times.serial += seconds;
       }
     }
   }
+  times.serial += neighbors.serial_seconds() - serial_before;
+  times.barriers += kBarriersPerStep + (rebuilt ? NeighborList::kBarriersPerBuild : 0);
+  ++times.steps;
   if (moved_is_nan || escaped != 0) blow_up();
   ++step;
 }

@@ -14,6 +14,7 @@
 #include "vibrotriax/bench_cache.hpp"
 #include "vibrotriax/checkpoint.hpp"
 #include "vibrotriax/config.hpp"
+#include "vibrotriax/neighbor_list.hpp"
 
 namespace {
 
@@ -300,6 +301,32 @@ TEST(BenchOptions, LatticeTableHasNoOutputRow) {
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, "contact kernel")) << r;
   EXPECT_FALSE(contains(r.out, "  output ")) << r;
+}
+
+// The step is one parallel region; the bench reports its barriers (three a
+// step, a rebuild adds vt::NeighborList::kBarriersPerBuild) and the share of
+// the step spent on one thread. Two threads: the shares are what a user of
+// a bigger machine would read.
+TEST(BenchOptions, ReportsBarriersAndSerialFraction) {
+  ScratchDir scratch;
+  const std::string json = scratch.file("bench.json");
+  const CliResult r = run_cli_bounded(scratch,
+                                      {"bench", "--particles", "1000", "--steps", "50", "--warmup",
+                                       "2", "--threads", "2", "--json", json},
+                                      kSeconds);
+  ASSERT_EQ(r.code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "1 parallel region and 3.00 barriers per step")) << r;
+  const Json j = read_json(json);
+  EXPECT_EQ(j.at("threads").number(), 2.0);
+  EXPECT_EQ(j.at("parallel_regions_per_step").number(), 1.0);
+  const double rebuilds = j.at("neighbor_rebuilds").number();
+  EXPECT_EQ(j.at("barriers_per_step").number(),
+            3.0 + vt::NeighborList::kBarriersPerBuild * rebuilds / 50.0);
+  // The walls are fixed here, but their servo step and the sums still run
+  // on one thread: a small, nonzero share.
+  const double serial = j.at("serial_fraction").number();
+  EXPECT_GT(serial, 0.0);
+  EXPECT_LT(serial, 0.2);
 }
 
 }  // namespace

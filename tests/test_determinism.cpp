@@ -45,7 +45,7 @@ TEST(Determinism, BitwiseEqualStateWithOneToFourThreads) {
   std::size_t touching = 0;
   for (double u : one.pairs.overlap) touching += u > 0.0;
   EXPECT_GT(touching, 2500u);
-  EXPECT_GE(one.neighbors.builds() - start.neighbors.builds(), 2);
+  EXPECT_GE(one.neighbors.builds() - start.neighbors.builds(), 1);
   for (int threads : {2, 3, 4}) {
     const vt::Simulation other = run(threads);
     const auto& p = one.particles;

@@ -61,26 +61,33 @@ class NeighborList {
   // Called by every thread of a parallel region (or outside one).
   void rebuild(Particles& p, const Cell& cell, const Material& material, PairContacts& pairs,
                WallContacts& walls);
+  // The barriers one rebuild adds to a step (its `single` sections and
+  // explicit barriers), and the seconds spent so far in its single-thread
+  // sections: what limits its scaling.
+  static constexpr int kBarriersPerBuild = 8;
+  double serial_seconds() const { return serial_seconds_; }
 
  private:
   void reorder(Particles& p, PairContacts& pairs, WallContacts& walls);
   void merge_tangential_forces(const PairContacts& pairs, const WallContacts& walls);
   void bin(const Particles& p);
-  void build_pairs(const Particles& p, const Material& material, PairContacts& out);
+  // The sorted candidate lists, their CSR indices and zeroed tangential
+  // forces (not the constants or the results).
+  void build_pairs(const Particles& p, PairContacts& out);
   void build_walls(const Particles& p, const Cell& cell, const Material& material,
                    WallContacts& out);
 
   double skin_;
   std::int64_t reorder_every_;
   LastBuild last_;
+  double serial_seconds_ = 0.0;              // diagnostics only
   CellList cells_;
   AlignedVector<Index> count_;               // per-particle scratch
-  PairContacts next_pairs_;                  // built here, then swapped in
+  PairContacts next_pairs_;                  // lists built here, then swapped in
   WallContacts next_walls_;
   // Scratch for reordering, kept to avoid reallocating.
   AlignedVector<Index> new_index_;
   AlignedVector<double> scratch_;
-  std::vector<std::pair<std::uint64_t, Index>> keyed_;
 };
 
 // Brute-force O(N^2) twin of the pair candidate search, for tests.

@@ -25,18 +25,26 @@ struct BlowUp : std::runtime_error {
 
 // Wall-clock seconds spent in each stage of the step, accumulated; read by
 // `run --profile` and `bench`. A clock read costs ~20 ns against ~10^5 ns
-// per step, so the timers are always on.
+// per step, so the timers are always on. The per-particle force sum and the
+// integration are one stage: they run fused, block by block.
 struct StageTimes {
-  double neighbor_build = 0.0, contact_kernel = 0.0, force_sum = 0.0, integration = 0.0,
-         walls = 0.0, output = 0.0;
+  double neighbor_build = 0.0, contact_kernel = 0.0, sum_and_integration = 0.0, walls = 0.0,
+         output = 0.0;
+  // Of the above, the seconds spent in single-thread sections (the serial
+  // parts of a rebuild, the walls and servo), and the barriers passed.
+  double serial = 0.0;
+  std::int64_t steps = 0, barriers = 0;
   double total() const {
-    return neighbor_build + contact_kernel + force_sum + integration + walls + output;
+    return neighbor_build + contact_kernel + sum_and_integration + walls + output;
   }
-  std::array<std::pair<const char*, double>, 6> named() const {
+  double serial_fraction() const { return total() > 0.0 ? serial / total() : 0.0; }
+  double barriers_per_step() const {
+    return steps > 0 ? static_cast<double>(barriers) / static_cast<double>(steps) : 0.0;
+  }
+  std::array<std::pair<const char*, double>, 5> named() const {
     return {{{"neighbor_build", neighbor_build},
              {"contact_kernel", contact_kernel},
-             {"force_sum", force_sum},
-             {"integration", integration},
+             {"sum_and_integration", sum_and_integration},
              {"walls", walls},
              {"output", output}}};
   }
@@ -67,6 +75,8 @@ struct Simulation {
   // One step: refresh the neighbour lists if needed, contact forces, sums,
   // integration, then the walls react to the forces they felt.
   void advance_one_step();
+  // The barriers of a step without a rebuild (see advance_one_step).
+  static constexpr int kBarriersPerStep = 3;
 
  private:
   void move_walls();

@@ -167,8 +167,7 @@ struct BenchResult {
     const StageTimes& t = m.times;
     std::vector<Stage> stages{{"neighbor_build", "neighbour build", t.neighbor_build},
             {"contact_kernel", "contact kernel", t.contact_kernel},
-            {"force_sum", "per-particle sum", t.force_sum},
-            {"integration", "integration", t.integration},
+            {"sum_and_integration", "sum + integration", t.sum_and_integration},
             {"walls", "walls and servo", t.walls}};
     // Output is a stage of a run, not of the bench (it writes no series, no
     // snapshots, no checkpoints during the timed steps): listed only if
@@ -342,6 +341,9 @@ std::string to_text(const BenchResult& r) {
                    static_cast<double>(2 * r.pair_contacts + r.wall_contacts) /
                        static_cast<double>(r.particles));
   s += fmt::format("  neighbour rebuilds  {} during the timed steps\n", r.m.rebuilds);
+  s += fmt::format("  OpenMP              1 parallel region and {:.2f} barriers per step; "
+                   "{:.2f} % of the step in single-thread sections\n",
+                   r.m.times.barriers_per_step(), 100.0 * r.m.times.serial_fraction());
   s += fmt::format("  peak RSS            {:.1f} MiB, {:.0f} bytes per particle above the "
                    "{:.1f} MiB baseline\n",
                    static_cast<double>(r.peak_rss) / 1048576.0, r.bytes_per_particle(),
@@ -385,6 +387,9 @@ JsonObject to_json(const BenchResult& r) {
       .add("wall_contacts", r.wall_contacts)
       .add("contact_slots", r.pair_slots)
       .add("neighbor_rebuilds", r.m.rebuilds)
+      .add("parallel_regions_per_step", 1)
+      .add("barriers_per_step", r.m.times.barriers_per_step())
+      .add("serial_fraction", r.m.times.serial_fraction())
       .add("dt", r.dt)
       .add("build_type", VIBROTRIAX_BUILD_TYPE)
       .add("compiler", __VERSION__)
