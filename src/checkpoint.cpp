@@ -329,13 +329,12 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec) {
   ar.array("pairs/a", pc.a);
   ar.array("pairs/b", pc.b);
   ar.array("pairs/kn", pc.kn);
-  ar.array("pairs/kt", pc.kt);
+  ar.value("pairs/tangential_ratio", pc.tangential_ratio);
   ar.array("pairs/cn", pc.cn);
   ar.array("pairs/ftx", pc.ftx);
   ar.array("pairs/fty", pc.fty);
   ar.array("pairs/ftz", pc.ftz);
   ar.array("pairs/overlap", pc.overlap);
-  ar.array("pairs/normal_force", pc.normal_force);
   ar.array("pairs/fx", pc.fx);
   ar.array("pairs/fy", pc.fy);
   ar.array("pairs/fz", pc.fz);
@@ -350,7 +349,7 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec) {
   ar.array("wall_contacts/particle", wc.particle);
   ar.array("wall_contacts/wall", wc.wall);
   ar.array("wall_contacts/kn", wc.kn);
-  ar.array("wall_contacts/kt", wc.kt);
+  ar.value("wall_contacts/tangential_ratio", wc.tangential_ratio);
   ar.array("wall_contacts/cn", wc.cn);
   ar.array("wall_contacts/ftx", wc.ftx);
   ar.array("wall_contacts/fty", wc.fty);
@@ -448,8 +447,8 @@ void check_consistency(const Checkpoint& c, const Reader& reader) {
                                c.config.particles.count));
   const PairContacts& pc = c.sim.pairs;
   const std::size_t m = pc.size();
-  for (const auto* a : {&pc.kn, &pc.kt, &pc.cn, &pc.ftx, &pc.fty, &pc.ftz, &pc.overlap,
-                        &pc.normal_force, &pc.fx, &pc.fy, &pc.fz, &pc.mx, &pc.my, &pc.mz})
+  for (const auto* a : {&pc.kn, &pc.cn, &pc.ftx, &pc.fty, &pc.ftz, &pc.overlap,
+                        &pc.fx, &pc.fy, &pc.fz, &pc.mx, &pc.my, &pc.mz})
     if (a->size() != m) reader.corrupt("pair arrays differ in length");
   if (pc.b.size() != m || pc.b_slot.size() != m || pc.a_begin.size() != n + 1 ||
       pc.b_begin.size() != n + 1)
@@ -465,7 +464,7 @@ void check_consistency(const Checkpoint& c, const Reader& reader) {
         reader.corrupt("the pair index is not ordered");
   const WallContacts& wc = c.sim.wall_contacts;
   const std::size_t k = wc.size();
-  for (const auto* a : {&wc.kn, &wc.kt, &wc.cn, &wc.ftx, &wc.fty, &wc.ftz, &wc.overlap,
+  for (const auto* a : {&wc.kn, &wc.cn, &wc.ftx, &wc.fty, &wc.ftz, &wc.overlap,
                         &wc.normal_force, &wc.fx, &wc.fy, &wc.fz, &wc.mx, &wc.my, &wc.mz})
     if (a->size() != k) reader.corrupt("wall contact arrays differ in length");
   if (wc.wall.size() != k || wc.particle_begin.size() != n + 1 || wc.particle_begin[0] != 0 ||

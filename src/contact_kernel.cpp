@@ -60,11 +60,11 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
   const double *__restrict wx = p.wx.data(), *__restrict wy = p.wy.data(),
                *__restrict wz = p.wz.data();
   const double* __restrict radius = p.radius.data();
-  const double *__restrict kn = pc.kn.data(), *__restrict kt = pc.kt.data(),
-               *__restrict cn = pc.cn.data();
+  const double *__restrict kn = pc.kn.data(), *__restrict cn = pc.cn.data();
+  const double kt_per_kn = pc.tangential_ratio;
   double *__restrict ftx = pc.ftx.data(), *__restrict fty = pc.fty.data(),
          *__restrict ftz = pc.ftz.data();
-  double *__restrict overlap_out = pc.overlap.data(), *__restrict fn_out = pc.normal_force.data();
+  double* __restrict overlap_out = pc.overlap.data();
   double *__restrict fx = pc.fx.data(), *__restrict fy = pc.fy.data(), *__restrict fz = pc.fz.data();
   double *__restrict mx_out = pc.mx.data(), *__restrict my_out = pc.my.data(),
          *__restrict mz_out = pc.mz.data();
@@ -91,12 +91,11 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
     const double spin_n = (wx[i] + wx[j]) * nx + (wy[i] + wy[j]) * ny + (wz[i] + wz[j]) * nz;
 
     const TangentialUpdate f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn[c],
-                                             kt[c], cn[c], friction, dt, ftx[c], fty[c], ftz[c]);
+                                             kt_per_kn * kn[c], cn[c], friction, dt, ftx[c], fty[c], ftz[c]);
     ftx[c] = f.ftx;
     fty[c] = f.fty;
     ftz[c] = f.ftz;
     overlap_out[c] = overlap;
-    fn_out[c] = f.fn;
     fx[c] = f.fn * nx + f.ftx;
     fy[c] = f.fn * ny + f.fty;
     fz[c] = f.fn * nz + f.ftz;
@@ -125,8 +124,8 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
   const double *__restrict wx = p.wx.data(), *__restrict wy = p.wy.data(),
                *__restrict wz = p.wz.data();
   const double* __restrict radius = p.radius.data();
-  const double *__restrict kn = wc.kn.data(), *__restrict kt = wc.kt.data(),
-               *__restrict cn = wc.cn.data();
+  const double *__restrict kn = wc.kn.data(), *__restrict cn = wc.cn.data();
+  const double kt_per_kn = wc.tangential_ratio;
   double *__restrict ftx = wc.ftx.data(), *__restrict fty = wc.fty.data(),
          *__restrict ftz = wc.ftz.data();
   double *__restrict overlap_out = wc.overlap.data(), *__restrict fn_out = wc.normal_force.data();
@@ -159,7 +158,7 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
     const double spin_n = wx[i] * nx + wy[i] * ny + wz[i] * nz;
 
     const TangentialUpdate f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn[c],
-                                             kt[c], cn[c], friction, dt, ftx[c], fty[c], ftz[c]);
+                                             kt_per_kn * kn[c], cn[c], friction, dt, ftx[c], fty[c], ftz[c]);
     ftx[c] = f.ftx;
     fty[c] = f.fty;
     ftz[c] = f.ftz;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <utility>
 
+#include <omp.h>
+
 #include "vibrotriax/thread_share.hpp"
 
 namespace vt {
@@ -136,6 +138,7 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
                                std::pair(&pairs.ftz, &next_pairs_.ftz)})
       std::swap(*live, *spare);
     pairs.resize(pairs.a.size());
+    pairs.tangential_ratio = next_walls_.tangential_ratio = material.tangential_ratio;
     std::swap(walls, next_walls_);
     last_.x.assign(p.x.begin(), p.x.end());
     last_.y.assign(p.y.begin(), p.y.end());
@@ -149,7 +152,6 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     const ContactConstants k =
         pair_constants(p.radius[i], p.radius[j], p.mass[i], p.mass[j], material);
     pairs.kn[s] = k.normal_stiffness;
-    pairs.kt[s] = k.tangential_stiffness;
     pairs.cn[s] = k.normal_damping;
   }
 #pragma omp barrier
@@ -188,11 +190,13 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
     const SerialTimer timer(serial_seconds_);
     bin(p);
     count_.resize(n + 1);
+    found_.resize(static_cast<std::size_t>(omp_get_num_threads()));
   }
 
-  // Two passes over the same search, count then fill, so both run in
-  // parallel and write disjoint ranges: the list is the same for any
-  // thread count.
+  // One search: each thread lists the partners of its own (contiguous)
+  // particles in its own buffer, sorted per particle; after the prefix sum
+  // its slots are one contiguous range, copied in one go. The list is the
+  // same for any thread count.
   auto visit = [&](std::size_t i, auto&& on_pair) {
     const auto c = cells_.cell_coords(cells_.cell_of[i]);
     for (int dz = -1; dz <= 1; ++dz) {
@@ -219,10 +223,13 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
 
   // 16 particles per unit: threads never write the same cache line of count_.
   const ItemRange mine = thread_share(n, 16);
+  AlignedVector<Index>& found = found_[static_cast<std::size_t>(omp_get_thread_num())];
+  found.clear();
   for (std::size_t i = mine.begin; i < mine.end; ++i) {
-    Index k = 0;
-    visit(i, [&](Index) { ++k; });
-    count_[i] = k;
+    const std::size_t first = found.size();
+    visit(i, [&](Index j) { found.push_back(j); });
+    std::sort(found.begin() + static_cast<std::ptrdiff_t>(first), found.end());
+    count_[i] = static_cast<Index>(found.size() - first);
   }
 #pragma omp barrier
 #pragma omp single
@@ -235,15 +242,12 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
     for (auto* v : {&out.a, &out.b}) v->resize(m);
     for (auto* v : {&out.ftx, &out.fty, &out.ftz}) v->resize(m);
   }
-  for (std::size_t i = mine.begin; i < mine.end; ++i) {
-    Index slot = out.a_begin[i];
-    visit(i, [&](Index j) { out.b[slot++] = j; });
-    std::sort(out.b.begin() + out.a_begin[i], out.b.begin() + out.a_begin[i + 1]);
+  std::copy(found.begin(), found.end(), out.b.begin() + out.a_begin[mine.begin]);
+  for (std::size_t i = mine.begin; i < mine.end; ++i)
     for (Index s = out.a_begin[i]; s < out.a_begin[i + 1]; ++s) {
       out.a[s] = static_cast<Index>(i);
       out.ftx[s] = out.fty[s] = out.ftz[s] = 0.0;
     }
-  }
 #pragma omp barrier
 #pragma omp single
   {
@@ -278,7 +282,6 @@ void NeighborList::build_walls(const Particles& p, const Cell& cell, const Mater
       out.particle[s] = static_cast<Index>(i);
       out.wall[s] = static_cast<std::int8_t>(w);
       out.kn[s] = k.normal_stiffness;
-      out.kt[s] = k.tangential_stiffness;
       out.cn[s] = k.normal_damping;
       out.ftx[s] = out.fty[s] = out.ftz[s] = 0.0;
       ++s;

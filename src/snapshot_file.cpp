@@ -176,7 +176,7 @@ std::int64_t write_contacts(hid_t frame, const PairContacts& pc, const std::stri
     if (pc.overlap[c] > 0.0) {
       pairs.push_back(pc.a[c]);
       pairs.push_back(pc.b[c]);
-      normal.push_back(std::abs(pc.normal_force[c]));
+      normal.push_back(pc.normal_force_magnitude(c));
       tangential.push_back(
           std::sqrt(pc.ftx[c] * pc.ftx[c] + pc.fty[c] * pc.fty[c] + pc.ftz[c] * pc.ftz[c]));
     }

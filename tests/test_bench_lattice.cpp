@@ -46,7 +46,7 @@ void expect_equilibrium(const Config& c, int side) {
   for (std::size_t s = 0; s < sim.pairs.size(); ++s)
     if (sim.pairs.overlap[s] > 0.0) {
       ++pairs;
-      pair_force = std::max(pair_force, sim.pairs.normal_force[s]);
+      pair_force = std::max(pair_force, sim.pairs.normal_force_magnitude(s));
     }
   ASSERT_EQ(pairs, 3 * n * n * (n - 1));
   ASSERT_GT(pair_force, 0.0);

@@ -40,10 +40,11 @@ void expect_same_state(const vt::Simulation& a, const vt::Simulation& b, const s
   const auto& c = a.pairs;
   const auto& d = b.pairs;
   EXPECT_TRUE(same_bits(c.a, d.a) && same_bits(c.b, d.b)) << where;
-  for (auto m : {&vt::PairContacts::kn, &vt::PairContacts::kt, &vt::PairContacts::cn,
+  for (auto m : {&vt::PairContacts::kn, &vt::PairContacts::cn,
                  &vt::PairContacts::ftx, &vt::PairContacts::fty, &vt::PairContacts::ftz,
                  &vt::PairContacts::overlap, &vt::PairContacts::fx, &vt::PairContacts::mz})
     EXPECT_TRUE(same_bits(c.*m, d.*m)) << where;
+  EXPECT_EQ(c.tangential_ratio, d.tangential_ratio) << where;
   EXPECT_TRUE(same_bits(a.wall_contacts.ftx, b.wall_contacts.ftx)) << where;
   EXPECT_TRUE(same_bits(a.wall_contacts.particle, b.wall_contacts.particle)) << where;
   for (int w = 0; w < 6; ++w) {

@@ -292,10 +292,12 @@ void expect_series_continues(const std::string& expected_path, const std::string
   }
 }
 
-// Wall-clock fields, which may differ between two runs of the same physics.
+// Wall-clock and per-session profile fields, which may differ between two
+// runs of the same physics (barriers per step averages over the session).
 bool is_wall_clock(const std::string& path) {
   static const std::set<std::string> top = {"wall_seconds", "particle_steps_per_second",
-                                            "threads", "profile_seconds"};
+                                            "threads", "profile_seconds", "barriers_per_step",
+                                            "serial_fraction"};
   if (top.count(path)) return true;
   return path.starts_with("stages.") && path.ends_with(".wall_seconds");
 }

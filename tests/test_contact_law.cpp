@@ -192,7 +192,7 @@ TEST(ContactLaw, SlidingOnWallReachesCoulombLimitExactly) {
   vt::WallContacts& wc = sim.wall_contacts;
   ASSERT_EQ(wc.size(), 1u);
   ASSERT_EQ(wc.wall[0], 4);                   // only the z-low wall is within the skin
-  const double kn = wc.kn[0], kt = wc.kt[0];
+  const double kn = wc.kn[0], kt = wc.tangential_stiffness(0);
   EXPECT_NEAR(kn, kYoung * kRadius, 1e-12 * kn);   // E_wall = E: k_n = E r
   EXPECT_NEAR(kt, 0.3 * kn, 1e-12 * kt);
 
@@ -372,7 +372,7 @@ TEST(ContactLaw, SphereSphereSticksThenSlidesWithConsistentTorques) {
                     (p.velocity(0) + p.spin(0).cross(xc - xa));
   const double vn = vrel.dot(n);
   const Vec3 vt_rel = vrel - vn * n;
-  const double kn = pc.kn[0], kt = pc.kt[0], cn = pc.cn[0];
+  const double kn = pc.kn[0], kt = pc.tangential_stiffness(0), cn = pc.cn[0];
   // The overlap as the stored positions give it (the prescribed 8e-6 m less
   // the rounding of 0.5 m coordinates, ~1e-11 relative).
   const double un = s.ra + s.rb - (xb - xa).norm();
@@ -388,7 +388,9 @@ TEST(ContactLaw, SphereSphereSticksThenSlidesWithConsistentTorques) {
   for (int k = 1; k <= stick_steps + 20; ++k) {
     vt::compute_pair_forces(pc, p, mu, dt);
     EXPECT_NEAR(pc.overlap[0], s.un, 1e-15);
-    EXPECT_NEAR(pc.normal_force[0], fn_expected, 1e-12 * fn_expected);
+    const Vec3 fb(pc.fx[0], pc.fy[0], pc.fz[0]);
+    EXPECT_NEAR(fb.dot(n), fn_expected, 1e-12 * fn_expected);
+    EXPECT_NEAR(pc.normal_force_magnitude(0), fn_expected, 1e-12 * fn_expected);
     const Vec3 ft(pc.ftx[0], pc.fty[0], pc.ftz[0]);
     EXPECT_NEAR(ft.dot(n), 0.0, 1e-14 * limit);
     if (k <= stick_steps) {
@@ -399,8 +401,7 @@ TEST(ContactLaw, SphereSphereSticksThenSlidesWithConsistentTorques) {
       EXPECT_NEAR(ft.normalized().dot(vt_rel.normalized()), -1.0, 1e-12) << "step " << k;
     }
     // Force on b; on a it is minus this, at the same contact point.
-    const Vec3 fb(pc.fx[0], pc.fy[0], pc.fz[0]);
-    EXPECT_NEAR((fb - (pc.normal_force[0] * n + ft)).norm(), 0.0, 1e-14 * fb.norm());
+    EXPECT_NEAR((fb - (fn_expected * n + ft)).norm(), 0.0, 1e-12 * fb.norm());
     const Vec3 fa = -fb;
     // The per-particle sums: the forces, and the torques from the branch
     // vectors (R - u_n/2) n: +la n from a, -lb n from b.
@@ -423,7 +424,9 @@ TEST(ContactLaw, SphereSphereSticksThenSlidesWithConsistentTorques) {
   p.set_position(1, xa + (s.ra + s.rb + 1e-5) * n);
   vt::compute_pair_forces(pc, p, mu, dt);
   EXPECT_LT(pc.overlap[0], 0.0);
-  EXPECT_EQ(pc.normal_force[0], 0.0);
+  EXPECT_EQ(pc.fx[0], 0.0);
+  EXPECT_EQ(pc.fy[0], 0.0);
+  EXPECT_EQ(pc.fz[0], 0.0);
   EXPECT_EQ(pc.ftx[0], 0.0);
   EXPECT_EQ(pc.fty[0], 0.0);
   EXPECT_EQ(pc.ftz[0], 0.0);

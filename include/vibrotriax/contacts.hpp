@@ -8,6 +8,7 @@
 // fixed order, so forces are bitwise independent of the thread count.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include "vibrotriax/aligned_vector.hpp"
@@ -18,11 +19,13 @@ using Index = std::int32_t;
 
 struct PairContacts {
   AlignedVector<Index> a, b;                     // particle storage indices, a < b
-  AlignedVector<double> kn, kt, cn;              // contact constants (Ip2)
+  AlignedVector<double> kn, cn;                  // contact constants (Ip2)
+  // k_t / k_n, the same for every slot (E_T / E_N of SPEC 2): one number
+  // instead of an array of k_t, 8 bytes per slot less to store and stream.
+  double tangential_ratio = 0.0;
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on b, N
   // Results of the current step (zero where the pair is not touching).
   AlignedVector<double> overlap;                 // u_n, m (negative: open)
-  AlignedVector<double> normal_force;            // F_n, N
   AlignedVector<double> fx, fy, fz;              // total force on b (on a: minus), N
   // The torque per unit lever arm, -n x F_t, the same for both ends: an end
   // of radius R feels (R - overlap/2) times it. One vector instead of two
@@ -34,6 +37,13 @@ struct PairContacts {
   AlignedVector<Index> a_begin, b_begin, b_slot;
 
   std::size_t size() const { return a.size(); }
+  double tangential_stiffness(std::size_t c) const { return tangential_ratio * kn[c]; }
+  // |F_n| = |F - F_t|: not stored, the step never needs it (only snapshots
+  // do), which saves the kernel a store stream.
+  double normal_force_magnitude(std::size_t c) const {
+    const double x = fx[c] - ftx[c], y = fy[c] - fty[c], z = fz[c] - ftz[c];
+    return std::sqrt(x * x + y * y + z * z);
+  }
   void resize(std::size_t n);
 };
 
@@ -41,7 +51,8 @@ struct PairContacts {
 struct WallContacts {
   AlignedVector<Index> particle;
   AlignedVector<std::int8_t> wall;
-  AlignedVector<double> kn, kt, cn;
+  AlignedVector<double> kn, cn;
+  double tangential_ratio = 0.0;                 // k_t / k_n, as for pairs
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on the particle
   AlignedVector<double> overlap, normal_force;
   AlignedVector<double> fx, fy, fz;              // total force on the particle
@@ -49,6 +60,7 @@ struct WallContacts {
   AlignedVector<Index> particle_begin;           // CSR by particle
 
   std::size_t size() const { return particle.size(); }
+  double tangential_stiffness(std::size_t c) const { return tangential_ratio * kn[c]; }
   void resize(std::size_t n);
 };
 

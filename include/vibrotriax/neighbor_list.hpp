@@ -83,6 +83,7 @@ class NeighborList {
   double serial_seconds_ = 0.0;              // diagnostics only
   CellList cells_;
   AlignedVector<Index> count_;               // per-particle scratch
+  std::vector<AlignedVector<Index>> found_;  // per-thread partners found
   PairContacts next_pairs_;                  // lists built here, then swapped in
   WallContacts next_walls_;
   // Scratch for reordering, kept to avoid reallocating.
