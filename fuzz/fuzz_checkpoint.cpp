@@ -8,7 +8,7 @@
 //   odd:  the rest is written and its header (the first 512 bytes) is
 //         rewritten with a correct checksum of the body, so the HDF5 parser
 //         and the consistency checks see the mutated data. This models a
-//         deliberately forged file, not an accident: FNV-1a is no signature.
+//         deliberately forged file, not an accident: a checksum is no signature.
 #include <unistd.h>
 
 #include <cstdint>
@@ -23,18 +23,22 @@ namespace {
 
 constexpr std::size_t kHeaderBytes = 512;
 
-// The checkpoint format's checksum (src/checkpoint.cpp): FNV-1a over 8-byte
-// little-endian words, then the remaining bytes.
-std::uint64_t fnv1a(const std::uint8_t* p, std::size_t n) {
-  std::uint64_t state = 14695981039346656037ull;
-  std::size_t i = 0;
-  for (; i + 8 <= n; i += 8) {
-    std::uint64_t word;
-    std::memcpy(&word, p + i, 8);
-    state = (state ^ word) * 1099511628211ull;
+// The checkpoint format's checksum (format 2, src/checksum.cpp), written out
+// again here: each zero-padded 8-byte little-endian word xor-ed into the
+// state, then splitmix64's finalizer; the length last.
+std::uint64_t checkpoint_checksum(const std::uint8_t* p, std::size_t n) {
+  const auto finalize = [](std::uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  };
+  std::uint64_t state = 0x9e3779b97f4a7c15ull;
+  for (std::size_t i = 0; i < n; i += 8) {
+    std::uint64_t word = 0;
+    for (std::size_t k = 0; k < 8 && i + k < n; ++k) word |= std::uint64_t{p[i + k]} << (8 * k);
+    state = finalize(state ^ word);
   }
-  for (; i < n; ++i) state = (state ^ p[i]) * 1099511628211ull;
-  return state;
+  return finalize(state ^ n);
 }
 
 const std::string& path() {
@@ -54,9 +58,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::string bytes(reinterpret_cast<const char*>(data + 1), size - 1);
   if (reseal && bytes.size() >= kHeaderBytes) {
     char header[kHeaderBytes] = {};
-    std::snprintf(header, sizeof header, "vibrotriax checkpoint\nformat 1\nchecksum %016llx\n",
+    std::snprintf(header, sizeof header, "vibrotriax checkpoint\nformat 2\nchecksum %016llx\n",
                   static_cast<unsigned long long>(
-                      fnv1a(reinterpret_cast<const std::uint8_t*>(bytes.data()) + kHeaderBytes,
+                      checkpoint_checksum(reinterpret_cast<const std::uint8_t*>(bytes.data()) + kHeaderBytes,
                             bytes.size() - kHeaderBytes)));
     bytes.replace(0, kHeaderBytes, header, kHeaderBytes);
   }

@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 
 #include "hdf5_util.hpp"
+#include "vibrotriax/checksum.hpp"
 
 namespace vt {
 
@@ -23,33 +24,16 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// FNV-1a, 64 bit: simple, stable across platforms, and enough to catch a torn
-// or bit-flipped file (this is an integrity check, not a signature). Eight
-// bytes per round keeps a 10^6-particle checkpoint well under a second.
-struct Fnv1a {
-  std::uint64_t state = 14695981039346656037ull;
-  void add(const void* data, std::size_t bytes) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    std::size_t i = 0;
-    for (; i + 8 <= bytes; i += 8) {
-      std::uint64_t word;
-      std::memcpy(&word, p + i, 8);
-      state = (state ^ word) * 1099511628211ull;
-    }
-    for (; i < bytes; ++i) state = (state ^ p[i]) * 1099511628211ull;
-  }
-  std::string hex() const { return fmt::format("{:016x}", state); }
-};
-
 // The file starts with an HDF5 user block (ignored by HDF5 and h5py) that
 // holds a text header: the format version and a checksum of every byte
-// after it. A flip anywhere in the HDF5 part, data or metadata, is caught
-// before HDF5 parses anything.
+// after it (vibrotriax/checksum.hpp). A flip anywhere in the HDF5 part,
+// data or metadata, is caught before HDF5 parses anything. Format 2 is the
+// format-1 layout with a stronger checksum.
 constexpr std::size_t kHeaderBytes = 512;
 constexpr std::string_view kMagic = "vibrotriax checkpoint\n";
 
 std::string checksum_after_header(std::FILE* file, const std::string& path) {
-  Fnv1a hash;
+  Checksum hash;
   std::vector<char> buffer(1 << 20);
   if (std::fseek(file, static_cast<long>(kHeaderBytes), SEEK_SET) != 0)
     throw CheckpointError(fmt::format("{}: not a checkpoint (too short)", path));
@@ -93,6 +77,20 @@ Header verify_header(const std::string& path) {
     throw CheckpointError(fmt::format("{}: not a vibrotriax checkpoint (no header)", path));
   }
   h.checksum = sum;
+  if (h.format < 1) {
+    std::fclose(file);
+    throw CheckpointError(fmt::format("{}: not a vibrotriax checkpoint (format {})", path, h.format));
+  }
+  if (h.format < kCheckpointFormat) {
+    // Format 1's checksum missed some damage (see checksum.hpp); reading such
+    // a file would trust it, so it is refused rather than half-checked.
+    std::fclose(file);
+    throw CheckpointError(fmt::format(
+        "{}: checkpoint format {} was written by an older vibrotriax and is no longer read "
+        "(this one, {}, reads format {}): resume it with the vibrotriax that wrote it, or "
+        "rerun from the config",
+        path, h.format, VIBROTRIAX_VERSION, kCheckpointFormat));
+  }
   if (h.format > kCheckpointFormat) {
     std::fclose(file);
     throw CheckpointError(fmt::format(
@@ -503,7 +501,7 @@ void fsync_path(const std::string& path) {
 
 std::string config_hash(const Config& config) {
   const std::string text = to_toml(config);
-  Fnv1a h;
+  Checksum h;
   h.add(text.data(), text.size());
   return h.hex();
 }

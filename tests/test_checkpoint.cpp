@@ -175,3 +175,39 @@ TEST(Checkpoint, RejectsDamagedFilesWithAClearError) {
   EXPECT_EQ(rejected, tried);
   EXPECT_GE(tried, 9);
 }
+
+// Negating two velocities flips bit 63 of two 8-byte words: the format-1
+// checksum, (state ^ word) * prime, let exactly such pairs cancel.
+TEST(Checkpoint, RejectsTwoFlippedSignBits) {
+  const vt::Config config = small_config();
+  vt::Simulation sim = vt::build_simulation(config);
+  vt::Protocol protocol(config, sim);
+  for (int s = 0; s < 500; ++s) protocol.advance();
+  const std::string dir = temp_dir("signs");
+  const std::string path = dir + "/signs.h5";
+  vt::write_checkpoint(path, config, sim, protocol.state, {});
+  const auto size = fs::file_size(path);
+  std::string bytes(size, '\0');
+  std::ifstream(path, std::ios::binary).read(bytes.data(), static_cast<std::streamsize>(size));
+
+  // particles/vx[0] and [1] as stored (little-endian doubles, contiguous).
+  std::string first_two(16, '\0');
+  std::memcpy(first_two.data(), sim.particles.vx.data(), 16);
+  const std::size_t at = bytes.find(first_two);
+  ASSERT_NE(at, std::string::npos) << "vx[0..1] not found in the file";
+  ASSERT_EQ(bytes.find(first_two, at + 1), std::string::npos) << "vx[0..1] is not unique";
+  bytes[at + 7] = static_cast<char>(bytes[at + 7] ^ 0x80);
+  bytes[at + 15] = static_cast<char>(bytes[at + 15] ^ 0x80);
+  double negated[2];
+  std::memcpy(negated, bytes.data() + at, 16);
+  ASSERT_EQ(negated[0], -sim.particles.vx[0]);
+  ASSERT_EQ(negated[1], -sim.particles.vx[1]);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  try {
+    vt::read_checkpoint(path);
+    ADD_FAILURE() << "a checkpoint with two negated velocities was accepted";
+  } catch (const vt::CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("checksum mismatch"), std::string::npos) << e.what();
+  }
+}

@@ -526,20 +526,27 @@ void write_header(const std::string& path, const std::string& header) {
   write_bytes(path, bytes);
 }
 
-// The header's checksum of the bytes after it: FNV-1a over 64-bit
-// little-endian words, then the remaining bytes one by one (as
-// src/checkpoint.cpp computes it), 16 hex digits.
+// The header's checksum of the bytes after it (format 2), written here from
+// the format's description rather than from src/checksum.cpp: every 8-byte
+// little-endian word, the last one zero-padded, is xor-ed into the state,
+// which then goes through splitmix64's finalizer; the byte count is mixed in
+// the same way at the end. 16 hex digits.
+std::uint64_t splitmix64_finalizer(std::uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
 std::string checksum_after_header(const std::string& path) {
   const std::vector<char> bytes = read_bytes(path);
-  std::uint64_t state = 14695981039346656037ull;
-  std::size_t i = kHeaderBytes;
-  for (; i + 8 <= bytes.size(); i += 8) {
-    std::uint64_t word;
-    std::memcpy(&word, bytes.data() + i, 8);
-    state = (state ^ word) * 1099511628211ull;
+  std::uint64_t state = 0x9e3779b97f4a7c15ull;
+  for (std::size_t i = kHeaderBytes; i < bytes.size(); i += 8) {
+    std::uint64_t word = 0;
+    for (std::size_t k = 0; k < 8 && i + k < bytes.size(); ++k)
+      word |= std::uint64_t{static_cast<unsigned char>(bytes[i + k])} << (8 * k);
+    state = splitmix64_finalizer(state ^ word);
   }
-  for (; i < bytes.size(); ++i)
-    state = (state ^ static_cast<unsigned char>(bytes[i])) * 1099511628211ull;
+  state = splitmix64_finalizer(state ^ (bytes.size() - kHeaderBytes));
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(state));
   return hex;
@@ -831,6 +838,35 @@ void make_bad_file(const std::string& name, const std::string& good, const std::
               read_h5_contents(good).bytes.at("particles/x"));
     return;
   }
+  if (name == "sign_bits_flipped") {
+    // vx[0] and vx[1] negated: two flips of bit 63, which cancelled in the
+    // format-1 checksum.
+    const auto [offset, size] = dataset_location(path, "particles/vx");
+    ASSERT_GE(size, 16u);
+    std::vector<char> bytes = read_bytes(path);
+    bytes[offset + 7] = static_cast<char>(bytes[offset + 7] ^ 0x80);
+    bytes[offset + 15] = static_cast<char>(bytes[offset + 15] ^ 0x80);
+    write_bytes(path, bytes);
+    const auto vx = read_h5_contents(path).bytes.at("particles/vx");
+    const auto original = read_h5_contents(good).bytes.at("particles/vx");
+    ASSERT_EQ(vx.size(), original.size());
+    double changed[2], before[2];
+    std::memcpy(changed, vx.data(), 16);
+    std::memcpy(before, original.data(), 16);
+    EXPECT_EQ(changed[0], -before[0]);
+    EXPECT_EQ(changed[1], -before[1]);
+    EXPECT_NE(vx, original);
+    return;
+  }
+  if (name == "older_format") {
+    // A format-1 file: the same layout, the old header (its checksum is
+    // never looked at, the format is refused first).
+    const std::string header = read_header(path);
+    const std::string older = std::regex_replace(header, std::regex("\nformat [0-9]+\n"),
+                                                 "\nformat 1\n");
+    ASSERT_NE(older, header) << "no format line in the header:\n" << header;
+    return write_header(path, older);
+  }
   if (name == "newer_format") {
     const std::string header = read_header(path);
     const std::string newer = std::regex_replace(header, std::regex("\nformat [0-9]+\n"),
@@ -920,6 +956,9 @@ const std::vector<BadFile> kBadFiles = {
     // In the values of particles/x.
     {"flipped_payload_byte", {"checksum"}},
     {"newer_format", {"newer"}},
+    {"older_format", {"older vibrotriax and is no longer read"}},
+    // Two sign bits flipped in particles/vx.
+    {"sign_bits_flipped", {"checksum"}},
     // The checksum covers the stored config text, so it is the first check
     // to fail: the message names the checksum (a hash) or the config.
     {"tampered_config", {"checksum", "hash", "config"}},
@@ -995,7 +1034,7 @@ TEST(CheckpointCliInspect, PrintsTheVerifiedStateOfACheckpoint) {
   EXPECT_EQ(fields["phase"], "vibration");
   EXPECT_EQ(fields["step"], summary.at("total_steps").text);
   EXPECT_EQ(fields["particles"], "200");
-  EXPECT_EQ(fields["format"], std::string("1 (written by vibrotriax ") + VIBROTRIAX_VERSION + ")");
+  EXPECT_EQ(fields["format"], std::string("2 (written by vibrotriax ") + VIBROTRIAX_VERSION + ")");
   EXPECT_TRUE(std::regex_match(fields["config hash"], std::regex("[0-9a-f]{16}")))
       << fields["config hash"];
   EXPECT_TRUE(std::regex_match(fields["checksum"], std::regex("[0-9a-f]{16} \\(verified\\)")))

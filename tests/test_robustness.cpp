@@ -604,27 +604,33 @@ TEST(RobustnessConfig, MutatedConfigsEndInAConfigErrorOrAValidConfig) {
 
 constexpr std::size_t kHeaderBytes = 512;
 
-// The checkpoint format's checksum (FNV-1a over 8-byte little-endian words,
-// then the remaining bytes), written independently of src/checkpoint.cpp.
-std::uint64_t fnv1a(const char* p, std::size_t n) {
-  std::uint64_t state = 14695981039346656037ull;
-  std::size_t i = 0;
-  for (; i + 8 <= n; i += 8) {
-    std::uint64_t word;
-    std::memcpy(&word, p + i, 8);
-    state = (state ^ word) * 1099511628211ull;
+// The checkpoint format's checksum (format 2), written independently of
+// src/checksum.cpp: xor each zero-padded 8-byte little-endian word into the
+// state and apply splitmix64's finalizer; then the same with the length.
+std::uint64_t checkpoint_checksum(const char* p, std::size_t n) {
+  const auto finalize = [](std::uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  };
+  std::uint64_t state = 0x9e3779b97f4a7c15ull;
+  for (std::size_t i = 0; i < n; i += 8) {
+    unsigned char word[8] = {};
+    std::memcpy(word, p + i, std::min<std::size_t>(8, n - i));
+    std::uint64_t value = 0;
+    for (int k = 7; k >= 0; --k) value = (value << 8) | word[k];
+    state = finalize(state ^ value);
   }
-  for (; i < n; ++i) state = (state ^ static_cast<unsigned char>(p[i])) * 1099511628211ull;
-  return state;
+  return finalize(state ^ n);
 }
 
 // Rewrites the header with a correct checksum of the (mutated) body.
 void reseal(std::string& bytes) {
   if (bytes.size() < kHeaderBytes) return;
   char header[kHeaderBytes] = {};
-  std::snprintf(header, sizeof header, "vibrotriax checkpoint\nformat 1\nchecksum %016llx\n",
-                static_cast<unsigned long long>(
-                    fnv1a(bytes.data() + kHeaderBytes, bytes.size() - kHeaderBytes)));
+  std::snprintf(header, sizeof header, "vibrotriax checkpoint\nformat 2\nchecksum %016llx\n",
+                static_cast<unsigned long long>(checkpoint_checksum(bytes.data() + kHeaderBytes,
+                                                                    bytes.size() - kHeaderBytes)));
   bytes.replace(0, kHeaderBytes, header, kHeaderBytes);
 }
 
@@ -670,24 +676,25 @@ struct CheckpointCase {
 };
 
 const std::vector<std::string> kHeaderForgeries = {
-    "vibrotriax checkpoint\nformat 2\nchecksum {sum}\n",
+    "vibrotriax checkpoint\nformat 3\nchecksum {sum}\n",
+    "vibrotriax checkpoint\nformat 1\nchecksum {sum}\n",  // the older format
     "vibrotriax checkpoint\nformat 999999999999\nchecksum {sum}\n",
     "vibrotriax checkpoint\nformat 99999999999999999999999\nchecksum {sum}\n",
     "vibrotriax checkpoint\nformat -1\nchecksum 0000000000000000\n",
     "vibrotriax checkpoint\nformat 0\nchecksum {sum}x\n",
-    "vibrotriax checkpoint\nformat 1\nchecksum \n",
-    "vibrotriax checkpoint\nformat 1\nchecksum {sum}{sum}{sum}\n",
-    "vibrotriax checkpoint\nformat 1\nchecksum 12345\n",
-    "vibrotriax checkpoint\nformat 1\n",
+    "vibrotriax checkpoint\nformat 2\nchecksum \n",
+    "vibrotriax checkpoint\nformat 2\nchecksum {sum}{sum}{sum}\n",
+    "vibrotriax checkpoint\nformat 2\nchecksum 12345\n",
+    "vibrotriax checkpoint\nformat 2\n",
     "vibrotriax checkpoint\nformat one\nchecksum {sum}\n",
-    "vibrotriax checkpoint\r\nformat 1\r\nchecksum {sum}\r\n",
+    "vibrotriax checkpoint\r\nformat 2\r\nchecksum {sum}\r\n",
     "vibrotriax checkpoint\n",
-    "vibrotriax  checkpoint\nformat 1\nchecksum {sum}\n",
-    "VIBROTRIAX CHECKPOINT\nformat 1\nchecksum {sum}\n",
+    "vibrotriax  checkpoint\nformat 2\nchecksum {sum}\n",
+    "VIBROTRIAX CHECKPOINT\nformat 2\nchecksum {sum}\n",
     "",
     "\x89HDF\r\n\x1a\n",
-    "vibrotriax checkpoint\nformat 1\nchecksum %s%s%s%n\n",
-    "vibrotriax checkpoint\nformat 1\nchecksum {sum}\n" + std::string(480, 'A'),
+    "vibrotriax checkpoint\nformat 2\nchecksum %s%s%s%n\n",
+    "vibrotriax checkpoint\nformat 2\nchecksum {sum}\n" + std::string(480, 'A'),
 };
 
 std::string forged_header(Rng& rng, const std::string& bytes) {
@@ -695,7 +702,7 @@ std::string forged_header(Rng& rng, const std::string& bytes) {
   char sum[32];
   std::snprintf(sum, sizeof sum, "%016llx",
                 static_cast<unsigned long long>(
-                    fnv1a(bytes.data() + kHeaderBytes, bytes.size() - kHeaderBytes)));
+                    checkpoint_checksum(bytes.data() + kHeaderBytes, bytes.size() - kHeaderBytes)));
   for (auto at = header.find("{sum}"); at != std::string::npos; at = header.find("{sum}"))
     header.replace(at, 5, sum);
   header.resize(kHeaderBytes, rng.chance(80) ? '\0' : static_cast<char>(rng.next() & 0xff));
@@ -740,7 +747,7 @@ CheckpointCase mutate_checkpoint(Rng& rng, const std::string& base, const std::v
     case 5:
       c.kind = "junk file";
       c.bytes = random_bytes(rng, rng.below(size + size / 4));
-      if (rng.chance(40)) c.bytes = "vibrotriax checkpoint\nformat 1\nchecksum " + c.bytes;
+      if (rng.chance(40)) c.bytes = "vibrotriax checkpoint\nformat 2\nchecksum " + c.bytes;
       break;
     case 6:
       c.kind = "appended";
@@ -910,7 +917,7 @@ TEST(RobustnessCheckpoint, MutatedCheckpointsEndInACheckpointErrorOrAConsistentS
   Rng rng(0xc0ffee2026ull);
   Watchdog watchdog;
   std::map<std::string, std::array<int, 2>> outcomes;  // kind -> accepted, refused
-  int accepted = 0, refused = 0, weak_checksum_accepts = 0;
+  int accepted = 0, refused = 0;
   double slowest = 0.0;
   std::string slowest_case;
   const auto test_start = Clock::now();
@@ -935,27 +942,18 @@ TEST(RobustnessCheckpoint, MutatedCheckpointsEndInACheckpointErrorOrAConsistentS
         ADD_FAILURE() << label << ": read_checkpoint accepted an inconsistent state: " << problem;
       }
       if (!c.forged && c.bytes.compare(kHeaderBytes, std::string::npos, base, kHeaderBytes) != 0) {
-        // A damaged body passed the checksum. The one way known: the
-        // checksum mixes 8-byte words as (state ^ word) * prime, and a
-        // product carries differences only towards the high bits, so changes
-        // confined to the top byte of words cancel with probability 1/256
-        // (and flips of bit 63 of two words always cancel). Reported as a
-        // bug; counted here, and anything else fails the test.
+        // A damaged body passed the checksum: there is no known way for
+        // that to happen (the format-1 checksum let changes confined to the
+        // top bytes of words cancel; format 2 mixes every word fully).
         std::size_t first = kHeaderBytes, differing = 0;
-        bool top_bytes_only = c.bytes.size() == base.size();
         for (std::size_t k = c.bytes.size(); k-- > kHeaderBytes;)
           if (k >= base.size() || c.bytes[k] != base[k]) {
             first = k;
             ++differing;
-            top_bytes_only = top_bytes_only && (k - kHeaderBytes) % 8 == 7;
           }
-        if (top_bytes_only) {
-          ++weak_checksum_accepts;
-        } else {
-          ok = false;
-          ADD_FAILURE() << label << ": a file whose body changed under its checksum was accepted ("
-                        << differing << " bytes differ, the first at offset " << first << ")";
-        }
+        ok = false;
+        ADD_FAILURE() << label << ": a file whose body changed under its checksum was accepted ("
+                      << differing << " bytes differ, the first at offset " << first << ")";
       }
       ++accepted;
       ++outcomes[c.kind][0];
@@ -1010,9 +1008,8 @@ TEST(RobustnessCheckpoint, MutatedCheckpointsEndInACheckpointErrorOrAConsistentS
     EXPECT_EQ(outcomes[kind][0], 0) << kind;
   EXPECT_GT(refused, kCases / 2);
   std::printf("[ robustness ] %d checkpoints: %d refused with a CheckpointError naming the file, "
-              "%d accepted (consistent; %d of them damaged files that passed the checksum "
-              "through its top-byte weakness); slowest %.3f s (%s); total %.1f s\n",
-              kCases, refused, accepted, weak_checksum_accepts, slowest, slowest_case.c_str(),
+              "%d accepted (consistent); slowest %.3f s (%s); total %.1f s\n",
+              kCases, refused, accepted, slowest, slowest_case.c_str(),
               seconds_since(test_start));
   for (const auto& [kind, n] : outcomes)
     std::printf("[ robustness ]   %-22s accepted %4d  refused %4d\n", kind.c_str(), n[0], n[1]);

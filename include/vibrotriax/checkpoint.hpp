@@ -15,7 +15,9 @@
 
 namespace vt {
 
-inline constexpr std::int64_t kCheckpointFormat = 1;
+// Format 2: the checksum of vibrotriax/checksum.hpp (format 1, with a weaker
+// checksum, is refused).
+inline constexpr std::int64_t kCheckpointFormat = 2;
 
 // A checkpoint that cannot be used: unreadable, torn, corrupt, from a newer
 // format. The message names the file and the reason.
@@ -57,7 +59,8 @@ Checkpoint read_checkpoint(const std::string& path);
 
 CheckpointInfo inspect_checkpoint(const std::string& path);
 
-// FNV-1a of the resolved config's TOML text, as 16 hex digits.
+// The Checksum (vibrotriax/checksum.hpp) of the resolved config's TOML text,
+// as 16 hex digits.
 std::string config_hash(const Config& config);
 
 }  // namespace vt
