@@ -2,18 +2,36 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "vibrotriax/limits.hpp"
 
 namespace vt {
 
 void CellList::build(const Particles& p, const std::array<double, 3>& lo,
                      const std::array<double, 3>& hi, double min_cell_size) {
   cell_size = min_cell_size;
-  int ncells = 1;
+  // The count in floating point first: a box far larger than its cells (a
+  // tiny radius, a wild coordinate) must be refused, not overflow int.
+  double count = 1.0;
+  std::array<double, 3> per_axis;
   for (int k = 0; k < 3; ++k) {
     const double extent = std::max(hi[k] - lo[k], min_cell_size);
     // Fewer, larger cells: every cell is at least min_cell_size wide, so a
     // pair within the cutoff is always in the same or an adjacent cell.
-    dims[k] = std::max(1, static_cast<int>(extent / min_cell_size));
+    per_axis[k] = std::max(1.0, std::floor(extent / min_cell_size));
+    count *= per_axis[k];
+  }
+  if (!(count <= static_cast<double>(kMaxCells)))
+    throw std::length_error(fmt::format(
+        "the particles span {} x {} x {} m, which in neighbour cells of {} m is {:.3g} cells, "
+        "more than the limit of {}: the particles are too small for the box",
+        hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], min_cell_size, count, kMaxCells));
+  std::int64_t ncells = 1;
+  for (int k = 0; k < 3; ++k) {
+    dims[k] = static_cast<int>(per_axis[k]);
     origin[k] = lo[k];
     ncells *= dims[k];
   }
@@ -37,7 +55,7 @@ void CellList::build(const Particles& p, const std::array<double, 3>& lo,
 
   cell_begin.assign(static_cast<std::size_t>(ncells) + 1, 0);
   for (std::size_t i = 0; i < n; ++i) ++cell_begin[cell_of[i] + 1];
-  for (int c = 0; c < ncells; ++c) cell_begin[c + 1] += cell_begin[c];
+  for (std::int64_t c = 0; c < ncells; ++c) cell_begin[c + 1] += cell_begin[c];
   sorted.resize(n);
   // Scatter in increasing particle order, so each cell lists its particles
   // sorted: the result does not depend on anything but the positions.

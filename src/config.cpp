@@ -16,6 +16,8 @@
 #include <string_view>
 #include <type_traits>
 
+#include "vibrotriax/limits.hpp"
+
 namespace vt {
 namespace {
 
@@ -35,7 +37,8 @@ struct Range {
 constexpr Range kAnyValue{};
 constexpr Range kPositive{0.0, true};
 constexpr Range kNonNegative{0.0, false};
-constexpr Range kAtLeastOne{1.0, false};
+// Bounded above by memory and the 32-bit slot indices (vibrotriax/limits.hpp).
+constexpr Range kParticleCount{1.0, false, static_cast<double>(kMaxParticles), false};
 constexpr Range kFraction{0.0, false, 1.0, true};      // [0, 1)
 constexpr Range kOpenFraction{0.0, true, 1.0, true};   // (0, 1)
 
@@ -59,7 +62,7 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
 #define VT_KEY(section, field, unit, range, description) \
   visit(KeyInfo{#section "." #field, unit, range, description}, config.section.field)
 
-  VT_KEY(particles, count, "1", kAtLeastOne, "number of spheres N");
+  VT_KEY(particles, count, "1", kParticleCount, "number of spheres N");
   VT_KEY(particles, radius, "m", kPositive, "sphere radius r");
   VT_KEY(particles, density, "kg/m^3", kPositive, "sphere density rho");
   VT_KEY(particles, young, "Pa", kPositive, "normal Young modulus E_N of the spheres");
@@ -402,8 +405,52 @@ bool is_readable_file(const std::string& path) {
   return std::ifstream(path, std::ios::binary).good();
 }
 
-void validate_config(const Config& config, bool sample_still_to_build) {
+// The random cloud's neighbour cells (NeighborList::bin): the particles'
+// bounding box, at most cell.size wide, in cells of 2 r + skin r.
+void check_cell_count(const Config& config, const std::string& where) {
+  const double radius = config.particles.radius;
+  const double width = radius * (2.0 + config.integrator.skin);
+  const double per_axis = std::max(1.0, std::floor(config.cell.size / width));
+  const double cells = per_axis * per_axis * per_axis;
+  if (!(cells <= static_cast<double>(kMaxCells)))
+    throw ConfigError(fmt::format(
+        "{}cell.size = {} in neighbour cells of (2 + integrator.skin) * particles.radius = {:.3g} m "
+        "needs {:.3g} cells, more than the limit of {} (memory): raise particles.radius or "
+        "lower cell.size",
+        where, toml_value(config.cell.size), width, cells, kMaxCells));
+}
+
+// An upper bound on the steps of the whole protocol: compaction up to its
+// time limit, shear to point A, then vibration.duration (vibration, or the
+// shear continued past A without it). A run that would need more than
+// kMaxSteps is refused rather than left to run for ever.
+void check_step_count(const Config& config, const std::string& where) {
+  const auto& particles = config.particles;
+  // dt = f dt_cr with dt_cr = r sqrt(rho / E) (SPEC 3; equal spheres).
+  const double dt = config.integrator.dt_fraction * particles.radius *
+                    std::sqrt(particles.density / particles.young);
+  // I = eps_dot (2 r) / sqrt(P / rho) (SPEC 5), as Protocol computes it.
+  const double shear_rate = config.shear.inertial_number *
+                            std::sqrt(config.compaction.pressure / particles.density) /
+                            (2.0 * particles.radius);
+  const double shear_time = config.shear.axial_strain / shear_rate;
+  const double total_time = config.compaction.max_time + shear_time + config.vibration.duration;
+  const double steps = total_time / dt;
+  if (!(steps <= kMaxSteps))
+    throw ConfigError(fmt::format(
+        "{}the run could take {:.3g} time steps, more than the limit of {:.0e}: dt = {:.3g} s "
+        "(integrator.dt_fraction * particles.radius * sqrt(particles.density / particles.young)) "
+        "over compaction.max_time = {} s + {:.3g} s of shear to shear.axial_strain (at "
+        "shear.inertial_number = {}) + vibration.duration = {} s",
+        where, steps, kMaxSteps, dt, toml_value(config.compaction.max_time), shear_time,
+        toml_value(config.shear.inertial_number), toml_value(config.vibration.duration)));
+}
+
+// Cross-field checks; `source` (the file or text name, may be empty) starts
+// every message, as it does for the single-key errors.
+void validate_config(const Config& config, bool sample_still_to_build, const std::string& source) {
   check_ranges(config, {});
+  const std::string where = source.empty() ? "" : source + ": ";
 
   const auto& particles = config.particles;
   const auto& cell = config.cell;
@@ -411,52 +458,56 @@ void validate_config(const Config& config, bool sample_still_to_build) {
     const double diameter = 2.0 * particles.radius;
     if (cell.size <= diameter) {
       throw ConfigError(fmt::format(
-          "cell.size = {} must be larger than one particle diameter (2 * particles.radius = {})",
-          toml_value(cell.size), toml_value(diameter)));
+          "{}cell.size = {} must be larger than one particle diameter (2 * particles.radius = {})",
+          where, toml_value(cell.size), toml_value(diameter)));
     }
     const double sphere_volume = 4.0 / 3.0 * std::numbers::pi * std::pow(particles.radius, 3);
     const double fraction =
         static_cast<double>(particles.count) * sphere_volume / std::pow(cell.size, 3);
     if (fraction > kMaxRandomCloudFraction) {
       throw ConfigError(fmt::format(
-          "particles.count = {} spheres of particles.radius = {} fill {:.3f} of the cell "
+          "{}particles.count = {} spheres of particles.radius = {} fill {:.3f} of the cell "
           "(cell.size = {}); "
           "a random cloud can be generated only up to {}: lower particles.count or raise "
           "cell.size",
-          particles.count, toml_value(particles.radius), fraction, toml_value(cell.size),
+          where, particles.count, toml_value(particles.radius), fraction, toml_value(cell.size),
           kMaxRandomCloudFraction));
     }
+    // Only here: with an initial_file the radii (hence the cells and dt)
+    // come from the file, which the cell list and the step loop then bound.
+    check_cell_count(config, where);
+    check_step_count(config, where);
   } else if (sample_still_to_build && !is_readable_file(particles.initial_file)) {
-    throw ConfigError(
-        fmt::format("particles.initial_file: cannot read '{}'", particles.initial_file));
+    throw ConfigError(fmt::format("{}particles.initial_file: cannot read '{}'", where,
+                                  particles.initial_file));
   }
 
   const auto& vibration = config.vibration;
   const double window = vibration.window_periods / vibration.frequency;
   if (vibration.enabled && window > vibration.duration) {
     throw ConfigError(fmt::format(
-        "vibration.window_periods = {} at vibration.frequency = {} Hz spans {} s, longer than "
+        "{}vibration.window_periods = {} at vibration.frequency = {} Hz spans {} s, longer than "
         "vibration.duration = {} s",
-        toml_value(vibration.window_periods), toml_value(vibration.frequency), window,
+        where, toml_value(vibration.window_periods), toml_value(vibration.frequency), window,
         toml_value(vibration.duration)));
   }
 }
 
 }  // namespace
 
-void validate(const Config& config) { validate_config(config, true); }
+void validate(const Config& config) { validate_config(config, true, ""); }
 
 Config parse_saved_config(const std::string& toml_text, const std::string& source_name,
                           const std::vector<std::string>& overrides) {
   Config config = read_config(toml_text, source_name, overrides, nullptr);
-  validate_config(config, false);
+  validate_config(config, false, source_name);
   return config;
 }
 
 Config parse_config(const std::string& toml_text, const std::string& source_name,
                     const std::vector<std::string>& overrides) {
   Config config = read_config(toml_text, source_name, overrides, nullptr);
-  validate(config);
+  validate_config(config, true, source_name);
   return config;
 }
 
@@ -472,7 +523,7 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
   // the results and read from another directory.
   const fs::path base_dir = fs::absolute(path).parent_path();
   Config config = read_config(text.str(), path, overrides, &base_dir);
-  validate(config);
+  validate_config(config, true, path);
   return config;
 }
 

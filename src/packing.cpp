@@ -11,6 +11,8 @@
 
 #include <fmt/format.h>
 
+#include "vibrotriax/limits.hpp"
+
 namespace vt {
 
 std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
@@ -18,15 +20,28 @@ std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
   if (!(size >= 2.0 * radius))
     throw std::runtime_error(fmt::format(
         "a sphere of radius {} m does not fit in a cube of side {} m (cell.size)", radius, size));
+  if (count < 0 || count > kMaxParticles)
+    throw std::runtime_error(fmt::format(
+        "cannot place {} spheres: at most {} (particles.count, vibrotriax/limits.hpp)", count,
+        kMaxParticles));
   std::mt19937_64 rng(seed);
   auto uniform = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
-  // A hash grid of cell width one diameter: a new sphere only needs to be
-  // checked against the 27 cells around it.
+  // A hash grid of cells at least one diameter wide: a new sphere only needs
+  // to be checked against the 27 cells around it. At most 2^20 cells a side,
+  // so that the cell numbers and their 64-bit keys cannot overflow (larger
+  // cells only mean more candidates, never a missed overlap).
   const double width = 2.0 * radius;
-  const int cells = std::max(1, static_cast<int>(size / width));
+  constexpr int kMaxCellsPerSide = 1 << 20;
+  const double per_side = std::floor(size / width);
+  const int cells = per_side >= kMaxCellsPerSide ? kMaxCellsPerSide
+                                                 : std::max(1, static_cast<int>(per_side));
+  const double cell_width = per_side >= kMaxCellsPerSide ? size / kMaxCellsPerSide : width;
   auto cell_of = [&](const Eigen::Vector3d& x) {
     Eigen::Vector3i c;
-    for (int k = 0; k < 3; ++k) c[k] = std::clamp(static_cast<int>(x[k] / width), 0, cells - 1);
+    for (int k = 0; k < 3; ++k) {
+      const double f = std::floor(x[k] / cell_width);
+      c[k] = f <= 0.0 ? 0 : f >= cells - 1 ? cells - 1 : static_cast<int>(f);
+    }
     return c;
   };
   auto key = [&](const Eigen::Vector3i& c) {
@@ -35,6 +50,7 @@ std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
   std::unordered_map<std::int64_t, std::vector<int>> grid;
   std::vector<Sphere> spheres;
   spheres.reserve(static_cast<std::size_t>(count));
+  // count <= kMaxParticles, so this cannot overflow.
   const std::int64_t max_attempts = 1000 * count + 100000;
   for (std::int64_t attempt = 0; static_cast<std::int64_t>(spheres.size()) < count; ++attempt) {
     if (attempt >= max_attempts)
@@ -111,6 +127,9 @@ std::vector<Sphere> read_packing_csv(const std::string& path, double size) {
             "{}:{}: sphere ({}, {}, {}) r={} is not inside the cell [0, {}]^3 (cell.size)", path,
             number, s.position[0], s.position[1], s.position[2], s.radius, size));
     spheres.push_back(s);
+    if (static_cast<std::int64_t>(spheres.size()) > kMaxParticles)
+      throw std::runtime_error(fmt::format("{}:{}: more than {} spheres (vibrotriax/limits.hpp)",
+                                           path, number, kMaxParticles));
   }
   if (spheres.empty()) throw std::runtime_error(fmt::format("{}: no spheres in the file", path));
   return spheres;

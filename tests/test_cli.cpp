@@ -511,6 +511,17 @@ INSTANTIATE_TEST_SUITE_P(
         // Bad input should exit 2. Fails until that is fixed.
         BadInput{"count_cannot_be_placed", "", {"particles.count=400"},
                  {"particles.count", "cell.size"}, {}},
+        // Valid-looking configs whose run would not fit in memory or never
+        // end (vibrotriax/limits.hpp): refused up front, naming the keys and
+        // the config file.
+        BadInput{"count_above_the_memory_limit", "", {"particles.count=100000001"},
+                 {"particles.count", "100000000"}, {}},
+        BadInput{"radius_too_small_for_the_cell", "", {"particles.radius=1e-5", "cell.size=1"},
+                 {"small.toml", "particles.radius", "cell.size", "integrator.skin"}, {}},
+        BadInput{"run_that_never_ends", "", {"particles.radius=1e-12", "cell.size=1e-10"},
+                 {"small.toml", "time steps", "particles.radius", "integrator.dt_fraction",
+                  "compaction.max_time", "vibration.duration"},
+                 {}},
         BadInput{"window_longer_than_vibration", "", {"vibration.window_periods=10"},
                  {"vibration.window_periods", "vibration.duration"}, {}},
         BadInput{"missing_initial_file", "", {"particles.initial_file=@DIR@/missing.csv"},

@@ -1,4 +1,5 @@
 #include "vibrotriax/config.hpp"
+#include "vibrotriax/limits.hpp"
 
 #include <gtest/gtest.h>
 #include <toml++/toml.h>
@@ -6,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -43,6 +45,11 @@ class ScratchDir {
  private:
   fs::path path_;
 };
+
+// "[particles]\ncount = N\n".
+std::string fmt_count(std::int64_t count) {
+  return "[particles]\ncount = " + std::to_string(count) + "\n";
+}
 
 // The message of the ConfigError that `parse_config` throws, or "" if none.
 std::string parse_error(const std::string& text, const std::vector<std::string>& overrides = {}) {
@@ -103,7 +110,7 @@ TEST(ConfigRoundTrip, AwkwardValuesAreExact) {
   const fs::path pack = dir.write("pack \"q\" \\ \xc3\xa9.csv", "0,0,0,0.01\n");
 
   Config c;
-  c.particles.count = 4'611'686'018'427'387'905;  // 2^62 + 1: not a double
+  c.particles.count = 99'999'999;  // just under vt::kMaxParticles
   c.particles.radius = 0.1 + 0.2;                 // 0.30000000000000004
   c.particles.density = 1.0 / 3.0;
   c.particles.young = 1e8 + 1.0;  // prints without a decimal point or exponent
@@ -136,6 +143,7 @@ TEST(ConfigRoundTrip, AwkwardValuesAreExact) {
   c.vibration.strain_damping = 0.99;
   c.output.sample_every = 7;
   c.output.log_interval = 0.25;
+  c.output.snapshot_every = 4'611'686'018'427'387'905;  // 2^62 + 1: not a double
   c.random.seed = 0;
   ASSERT_NO_THROW(vt::validate(c));
 
@@ -228,7 +236,7 @@ TEST(ConfigErrors, EachBadInputIsReportedWithItsKey) {
        {"key 'random.seed' must be an integer, got float"}},
       {"float for sample_every", "[output]\nsample_every = 2e1\n", {},
        {"key 'output.sample_every' must be an integer, got float"}},
-      {"zero particles", "[particles]\ncount = 0\n", {}, {"particles.count = 0 must be >= 1"}},
+      {"zero particles", "[particles]\ncount = 0\n", {}, {"particles.count = 0 must be in [1, 100000000]"}},
       {"NaN", "[particles]\nradius = nan\n", {},
        {"test.toml:2: particles.radius = nan must be a finite number"}},
       {"infinity", "[compaction]\npressure = inf\n", {},
@@ -276,6 +284,66 @@ TEST(ConfigErrors, ValidateChecksConfigsBuiltInCode) {
   c = Config{};
   c.particles.count = 50000;
   EXPECT_THROW(vt::validate(c), ConfigError);
+}
+
+// Configs that look valid but whose run would not fit in memory or would
+// never end (vibrotriax/limits.hpp) are refused, naming the keys involved
+// and the source.
+TEST(ConfigLimits, ParticleCountIsBoundedByMemory) {
+  // At the limit (in a cell large enough to hold the cloud) it is accepted.
+  const std::string at_limit =
+      fmt_count(vt::kMaxParticles) + "[cell]\nsize = 12.0\n";
+  EXPECT_EQ(parse_error(at_limit), "");
+  const std::string message = parse_error(fmt_count(vt::kMaxParticles + 1) + "[cell]\nsize = 12.0\n");
+  EXPECT_NE(message.find("test.toml:2: particles.count = 100000001"), std::string::npos) << message;
+  EXPECT_NE(message.find("100000000"), std::string::npos) << message;
+  Config c;
+  c.particles.count = std::numeric_limits<std::int64_t>::max();
+  c.cell.size = 1e6;
+  EXPECT_THROW(vt::validate(c), ConfigError);
+}
+
+TEST(ConfigLimits, NeighbourCellCountIsBounded) {
+  // 1 m in cells of 2.2e-5 m: 9.4e13 cells (the cell list's int overflowed).
+  const std::string message = parse_error("[particles]\nradius = 1e-5\n[cell]\nsize = 1.0\n");
+  for (const char* part : {"test.toml: ", "cell.size", "particles.radius", "integrator.skin",
+                           "1073741824"})
+    EXPECT_NE(message.find(part), std::string::npos) << part << " missing from: " << message;
+  // A coarser radius in the same cell is fine (about 3.4e6 cells).
+  EXPECT_EQ(parse_error("[particles]\nradius = 3e-3\n[cell]\nsize = 1.0\n"), "");
+}
+
+TEST(ConfigLimits, RunsThatWouldNeverEndAreRefused) {
+  // r = 1e-12 m: dt = 1.6e-15 s, about 3e15 steps for the default protocol.
+  std::string message = parse_error("[particles]\nradius = 1e-12\n[cell]\nsize = 1e-10\n");
+  for (const char* part : {"test.toml: ", "time steps", "particles.radius", "particles.density",
+                           "particles.young", "integrator.dt_fraction", "compaction.max_time",
+                           "shear.axial_strain", "vibration.duration"})
+    EXPECT_NE(message.find(part), std::string::npos) << part << " missing from: " << message;
+  // A strain rate so small that the shear to point A never ends.
+  message = parse_error("[shear]\ninertial_number = 1e-300\n");
+  EXPECT_NE(message.find("shear.inertial_number"), std::string::npos) << message;
+  EXPECT_NE(message.find("time steps"), std::string::npos) << message;
+  // Each duration counts: a long enough compaction limit alone trips it.
+  // Defaults: dt = 1.58e-5 s, so 1e10 steps is about 1.6e5 s.
+  EXPECT_EQ(parse_error("[compaction]\nmax_time = 1e5\n"), "");
+  message = parse_error("[compaction]\nmax_time = 1e6\n");
+  EXPECT_NE(message.find("compaction.max_time = 1000000.0"), std::string::npos) << message;
+  message = parse_error("[vibration]\nduration = 1e6\n");
+  EXPECT_NE(message.find("vibration.duration = 1000000.0"), std::string::npos) << message;
+}
+
+TEST(ConfigLimits, CrossFieldErrorsNameTheFile) {
+  const ScratchDir dir;
+  const fs::path file = dir.write("crowded.toml", "[particles]\ncount = 5000\n");
+  try {
+    vt::load_config(file.string());
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& e) {
+    const std::string message = e.what();
+    EXPECT_EQ(message.rfind(file.string() + ": particles.count = 5000", 0), 0u) << message;
+  }
+  EXPECT_EQ(parse_error("[vibration]\nwindow_periods = 100\n").rfind("test.toml: vibration.", 0), 0u);
 }
 
 TEST(ConfigErrors, NoVibrationNoWindowCheck) {

@@ -9,6 +9,8 @@
 #include <map>
 #include <set>
 
+#include "vibrotriax/cell_list.hpp"
+#include "vibrotriax/limits.hpp"
 #include "vibrotriax/neighbor_list.hpp"
 #include "vibrotriax/packing.hpp"
 
@@ -196,4 +198,29 @@ TEST(NeighborList, ReorderingRenumbersInCellOrderAndKeepsEveryContactState) {
     jump_before += (position_of.at(ids_before[k]) - position_of.at(ids_before[k - 1])).norm();
   }
   EXPECT_LT(jump_after, 0.5 * jump_before);
+}
+
+// The cell count is computed in 64 bits and refused past the limit: a
+// metre-wide box in cells of 10 um (9.4e13 cells of the tiny-radius config)
+// overflowed int; a blown-up coordinate must not get through either.
+TEST(CellList, RefusesBoxesWithTooManyCellsInsteadOfOverflowing) {
+  vt::Particles p;
+  p.resize(2);
+  p.set_sphere(0, {0.0, 0.0, 0.0}, 1e-6, 1000.0);
+  p.set_sphere(1, {1.0, 1.0, 1.0}, 1e-6, 1000.0);
+  vt::CellList cells;
+  try {
+    cells.build(p, {0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}, 1e-5);
+    ADD_FAILURE() << "1e15 cells were accepted";
+  } catch (const std::length_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cells"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(cells.build(p, {0.0, 0.0, 0.0}, {1e300, 1.0, 1.0}, 0.01), std::length_error);
+  // 100^3 cells is an ordinary build; 1100^3 is past the limit of 2^30.
+  cells.build(p, {0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}, 0.01);
+  EXPECT_EQ(cells.dims, (std::array<int, 3>{100, 100, 100}));
+  EXPECT_EQ(cells.cell_begin.size(), 1000001u);
+  EXPECT_EQ(cells.cell_begin.back(), 2);
+  EXPECT_EQ(cells.cell_of[1], cells.cell_index(99, 99, 99));
+  EXPECT_THROW(cells.build(p, {0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}, 1.0 / 1100), std::length_error);
 }

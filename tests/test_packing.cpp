@@ -1,5 +1,6 @@
 // The initial packing: the random cloud and the CSV reader.
 #include "vibrotriax/packing.hpp"
+#include "vibrotriax/limits.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -122,6 +124,33 @@ TEST(Packing, RandomCloudSphereLargerThanTheCubeThrows) {
   // cannot be placed. validate() in src/config.cpp guards the CLI path only.
   const std::string too_big = error_of([] { vt::random_cloud(1, 0.1, 0.1, 1); });
   EXPECT_FALSE(too_big.empty());
+}
+
+// Counts past the memory limit are refused before anything is allocated
+// (1000 * count attempts overflowed int64 for the largest ones).
+TEST(Packing, RandomCloudRefusesCountsAboveTheLimit) {
+  for (const std::int64_t count : {vt::kMaxParticles + 1, std::numeric_limits<std::int64_t>::max()}) {
+    const std::string message = error_of([count] { vt::random_cloud(count, 1e-6, 1.0, 1); });
+    EXPECT_TRUE(contains(message, std::to_string(count))) << message;
+    EXPECT_TRUE(contains(message, "particles.count")) << message;
+  }
+}
+
+// A cube 5 x 10^11 diameters wide: the hash grid's cell count (once an
+// overflowing float-to-int conversion) is capped, and the spheres are still
+// placed inside the cube without overlaps.
+TEST(Packing, RandomCloudOfTinySpheresInAHugeCube) {
+  const double radius = 1e-12, size = 1.0;
+  const auto cloud = vt::random_cloud(50, radius, size, 5);
+  ASSERT_EQ(cloud.size(), 50u);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GE(cloud[i].position[k] - radius, 0.0);
+      EXPECT_LE(cloud[i].position[k] + radius, size);
+    }
+    for (std::size_t j = 0; j < i; ++j)
+      EXPECT_GE((cloud[i].position - cloud[j].position).norm(), 2.0 * radius);
+  }
 }
 
 // ---------------------------------------------------------------------------
