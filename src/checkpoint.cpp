@@ -436,6 +436,13 @@ template <class Archive, class N> void visit_neighbors(Archive& ar, N& n) {
   ar.value("neighbors/builds", n.last.builds);
 }
 
+void check_phase_and_walls(const Checkpoint& c, const Reader& reader) {
+  const auto phase = static_cast<std::int32_t>(c.protocol.phase);
+  if (phase < 1 || phase > 3) reader.corrupt("unknown phase");
+  for (const Wall& w : c.sim.cell.walls)
+    if (static_cast<int>(w.mode) > 2) reader.corrupt("unknown wall mode");
+}
+
 // Everything that must agree for the state to be usable without crashing.
 void check_consistency(const Checkpoint& c, const Reader& reader) {
   const Particles& p = c.sim.particles;
@@ -447,21 +454,31 @@ void check_consistency(const Checkpoint& c, const Reader& reader) {
   if (static_cast<std::int64_t>(n) != c.config.particles.count && c.config.particles.initial_file.empty())
     reader.corrupt(fmt::format("{} particles, the stored config says {}", n,
                                c.config.particles.count));
+  // Before the first step the neighbour list has never been built: no
+  // slots, no index arrays, no reference positions; the first step builds
+  // them all. That state (a checkpoint at step 0) is consistent too.
+  const auto& last = c.sim.neighbors.last_build();
+  const bool never_built = last.builds == 0 && last.x.empty() && last.y.empty() &&
+                           last.z.empty() && c.sim.pairs.a.empty() &&
+                           c.sim.pairs.a_begin.empty() && c.sim.pairs.b_begin.empty() &&
+                           c.sim.wall_contacts.particle.empty() &&
+                           c.sim.wall_contacts.particle_begin.empty();
   const PairContacts& pc = c.sim.pairs;
   const std::size_t m = pc.size();
   for (const auto* a : {&pc.kn, &pc.kt, &pc.cn, &pc.ftx, &pc.fty, &pc.ftz, &pc.overlap,
                         &pc.normal_force, &pc.fx, &pc.fy, &pc.fz, &pc.tax, &pc.tay, &pc.taz,
                         &pc.tbx, &pc.tby, &pc.tbz})
     if (a->size() != m) reader.corrupt("pair arrays differ in length");
-  if (pc.b.size() != m || pc.b_slot.size() != m || pc.a_begin.size() != n + 1 ||
-      pc.b_begin.size() != n + 1)
+  if (pc.b.size() != m || pc.b_slot.size() != m)
+    reader.corrupt("pair index arrays have the wrong length");
+  if (!never_built && (pc.a_begin.size() != n + 1 || pc.b_begin.size() != n + 1))
     reader.corrupt("pair index arrays have the wrong length");
   for (std::size_t s = 0; s < m; ++s)
     if (pc.a[s] < 0 || pc.a[s] >= pc.b[s] || static_cast<std::size_t>(pc.b[s]) >= n ||
         pc.b_slot[s] < 0 || static_cast<std::size_t>(pc.b_slot[s]) >= m)
       reader.corrupt("a pair refers to a particle that does not exist");
   for (const auto* offsets : {&pc.a_begin, &pc.b_begin})
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n && !never_built; ++i)
       if ((*offsets)[i] > (*offsets)[i + 1] || (*offsets)[0] != 0 ||
           static_cast<std::size_t>((*offsets)[n]) != m)
         reader.corrupt("the pair index is not ordered");
@@ -470,23 +487,20 @@ void check_consistency(const Checkpoint& c, const Reader& reader) {
   for (const auto* a : {&wc.kn, &wc.kt, &wc.cn, &wc.ftx, &wc.fty, &wc.ftz, &wc.overlap,
                         &wc.normal_force, &wc.fx, &wc.fy, &wc.fz, &wc.tx, &wc.ty, &wc.tz})
     if (a->size() != k) reader.corrupt("wall contact arrays differ in length");
-  if (wc.wall.size() != k || wc.particle_begin.size() != n + 1 || wc.particle_begin[0] != 0 ||
-      static_cast<std::size_t>(wc.particle_begin[n]) != k)
+  if (wc.wall.size() != k ||
+      (!never_built && (wc.particle_begin.size() != n + 1 || wc.particle_begin[0] != 0 ||
+                        static_cast<std::size_t>(wc.particle_begin[n]) != k)))
     reader.corrupt("wall contact index arrays have the wrong length");
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = 0; i < n && !never_built; ++i)
     if (wc.particle_begin[i] > wc.particle_begin[i + 1])
       reader.corrupt("the wall contact index is not ordered");
   for (std::size_t s = 0; s < k; ++s)
     if (wc.particle[s] < 0 || static_cast<std::size_t>(wc.particle[s]) >= n || wc.wall[s] < 0 ||
         wc.wall[s] > 5)
       reader.corrupt("a wall contact refers to a particle or wall that does not exist");
-  const auto& last = c.sim.neighbors.last_build();
-  if (last.x.size() != n || last.y.size() != n || last.z.size() != n)
+  if (!never_built && (last.x.size() != n || last.y.size() != n || last.z.size() != n))
     reader.corrupt("neighbour reference positions have the wrong length");
-  const auto phase = static_cast<std::int32_t>(c.protocol.phase);
-  if (phase < 1 || phase > 3) reader.corrupt("unknown phase");
-  for (const Wall& w : c.sim.cell.walls)
-    if (static_cast<int>(w.mode) > 2) reader.corrupt("unknown wall mode");
+  check_phase_and_walls(c, reader);
 }
 
 void fsync_path(const std::string& path) {

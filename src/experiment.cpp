@@ -1,5 +1,6 @@
 #include "vibrotriax/experiment.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -214,6 +215,21 @@ void inject_nan(Simulation& sim, std::int64_t id) {
     if (sim.particles.id[i] == id) sim.particles.x[i] = sim.particles.vx[i] = nan;
 }
 
+// A fault that a test asks for must happen: an unknown particle id or a
+// step already behind the run would silently test nothing.
+void check_injection(const Simulation& sim, const RunOptions& options) {
+  if (options.inject_nan_step < 0) return;
+  const auto& ids = sim.particles.id;
+  if (std::find(ids.begin(), ids.end(), options.inject_nan_particle) == ids.end())
+    throw ConfigError(fmt::format("--inject-nan {}:{}: no particle has id {} (the ids are 0 to {})",
+                                  options.inject_nan_step, options.inject_nan_particle,
+                                  options.inject_nan_particle, sim.particles.size() - 1));
+  if (options.inject_nan_step <= sim.step)
+    throw ConfigError(fmt::format("--inject-nan {}:{}: step {} is not after the run's start (step {})",
+                                  options.inject_nan_step, options.inject_nan_particle,
+                                  options.inject_nan_step, sim.step));
+}
+
 enum class Series { Create, Continue };
 
 // The run loop shared by fresh, resumed and forked runs.
@@ -225,6 +241,7 @@ RunSummary execute(const Config& config, Simulation& sim, Protocol& protocol, Ru
   const std::int64_t every = sample_interval(config, sim.dt);
   const fs::path out(options.out_dir);
   const bool writes_files = !options.out_dir.empty();
+  check_injection(sim, options);  // before any file is written
 
   RunSummary summary;
   summary.particles = static_cast<std::int64_t>(sim.particles.size());
@@ -353,10 +370,13 @@ RunSummary execute(const Config& config, Simulation& sim, Protocol& protocol, Ru
     summary.stages = record.stages;
     summary.wall_seconds = record.wall_seconds + seconds_since(session_start);
     // The failure may be the series itself (disk full): still try to say so
-    // in summary.json, and report the original error.
+    // in summary.json, and report the original error. If the series had not
+    // failed before, its failure here is news, and is said once, here.
+    const bool series_had_failed = series && series->flush_failed();
     try {
       if (series) series->flush();
-    } catch (const std::exception&) {
+    } catch (const std::exception& flush_error) {
+      if (!series_had_failed) fmt::print(stderr, "vibrotriax: {}\n", flush_error.what());
     }
     write_summary();
     throw;

@@ -104,11 +104,13 @@ SeriesFile::SeriesFile(Reopen, const std::string& path, std::vector<SeriesColumn
 }
 
 SeriesFile::~SeriesFile() {
+  const bool already_reported = flush_failed_;
   try {
     flush();
   } catch (const std::exception& error) {
-    // A destructor must not throw; say at least that samples were lost.
-    std::fprintf(stderr, "vibrotriax: %s\n", error.what());
+    // A destructor must not throw; say at least that samples were lost,
+    // unless the caller already has this failure to report.
+    if (!already_reported) std::fprintf(stderr, "vibrotriax: %s\n", error.what());
   }
   close_all();
 }
@@ -146,6 +148,7 @@ void SeriesFile::append(std::span<const double> row) {
 
 void SeriesFile::flush() {
   if (file_ < 0) return;
+  flush_failed_ = true;  // until the flush below gets through
   const std::int64_t rows = pending_rows();
   if (rows > 0) {
     const auto start = static_cast<hsize_t>(rows_on_disk_);
@@ -186,6 +189,7 @@ void SeriesFile::flush() {
     pending_.clear();
   }
   check(H5Fflush(file_, H5F_SCOPE_LOCAL), path_, "cannot flush file");
+  flush_failed_ = false;
 }
 
 std::vector<double> read_series_column(const std::string& path, const std::string& name) {

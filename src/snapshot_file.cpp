@@ -271,10 +271,11 @@ SnapshotFile::SnapshotFile(Reopen, const std::string& h5_path, bool contacts, st
 
 SnapshotFile::~SnapshotFile() {
   close_file();
+  const bool already_reported = xdmf_failed_;
   try {
     write_xdmf();
   } catch (const std::exception& error) {
-    std::fprintf(stderr, "vibrotriax: %s\n", error.what());
+    if (!already_reported) std::fprintf(stderr, "vibrotriax: %s\n", error.what());
   }
 }
 
@@ -371,7 +372,9 @@ void SnapshotFile::write_xdmf() {
   text += collection("walls", walls);
   if (!contacts.empty()) text += collection("contacts", contacts);
   text += " </Domain>\n</Xdmf>\n";
+  xdmf_failed_ = true;  // until the write below gets through
   write_file_atomically(xdmf_path_, text);
+  xdmf_failed_ = false;
   last_xdmf_ = std::chrono::steady_clock::now();
 }
 

@@ -133,6 +133,31 @@ TEST(Checkpoint, ContinuingFromACheckpointIsBitExactInEveryPhase) {
   }
 }
 
+// A checkpoint written before the first step, when the neighbour list has
+// never been built (no slots, no index arrays), reads back and continues to
+// the uninterrupted run's end, bit for bit.
+TEST(Checkpoint, ACheckpointAtStepZeroReadsAndContinuesBitExact) {
+  const vt::Config config = small_config();
+  const std::string path = temp_dir("step0") + "/step0.h5";
+  vt::Simulation reference = vt::build_simulation(config);
+  vt::Protocol protocol(config, reference);
+  ASSERT_EQ(reference.step, 0);
+  ASSERT_EQ(reference.neighbors.builds(), 0);
+  vt::write_checkpoint(path, config, reference, protocol.state, {});
+  vt::Checkpoint c = vt::read_checkpoint(path);
+  EXPECT_EQ(c.sim.step, 0);
+  EXPECT_EQ(c.sim.neighbors.builds(), 0);
+  // Through the first neighbour builds (and the reordering at the first).
+  constexpr int kSteps = 1000;
+  for (int s = 0; s < kSteps; ++s) protocol.advance();
+  vt::Protocol resumed(c.config, c.sim, c.protocol);
+  for (int s = 0; s < kSteps; ++s) resumed.advance();
+  ASSERT_EQ(c.sim.step, kSteps);
+  EXPECT_GT(c.sim.neighbors.builds(), 1);
+  expect_same_state(reference, c.sim, "resumed from step 0");
+  EXPECT_EQ(resumed.state.compaction_stress_error, protocol.state.compaction_stress_error);
+}
+
 TEST(Checkpoint, RejectsDamagedFilesWithAClearError) {
   const vt::Config config = small_config();
   vt::Simulation sim = vt::build_simulation(config);

@@ -121,6 +121,13 @@ std::vector<std::string> small_run(const std::string& out, const std::vector<std
   return args;
 }
 
+// How many times `part` occurs in `text`.
+std::size_t occurrences(const std::string& text, const std::string& part) {
+  std::size_t n = 0;
+  for (auto at = text.find(part); at != std::string::npos; at = text.find(part, at + part.size())) ++n;
+  return n;
+}
+
 // The path of a program on PATH-like fixed locations, or "".
 std::string find_program(const std::string& name) {
   for (const char* dir : {"/usr/bin/", "/bin/", "/usr/sbin/", "/sbin/"})
@@ -258,11 +265,18 @@ TEST(FaultsCliUnwritable, ChmodReadOnlyDirectoryWhenNotRoot) {
                     "tested honestly; the read-only mount test covers the case";
   }
   const CliResult r = run_program(scratch, small_run((locked / "out").string()));
+  // The locked directory itself, as an existing output directory.
+  const CliResult existing = run_program(scratch, small_run(locked.string()));
   fs::permissions(locked, fs::perms::owner_all);
   ASSERT_FALSE(r.timed_out) << r;
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "cannot create the output directory")) << r;
   EXPECT_TRUE(contains(r.err, "Permission denied")) << r;
+  EXPECT_EQ(existing.code, 2) << existing;
+  EXPECT_TRUE(contains(existing.err, "cannot write into the output directory " + locked.string() +
+                                         ": Permission denied"))
+      << existing;
+  EXPECT_TRUE(fs::is_empty(locked));
 }
 
 TEST(FaultsCliUnwritable, ReadOnlyMountRefusesANewAndAnExistingOutputDirectory) {
@@ -286,10 +300,12 @@ TEST(FaultsCliUnwritable, ReadOnlyMountRefusesANewAndAnExistingOutputDirectory) 
   EXPECT_TRUE(contains(r.err, "new=2")) << r;
   EXPECT_TRUE(contains(r.err, "cannot create the output directory " + (ro / "new").string())) << r;
   EXPECT_TRUE(contains(r.err, "Read-only file system")) << r;
-  // An existing directory: results.h5 cannot be created; the run fails
-  // (exit 1) naming the file, and leaves nothing (it can write nothing).
-  EXPECT_TRUE(contains(r.err, "existing=1")) << r;
-  EXPECT_TRUE(contains(r.err, (ro / "existing" / "results.h5").string())) << r;
+  // An existing directory: bad input as well, found before any step, naming
+  // the directory (not a failed run naming results.h5), and nothing written.
+  EXPECT_TRUE(contains(r.err, "existing=2")) << r;
+  EXPECT_TRUE(contains(r.err, "error: cannot write into the output directory " +
+                                  (ro / "existing").string() + ": Read-only file system"))
+      << r;
   EXPECT_FALSE(has_results(ro / "existing"));
   EXPECT_FALSE(fs::exists(ro / "new"));
 }
@@ -362,6 +378,8 @@ TEST(FaultsCliDiskFull, ResultsFileOverTheLimitKeepsTheEarlierCheckpointsUsable)
   const std::string results = (out / "results.h5").string();
   EXPECT_TRUE(contains(r.err, "error: " + results)) << r;
   EXPECT_TRUE(contains(r.err, "File too large")) << r;
+  // Said once: not again by the series' destructor when it retries.
+  EXPECT_EQ(occurrences(r.err, "File too large"), 1u) << r;
   expect_no_temporaries(out);
   expect_summary_failed_if_present(out, "results.h5");
   // Two periodic checkpoints (--keep 2) from before the fault, both valid.
@@ -459,6 +477,30 @@ INSTANTIATE_TEST_SUITE_P(FaultsCli, FaultsCliNan,
                            return std::string(param_info.param.phase) + "_step" +
                                   std::to_string(param_info.param.step);
                          });
+
+// A fault that cannot happen (no such particle, a step before the first) is
+// bad input: exit 2 naming it, before any step or file, never a run that
+// silently injects nothing.
+TEST(FaultsCliNanBadInput, UnknownParticleOrStepIsRefused) {
+  const ScratchDir scratch;
+  const struct {
+    const char* spec;
+    const char* expected;
+  } cases[] = {{"100:5000", "--inject-nan 100:5000: no particle has id 5000 (the ids are 0 to 199)"},
+               {"100:-1", "no particle has id -1"},
+               {"0:3", "--inject-nan 0:3: STEP must be at least 1"}};
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.spec);
+    const fs::path out = scratch.path() / "out";
+    const CliResult r = run_program(scratch, small_run(out.string(), {"--inject-nan", c.spec}));
+    ASSERT_FALSE(r.timed_out) << r;
+    EXPECT_EQ(r.code, 2) << r;
+    EXPECT_TRUE(contains(r.err, c.expected)) << r;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one error line\n" << r;
+    EXPECT_FALSE(fs::exists(out / "results.h5")) << r;
+    EXPECT_FALSE(fs::exists(out / "summary.json")) << r;
+  }
+}
 
 // ---------------------------------------------------------------------------
 // 4. A time step too large for the contact law.

@@ -841,6 +841,14 @@ std::string index_problem(const vt::Checkpoint& c) {
   if (pc.b.size() != m || pc.b_slot.size() != m || pc.fx.size() != m || pc.tbz.size() != m ||
       pc.kn.size() != m || pc.ftx.size() != m)
     return "pair arrays differ in length";
+  // Before the first step (never built) there are no slots and no index
+  // arrays at all; the first step builds them.
+  const auto& built = c.sim.neighbors.last_build();
+  const bool never_built = built.builds == 0 && m == 0 && c.sim.wall_contacts.size() == 0 &&
+                           pc.a_begin.empty() && pc.b_begin.empty() &&
+                           c.sim.wall_contacts.particle_begin.empty() && built.x.empty() &&
+                           built.y.empty() && built.z.empty();
+  if (never_built) return "";
   if (pc.a_begin.size() != n + 1 || pc.b_begin.size() != n + 1) return "pair index length";
   for (std::size_t s = 0; s < m; ++s)
     if (pc.a[s] < 0 || static_cast<std::size_t>(pc.a[s]) >= n || pc.b[s] < 0 ||

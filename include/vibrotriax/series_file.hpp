@@ -47,6 +47,9 @@ class SeriesFile {
   std::int64_t rows_written() const { return rows_on_disk_ + pending_rows(); }
   const std::vector<SeriesColumn>& columns() const { return columns_; }
 
+  // True after a flush threw, until one succeeds.
+  bool flush_failed() const { return flush_failed_; }
+
  private:
   std::int64_t pending_rows() const;
   void close_all() noexcept;
@@ -56,6 +59,9 @@ class SeriesFile {
   std::int64_t rows_on_disk_ = 0;
   std::int64_t file_ = -1;        // hid_t, kept opaque so HDF5 headers stay private
   std::vector<std::int64_t> datasets_;
+  // Set while a flush has failed (and thrown to the caller, who reports
+  // it): the destructor then retries without printing the error again.
+  bool flush_failed_ = false;
 };
 
 // Reads one dataset of `series` back as doubles (for tests and tools).

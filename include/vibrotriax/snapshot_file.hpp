@@ -48,6 +48,9 @@ class SnapshotFile {
   std::int64_t file_ = -1;       // hid_t, kept opaque so HDF5 headers stay private
   std::vector<Frame> frames_;
   std::chrono::steady_clock::time_point last_xdmf_;
+  // Set while writing the .xdmf has failed (and thrown to the caller, who
+  // reports it): the destructor then retries without printing it again.
+  bool xdmf_failed_ = false;
 };
 
 }  // namespace vt

@@ -1,7 +1,13 @@
 #include "cli/run_session.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -29,6 +35,23 @@ void add_session_options(CLI::App& cmd, SessionArgs& args) {
                "Print the time spent in each stage of the step (also in summary.json)");
 }
 
+namespace {
+
+// Why nothing can be written into `dir` ("" if something can): tried with a
+// real file, since neither the mode bits (root ignores them) nor access()
+// tell the whole story (read-only mounts, ACLs, quotas).
+std::string unwritable_reason(const std::string& dir) {
+  const std::string probe =
+      (std::filesystem::path(dir) / fmt::format(".vibrotriax-probe-{}", ::getpid())).string();
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  if (fd < 0) return std::strerror(errno);
+  ::close(fd);
+  ::unlink(probe.c_str());
+  return "";
+}
+
+}  // namespace
+
 int run_session(const SessionArgs& args, const std::string& out_dir, double log_interval,
                 const std::function<RunSummary(const RunOptions&)>& run) {
   RunOptions options;
@@ -42,6 +65,16 @@ int run_session(const SessionArgs& args, const std::string& out_dir, double log_
       std::sscanf(args.inject_nan.c_str(), "%ld:%ld", &options.inject_nan_step,
                   &options.inject_nan_particle) != 2) {
     fmt::print(stderr, "error: --inject-nan expects STEP:ID, got '{}'\n", args.inject_nan);
+    return 2;
+  }
+  if (!args.inject_nan.empty() && options.inject_nan_step < 1) {
+    fmt::print(stderr, "error: --inject-nan {}: STEP must be at least 1\n", args.inject_nan);
+    return 2;
+  }
+  // An existing directory that cannot be written to is bad input, found
+  // here rather than as a failed run when results.h5 is first created.
+  if (const std::string why = unwritable_reason(out_dir); !why.empty()) {
+    fmt::print(stderr, "error: cannot write into the output directory {}: {}\n", out_dir, why);
     return 2;
   }
   if (args.threads > 0) omp_set_num_threads(args.threads);
