@@ -98,6 +98,20 @@ if(VIBROTRIAX_TESTS)
   # spinning OpenMP barriers would crawl.
   gtest_discover_tests(vibrotriax_tests DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
+
+  # The fast subset, for the sanitizer step of CI (scripts/sanitize.sh --ci):
+  # input handling, checkpoints, the contact law, the neighbour search and the
+  # CLI's fault handling, where memory errors and UB would hide, without the
+  # physics-length runs. Its own executable, so that CI compiles only these
+  # test files (half the build time); built only when asked for.
+  set(VT_FAST_TEST_SOURCES tests/test_config.cpp tests/test_checksum.cpp tests/test_checkpoint.cpp
+      tests/test_contact_law.cpp tests/test_neighbor_list.cpp tests/test_packing.cpp
+      tests/test_robustness.cpp tests/test_faults_cli.cpp)
+  add_executable(vibrotriax_fast_tests EXCLUDE_FROM_ALL ${VT_FAST_TEST_SOURCES})
+  target_link_libraries(vibrotriax_fast_tests PRIVATE vibrotriax_core GTest::gtest GTest::gtest_main)
+  target_compile_definitions(vibrotriax_fast_tests PRIVATE
+    VT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" VT_CLI_PATH="$<TARGET_FILE:vibrotriax>")
+  add_dependencies(vibrotriax_fast_tests vibrotriax)
 endif()
 
 # ---- Performance harness (perf/README.md) ---------------------------------
@@ -121,6 +135,7 @@ if(VIBROTRIAX_SANITIZE AND TARGET vibrotriax_tests AND CMAKE_CXX_COMPILER_ID STR
   # GCC 12 with -fsanitize=address warns "may be used uninitialized" inside
   # libstdc++'s <regex> (std::function in _StateT), a known false positive.
   target_compile_options(vibrotriax_tests PRIVATE -Wno-maybe-uninitialized)
+  target_compile_options(vibrotriax_fast_tests PRIVATE -Wno-maybe-uninitialized)
 endif()
 if(VIBROTRIAX_FUZZ)
   foreach(target fuzz_config fuzz_checkpoint)

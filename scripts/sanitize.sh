@@ -7,6 +7,16 @@
 #   scripts/sanitize.sh            # build, then the fast subset
 #   SANITIZE_ALL=1 scripts/sanitize.sh   # every test (much slower)
 #   BUILD_DIR=... JOBS=... CTEST_ARGS="-R Robustness" scripts/sanitize.sh
+#   scripts/sanitize.sh --ci       # the CI step: a smaller build and subset
+#
+# --ci (what .ci/run runs, about 7 min on 2 shared cores, most of it the
+# build): builds only the CLI and vibrotriax_fast_tests (CMakeLists.txt:
+# config, checksum, checkpoint, contact law, neighbour and cell lists,
+# packing, the robustness mutations and the CLI fault tests) at -O1 -g1 in
+# build-sanitize-ci/, and runs that one executable, so that shared fixtures
+# are built once, with VT_ROBUSTNESS_CASES=300 mutations per campaign
+# instead of 1400/1200. -O1 is what the sanitizers' authors recommend; -g1
+# (line tables) still gives file:line in every report.
 #
 # Left out by default, because they only repeat long physics runs that the
 # other tests already cover under the sanitizers (each takes minutes here):
@@ -28,12 +38,23 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
+ci=0
+[[ ${1:-} == --ci ]] && ci=1
 ./scripts/install-deps.sh
-build_dir=${BUILD_DIR:-build-sanitize}
 jobs=${JOBS:-2}
 
-cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVIBROTRIAX_SANITIZE=ON >/dev/null
-cmake --build "$build_dir" -j"$jobs"
+build_start=$(date +%s)
+if ((ci)); then
+  build_dir=${BUILD_DIR:-build-sanitize-ci}
+  cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVIBROTRIAX_SANITIZE=ON \
+    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" >/dev/null
+  cmake --build "$build_dir" -j"$jobs" --target vibrotriax vibrotriax_fast_tests
+else
+  build_dir=${BUILD_DIR:-build-sanitize}
+  cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVIBROTRIAX_SANITIZE=ON >/dev/null
+  cmake --build "$build_dir" -j"$jobs"
+fi
+echo "sanitize: build took $(( $(date +%s) - build_start )) s"
 
 log_dir="$root/$build_dir/sanitizer-logs"
 rm -rf "$log_dir"
@@ -56,8 +77,13 @@ ctest_filter=(-E "$exclude")
 
 start=$(date +%s)
 status=0
-(cd "$build_dir" && ctest --output-on-failure -j1 --timeout 1200 "${ctest_filter[@]}" \
-   ${CTEST_ARGS:-}) || status=$?
+if ((ci)); then
+  (cd "$build_dir" && VT_ROBUSTNESS_CASES=${VT_ROBUSTNESS_CASES:-300} \
+     timeout 1200 ./vibrotriax_fast_tests) || status=$?
+else
+  (cd "$build_dir" && ctest --output-on-failure -j1 --timeout 1200 "${ctest_filter[@]}" \
+     ${CTEST_ARGS:-}) || status=$?
+fi
 echo "sanitize: tests took $(( $(date +%s) - start )) s"
 
 reports=("$log_dir"/report*)

@@ -480,6 +480,16 @@ ConfigCase mutate_config(Rng& rng, const std::vector<std::string>& seeds, int ki
   return c;
 }
 
+// How many mutations to try: the full campaign unless VT_ROBUSTNESS_CASES
+// asks for fewer (the sanitizer build's fast subset in CI, where each case
+// costs about ten times more; scripts/sanitize.sh). The cases are the same
+// fixed-seed sequence either way, cut short; at least one of each kind.
+int case_count(int full, int kinds) {
+  const char* text = std::getenv("VT_ROBUSTNESS_CASES");
+  if (text == nullptr || *text == '\0') return full;
+  return std::clamp(std::atoi(text), kinds, full);
+}
+
 // The error names where the bad input came from: the source name, an
 // override, or (for validate()'s cross-field checks, which name no source)
 // at least one of the keys involved.
@@ -506,7 +516,7 @@ std::vector<std::string> config_seeds() {
 
 TEST(RobustnessConfig, MutatedConfigsEndInAConfigErrorOrAValidConfig) {
   constexpr int kKinds = 14;
-  constexpr int kCases = 1400;
+  const int kCases = case_count(1400, kKinds);
   const std::vector<std::string> seeds = config_seeds();
   ASSERT_GE(seeds.size(), 4u);
   Sandbox sandbox("config");
@@ -587,8 +597,8 @@ TEST(RobustnessConfig, MutatedConfigsEndInAConfigErrorOrAValidConfig) {
   EXPECT_EQ(failures, 0);
   EXPECT_EQ(valid + errors, kCases);
   // The mutations must reach both outcomes, or the test tests little.
-  EXPECT_GT(valid, 100);
-  EXPECT_GT(errors, 500);
+  EXPECT_GT(valid, kCases / 14);      // 100 of the full 1400
+  EXPECT_GT(errors, kCases * 5 / 14);  // 500 of the full 1400
   std::printf("[ robustness ] %d configs: %d valid (validate + round trip ok), %d ConfigError "
               "(%d name keys but not the source: validate()'s cross-field checks); "
               "slowest %.3f s (%s); total %.1f s\n",
@@ -897,7 +907,7 @@ std::string write_base_checkpoint(const fs::path& path) {
 
 TEST(RobustnessCheckpoint, MutatedCheckpointsEndInACheckpointErrorOrAConsistentState) {
   constexpr int kKinds = 12;
-  constexpr int kCases = 1200;
+  const int kCases = case_count(1200, kKinds);
   Sandbox sandbox("checkpoint");
   const fs::path base_path = sandbox.root() / "base.h5";
   const std::string base = write_base_checkpoint(base_path);
