@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 
 #include "hdf5_util.hpp"
+#include "vibrotriax/checksum.hpp"
 
 namespace vt {
 
@@ -23,33 +24,16 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// FNV-1a, 64 bit: simple, stable across platforms, and enough to catch a torn
-// or bit-flipped file (this is an integrity check, not a signature). Eight
-// bytes per round keeps a 10^6-particle checkpoint well under a second.
-struct Fnv1a {
-  std::uint64_t state = 14695981039346656037ull;
-  void add(const void* data, std::size_t bytes) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    std::size_t i = 0;
-    for (; i + 8 <= bytes; i += 8) {
-      std::uint64_t word;
-      std::memcpy(&word, p + i, 8);
-      state = (state ^ word) * 1099511628211ull;
-    }
-    for (; i < bytes; ++i) state = (state ^ p[i]) * 1099511628211ull;
-  }
-  std::string hex() const { return fmt::format("{:016x}", state); }
-};
-
 // The file starts with an HDF5 user block (ignored by HDF5 and h5py) that
 // holds a text header: the format version and a checksum of every byte
-// after it. A flip anywhere in the HDF5 part, data or metadata, is caught
-// before HDF5 parses anything.
+// after it (vibrotriax/checksum.hpp). A flip anywhere in the HDF5 part,
+// data or metadata, is caught before HDF5 parses anything. Format 2 is the
+// format-1 layout with a stronger checksum.
 constexpr std::size_t kHeaderBytes = 512;
 constexpr std::string_view kMagic = "vibrotriax checkpoint\n";
 
 std::string checksum_after_header(std::FILE* file, const std::string& path) {
-  Fnv1a hash;
+  Checksum hash;
   std::vector<char> buffer(1 << 20);
   if (std::fseek(file, static_cast<long>(kHeaderBytes), SEEK_SET) != 0)
     throw CheckpointError(fmt::format("{}: not a checkpoint (too short)", path));
@@ -93,6 +77,20 @@ Header verify_header(const std::string& path) {
     throw CheckpointError(fmt::format("{}: not a vibrotriax checkpoint (no header)", path));
   }
   h.checksum = sum;
+  if (h.format < 1) {
+    std::fclose(file);
+    throw CheckpointError(fmt::format("{}: not a vibrotriax checkpoint (format {})", path, h.format));
+  }
+  if (h.format < kCheckpointFormat) {
+    // Format 1's checksum missed some damage (see checksum.hpp); reading such
+    // a file would trust it, so it is refused rather than half-checked.
+    std::fclose(file);
+    throw CheckpointError(fmt::format(
+        "{}: checkpoint format {} was written by an older vibrotriax and is no longer read "
+        "(this one, {}, reads format {}): resume it with the vibrotriax that wrote it, or "
+        "rerun from the config",
+        path, h.format, VIBROTRIAX_VERSION, kCheckpointFormat));
+  }
   if (h.format > kCheckpointFormat) {
     std::fclose(file);
     throw CheckpointError(fmt::format(
@@ -434,6 +432,13 @@ template <class Archive, class N> void visit_neighbors(Archive& ar, N& n) {
   ar.value("neighbors/builds", n.last.builds);
 }
 
+void check_phase_and_walls(const Checkpoint& c, const Reader& reader) {
+  const auto phase = static_cast<std::int32_t>(c.protocol.phase);
+  if (phase < 1 || phase > 3) reader.corrupt("unknown phase");
+  for (const Wall& w : c.sim.cell.walls)
+    if (static_cast<int>(w.mode) > 2) reader.corrupt("unknown wall mode");
+}
+
 // Everything that must agree for the state to be usable without crashing.
 void check_consistency(const Checkpoint& c, const Reader& reader) {
   const Particles& p = c.sim.particles;
@@ -445,20 +450,30 @@ void check_consistency(const Checkpoint& c, const Reader& reader) {
   if (static_cast<std::int64_t>(n) != c.config.particles.count && c.config.particles.initial_file.empty())
     reader.corrupt(fmt::format("{} particles, the stored config says {}", n,
                                c.config.particles.count));
+  // Before the first step the neighbour list has never been built: no
+  // slots, no index arrays, no reference positions; the first step builds
+  // them all. That state (a checkpoint at step 0) is consistent too.
+  const auto& last = c.sim.neighbors.last_build();
+  const bool never_built = last.builds == 0 && last.x.empty() && last.y.empty() &&
+                           last.z.empty() && c.sim.pairs.a.empty() &&
+                           c.sim.pairs.a_begin.empty() && c.sim.pairs.b_begin.empty() &&
+                           c.sim.wall_contacts.particle.empty() &&
+                           c.sim.wall_contacts.particle_begin.empty();
   const PairContacts& pc = c.sim.pairs;
   const std::size_t m = pc.size();
   for (const auto* a : {&pc.kn, &pc.cn, &pc.ftx, &pc.fty, &pc.ftz, &pc.overlap,
                         &pc.fx, &pc.fy, &pc.fz, &pc.mx, &pc.my, &pc.mz})
     if (a->size() != m) reader.corrupt("pair arrays differ in length");
-  if (pc.b.size() != m || pc.b_slot.size() != m || pc.a_begin.size() != n + 1 ||
-      pc.b_begin.size() != n + 1)
+  if (pc.b.size() != m || pc.b_slot.size() != m)
+    reader.corrupt("pair index arrays have the wrong length");
+  if (!never_built && (pc.a_begin.size() != n + 1 || pc.b_begin.size() != n + 1))
     reader.corrupt("pair index arrays have the wrong length");
   for (std::size_t s = 0; s < m; ++s)
     if (pc.a[s] < 0 || pc.a[s] >= pc.b[s] || static_cast<std::size_t>(pc.b[s]) >= n ||
         pc.b_slot[s] < 0 || static_cast<std::size_t>(pc.b_slot[s]) >= m)
       reader.corrupt("a pair refers to a particle that does not exist");
   for (const auto* offsets : {&pc.a_begin, &pc.b_begin})
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n && !never_built; ++i)
       if ((*offsets)[i] > (*offsets)[i + 1] || (*offsets)[0] != 0 ||
           static_cast<std::size_t>((*offsets)[n]) != m)
         reader.corrupt("the pair index is not ordered");
@@ -467,23 +482,20 @@ void check_consistency(const Checkpoint& c, const Reader& reader) {
   for (const auto* a : {&wc.kn, &wc.cn, &wc.ftx, &wc.fty, &wc.ftz, &wc.overlap,
                         &wc.normal_force, &wc.fx, &wc.fy, &wc.fz, &wc.mx, &wc.my, &wc.mz})
     if (a->size() != k) reader.corrupt("wall contact arrays differ in length");
-  if (wc.wall.size() != k || wc.particle_begin.size() != n + 1 || wc.particle_begin[0] != 0 ||
-      static_cast<std::size_t>(wc.particle_begin[n]) != k)
+  if (wc.wall.size() != k ||
+      (!never_built && (wc.particle_begin.size() != n + 1 || wc.particle_begin[0] != 0 ||
+                        static_cast<std::size_t>(wc.particle_begin[n]) != k)))
     reader.corrupt("wall contact index arrays have the wrong length");
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = 0; i < n && !never_built; ++i)
     if (wc.particle_begin[i] > wc.particle_begin[i + 1])
       reader.corrupt("the wall contact index is not ordered");
   for (std::size_t s = 0; s < k; ++s)
     if (wc.particle[s] < 0 || static_cast<std::size_t>(wc.particle[s]) >= n || wc.wall[s] < 0 ||
         wc.wall[s] > 5)
       reader.corrupt("a wall contact refers to a particle or wall that does not exist");
-  const auto& last = c.sim.neighbors.last_build();
-  if (last.x.size() != n || last.y.size() != n || last.z.size() != n)
+  if (!never_built && (last.x.size() != n || last.y.size() != n || last.z.size() != n))
     reader.corrupt("neighbour reference positions have the wrong length");
-  const auto phase = static_cast<std::int32_t>(c.protocol.phase);
-  if (phase < 1 || phase > 3) reader.corrupt("unknown phase");
-  for (const Wall& w : c.sim.cell.walls)
-    if (static_cast<int>(w.mode) > 2) reader.corrupt("unknown wall mode");
+  check_phase_and_walls(c, reader);
 }
 
 void fsync_path(const std::string& path) {
@@ -498,7 +510,7 @@ void fsync_path(const std::string& path) {
 
 std::string config_hash(const Config& config) {
   const std::string text = to_toml(config);
-  Fnv1a h;
+  Checksum h;
   h.add(text.data(), text.size());
   return h.hex();
 }
