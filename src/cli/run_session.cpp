@@ -73,7 +73,13 @@ int run_session(const SessionArgs& args, const std::string& out_dir, double log_
   }
   // An existing directory that cannot be written to is bad input, found
   // here rather than as a failed run when results.h5 is first created.
-  if (const std::string why = unwritable_reason(out_dir); !why.empty()) {
+  // (A directory that does not exist yet is made by the run, which reports
+  // a failure to make it.)
+  std::error_code exists_error;
+  if (const std::string why = std::filesystem::is_directory(out_dir, exists_error)
+                                  ? unwritable_reason(out_dir)
+                                  : "";
+      !why.empty()) {
     fmt::print(stderr, "error: cannot write into the output directory {}: {}\n", out_dir, why);
     return 2;
   }
