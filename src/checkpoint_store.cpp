@@ -18,7 +18,7 @@ std::string CheckpointStore::save_periodic(const Config& config, const Simulatio
                                            const ProtocolState& protocol,
                                            const RunRecord& record) {
   // Zero-padded, so that names sort by step.
-  const std::string path = (fs::path(dir_) / fmt::format("step-{:012}.h5", sim.step)).string();
+  std::string path = (fs::path(dir_) / fmt::format("step-{:012}.h5", sim.step)).string();
   write_checkpoint(path, config, sim, protocol, record);
   std::vector<fs::path> periodic;
   for (const auto& entry : fs::directory_iterator(dir_)) {
@@ -26,14 +26,14 @@ std::string CheckpointStore::save_periodic(const Config& config, const Simulatio
     if (name.starts_with("step-") && name.ends_with(".h5")) periodic.push_back(entry.path());
   }
   std::sort(periodic.begin(), periodic.end());
-  for (std::size_t k = 0; k + keep_ < periodic.size(); ++k) fs::remove(periodic[k]);
+  for (std::size_t k = 0; k + static_cast<std::size_t>(keep_) < periodic.size(); ++k) fs::remove(periodic[k]);
   return path;
 }
 
 std::string CheckpointStore::save_named(const std::string& name, const Config& config,
                                         const Simulation& sim, const ProtocolState& protocol,
                                         const RunRecord& record) {
-  const std::string path = (fs::path(dir_) / (name + ".h5")).string();
+  std::string path = (fs::path(dir_) / (name + ".h5")).string();
   write_checkpoint(path, config, sim, protocol, record);
   return path;
 }
@@ -58,7 +58,7 @@ std::string CheckpointStore::newest_valid(const std::string& run_dir,
         best = file.string();
       }
     } catch (const std::exception& e) {
-      skipped.push_back(e.what());
+      skipped.emplace_back(e.what());
     }
   }
   if (best.empty())

@@ -35,9 +35,10 @@ double friction_angle(double sigma_axial, double confining) {
 Diagnostics measure(const Simulation& sim, const std::array<double, 3>& reference_length,
                     double confining_pressure) {
   Diagnostics d;
-  for (int k = 0; k < 3; ++k) {
-    d.stress[k] = sim.cell.stress(k);
-    d.strain[k] = std::log(sim.cell.length(k) / reference_length[k]);
+  for (int axis = 0; axis < 3; ++axis) {
+    const auto k = static_cast<std::size_t>(axis);
+    d.stress[k] = sim.cell.stress(axis);
+    d.strain[k] = std::log(sim.cell.length(axis) / reference_length[k]);
   }
   d.volumetric_strain = d.strain[0] + d.strain[1] + d.strain[2];
   d.deviatoric_stress = d.stress[2] - confining_pressure;

@@ -305,9 +305,9 @@ RunSummary execute(const Config& config, Simulation& sim, Protocol& protocol, Ru
     if (!store) return std::string();
     const auto t = Clock::now();
     series->flush();  // the checkpoint's samples must be on disk first
-    const std::string path = name.empty()
-                                 ? store->save_periodic(config, sim, protocol.state, current_record())
-                                 : store->save_named(name, config, sim, protocol.state, current_record());
+    std::string path = name.empty()
+                           ? store->save_periodic(config, sim, protocol.state, current_record())
+                           : store->save_named(name, config, sim, protocol.state, current_record());
     sim.times.output += seconds_since(t);
     return path;
   };

@@ -47,7 +47,7 @@ std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
   auto key = [&](const Eigen::Vector3i& c) {
     return (static_cast<std::int64_t>(c.z()) * cells + c.y()) * cells + c.x();
   };
-  std::unordered_map<std::int64_t, std::vector<int>> grid;
+  std::unordered_map<std::int64_t, std::vector<std::size_t>> grid;
   std::vector<Sphere> spheres;
   spheres.reserve(static_cast<std::size_t>(count));
   // count <= kMaxParticles, so this cannot overflow.
@@ -70,14 +70,14 @@ std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
           if ((n.array() < 0).any() || (n.array() >= cells).any()) continue;
           auto it = grid.find(key(n));
           if (it == grid.end()) continue;
-          for (int j : it->second)
+          for (const std::size_t j : it->second)
             if ((spheres[j].position - x).squaredNorm() < width * width) {
               free = false;
               break;
             }
         }
     if (!free) continue;
-    grid[key(c)].push_back(static_cast<int>(spheres.size()));
+    grid[key(c)].push_back(spheres.size());
     spheres.push_back({x, radius});
   }
   return spheres;
@@ -93,7 +93,8 @@ bool parse_numbers(const std::string& line, std::vector<double>& out) {
   while (std::getline(fields, field, ',')) {
     char* end = nullptr;
     const double value = std::strtod(field.c_str(), &end);
-    if (end == field.c_str() || field.find_first_not_of(" \t\r", end - field.c_str()) != std::string::npos)
+    const auto parsed = static_cast<std::size_t>(end - field.c_str());
+    if (parsed == 0 || field.find_first_not_of(" \t\r", parsed) != std::string::npos)
       return false;
     out.push_back(value);
   }

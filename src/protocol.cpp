@@ -32,7 +32,8 @@ double shear_rate(const Config& c) {
 
 Protocol::Protocol(const Config& config, Simulation& sim)
     : config_(config), sim_(sim), axial_rate_(shear_rate(config)) {
-  for (int k = 0; k < 3; ++k) state.reference_length[k] = sim.cell.length(k);
+  for (int axis = 0; axis < 3; ++axis)
+    state.reference_length[static_cast<std::size_t>(axis)] = sim.cell.length(axis);
   begin_compaction();
 }
 
@@ -51,11 +52,12 @@ void Protocol::begin_compaction() {
 void Protocol::begin_shear() {
   state.phase = Phase::Shear;
   state.phase_start_step = sim_.step;
-  for (int k = 0; k < 3; ++k) state.reference_length[k] = sim_.cell.length(k);
+  for (int axis = 0; axis < 3; ++axis)
+    state.reference_length[static_cast<std::size_t>(axis)] = sim_.cell.length(axis);
   // Friction switches on for the existing contacts too: the kernel applies
   // the current coefficient to every slot.
   sim_.friction = config_.particles.friction;
-  for (int w : {4, 5}) {
+  for (const std::size_t w : {Cell::low_wall(2), Cell::high_wall(2)}) {
     sim_.cell.walls[w].mode = WallMode::StrainRate;
     sim_.cell.walls[w].translation = 0.0;
   }

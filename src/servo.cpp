@@ -22,8 +22,8 @@ void servo_step(Wall& wall, int wall_index, double target_force, const ServoPara
 }
 
 void strain_step(Cell& cell, int axis, double strain_increment, double lag, double dt) {
-  Wall& lo = cell.walls[2 * axis];
-  Wall& hi = cell.walls[2 * axis + 1];
+  Wall& lo = cell.walls[Cell::low_wall(axis)];
+  Wall& hi = cell.walls[Cell::high_wall(axis)];
   const double length = hi.position - lo.position;
   const double target = length * std::expm1(-strain_increment);  // exact length change
   const double previous = (hi.velocity - lo.velocity) * dt;

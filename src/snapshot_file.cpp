@@ -115,7 +115,7 @@ void write_particles(hid_t frame, const Simulation& sim, const std::string& path
   for (std::size_t i = 0; i < n; ++i) {
     const std::array<double, 3> x{p.x[i], p.y[i], p.z[i]}, v{p.vx[i], p.vy[i], p.vz[i]},
         w{p.wx[i], p.wy[i], p.wz[i]}, f{p.fx[i], p.fy[i], p.fz[i]};
-    for (int k = 0; k < 3; ++k) {
+    for (std::size_t k = 0; k < 3; ++k) {
       position[3 * i + k] = x[k];
       velocity[3 * i + k] = v[k];
       spin[3 * i + k] = w[k];
@@ -146,9 +146,10 @@ void write_particles(hid_t frame, const Simulation& sim, const std::string& path
 // The cell's 8 corners (corner c has bit k set when it is on the high side
 // of axis k) and each wall as the quad of the 4 corners on its side.
 void write_walls(hid_t frame, const Cell& cell, const std::string& path) {
-  std::vector<double> corners(8 * 3);
+  std::vector<double> corners;  // x, y, z of corner 0, then of corner 1, ...
+  corners.reserve(24);
   for (int c = 0; c < 8; ++c)
-    for (int k = 0; k < 3; ++k) corners[3 * c + k] = (c >> k & 1) ? cell.high(k) : cell.low(k);
+    for (int k = 0; k < 3; ++k) corners.push_back((c >> k & 1) ? cell.high(k) : cell.low(k));
   std::vector<std::int32_t> quads;
   std::vector<double> normal_force, stress;
   for (int w = 0; w < 6; ++w) {
@@ -156,8 +157,9 @@ void write_walls(hid_t frame, const Cell& cell, const std::string& path) {
     const int side = Cell::is_high(w) ? 1 << a : 0;
     for (const auto& [in_b, in_c] : {std::pair{0, 0}, {1, 0}, {1, 1}, {0, 1}})
       quads.push_back(side | in_b << b | in_c << c);
-    normal_force.push_back(cell.walls[w].normal_force);
-    stress.push_back(cell.walls[w].normal_force / cell.area(a));
+    const Wall& wall = cell.walls[static_cast<std::size_t>(w)];
+    normal_force.push_back(wall.normal_force);
+    stress.push_back(wall.normal_force / cell.area(a));
   }
   Handle group(check(H5Gcreate2(frame, "walls", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path,
                      "cannot create group 'walls'"),

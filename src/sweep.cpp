@@ -449,7 +449,7 @@ class FileLock {
 std::string ensure_point_a(const Sweep& sweep, const std::string& out, std::int64_t seed,
                            const RunOptions& options, double timeout, std::FILE* log) {
   const std::string base_dir = sweep_base_dir(out, seed);
-  const std::string point_a = sweep_point_a(out, seed);
+  std::string point_a = sweep_point_a(out, seed);
   const Config config = sweep.base_config(seed);
   fs::create_directories(base_dir);
   const std::string lock_path = (fs::path(base_dir).parent_path() / "base.lock").string();

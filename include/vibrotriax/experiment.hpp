@@ -62,7 +62,7 @@ struct RunOptions {
 
 // Stopped by SIGINT or SIGTERM after writing a checkpoint.
 struct Interrupted : std::runtime_error {
-  Interrupted(int signal, const std::string& checkpoint);
+  Interrupted(int sig, const std::string& path);
   int signal;
   std::string checkpoint;
 };

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 
 namespace vt {
@@ -29,19 +30,23 @@ struct Cell {
   std::array<Wall, 6> walls;
 
   static constexpr int axis_of(int wall) { return wall / 2; }
+  // Indices into `walls` of the low and the high wall of an axis.
+  static constexpr std::size_t low_wall(int axis) { return 2 * static_cast<std::size_t>(axis); }
+  static constexpr std::size_t high_wall(int axis) { return low_wall(axis) + 1; }
   static constexpr bool is_high(int wall) { return wall % 2 == 1; }
   // Unit normal of the wall pointing into the cell, along its axis.
   static constexpr double inward_sign(int wall) { return is_high(wall) ? -1.0 : 1.0; }
 
-  double low(int axis) const { return walls[2 * axis].position; }
-  double high(int axis) const { return walls[2 * axis + 1].position; }
+  double low(int axis) const { return walls[low_wall(axis)].position; }
+  double high(int axis) const { return walls[high_wall(axis)].position; }
   double length(int axis) const { return high(axis) - low(axis); }
   // Area of the faces normal to `axis`: the product of the other two lengths.
   double area(int axis) const { return length((axis + 1) % 3) * length((axis + 2) % 3); }
   double volume() const { return length(0) * length(1) * length(2); }
   // Compression-positive stress on an axis: mean wall force over face area.
   double stress(int axis) const {
-    return 0.5 * (walls[2 * axis].normal_force + walls[2 * axis + 1].normal_force) / area(axis);
+    return 0.5 * (walls[low_wall(axis)].normal_force + walls[high_wall(axis)].normal_force) /
+           area(axis);
   }
 
   // A cube [0, size]^3 with every wall in `mode`.

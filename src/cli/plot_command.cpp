@@ -71,6 +71,7 @@ int plot(const PlotArgs& args) {
   std::vector<std::string> argv_text = {python, script, args.dir};
   if (!args.novib.empty()) argv_text.insert(argv_text.end(), {"--novib", args.novib});
   std::vector<char*> argv;
+  argv.reserve(argv_text.size() + 1);
   for (std::string& a : argv_text) argv.push_back(a.data());
   argv.push_back(nullptr);
   ::execvp(argv[0], argv.data());

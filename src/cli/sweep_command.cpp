@@ -116,6 +116,7 @@ Task launch(const SweepArgs& args, const std::string& exe, const SweepCase& c, i
       "--keep", std::to_string(args.session.keep), "--base-timeout",
       fmt::format("{}", args.base_timeout), "--quiet"};
   std::vector<char*> argv;
+  argv.reserve(argv_text.size() + 1);
   for (std::string& a : argv_text) argv.push_back(a.data());
   argv.push_back(nullptr);
   const int log_fd = ::open(task.log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
