@@ -37,14 +37,10 @@ void add_session_options(CLI::App& cmd, SessionArgs& args) {
 
 namespace {
 
-// Why nothing can be written into the existing directory `dir` ("" if
-// something can, or if it does not exist yet: the run creates it, and
-// reports that failure itself). Tried with a real file, since neither the
-// mode bits (root ignores them) nor access() tell the whole story
-// (read-only mounts, ACLs).
+// Why nothing can be written into `dir` ("" if something can): tried with a
+// real file, since neither the mode bits (root ignores them) nor access()
+// tell the whole story (read-only mounts, ACLs, quotas).
 std::string unwritable_reason(const std::string& dir) {
-  std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec)) return "";
   const std::string probe =
       (std::filesystem::path(dir) / fmt::format(".vibrotriax-probe-{}", ::getpid())).string();
   const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
@@ -77,8 +73,13 @@ int run_session(const SessionArgs& args, const std::string& out_dir, double log_
   }
   // An existing directory that cannot be written to is bad input, found
   // here rather than as a failed run when results.h5 is first created.
-  // (`sweep` passes directories that its cases create later.)
-  if (const std::string why = unwritable_reason(out_dir); !why.empty()) {
+  // (A directory that does not exist yet is made by the run, which reports
+  // a failure to make it.)
+  std::error_code exists_error;
+  if (const std::string why = std::filesystem::is_directory(out_dir, exists_error)
+                                  ? unwritable_reason(out_dir)
+                                  : "";
+      !why.empty()) {
     fmt::print(stderr, "error: cannot write into the output directory {}: {}\n", out_dir, why);
     return 2;
   }
