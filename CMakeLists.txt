@@ -85,15 +85,10 @@ target_link_libraries(vibrotriax PRIVATE vibrotriax_core)
 target_include_directories(vibrotriax PRIVATE src)
 
 # Conversions that may change a value or its sign, on the library and the
-# CLI (not on the tests, which reinterpret bits on purpose). Exempt until
-# they are fixed there: the engine files being rewritten on another branch,
-# and checkpoint.cpp, whose one warning is in the visit_state list (walls[w]).
+# CLI (not on the tests, which reinterpret bits on purpose).
 set(VT_CONVERSION_WARNINGS -Wconversion -Wsign-conversion)
 target_compile_options(vibrotriax_core PRIVATE ${VT_CONVERSION_WARNINGS})
 target_compile_options(vibrotriax PRIVATE ${VT_CONVERSION_WARNINGS})
-set_source_files_properties(src/neighbor_list.cpp src/simulation.cpp src/contact_kernel.cpp
-                            src/particles.cpp src/checkpoint.cpp
-                            PROPERTIES COMPILE_OPTIONS -Wno-sign-conversion)
 
 if(VIBROTRIAX_TESTS)
   enable_testing()

@@ -363,7 +363,7 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec) {
   ar.array("wall_contacts/particle_begin", wc.particle_begin);
 
   for (int w = 0; w < 6; ++w) {
-    auto& wall = sim.cell.walls[w];
+    auto& wall = sim.cell.wall(w);
     const std::string g = fmt::format("walls/{}/", w);
     ar.value(g + "mode", wall.mode);
     ar.value(g + "position", wall.position);

@@ -113,8 +113,8 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
   // The six walls as small arrays the loop can index.
   double wall_position[6], wall_velocity[6];
   for (int w = 0; w < 6; ++w) {
-    wall_position[w] = cell.walls[w].position;
-    wall_velocity[w] = cell.walls[w].velocity;
+    wall_position[w] = cell.wall(w).position;
+    wall_velocity[w] = cell.wall(w).velocity;
   }
   const Index* __restrict particle = wc.particle.data();
   const std::int8_t* __restrict wall = wc.wall.data();
@@ -178,7 +178,7 @@ void sum_wall_forces(const WallContacts& wc, Cell& cell) {
   for (Wall& w : cell.walls) w.normal_force = w.stiffness = w.damping = 0.0;
   for (std::size_t c = 0; c < wc.size(); ++c)
     if (wc.overlap[c] > 0.0) {
-      Wall& w = cell.walls[wc.wall[c]];
+      Wall& w = cell.wall(wc.wall[c]);
       w.normal_force += wc.normal_force[c];
       w.stiffness += wc.kn[c];
       w.damping += wc.cn[c];

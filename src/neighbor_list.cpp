@@ -29,11 +29,11 @@ struct SerialTimer {
 // Counting sort of the slots by their "b" particle, stable in slot order.
 void build_b_index(PairContacts& pc, std::size_t n, AlignedVector<Index>& cursor) {
   pc.b_begin.assign(n + 1, 0);
-  for (std::size_t c = 0; c < pc.size(); ++c) ++pc.b_begin[pc.b[c] + 1];
+  for (std::size_t c = 0; c < pc.size(); ++c) ++pc.b_begin[as_size(pc.b[c]) + 1];
   for (std::size_t i = 0; i < n; ++i) pc.b_begin[i + 1] += pc.b_begin[i];
   pc.b_slot.resize(pc.size());
   cursor.assign(pc.b_begin.begin(), pc.b_begin.end() - 1);
-  for (std::size_t c = 0; c < pc.size(); ++c) pc.b_slot[cursor[pc.b[c]]++] = static_cast<Index>(c);
+  for (std::size_t c = 0; c < pc.size(); ++c) pc.b_slot[as_size(cursor[as_size(pc.b[c])]++)] = static_cast<Index>(c);
 }
 
 }  // namespace
@@ -60,7 +60,7 @@ double NeighborList::max_displacement(const Particles& p) const {
 bool NeighborList::needs_rebuild(double max_particle, const Cell& cell) const {
   if (!(max_particle <= skin_)) return true;  // also infinite (never built) and NaN
   double max_wall = 0.0;
-  for (int w = 0; w < 6; ++w)
+  for (std::size_t w = 0; w < 6; ++w)
     max_wall = std::max(max_wall, std::abs(cell.walls[w].position - last_.walls[w]));
   return 2.0 * max_particle > skin_ || max_particle + max_wall > skin_;
 }
@@ -72,7 +72,7 @@ void NeighborList::bin(const Particles& p) {
   const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
   for (std::size_t i = 0; i < n; ++i) {
     r_max = std::max(r_max, p.radius[i]);
-    for (int k = 0; k < 3; ++k) {
+    for (std::size_t k = 0; k < 3; ++k) {
       lo[k] = std::min(lo[k], pos[k][i]);
       hi[k] = std::max(hi[k], pos[k][i]);
     }
@@ -87,7 +87,7 @@ void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& wall
   bin(p);
   const std::size_t n = p.size();
   new_index_.resize(n);
-  for (std::size_t k = 0; k < n; ++k) new_index_[cells_.sorted[k]] = static_cast<Index>(k);
+  for (std::size_t k = 0; k < n; ++k) new_index_[as_size(cells_.sorted[k])] = static_cast<Index>(k);
   p.permute(cells_.sorted, scratch_);
 
   // Renumber the old slots, keeping a < b: when a pair's ends swap, the
@@ -95,7 +95,7 @@ void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& wall
   // The old slots need not be sorted again: the merge looks each one up in
   // the new lists by particle.
   for (std::size_t c = 0; c < pairs.size(); ++c) {
-    Index a = new_index_[pairs.a[c]], b = new_index_[pairs.b[c]];
+    Index a = new_index_[as_size(pairs.a[c])], b = new_index_[as_size(pairs.b[c])];
     if (a > b) {
       std::swap(a, b);
       pairs.ftx[c] = -pairs.ftx[c];
@@ -105,7 +105,7 @@ void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& wall
     pairs.a[c] = a;
     pairs.b[c] = b;
   }
-  for (std::size_t c = 0; c < walls.size(); ++c) walls.particle[c] = new_index_[walls.particle[c]];
+  for (std::size_t c = 0; c < walls.size(); ++c) walls.particle[c] = new_index_[as_size(walls.particle[c])];
 }
 
 void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& material,
@@ -143,12 +143,12 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     last_.x.assign(p.x.begin(), p.x.end());
     last_.y.assign(p.y.begin(), p.y.end());
     last_.z.assign(p.z.begin(), p.z.end());
-    for (int w = 0; w < 6; ++w) last_.walls[w] = cell.walls[w].position;
+    for (std::size_t w = 0; w < 6; ++w) last_.walls[w] = cell.walls[w].position;
     ++last_.builds;
   }
   const ItemRange mine = thread_share(pairs.size());
   for (std::size_t s = mine.begin; s < mine.end; ++s) {
-    const Index i = pairs.a[s], j = pairs.b[s];
+    const std::size_t i = as_size(pairs.a[s]), j = as_size(pairs.b[s]);
     const ContactConstants k =
         pair_constants(p.radius[i], p.radius[j], p.mass[i], p.mass[j], material);
     pairs.kn[s] = k.normal_stiffness;
@@ -163,8 +163,9 @@ void NeighborList::merge_tangential_forces(const PairContacts& pairs, const Wall
   // a scan finds the partner: no sort of the old slots, no key array.
   PairContacts& next = next_pairs_;
   for (std::size_t c = 0; c < pairs.size(); ++c) {
-    const Index a = pairs.a[c], b = pairs.b[c];
-    for (Index s = next.a_begin[a]; s < next.a_begin[a + 1] && next.b[s] <= b; ++s)
+    const Index b = pairs.b[c];
+    const std::size_t a = as_size(pairs.a[c]);
+    for (std::size_t s = as_size(next.a_begin[a]); s < as_size(next.a_begin[a + 1]) && next.b[s] <= b; ++s)
       if (next.b[s] == b) {
         next.ftx[s] = pairs.ftx[c];
         next.fty[s] = pairs.fty[c];
@@ -173,8 +174,9 @@ void NeighborList::merge_tangential_forces(const PairContacts& pairs, const Wall
   }
   WallContacts& next_walls = next_walls_;
   for (std::size_t c = 0; c < walls.size(); ++c) {
-    const Index i = walls.particle[c];
-    for (Index s = next_walls.particle_begin[i]; s < next_walls.particle_begin[i + 1]; ++s)
+    const std::size_t i = as_size(walls.particle[c]);
+    for (std::size_t s = as_size(next_walls.particle_begin[i]);
+         s < as_size(next_walls.particle_begin[i + 1]); ++s)
       if (next_walls.wall[s] == walls.wall[c]) {
         next_walls.ftx[s] = walls.ftx[c];
         next_walls.fty[s] = walls.fty[c];
@@ -208,12 +210,14 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
         for (int dx = -1; dx <= 1; ++dx) {
           const int cx = c[0] + dx;
           if (cx < 0 || cx >= cells_.dims[0]) continue;
-          const int cell = cells_.cell_index(cx, cy, cz);
-          for (Index s = cells_.cell_begin[cell]; s < cells_.cell_begin[cell + 1]; ++s) {
+          const auto cell = static_cast<std::size_t>(cells_.cell_index(cx, cy, cz));
+          for (std::size_t s = as_size(cells_.cell_begin[cell]);
+               s < as_size(cells_.cell_begin[cell + 1]); ++s) {
             const Index j = cells_.sorted[s];
-            if (static_cast<std::size_t>(j) <= i) continue;
-            const double ex = p.x[j] - p.x[i], ey = p.y[j] - p.y[i], ez = p.z[j] - p.z[i];
-            const double cutoff = p.radius[i] + p.radius[j] + skin_;
+            if (as_size(j) <= i) continue;
+            const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data(), *r = p.radius.data();
+            const double ex = x[j] - x[i], ey = y[j] - y[i], ez = z[j] - z[i];
+            const double cutoff = r[i] + r[j] + skin_;
             if (ex * ex + ey * ey + ez * ez < cutoff * cutoff) on_pair(j);
           }
         }
@@ -244,7 +248,7 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
   }
   std::copy(found.begin(), found.end(), out.b.begin() + out.a_begin[mine.begin]);
   for (std::size_t i = mine.begin; i < mine.end; ++i)
-    for (Index s = out.a_begin[i]; s < out.a_begin[i + 1]; ++s) {
+    for (std::size_t s = as_size(out.a_begin[i]); s < as_size(out.a_begin[i + 1]); ++s) {
       out.a[s] = static_cast<Index>(i);
       out.ftx[s] = out.fty[s] = out.ftz[s] = 0.0;
     }
@@ -262,8 +266,8 @@ void NeighborList::build_walls(const Particles& p, const Cell& cell, const Mater
   const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
   auto gap = [&](std::size_t i, int w) {
     const int k = Cell::axis_of(w);
-    const double distance = Cell::is_high(w) ? cell.walls[w].position - pos[k][i]
-                                             : pos[k][i] - cell.walls[w].position;
+    const double distance = Cell::is_high(w) ? cell.wall(w).position - pos[k][i]
+                                             : pos[k][i] - cell.wall(w).position;
     return distance - p.radius[i];
   };
   out.particle_begin.resize(n + 1);
@@ -275,7 +279,7 @@ void NeighborList::build_walls(const Particles& p, const Cell& cell, const Mater
   }
   out.resize(static_cast<std::size_t>(out.particle_begin[n]));
   for (std::size_t i = 0; i < n; ++i) {
-    Index s = out.particle_begin[i];
+    std::size_t s = as_size(out.particle_begin[i]);
     for (int w = 0; w < 6; ++w) {
       if (!(gap(i, w) < skin_)) continue;
       const ContactConstants k = wall_constants(p.radius[i], p.mass[i], material);

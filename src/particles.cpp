@@ -16,11 +16,11 @@ void Particles::permute(const AlignedVector<std::int32_t>& order, AlignedVector<
   scratch.resize(n);
   for (auto* a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz,
                   &radius, &mass, &inertia}) {
-    for (std::size_t k = 0; k < n; ++k) scratch[k] = (*a)[order[k]];
+    for (std::size_t k = 0; k < n; ++k) scratch[k] = (*a)[static_cast<std::size_t>(order[k])];
     a->swap(scratch);
   }
   // Ids are integers below 2^53, exact in a double.
-  for (std::size_t k = 0; k < n; ++k) scratch[k] = static_cast<double>(id[order[k]]);
+  for (std::size_t k = 0; k < n; ++k) scratch[k] = static_cast<double>(id[static_cast<std::size_t>(order[k])]);
   for (std::size_t k = 0; k < n; ++k) id[k] = static_cast<std::int64_t>(scratch[k]);
 }
 

@@ -98,13 +98,13 @@ void Simulation::move_walls() {
   // Targets from the faces as they are now, before any wall moves.
   const std::array<double, 3> area{cell.area(0), cell.area(1), cell.area(2)};
   for (int w = 0; w < 6; ++w) {
-    const int axis = Cell::axis_of(w);
-    if (cell.walls[w].mode == WallMode::Stress)
-      servo_step(cell.walls[w], w, target_stress[axis] * area[axis], servo, dt);
+    const auto axis = static_cast<std::size_t>(Cell::axis_of(w));
+    if (cell.wall(w).mode == WallMode::Stress)
+      servo_step(cell.wall(w), w, target_stress[axis] * area[axis], servo, dt);
   }
   for (int axis = 0; axis < 3; ++axis)
-    if (cell.walls[2 * axis].mode == WallMode::StrainRate)
-      strain_step(cell, axis, strain_increment[axis], strain_lag, dt);
+    if (cell.walls[Cell::low_wall(axis)].mode == WallMode::StrainRate)
+      strain_step(cell, axis, strain_increment[static_cast<std::size_t>(axis)], strain_lag, dt);
 }
 
 }  // namespace vt

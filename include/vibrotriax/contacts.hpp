@@ -17,6 +17,10 @@ namespace vt {
 
 using Index = std::int32_t;
 
+// A storage index as a subscript: indices are never negative, and 32 bits
+// halve the memory of the index arrays.
+constexpr std::size_t as_size(Index i) { return static_cast<std::size_t>(i); }
+
 struct PairContacts {
   AlignedVector<Index> a, b;                     // particle storage indices, a < b
   AlignedVector<double> kn, cn;                  // contact constants (Ip2)

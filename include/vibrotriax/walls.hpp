@@ -28,6 +28,9 @@ struct Wall {
 
 struct Cell {
   std::array<Wall, 6> walls;
+  // Wall w (0..5: x low, x high, y low, ...), for code that numbers them by int.
+  Wall& wall(int w) { return walls[static_cast<std::size_t>(w)]; }
+  const Wall& wall(int w) const { return walls[static_cast<std::size_t>(w)]; }
 
   static constexpr int axis_of(int wall) { return wall / 2; }
   // Indices into `walls` of the low and the high wall of an axis.
