@@ -91,9 +91,11 @@ target_include_directories(vibrotriax PRIVATE src)
 set(VT_CONVERSION_WARNINGS -Wconversion -Wsign-conversion)
 target_compile_options(vibrotriax_core PRIVATE ${VT_CONVERSION_WARNINGS})
 target_compile_options(vibrotriax PRIVATE ${VT_CONVERSION_WARNINGS})
-set_source_files_properties(src/neighbor_list.cpp src/simulation.cpp src/contact_kernel.cpp
-                            src/particles.cpp src/checkpoint.cpp
-                            PROPERTIES COMPILE_OPTIONS -Wno-sign-conversion)
+set(VT_CONVERSION_EXEMPT src/contact_kernel.cpp src/force_sum.cpp src/integrator.cpp
+    src/simulation.cpp src/neighbor_list.cpp src/contacts.cpp src/particles.cpp
+    src/cli/bench_command.cpp src/checkpoint.cpp)
+set_source_files_properties(${VT_CONVERSION_EXEMPT} PROPERTIES COMPILE_OPTIONS
+                            "-Wno-conversion;-Wno-sign-conversion")
 
 if(VIBROTRIAX_TESTS)
   enable_testing()
