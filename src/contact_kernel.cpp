@@ -139,7 +139,7 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
 #pragma omp simd
   for (std::size_t c = mine.begin; c < mine.end; ++c) {
     const Index i = particle[c];
-    const int w = wall[c];
+    const int w = static_cast<std::uint8_t>(wall[c]);  // 0..5
     const int axis = w >> 1;
     const double sign = (w & 1) ? -1.0 : 1.0;
     const double nx = axis == 0 ? sign : 0.0, ny = axis == 1 ? sign : 0.0,

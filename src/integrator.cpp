@@ -70,7 +70,7 @@ CellBounds CellBounds::of(const Cell& cell) {
 }
 
 std::size_t advance(Particles& p, const PairContacts& pc, const WallContacts& wc,
-                    const CellBounds& box, double dt, double d) {
+                    const CellBounds& box, double dt, double local_damping) {
   // Blocks of particles small enough that their forces stay in L1 between
   // the gather, which cannot vectorise, and the integration, which does.
   constexpr std::size_t block = 256;
@@ -79,7 +79,7 @@ std::size_t advance(Particles& p, const PairContacts& pc, const WallContacts& wc
   for (std::size_t begin = mine.begin; begin < mine.end; begin += block) {
     const std::size_t end = std::min(mine.end, begin + block);
     sum_forces(p, pc, wc, begin, end);
-    bad += integrate(p, box, dt, d, begin, end);
+    bad += integrate(p, box, dt, local_damping, begin, end);
   }
   return bad;
 }

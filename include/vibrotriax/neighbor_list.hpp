@@ -49,7 +49,7 @@ class NeighborList {
   bool needs_rebuild(const Particles& p, const Cell& cell) const {
     return needs_rebuild(max_displacement(p), cell);
   }
-  bool needs_rebuild(double max_displacement, const Cell& cell) const;
+  bool needs_rebuild(double max_particle, const Cell& cell) const;
   // The largest particle displacement since the last build (infinite before
   // the first); NaN if a position is not finite. Work-shared: inside a
   // parallel region, each thread's answer covers its share of the particles.
