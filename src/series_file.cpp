@@ -29,6 +29,19 @@ constexpr std::int64_t kAutoFlushRows = 1024;
 // enough that a short run does not waste much space on a half-empty chunk.
 constexpr hsize_t kChunkElements = 4096;
 
+// Access properties of every series dataset: a chunk cache of two chunks.
+// Rows are only ever appended, so the last chunk is the only one touched;
+// HDF5's default cache (1 MiB per dataset) instead keeps filling with
+// finished chunks, and the resident memory of a long run grew by ~1 MiB
+// per column before it levelled off.
+Handle append_access(const std::string& path) {
+  Handle access(check(H5Pcreate(H5P_DATASET_ACCESS), path, "cannot create properties"),
+                H5Pclose);
+  check(H5Pset_chunk_cache(access.get(), 11, 2 * kChunkElements * sizeof(double), 1.0), path,
+        "cannot set the chunk cache");
+  return access;
+}
+
 }  // namespace
 
 SeriesFile::SeriesFile(const std::string& path, std::vector<SeriesColumn> columns,
@@ -53,12 +66,13 @@ SeriesFile::SeriesFile(const std::string& path, std::vector<SeriesColumn> column
     Handle properties(check(H5Pcreate(H5P_DATASET_CREATE), path_, "cannot create properties"),
                       H5Pclose);
     check(H5Pset_chunk(properties.get(), 1, &kChunkElements), path_, "cannot set chunk size");
+    const Handle access = append_access(path_);
 
     for (const SeriesColumn& column : columns_) {
       const hid_t file_type = column.integer ? H5T_STD_I64LE : H5T_IEEE_F64LE;
       const hid_t dataset = check(H5Dcreate2(group.get(), column.name.c_str(), file_type,
                                              space.get(), H5P_DEFAULT, properties.get(),
-                                             H5P_DEFAULT),
+                                             access.get()),
                                   path_, "cannot create dataset 'series/" + column.name + "'");
       datasets_.push_back(dataset);
       write_string_attribute(dataset, "unit", column.unit, path_);
@@ -81,9 +95,10 @@ SeriesFile::SeriesFile(Reopen, const std::string& path, std::vector<SeriesColumn
     file_ = check(H5Fopen(path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), path_,
                   "cannot reopen the series to continue it");
     const auto keep = static_cast<hsize_t>(keep_rows);
+    const Handle access = append_access(path_);
     for (const SeriesColumn& column : columns_) {
       const std::string name = "series/" + column.name;
-      const hid_t dataset = check(H5Dopen2(file_, name.c_str(), H5P_DEFAULT), path_,
+      const hid_t dataset = check(H5Dopen2(file_, name.c_str(), access.get()), path_,
                                   "cannot open dataset '" + name + "'");
       datasets_.push_back(dataset);
       Handle space(check(H5Dget_space(dataset), path_, "cannot read '" + name + "'"), H5Sclose);
