@@ -1,5 +1,7 @@
 #include "vibrotriax/checkpoint_store.hpp"
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <filesystem>
 
@@ -8,6 +10,18 @@
 namespace vt {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// A checkpoint write allocates and frees about a megabyte of temporaries
+// (HDF5's buffers, the serialised config). glibc keeps the freed pages, and
+// with the run's own allocations in between the heap fragments: over 10^6
+// steps the resident memory crept up ~1 % while the live heap stayed flat
+// (heaptrack). Handing the free pages back after each write keeps it flat
+// for week-long runs, at the cost of one trim per checkpoint.
+void release_free_pages() { malloc_trim(0); }
+
+}  // namespace
 
 CheckpointStore::CheckpointStore(const std::string& run_dir, int keep)
     : dir_((fs::path(run_dir) / "checkpoints").string()), keep_(std::max(1, keep)) {
@@ -27,6 +41,7 @@ std::string CheckpointStore::save_periodic(const Config& config, const Simulatio
   }
   std::sort(periodic.begin(), periodic.end());
   for (std::size_t k = 0; k + static_cast<std::size_t>(keep_) < periodic.size(); ++k) fs::remove(periodic[k]);
+  release_free_pages();
   return path;
 }
 
@@ -35,6 +50,7 @@ std::string CheckpointStore::save_named(const std::string& name, const Config& c
                                         const RunRecord& record) {
   std::string path = (fs::path(dir_) / (name + ".h5")).string();
   write_checkpoint(path, config, sim, protocol, record);
+  release_free_pages();
   return path;
 }
 
