@@ -54,17 +54,37 @@ for threads in "${thread_counts[@]}"; do
     read -r workload particles steps <<<"$c"
     # Enough warm-up for the first neighbour build and the page faults.
     warmup=$((steps / 10 > 5 ? steps / 10 : 5))
-    size_option=(--particles "$particles")
-    [[ $workload == reference ]] && size_option=()
     for build in simd scalar; do
       binary="build/vibrotriax"
       [[ $build == scalar ]] && binary="build-scalar/vibrotriax"
+      # The scalar baseline is plain: no SIMD and, on the lattice, no
+      # renumbering either (the reordering has its own table below).
+      size_option=(--particles "$particles")
+      [[ $build == scalar ]] && size_option+=(--reorder-every 0)
+      [[ $workload == reference ]] && size_option=()
       json="$results/${build}_${workload}_${particles}_t${threads}.json"
       echo "== $build, $workload, N ~ $particles, $threads thread(s), $repeat x $steps steps"
       "$binary" bench --workload "$workload" "${size_option[@]}" --steps "$steps" \
         --warmup "$warmup" --repeat "$repeat" --threads "$threads" --json "$json" |
         grep -E 'particle-steps/s|cpu/wall|point A|note:'
     done
+  done
+done
+
+# What the spatial reordering buys: the lattice stored in random order (as a
+# packing from a file would be), renumbered in cell order every 20 builds
+# against never, SIMD build, 1 thread.
+reorder_cases=("100000 100")
+((quick)) || reorder_cases+=("1000000 10")
+mkdir -p "$results/reorder"
+rm -f "$results/reorder"/*.json
+for c in "${reorder_cases[@]}"; do
+  read -r particles steps <<<"$c"
+  for every in 20 0; do
+    echo "== reordering: shuffled lattice, N ~ $particles, renumbered every $every builds"
+    build/vibrotriax bench --particles "$particles" --shuffle --reorder-every "$every" \
+      --steps "$steps" --warmup 5 --repeat "$repeat" --threads 1 \
+      --json "$results/reorder/shuffled_${particles}_every${every}.json" | grep -E 'particle-steps/s'
   done
 done
 
@@ -93,7 +113,7 @@ lines = [
     "# vibrotriax: cost per particle-step",
     "",
     f"Code {code}. {cpu_model}, {cpus} CPUs. simd = `build/` (-march=native); scalar = `build-scalar/` "
-    "(no -march, auto-vectorisation off). Each row is the fastest of "
+    "(no -march, auto-vectorisation off, and on the lattice no renumbering). Each row is the fastest of "
     f"{max(r['repeat'] for r in runs)} timed runs. Stage shares are % of the timed wall "
     "time; *other* is time outside `advance_one_step` (protocol bookkeeping). cpu/wall "
     "near the thread count means the threads had their cores; when it is not, the "
@@ -127,6 +147,23 @@ if int(cpus) <= max(r["threads"] for r in runs):
               "the machine and are not a measurement of thread scaling."]
 lines += ["", "SIMD ISA per build: " + ", ".join(
     sorted({f"{r['build']}: {r['simd']}" for r in runs})) + "."]
+reorder = {}
+for path in glob.glob(os.path.join(results, "reorder", "*.json")):
+    with open(path) as f:
+        r = json.load(f)
+    reorder[(r["particles"], r["reorder_every"])] = r
+if reorder:
+    lines += ["", "## Spatial reordering", "",
+              "The lattice stored in random order (`bench --shuffle`), renumbered in cell order "
+              "every 20 neighbour builds (`--reorder-every 20`, the default) or never (`0`); "
+              "SIMD build, 1 thread.", "",
+              "| N | renumbered every 20 builds | never | gain |", "|---:|---:|---:|---:|"]
+    for n in sorted({k[0] for k in reorder}):
+        on, off = reorder.get((n, 20)), reorder.get((n, 0))
+        if on and off:
+            lines.append(f"| {n} | {on['particle_steps_per_second']:.3g} | "
+                         f"{off['particle_steps_per_second']:.3g} | "
+                         f"{on['particle_steps_per_second'] / off['particle_steps_per_second']:.2f} |")
 with open(os.path.join(results, "table.md"), "w") as f:
     f.write("\n".join(lines) + "\n")
 print("\n".join(lines))

@@ -76,7 +76,7 @@ Simulation lattice_pack(int per_side, const Config& c) {
   sim.local_damping = c.integrator.local_damping;
   sim.friction = c.particles.friction;
   sim.wall_friction = c.cell.wall_friction;
-  sim.neighbors = NeighborList(c.integrator.skin * r);
+  sim.neighbors = NeighborList(c.integrator.skin * r, c.integrator.reorder_every);
   return sim;
 }
 

@@ -329,4 +329,29 @@ TEST(BenchOptions, ReportsBarriersAndSerialFraction) {
   EXPECT_LT(serial, 0.2);
 }
 
+// --shuffle stores the lattice in random order and --reorder-every sets the
+// renumbering: the workload the reordering table of perf/run.sh times. The
+// physics must not notice: still exactly 6 contacts per particle either way.
+TEST(BenchOptions, ShuffledLatticeWithAndWithoutRenumbering) {
+  ScratchDir scratch;
+  for (const std::string every : {"20", "0"}) {
+    const std::string json = scratch.file("bench-" + every + ".json");
+    const CliResult r = run_cli_bounded(
+        scratch, {"bench", "--particles", "1000", "--steps", "5", "--warmup", "2", "--threads",
+                  "1", "--shuffle", "--reorder-every", every, "--json", json},
+        kSeconds);
+    ASSERT_EQ(r.code, 0) << r;
+    EXPECT_TRUE(contains(r.out, "stored in random order")) << r;
+    EXPECT_TRUE(contains(r.out, every == "0" ? "never renumbered" : "every 20 builds")) << r;
+    EXPECT_TRUE(contains(r.out, "6.00 per particle")) << r;
+    const Json j = read_json(json);
+    EXPECT_TRUE(j.at("shuffled").boolean);
+    EXPECT_EQ(j.at("reorder_every").number(), std::stod(every));
+  }
+  const CliResult refused = run_cli_bounded(
+      scratch, {"bench", "--workload", "reference", "--shuffle", "--steps", "1"}, kSeconds);
+  EXPECT_EQ(refused.code, 2) << refused;
+  EXPECT_TRUE(contains(refused.err, "--shuffle")) << refused;
+}
+
 }  // namespace

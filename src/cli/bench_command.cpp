@@ -3,6 +3,7 @@
 // optionally as JSON (perf/run.sh collects those into perf/results/).
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -10,6 +11,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <numeric>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -48,6 +51,11 @@ struct BenchArgs {
   std::string config;
   std::string cache;
   std::string from_checkpoint;
+  // Lattice only, to measure what the spatial reordering buys: particles
+  // stored in random order, and the builds between renumberings (-1: the
+  // config's integrator.reorder_every; 0: never).
+  bool shuffle = false;
+  std::int64_t reorder_every = -1;
 };
 
 // The instruction set the binary was compiled for (what the vectoriser could
@@ -139,6 +147,8 @@ struct Stage {
 struct BenchResult {
   std::string workload;
   std::string description;
+  std::int64_t reorder_every = 0;  // lattice: builds between renumberings (0: never)
+  bool shuffled = false;            // lattice: started from a random storage order
   std::int64_t particles = 0;
   int lattice_side = 0;        // lattice workload only
   int threads = 1;
@@ -193,8 +203,25 @@ BenchResult bench_lattice(const BenchArgs& args) {
   r.lattice_side = lattice_side_for(args.particles);
   r.baseline_rss = peak_rss_bytes();
   Simulation sim = lattice_pack(r.lattice_side);
+  if (args.reorder_every >= 0) sim.neighbors = NeighborList(sim.neighbors.skin(), args.reorder_every);
+  if (args.shuffle) {
+    // A fixed random permutation: neighbours in space far apart in memory,
+    // as a packing read from a file or generated at random would be.
+    AlignedVector<std::int32_t> order(sim.particles.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::shuffle(order.begin(), order.end(), std::mt19937_64(12345));
+    AlignedVector<double> scratch;
+    sim.particles.permute(order, scratch);
+  }
   r.particles = static_cast<std::int64_t>(sim.particles.size());
-  r.description = fmt::format("simple-cubic {}^3, fixed walls", r.lattice_side);
+  r.reorder_every = sim.neighbors.reorder_every();
+  r.shuffled = args.shuffle;
+  r.description = fmt::format("simple-cubic {}^3, fixed walls{}, {}", r.lattice_side,
+                              args.shuffle ? ", stored in random order" : "",
+                              r.reorder_every > 0
+                                  ? fmt::format("renumbered in cell order every {} builds",
+                                                r.reorder_every)
+                                  : std::string("never renumbered"));
   r.dt = sim.dt;
   r.m = fastest_run(sim, [&] { sim.advance_one_step(); }, args);
   count_contacts(sim, r);
@@ -363,7 +390,8 @@ JsonObject to_json(const BenchResult& r) {
   j.add("workload", r.workload)
       .add("description", r.description)
       .add("particles", r.particles);
-  if (r.lattice_side > 0) j.add("lattice_side", r.lattice_side);
+  if (r.lattice_side > 0)
+    j.add("lattice_side", r.lattice_side).add("shuffled", r.shuffled).add("reorder_every", r.reorder_every);
   if (!r.point_a_source.empty())
     j.add("point_a_source", r.point_a_source)
         .add("point_a_file", r.point_a_file)
@@ -446,6 +474,14 @@ Command add_bench_command(CLI::App& app) {
   cmd->add_option("--threads", args->threads, "OpenMP threads (default: all cores)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--json", args->json, "Also write the results to this JSON file");
+  CLI::Option* shuffle =
+      cmd->add_flag("--shuffle", args->shuffle,
+                    "Lattice: store the particles in random order (to measure the reordering)");
+  CLI::Option* reorder_every =
+      cmd->add_option("--reorder-every", args->reorder_every,
+                      "Lattice: neighbour builds between renumberings in cell order (0: never; "
+                      "default: the config's integrator.reorder_every)")
+          ->check(CLI::NonNegativeNumber);
   CLI::Option* config =
       cmd->add_option("--config", args->config,
                       "Reference workload: the config whose point A is timed (default: the "
@@ -462,9 +498,10 @@ Command add_bench_command(CLI::App& app) {
   // The reference sample has the size of its config; a --particles there
   // would silently measure something else than asked, and the options of
   // the reference workload would be silently ignored by the lattice.
-  cmd->callback([args, particles, config, cache, from_checkpoint] {
-    if (args->workload == "reference" && particles->count() > 0)
-      throw CLI::ValidationError("--particles", "applies to the lattice workload only");
+  cmd->callback([args, particles, shuffle, reorder_every, config, cache, from_checkpoint] {
+    for (const CLI::Option* o : {particles, shuffle, reorder_every})
+      if (args->workload == "reference" && o->count() > 0)
+        throw CLI::ValidationError(o->get_name(), "applies to the lattice workload only");
     for (const CLI::Option* o : {config, cache, from_checkpoint})
       if (args->workload != "reference" && o->count() > 0)
         throw CLI::ValidationError(o->get_name(), "applies to the reference workload only");
