@@ -71,7 +71,8 @@ PY
   fi
   # run-clang-tidy exits 0 on warnings: count them ourselves.
   sed -i 's/\x1b\[[0-9;]*m//g' "$log"  # clang-tidy's colours
-  findings=$(grep -E '^/.*: (warning|error):' "$log" | sort -u | wc -l)
+  # (grep finds nothing on a clean run: under pipefail that must not end the script.)
+  findings=$({ grep -E '^/.*: (warning|error):' "$log" || true; } | sort -u | wc -l)
   grep -E '^/.*: (warning|error):' "$log" | sort -u || true
   echo "static-checks: clang-tidy: $findings finding(s) (full output: $log)"
   ((findings == 0)) || status=1
