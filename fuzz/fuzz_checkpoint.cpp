@@ -18,27 +18,18 @@
 #include <string>
 
 #include "vibrotriax/checkpoint.hpp"
+#include "vibrotriax/checksum.hpp"
 
 namespace {
 
 constexpr std::size_t kHeaderBytes = 512;
 
-// The checkpoint format's checksum (format 2, src/checksum.cpp), written out
-// again here: each zero-padded 8-byte little-endian word xor-ed into the
-// state, then splitmix64's finalizer; the length last.
+// The checkpoint format's checksum of a body (the library's own), to forge
+// files that pass it and reach the HDF5 reader.
 std::uint64_t checkpoint_checksum(const std::uint8_t* p, std::size_t n) {
-  const auto finalize = [](std::uint64_t z) {
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  };
-  std::uint64_t state = 0x9e3779b97f4a7c15ull;
-  for (std::size_t i = 0; i < n; i += 8) {
-    std::uint64_t word = 0;
-    for (std::size_t k = 0; k < 8 && i + k < n; ++k) word |= std::uint64_t{p[i + k]} << (8 * k);
-    state = finalize(state ^ word);
-  }
-  return finalize(state ^ n);
+  vt::Checksum sum;
+  sum.add(p, n);
+  return sum.value();
 }
 
 const std::string& path() {

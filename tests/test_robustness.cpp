@@ -43,6 +43,7 @@
 #include <vector>
 
 #include "vibrotriax/checkpoint.hpp"
+#include "vibrotriax/checksum.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/experiment.hpp"
 #include "vibrotriax/protocol.hpp"
@@ -614,24 +615,13 @@ TEST(RobustnessConfig, MutatedConfigsEndInAConfigErrorOrAValidConfig) {
 
 constexpr std::size_t kHeaderBytes = 512;
 
-// The checkpoint format's checksum (format 2), written independently of
-// src/checksum.cpp: xor each zero-padded 8-byte little-endian word into the
-// state and apply splitmix64's finalizer; then the same with the length.
+// The checkpoint format's checksum of a body, to forge files that pass it:
+// the library's own (test_checkpoint_cli.cpp checks it against an
+// independent implementation of the format).
 std::uint64_t checkpoint_checksum(const char* p, std::size_t n) {
-  const auto finalize = [](std::uint64_t z) {
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  };
-  std::uint64_t state = 0x9e3779b97f4a7c15ull;
-  for (std::size_t i = 0; i < n; i += 8) {
-    unsigned char word[8] = {};
-    std::memcpy(word, p + i, std::min<std::size_t>(8, n - i));
-    std::uint64_t value = 0;
-    for (int k = 7; k >= 0; --k) value = (value << 8) | word[k];
-    state = finalize(state ^ value);
-  }
-  return finalize(state ^ n);
+  vt::Checksum sum;
+  sum.add(p, n);
+  return sum.value();
 }
 
 // Rewrites the header with a correct checksum of the (mutated) body.
