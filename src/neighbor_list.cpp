@@ -128,15 +128,14 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     // Only the lists and the carried state were built aside; the constants
     // and the per-step results are sized in place, so the spare copy costs
     // 36 bytes per slot rather than a whole second set of arrays.
-    for (auto [live, spare] : {std::pair(&pairs.a, &next_pairs_.a), std::pair(&pairs.b, &next_pairs_.b),
-                               std::pair(&pairs.a_begin, &next_pairs_.a_begin),
-                               std::pair(&pairs.b_begin, &next_pairs_.b_begin),
-                               std::pair(&pairs.b_slot, &next_pairs_.b_slot)})
-      std::swap(*live, *spare);
-    for (auto [live, spare] : {std::pair(&pairs.ftx, &next_pairs_.ftx),
-                               std::pair(&pairs.fty, &next_pairs_.fty),
-                               std::pair(&pairs.ftz, &next_pairs_.ftz)})
-      std::swap(*live, *spare);
+    std::swap(pairs.a, next_pairs_.a);
+    std::swap(pairs.b, next_pairs_.b);
+    std::swap(pairs.a_begin, next_pairs_.a_begin);
+    std::swap(pairs.b_begin, next_pairs_.b_begin);
+    std::swap(pairs.b_slot, next_pairs_.b_slot);
+    std::swap(pairs.ftx, next_pairs_.ftx);
+    std::swap(pairs.fty, next_pairs_.fty);
+    std::swap(pairs.ftz, next_pairs_.ftz);
     pairs.resize(pairs.a.size());
     pairs.tangential_ratio = next_walls_.tangential_ratio = material.tangential_ratio;
     std::swap(walls, next_walls_);
