@@ -110,12 +110,15 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
 
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
                          double friction, double dt) {
-  // The six walls as small arrays the loop can index.
-  double wall_position[6], wall_velocity[6];
-  for (int w = 0; w < 6; ++w) {
-    wall_position[w] = cell.wall(w).position;
-    wall_velocity[w] = cell.wall(w).velocity;
-  }
+  // The six walls as scalars: the loop picks its wall's with two-way
+  // selects, which vectorise. Indexing a small array would be a gather, and
+  // without hardware gathers that stops the loop from vectorising at all.
+  const auto position = [&](int w) { return cell.wall(w).position; };
+  const auto velocity = [&](int w) { return cell.wall(w).velocity; };
+  const double x_low = position(0), x_high = position(1), y_low = position(2),
+               y_high = position(3), z_low = position(4), z_high = position(5);
+  const double vx_low = velocity(0), vx_high = velocity(1), vy_low = velocity(2),
+               vy_high = velocity(3), vz_low = velocity(4), vz_high = velocity(5);
   const Index* __restrict particle = wc.particle.data();
   const std::int8_t* __restrict wall = wc.wall.data();
   const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
@@ -139,22 +142,28 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
 #pragma omp simd
   for (std::size_t c = mine.begin; c < mine.end; ++c) {
     const Index i = particle[c];
-    const int w = static_cast<std::uint8_t>(wall[c]);  // 0..5
-    const int axis = w >> 1;
-    const double sign = (w & 1) ? -1.0 : 1.0;
-    const double nx = axis == 0 ? sign : 0.0, ny = axis == 1 ? sign : 0.0,
-                 nz = axis == 2 ? sign : 0.0;
-    const double coordinate = axis == 0 ? x[i] : (axis == 1 ? y[i] : z[i]);
-    const double distance = sign * (coordinate - wall_position[w]);
+    // The wall's axis and side in doubles: every mask below then has the
+    // doubles' lane count (masks from integer lanes need conversions that
+    // stop GCC from vectorising the loop).
+    const double w = wall[c];                       // 0..5, exactly
+    const bool on_x = w < 1.5, on_z = w > 3.5, on_y = !on_x && !on_z;
+    const double axis = (w > 1.5 ? 1.0 : 0.0) + (on_z ? 1.0 : 0.0);
+    const double sign = 1.0 - 2.0 * (w - 2.0 * axis);  // +1 low wall, -1 high wall
+    const bool high = sign < 0.0;
+    const double nx = on_x ? sign : 0.0, ny = on_y ? sign : 0.0, nz = on_z ? sign : 0.0;
+    // n . (x - a point of the wall's plane): two of the three terms are
+    // exactly zero, so this is sign * (coordinate - wall position) bit for bit.
+    const double distance = nx * (x[i] - (high ? x_high : x_low)) +
+                            ny * (y[i] - (high ? y_high : y_low)) +
+                            nz * (z[i] - (high ? z_high : z_low));
     const double overlap = radius[i] - distance;
     const double l = radius[i] - 0.5 * overlap;
     // Sphere contact-point velocity v + w x (-l n), minus the wall's velocity.
     const double cx = wy[i] * nz - wz[i] * ny, cy = wz[i] * nx - wx[i] * nz,
                  cz = wx[i] * ny - wy[i] * nx;
-    const double vw = wall_velocity[w];
-    const double vrx = vx[i] - l * cx - (axis == 0 ? vw : 0.0);
-    const double vry = vy[i] - l * cy - (axis == 1 ? vw : 0.0);
-    const double vrz = vz[i] - l * cz - (axis == 2 ? vw : 0.0);
+    const double vrx = vx[i] - l * cx - (on_x ? (high ? vx_high : vx_low) : 0.0);
+    const double vry = vy[i] - l * cy - (on_y ? (high ? vy_high : vy_low) : 0.0);
+    const double vrz = vz[i] - l * cz - (on_z ? (high ? vz_high : vz_low) : 0.0);
     const double spin_n = wx[i] * nx + wy[i] * ny + wz[i] * nz;
 
     const TangentialUpdate f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn[c],
