@@ -139,6 +139,12 @@ class Writer {
   template <class T, std::size_t N> void array(const std::string& name, const std::array<T, N>& v) {
     write(name, v.data(), N);
   }
+  // Stored narrower than held in memory (the file keeps its format).
+  template <class Stored, class T, class A>
+  void array_as(const std::string& name, const std::vector<T, A>& v) {
+    const std::vector<Stored> stored(v.begin(), v.end());
+    write(name, stored.data(), stored.size());
+  }
   void value(const std::string& name, const double& v) { write(name, &v, 1); }
   void value(const std::string& name, const std::int64_t& v) { write(name, &v, 1); }
   void value(const std::string& name, const bool& v) {
@@ -203,6 +209,11 @@ class Reader {
   template <class T, std::size_t N> void array(const std::string& name, std::array<T, N>& v) {
     if (extent<T>(name) != N) corrupt(fmt::format("'{}' must hold {} values", name, N));
     read(name, v.data(), N);
+  }
+  template <class Stored, class T, class A> void array_as(const std::string& name, std::vector<T, A>& v) {
+    std::vector<Stored> stored;
+    array(name, stored);
+    v.assign(stored.begin(), stored.end());
   }
   void value(const std::string& name, double& v) { scalar(name, v); }
   void value(const std::string& name, std::int64_t& v) { scalar(name, v); }
@@ -345,7 +356,7 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec) {
 
   auto& wc = sim.wall_contacts;
   ar.array("wall_contacts/particle", wc.particle);
-  ar.array("wall_contacts/wall", wc.wall);
+  ar.template array_as<std::int8_t>("wall_contacts/wall", wc.wall);
   ar.array("wall_contacts/kn", wc.kn);
   ar.value("wall_contacts/tangential_ratio", wc.tangential_ratio);
   ar.array("wall_contacts/cn", wc.cn);

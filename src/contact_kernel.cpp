@@ -120,7 +120,7 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
   const double vx_low = velocity(0), vx_high = velocity(1), vy_low = velocity(2),
                vy_high = velocity(3), vz_low = velocity(4), vz_high = velocity(5);
   const Index* __restrict particle = wc.particle.data();
-  const std::int8_t* __restrict wall = wc.wall.data();
+  const std::int32_t* __restrict wall = wc.wall.data();
   const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
   const double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(),
                *__restrict vz = p.vz.data();

@@ -283,7 +283,7 @@ void NeighborList::build_walls(const Particles& p, const Cell& cell, const Mater
       if (!(gap(i, w) < skin_)) continue;
       const ContactConstants k = wall_constants(p.radius[i], p.mass[i], material);
       out.particle[s] = static_cast<Index>(i);
-      out.wall[s] = static_cast<std::int8_t>(w);
+      out.wall[s] = w;
       out.kn[s] = k.normal_stiffness;
       out.cn[s] = k.normal_damping;
       out.ftx[s] = out.fty[s] = out.ftz[s] = 0.0;

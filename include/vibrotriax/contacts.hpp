@@ -54,7 +54,7 @@ struct PairContacts {
 // Candidate (particle, wall) slots, sorted by particle then wall.
 struct WallContacts {
   AlignedVector<Index> particle;
-  AlignedVector<std::int8_t> wall;
+  AlignedVector<std::int32_t> wall;            // 0..5 (int32: the kernel then vectorises eight slots at a time)
   AlignedVector<double> kn, cn;
   double tangential_ratio = 0.0;                 // k_t / k_n, as for pairs
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on the particle
