@@ -2,7 +2,10 @@
 
 namespace vt {
 
-void sum_forces(Particles& p, const PairContacts& pc, const WallContacts& wc, std::size_t begin,
+// Not vectorised: the loops run over a particle's few slots (about 3 per
+// side), and GCC's vectorised versions of them, with their trip-count
+// dispatch, measured 3 to 6 % slower over the whole step than plain loops.
+__attribute__((optimize("no-tree-vectorize"))) void sum_forces(Particles& p, const PairContacts& pc, const WallContacts& wc, std::size_t begin,
                 std::size_t end) {
   // Raw restrict pointers, so the compiler keeps them in registers.
   const Index *__restrict a_begin = pc.a_begin.data(), *__restrict b_begin = pc.b_begin.data(),
