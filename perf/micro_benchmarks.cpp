@@ -2,6 +2,7 @@
 // contact with its six neighbours), one size per argument: the pair force law
 // (contacts/s), the per-particle sum and the neighbour build (particles/s).
 // Threads: OMP_NUM_THREADS, as for the CLI.
+#include <algorithm>
 #include <cstdint>
 
 #include <benchmark/benchmark.h>
@@ -48,10 +49,15 @@ void BM_PairForces(benchmark::State& state) {
 
 void BM_SumForces(benchmark::State& state) {
   vt::Simulation sim = prepared_lattice(state.range(0));
+  const std::size_t n = sim.particles.size();
+  vt::ForceBlock block;  // as the step sums them: block by block
   for (auto _ : state) {
-    vt::sum_forces(sim.particles, sim.pairs, sim.wall_contacts);
-    benchmark::DoNotOptimize(sim.particles.fx.data());
-    benchmark::ClobberMemory();
+    for (std::size_t begin = 0; begin < n; begin += vt::ForceBlock::capacity) {
+      vt::sum_forces(sim.particles, sim.pairs, sim.wall_contacts, begin,
+                     std::min(n, begin + vt::ForceBlock::capacity), block);
+      benchmark::DoNotOptimize(block.fx);
+      benchmark::ClobberMemory();
+    }
   }
   state.SetItemsProcessed(state.iterations() *
                           static_cast<std::int64_t>(sim.particles.size()));

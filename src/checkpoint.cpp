@@ -16,6 +16,7 @@
 
 #include "hdf5_util.hpp"
 #include "vibrotriax/checksum.hpp"
+#include "vibrotriax/force_sum.hpp"
 
 namespace vt {
 
@@ -323,12 +324,17 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec) {
   ar.array("particles/wx", p.wx);
   ar.array("particles/wy", p.wy);
   ar.array("particles/wz", p.wz);
-  ar.array("particles/fx", p.fx);
-  ar.array("particles/fy", p.fy);
-  ar.array("particles/fz", p.fz);
-  ar.array("particles/tx", p.tx);
-  ar.array("particles/ty", p.ty);
-  ar.array("particles/tz", p.tz);
+  // The last step's contact forces and torques: derived from the slots, so a
+  // restart does not need them, but the file keeps them for its readers.
+  // Written as summed now; on reading, the copy is dropped.
+  ParticleForces forces;
+  if constexpr (std::is_const_v<S>) forces = sum_forces(p, sim.pairs, sim.wall_contacts);
+  ar.array("particles/fx", forces.fx);
+  ar.array("particles/fy", forces.fy);
+  ar.array("particles/fz", forces.fz);
+  ar.array("particles/tx", forces.tx);
+  ar.array("particles/ty", forces.ty);
+  ar.array("particles/tz", forces.tz);
   ar.array("particles/radius", p.radius);
   ar.array("particles/mass", p.mass);
   ar.array("particles/inertia", p.inertia);
@@ -454,8 +460,8 @@ void check_phase_and_walls(const Checkpoint& c, const Reader& reader) {
 void check_consistency(const Checkpoint& c, const Reader& reader) {
   const Particles& p = c.sim.particles;
   const std::size_t n = p.size();
-  for (const auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy,
-                        &p.fz, &p.tx, &p.ty, &p.tz, &p.radius, &p.mass, &p.inertia})
+  for (const auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.radius, &p.mass,
+                        &p.inertia})
     if (a->size() != n) reader.corrupt("particle arrays differ in length");
   if (p.id.size() != n) reader.corrupt("particle arrays differ in length");
   if (static_cast<std::int64_t>(n) != c.config.particles.count && c.config.particles.initial_file.empty())

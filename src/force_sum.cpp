@@ -1,12 +1,20 @@
 #include "vibrotriax/force_sum.hpp"
 
+#include <algorithm>
+
 namespace vt {
 
 // Not vectorised: the loops run over a particle's few slots (about 3 per
 // side), and GCC's vectorised versions of them, with their trip-count
 // dispatch, measured 3 to 6 % slower over the whole step than plain loops.
-__attribute__((optimize("no-tree-vectorize"))) void sum_forces(Particles& p, const PairContacts& pc, const WallContacts& wc, std::size_t begin,
-                std::size_t end) {
+__attribute__((optimize("no-tree-vectorize"))) void sum_forces(
+    const Particles& p, const PairContacts& pc, const WallContacts& wc, std::size_t begin,
+    std::size_t end, ForceBlock& out) {
+  // Before the first neighbour build there are no slots, so no forces.
+  if (pc.a_begin.size() != p.size() + 1 || wc.particle_begin.size() != p.size() + 1) {
+    for (double* f : {out.fx, out.fy, out.fz, out.tx, out.ty, out.tz}) std::fill(f, f + (end - begin), 0.0);
+    return;
+  }
   // Raw restrict pointers, so the compiler keeps them in registers.
   const Index *__restrict a_begin = pc.a_begin.data(), *__restrict b_begin = pc.b_begin.data(),
               *__restrict b_slot = pc.b_slot.data(), *__restrict w_begin = wc.particle_begin.data();
@@ -19,10 +27,6 @@ __attribute__((optimize("no-tree-vectorize"))) void sum_forces(Particles& p, con
   const double *__restrict wmx = wc.mx.data(), *__restrict wmy = wc.my.data(),
                *__restrict wmz = wc.mz.data(), *__restrict wu = wc.overlap.data();
   const double* __restrict radius = p.radius.data();
-  double *__restrict fx_out = p.fx.data(), *__restrict fy_out = p.fy.data(),
-         *__restrict fz_out = p.fz.data();
-  double *__restrict tx_out = p.tx.data(), *__restrict ty_out = p.ty.data(),
-         *__restrict tz_out = p.tz.data();
   for (std::size_t i = begin; i < end; ++i) {
     const double r = radius[i];
     double fx = 0.0, fy = 0.0, fz = 0.0, tx = 0.0, ty = 0.0, tz = 0.0;
@@ -56,13 +60,35 @@ __attribute__((optimize("no-tree-vectorize"))) void sum_forces(Particles& p, con
       ty += l * wmy[c];
       tz += l * wmz[c];
     }
-    fx_out[i] = fx;
-    fy_out[i] = fy;
-    fz_out[i] = fz;
-    tx_out[i] = tx;
-    ty_out[i] = ty;
-    tz_out[i] = tz;
+    const std::size_t k = i - begin;
+    out.fx[k] = fx;
+    out.fy[k] = fy;
+    out.fz[k] = fz;
+    out.tx[k] = tx;
+    out.ty[k] = ty;
+    out.tz[k] = tz;
   }
+}
+
+ParticleForces sum_forces(const Particles& p, const PairContacts& pc, const WallContacts& wc) {
+  const std::size_t n = p.size();
+  ParticleForces all;
+  for (auto* a : {&all.fx, &all.fy, &all.fz, &all.tx, &all.ty, &all.tz}) a->resize(n);
+  ForceBlock block;
+  for (std::size_t begin = 0; begin < n; begin += ForceBlock::capacity) {
+    const std::size_t end = std::min(n, begin + ForceBlock::capacity);
+    sum_forces(p, pc, wc, begin, end, block);
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::size_t k = i - begin;
+      all.fx[i] = block.fx[k];
+      all.fy[i] = block.fy[k];
+      all.fz[i] = block.fz[k];
+      all.tx[i] = block.tx[k];
+      all.ty[i] = block.ty[k];
+      all.tz[i] = block.tz[k];
+    }
+  }
+  return all;
 }
 
 }  // namespace vt

@@ -27,24 +27,29 @@ inline double damped(double accel, double velocity, double dt, double d) {
   return accel * (1.0 - d * s);
 }
 
-// Integrates particles [begin, end) from the forces the sum just wrote.
-std::size_t integrate(Particles& p, const CellBounds& box, double dt, double d,
-                      std::size_t begin, std::size_t end) {
-  // Raw restrict pointers: through the vectors the compiler cannot prove the
-  // arrays distinct and falls back to gathers and scatters.
-  double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
-  double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(), *__restrict vz = p.vz.data();
-  double *__restrict wx = p.wx.data(), *__restrict wy = p.wy.data(), *__restrict wz = p.wz.data();
-  const double *__restrict fx = p.fx.data(), *__restrict fy = p.fy.data(),
-               *__restrict fz = p.fz.data();
-  const double *__restrict tx = p.tx.data(), *__restrict ty = p.ty.data(),
-               *__restrict tz = p.tz.data();
-  const double *__restrict mass = p.mass.data(), *__restrict inertia = p.inertia.data();
+// Integrates particles [begin, end) from the forces the sum just wrote into
+// `f` (particle i at f.fx[i - begin]).
+std::size_t integrate(Particles& p, const ForceBlock& f, const CellBounds& box, double dt,
+                      double d, std::size_t begin, std::size_t end) {
+  // Raw restrict pointers, offset to the block: through the vectors the
+  // compiler cannot prove the arrays distinct and falls back to gathers and
+  // scatters.
+  double *__restrict x = p.x.data() + begin, *__restrict y = p.y.data() + begin,
+         *__restrict z = p.z.data() + begin;
+  double *__restrict vx = p.vx.data() + begin, *__restrict vy = p.vy.data() + begin,
+         *__restrict vz = p.vz.data() + begin;
+  double *__restrict wx = p.wx.data() + begin, *__restrict wy = p.wy.data() + begin,
+         *__restrict wz = p.wz.data() + begin;
+  const double *__restrict fx = f.fx, *__restrict fy = f.fy, *__restrict fz = f.fz;
+  const double *__restrict tx = f.tx, *__restrict ty = f.ty, *__restrict tz = f.tz;
+  const double *__restrict mass = p.mass.data() + begin,
+               *__restrict inertia = p.inertia.data() + begin;
   const double xlo = box.low[0], xhi = box.high[0], ylo = box.low[1], yhi = box.high[1],
                zlo = box.low[2], zhi = box.high[2];
+  const std::size_t count = end - begin;
   std::size_t bad = 0;
 #pragma omp simd reduction(+ : bad)
-  for (std::size_t i = begin; i < end; ++i) {
+  for (std::size_t i = 0; i < count; ++i) {
     const double inv_m = 1.0 / mass[i], inv_i = 1.0 / inertia[i];
     vx[i] += dt * damped(fx[i] * inv_m, vx[i], dt, d);
     vy[i] += dt * damped(fy[i] * inv_m, vy[i], dt, d);
@@ -71,25 +76,26 @@ CellBounds CellBounds::of(const Cell& cell) {
 
 std::size_t advance(Particles& p, const PairContacts& pc, const WallContacts& wc,
                     const CellBounds& box, double dt, double local_damping) {
-  // Blocks of particles small enough that their forces stay in L1 between
-  // the gather, which cannot vectorise, and the integration, which does.
-  constexpr std::size_t block = 256;
+  // Block by block, so the forces are still in L1 when the integration reads
+  // them; the buffer is this thread's own, on its stack.
+  constexpr std::size_t block = ForceBlock::capacity;
+  ForceBlock forces;
   const ItemRange mine = thread_share(p.size(), block);
   std::size_t bad = 0;
   for (std::size_t begin = mine.begin; begin < mine.end; begin += block) {
     const std::size_t end = std::min(mine.end, begin + block);
-    sum_forces(p, pc, wc, begin, end);
-    bad += integrate(p, box, dt, local_damping, begin, end);
+    sum_forces(p, pc, wc, begin, end, forces);
+    bad += integrate(p, forces, box, dt, local_damping, begin, end);
   }
   return bad;
 }
 
-BadParticle find_bad_particle(const Particles& p, const Cell& cell) {
+BadParticle find_bad_particle(const Particles& p, const ParticleForces& f, const Cell& cell) {
   const AlignedVector<double>* pos[3] = {&p.x, &p.y, &p.z};
   const char* names[3] = {"x", "y", "z"};
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double values[] = {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i],
-                             p.wx[i], p.wy[i], p.wz[i], p.fx[i], p.fy[i], p.fz[i]};
+                             p.wx[i], p.wy[i], p.wz[i], f.fx[i], f.fy[i], f.fz[i]};
     const char* labels[] = {"x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "fx", "fy", "fz"};
     for (int q = 0; q < 12; ++q)
       if (!std::isfinite(values[q])) return {i, labels[q], values[q]};

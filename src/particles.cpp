@@ -5,8 +5,7 @@
 namespace vt {
 
 void Particles::resize(std::size_t n) {
-  for (auto* a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz,
-                  &radius, &mass, &inertia})
+  for (auto* a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &radius, &mass, &inertia})
     a->resize(n, 0.0);
   id.resize(n, 0);
 }
@@ -14,8 +13,7 @@ void Particles::resize(std::size_t n) {
 void Particles::permute(const AlignedVector<std::int32_t>& order, AlignedVector<double>& scratch) {
   const std::size_t n = size();
   scratch.resize(n);
-  for (auto* a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz,
-                  &radius, &mass, &inertia}) {
+  for (auto* a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &radius, &mass, &inertia}) {
     for (std::size_t k = 0; k < n; ++k) scratch[k] = (*a)[static_cast<std::size_t>(order[k])];
     a->swap(scratch);
   }

@@ -32,7 +32,8 @@ inline void lap(double& total, Clock::time_point& since) {
 }  // namespace
 
 void Simulation::blow_up() const {
-  const BadParticle bad = find_bad_particle(particles, cell);
+  const BadParticle bad =
+      find_bad_particle(particles, sum_forces(particles, pairs, wall_contacts), cell);
   throw BlowUp(step, particles.id[bad.index], bad.quantity, bad.value);
 }
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "vibrotriax/force_sum.hpp"
 #include "vibrotriax/json_writer.hpp"
 
 namespace vt {
@@ -112,9 +113,10 @@ void write_particles(hid_t frame, const Simulation& sim, const std::string& path
   const std::size_t n = p.size();
   std::vector<double> position(3 * n), velocity(3 * n), spin(3 * n), force(3 * n), radius(n);
   std::vector<std::int32_t> id(n), coordination(n, 0);
+  const ParticleForces forces = sum_forces(p, sim.pairs, sim.wall_contacts);
   for (std::size_t i = 0; i < n; ++i) {
     const std::array<double, 3> x{p.x[i], p.y[i], p.z[i]}, v{p.vx[i], p.vy[i], p.vz[i]},
-        w{p.wx[i], p.wy[i], p.wz[i]}, f{p.fx[i], p.fy[i], p.fz[i]};
+        w{p.wx[i], p.wy[i], p.wz[i]}, f{forces.fx[i], forces.fy[i], forces.fz[i]};
     for (std::size_t k = 0; k < 3; ++k) {
       position[3 * i + k] = x[k];
       velocity[3 * i + k] = v[k];

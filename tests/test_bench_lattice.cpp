@@ -11,6 +11,7 @@
 #include <cstdint>
 
 #include "vibrotriax/config.hpp"
+#include "vibrotriax/force_sum.hpp"
 #include "vibrotriax/simulation.hpp"
 
 namespace {
@@ -58,9 +59,8 @@ void expect_equilibrium(const Config& c, int side) {
   EXPECT_EQ(walls, 6 * n * n);
 
   double worst = 0.0;
-  for (std::size_t i = 0; i < sim.particles.size(); ++i)
-    worst = std::max(worst, std::hypot(sim.particles.fx[i], sim.particles.fy[i],
-                                       sim.particles.fz[i]));
+  const vt::ParticleForces f = vt::sum_forces(sim.particles, sim.pairs, sim.wall_contacts);
+  for (std::size_t i = 0; i < f.size(); ++i) worst = std::max(worst, f.force(i).norm());
   // Rounding of the positions only (1e-17 m x 1e6 N/m); with the walls at
   // half the pair overlap, the outer spheres felt half a contact force.
   EXPECT_LT(worst, 1e-9 * pair_force) << "net force " << worst << " N against " << pair_force

@@ -11,6 +11,7 @@
 #include "vibrotriax/checkpoint.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/experiment.hpp"
+#include "vibrotriax/force_sum.hpp"
 #include "vibrotriax/protocol.hpp"
 
 namespace fs = std::filesystem;
@@ -32,10 +33,14 @@ void expect_same_state(const vt::Simulation& a, const vt::Simulation& b, const s
   const auto& q = b.particles;
   for (auto m : {&vt::Particles::x, &vt::Particles::y, &vt::Particles::z, &vt::Particles::vx,
                  &vt::Particles::vy, &vt::Particles::vz, &vt::Particles::wx, &vt::Particles::wy,
-                 &vt::Particles::wz, &vt::Particles::fx, &vt::Particles::fy, &vt::Particles::fz,
-                 &vt::Particles::tx, &vt::Particles::ty, &vt::Particles::tz,
-                 &vt::Particles::radius, &vt::Particles::mass, &vt::Particles::inertia})
+                 &vt::Particles::wz, &vt::Particles::radius, &vt::Particles::mass,
+                 &vt::Particles::inertia})
     EXPECT_TRUE(same_bits(p.*m, q.*m)) << where;
+  const vt::ParticleForces f = vt::sum_forces(p, a.pairs, a.wall_contacts),
+                           g = vt::sum_forces(q, b.pairs, b.wall_contacts);
+  for (auto m : {&vt::ParticleForces::fx, &vt::ParticleForces::fy, &vt::ParticleForces::fz,
+                 &vt::ParticleForces::tx, &vt::ParticleForces::ty, &vt::ParticleForces::tz})
+    EXPECT_TRUE(same_bits(f.*m, g.*m)) << where;
   EXPECT_TRUE(same_bits(p.id, q.id)) << where;
   const auto& c = a.pairs;
   const auto& d = b.pairs;

@@ -250,11 +250,11 @@ TEST(ContactLaw, SlidingOnWallReachesCoulombLimitExactly) {
     // Torque on the sphere from the branch vector -(r - u_n/2) n.
     const double l = kRadius - 0.5 * un;
     const Vec3 torque = (-l * Vec3::UnitZ()).cross(total);
-    vt::sum_forces(sim.particles, sim.pairs, wc);
-    EXPECT_NEAR((sim.particles.force(0) - total).norm(), 0.0, 1e-15 * total.norm());
-    EXPECT_NEAR(sim.particles.tx[0], torque.x(), 1e-14 * l * total.norm());
-    EXPECT_NEAR(sim.particles.ty[0], torque.y(), 1e-14 * l * total.norm());
-    EXPECT_NEAR(sim.particles.tz[0], torque.z(), 1e-14 * l * total.norm());
+    const vt::ParticleForces f = vt::sum_forces(sim.particles, sim.pairs, wc);
+    EXPECT_NEAR((f.force(0) - total).norm(), 0.0, 1e-15 * total.norm());
+    EXPECT_NEAR(f.tx[0], torque.x(), 1e-14 * l * total.norm());
+    EXPECT_NEAR(f.ty[0], torque.y(), 1e-14 * l * total.norm());
+    EXPECT_NEAR(f.tz[0], torque.z(), 1e-14 * l * total.norm());
     ft_prev = ft;
   }
 
@@ -405,10 +405,10 @@ TEST(ContactLaw, SphereSphereSticksThenSlidesWithConsistentTorques) {
     const Vec3 fa = -fb;
     // The per-particle sums: the forces, and the torques from the branch
     // vectors (R - u_n/2) n: +la n from a, -lb n from b.
-    vt::sum_forces(p, pc, wc);
-    EXPECT_NEAR((p.force(0) - fa).norm(), 0.0, 1e-15 * fb.norm());
-    EXPECT_NEAR((p.force(1) - fb).norm(), 0.0, 1e-15 * fb.norm());
-    const Vec3 ta = p.torque(0), tb = p.torque(1);
+    const vt::ParticleForces f = vt::sum_forces(p, pc, wc);
+    EXPECT_NEAR((f.force(0) - fa).norm(), 0.0, 1e-15 * fb.norm());
+    EXPECT_NEAR((f.force(1) - fb).norm(), 0.0, 1e-15 * fb.norm());
+    const Vec3 ta = f.torque(0), tb = f.torque(1);
     const double tol = 1e-13 * s.rb * fb.norm();
     EXPECT_NEAR((ta - (la * n).cross(fa)).norm(), 0.0, tol) << "step " << k;
     EXPECT_NEAR((tb - (-lb * n).cross(fb)).norm(), 0.0, tol) << "step " << k;

@@ -8,6 +8,7 @@
 
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/experiment.hpp"
+#include "vibrotriax/force_sum.hpp"
 #include "vibrotriax/protocol.hpp"
 
 namespace {
@@ -57,7 +58,9 @@ TEST(Determinism, BitwiseEqualStateWithOneToFourThreads) {
     EXPECT_TRUE(same_bits(p.wx, q.wx) && same_bits(p.wy, q.wy) && same_bits(p.wz, q.wz))
         << threads << " threads";
     EXPECT_TRUE(same_bits(one.pairs.ftx, other.pairs.ftx)) << threads << " threads";
-    EXPECT_TRUE(same_bits(p.fx, q.fx) && same_bits(p.tz, q.tz)) << threads << " threads";
+    const vt::ParticleForces f = vt::sum_forces(p, one.pairs, one.wall_contacts),
+                             g = vt::sum_forces(q, other.pairs, other.wall_contacts);
+    EXPECT_TRUE(same_bits(f.fx, g.fx) && same_bits(f.tz, g.tz)) << threads << " threads";
     EXPECT_EQ(one.neighbors.builds(), other.neighbors.builds()) << threads << " threads";
     for (int w = 0; w < 6; ++w)
       EXPECT_EQ(one.cell.walls[w].position, other.cell.walls[w].position);

@@ -832,8 +832,8 @@ CheckpointCase mutate_checkpoint(Rng& rng, const std::string& base, const std::v
 std::string index_problem(const vt::Checkpoint& c) {
   const auto& p = c.sim.particles;
   const std::size_t n = p.size();
-  for (const auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz,
-                        &p.tx, &p.ty, &p.tz, &p.radius, &p.mass, &p.inertia})
+  for (const auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.radius, &p.mass,
+                        &p.inertia})
     if (a->size() != n) return "particle arrays differ in length";
   if (p.id.size() != n) return "particle ids";
   const auto& pc = c.sim.pairs;

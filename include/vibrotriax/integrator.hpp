@@ -6,6 +6,7 @@
 #include <cstddef>
 
 #include "vibrotriax/contacts.hpp"
+#include "vibrotriax/force_sum.hpp"
 #include "vibrotriax/particles.hpp"
 #include "vibrotriax/walls.hpp"
 
@@ -40,6 +41,6 @@ struct BadParticle {
   const char* quantity;
   double value;
 };
-BadParticle find_bad_particle(const Particles& p, const Cell& cell);
+BadParticle find_bad_particle(const Particles& p, const ParticleForces& f, const Cell& cell);
 
 }  // namespace vt

@@ -18,9 +18,7 @@ struct Particles {
   AlignedVector<double> x, y, z;
   AlignedVector<double> vx, vy, vz;
   AlignedVector<double> wx, wy, wz;
-  // Resultant contact force and torque of the current step.
-  AlignedVector<double> fx, fy, fz;
-  AlignedVector<double> tx, ty, tz;
+  // (Contact forces and torques are not stored: force_sum.hpp.)
   AlignedVector<double> radius, mass, inertia;
   // Stable identity (input order); storage order may change when reordering.
   AlignedVector<std::int64_t> id;
@@ -31,8 +29,6 @@ struct Particles {
   Vec3 position(std::size_t i) const { return {x[i], y[i], z[i]}; }
   Vec3 velocity(std::size_t i) const { return {vx[i], vy[i], vz[i]}; }
   Vec3 spin(std::size_t i) const { return {wx[i], wy[i], wz[i]}; }
-  Vec3 force(std::size_t i) const { return {fx[i], fy[i], fz[i]}; }
-  Vec3 torque(std::size_t i) const { return {tx[i], ty[i], tz[i]}; }
   void set_position(std::size_t i, const Vec3& p) { x[i] = p.x(); y[i] = p.y(); z[i] = p.z(); }
   void set_velocity(std::size_t i, const Vec3& v) { vx[i] = v.x(); vy[i] = v.y(); vz[i] = v.z(); }
   void set_spin(std::size_t i, const Vec3& w) { wx[i] = w.x(); wy[i] = w.y(); wz[i] = w.z(); }
