@@ -112,6 +112,7 @@ JsonObject RunSummary::to_json() const {
   JsonObject profile;
   for (const auto& [name, seconds] : times.named()) profile.add(name, seconds);
   j.add("profile_seconds", profile)
+      .add("parallel_regions_per_step", times.parallel_regions_per_step())
       .add("barriers_per_step", times.barriers_per_step())
       .add("serial_fraction", times.serial_fraction());
   return j;
@@ -126,9 +127,10 @@ std::string RunSummary::profile_text() const {
                      session_steps > 0 ? 1e9 * seconds / (static_cast<double>(session_steps) *
                                                            static_cast<double>(particles))
                                        : 0.0);
-  s += fmt::format("    one parallel region and {:.2f} barriers per step, {:.2f} % of the time in "
-                   "single-thread sections\n",
-                   times.barriers_per_step(), 100.0 * times.serial_fraction());
+  s += fmt::format("    {:.2f} parallel regions and {:.2f} barriers per step, {:.2f} % of the time "
+                   "in single-thread sections\n",
+                   times.parallel_regions_per_step(), times.barriers_per_step(),
+                   100.0 * times.serial_fraction());
   return s;
 }
 

@@ -48,8 +48,12 @@ void Simulation::advance_one_step() {
   std::size_t escaped = 0;
   const double serial_before = neighbors.serial_seconds();
   const CellBounds box = CellBounds::of(cell);
-#pragma omp parallel
-  {
+  // The step's body; run by a team, or by this thread alone when one thread
+  // is asked for. Every OpenMP barrier costs a futex syscall even in a team
+  // of one (libgomp wakes possible sleepers unconditionally): three per step,
+  // about 5 % of a 1000-particle step. Outside a parallel region the same
+  // directives are orphaned and cost nothing.
+  const auto body = [&] {
     const bool master = omp_get_thread_num() == 0;
     auto t = Clock::now();
     const double mine = neighbors.max_displacement(particles);
@@ -86,9 +90,19 @@ void Simulation::advance_one_step() {
         times.serial += seconds;
       }
     }
+  };
+  const bool team = omp_get_max_threads() > 1;
+  if (team) {
+#pragma omp parallel
+    body();
+  } else {
+    body();
   }
   times.serial += neighbors.serial_seconds() - serial_before;
-  times.barriers += kBarriersPerStep + (rebuilt ? NeighborList::kBarriersPerBuild : 0);
+  if (team) {
+    ++times.parallel_regions;
+    times.barriers += kBarriersPerStep + (rebuilt ? NeighborList::kBarriersPerBuild : 0);
+  }
   ++times.steps;
   if (moved_is_nan || escaped != 0) blow_up();
   ++step;

@@ -303,10 +303,11 @@ TEST(BenchOptions, LatticeTableHasNoOutputRow) {
   EXPECT_FALSE(contains(r.out, "  output ")) << r;
 }
 
-// The step is one parallel region; the bench reports its barriers (three a
-// step, a rebuild adds vt::NeighborList::kBarriersPerBuild) and the share of
-// the step spent on one thread. Two threads: the shares are what a user of
-// a bigger machine would read.
+// With a team, the step is one parallel region; the bench reports its
+// barriers (three a step, a rebuild adds vt::NeighborList::kBarriersPerBuild)
+// and the share of the step spent on one thread. Two threads: the shares are
+// what a user of a bigger machine would read. One thread runs the step
+// outside any region, with no barrier (each costs a syscall in libgomp).
 TEST(BenchOptions, ReportsBarriersAndSerialFraction) {
   ScratchDir scratch;
   const std::string json = scratch.file("bench.json");
@@ -315,7 +316,7 @@ TEST(BenchOptions, ReportsBarriersAndSerialFraction) {
                                        "2", "--threads", "2", "--json", json},
                                       kSeconds);
   ASSERT_EQ(r.code, 0) << r;
-  EXPECT_TRUE(contains(r.out, "1 parallel region and 3.00 barriers per step")) << r;
+  EXPECT_TRUE(contains(r.out, "1.00 parallel regions and 3.00 barriers per step")) << r;
   const Json j = read_json(json);
   EXPECT_EQ(j.at("threads").number(), 2.0);
   EXPECT_EQ(j.at("parallel_regions_per_step").number(), 1.0);
@@ -327,6 +328,14 @@ TEST(BenchOptions, ReportsBarriersAndSerialFraction) {
   const double serial = j.at("serial_fraction").number();
   EXPECT_GT(serial, 0.0);
   EXPECT_LT(serial, 0.2);
+
+  const CliResult one = run_cli_bounded(scratch,
+                                        {"bench", "--particles", "1000", "--steps", "50",
+                                         "--warmup", "2", "--threads", "1", "--json", json},
+                                        kSeconds);
+  ASSERT_EQ(one.code, 0) << one;
+  EXPECT_TRUE(contains(one.out, "0.00 parallel regions and 0.00 barriers per step")) << one;
+  EXPECT_EQ(read_json(json).at("barriers_per_step").number(), 0.0);
 }
 
 // --shuffle stores the lattice in random order and --reorder-every sets the

@@ -31,15 +31,19 @@ struct StageTimes {
   double neighbor_build = 0.0, contact_kernel = 0.0, sum_and_integration = 0.0, walls = 0.0,
          output = 0.0;
   // Of the above, the seconds spent in single-thread sections (the serial
-  // parts of a rebuild, the walls and servo), and the barriers passed.
+  // parts of a rebuild, the walls and servo); the parallel regions entered
+  // and the barriers passed (none with one thread: the step then runs
+  // outside any region).
   double serial = 0.0;
-  std::int64_t steps = 0, barriers = 0;
+  std::int64_t steps = 0, parallel_regions = 0, barriers = 0;
   double total() const {
     return neighbor_build + contact_kernel + sum_and_integration + walls + output;
   }
   double serial_fraction() const { return total() > 0.0 ? serial / total() : 0.0; }
-  double barriers_per_step() const {
-    return steps > 0 ? static_cast<double>(barriers) / static_cast<double>(steps) : 0.0;
+  double barriers_per_step() const { return per_step(barriers); }
+  double parallel_regions_per_step() const { return per_step(parallel_regions); }
+  double per_step(std::int64_t count) const {
+    return steps > 0 ? static_cast<double>(count) / static_cast<double>(steps) : 0.0;
   }
   std::array<std::pair<const char*, double>, 5> named() const {
     return {{{"neighbor_build", neighbor_build},

@@ -368,9 +368,10 @@ std::string to_text(const BenchResult& r) {
                    static_cast<double>(2 * r.pair_contacts + r.wall_contacts) /
                        static_cast<double>(r.particles));
   s += fmt::format("  neighbour rebuilds  {} during the timed steps\n", r.m.rebuilds);
-  s += fmt::format("  OpenMP              1 parallel region and {:.2f} barriers per step; "
-                   "{:.2f} % of the step in single-thread sections\n",
-                   r.m.times.barriers_per_step(), 100.0 * r.m.times.serial_fraction());
+  s += fmt::format("  OpenMP              {:.2f} parallel regions and {:.2f} barriers per step "
+                   "(none on one thread); {:.2f} % of the step in single-thread sections\n",
+                   r.m.times.parallel_regions_per_step(), r.m.times.barriers_per_step(),
+                   100.0 * r.m.times.serial_fraction());
   s += fmt::format("  peak RSS            {:.1f} MiB, {:.0f} bytes per particle above the "
                    "{:.1f} MiB baseline\n",
                    static_cast<double>(r.peak_rss) / 1048576.0, r.bytes_per_particle(),
@@ -415,7 +416,7 @@ JsonObject to_json(const BenchResult& r) {
       .add("wall_contacts", r.wall_contacts)
       .add("contact_slots", r.pair_slots)
       .add("neighbor_rebuilds", r.m.rebuilds)
-      .add("parallel_regions_per_step", 1)
+      .add("parallel_regions_per_step", r.m.times.parallel_regions_per_step())
       .add("barriers_per_step", r.m.times.barriers_per_step())
       .add("serial_fraction", r.m.times.serial_fraction())
       .add("dt", r.dt)
