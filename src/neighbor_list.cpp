@@ -86,16 +86,19 @@ void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& wall
   // cell. New particle k is old particle cells_.sorted[k].
   bin(p);
   const std::size_t n = p.size();
-  new_index_.resize(n);
-  for (std::size_t k = 0; k < n; ++k) new_index_[as_size(cells_.sorted[k])] = static_cast<Index>(k);
-  p.permute(cells_.sorted, scratch_);
+  AlignedVector<Index> new_index(n);
+  for (std::size_t k = 0; k < n; ++k) new_index[as_size(cells_.sorted[k])] = static_cast<Index>(k);
+  // Scratch for this renumbering only (every reorder_every builds): freed
+  // at once rather than kept for the whole run.
+  AlignedVector<double> scratch;
+  p.permute(cells_.sorted, scratch);
 
   // Renumber the old slots, keeping a < b: when a pair's ends swap, the
   // stored force on "b" becomes the force on the other sphere, so it flips.
   // The old slots need not be sorted again: the merge looks each one up in
   // the new lists by particle.
   for (std::size_t c = 0; c < pairs.size(); ++c) {
-    Index a = new_index_[as_size(pairs.a[c])], b = new_index_[as_size(pairs.b[c])];
+    Index a = new_index[as_size(pairs.a[c])], b = new_index[as_size(pairs.b[c])];
     if (a > b) {
       std::swap(a, b);
       pairs.ftx[c] = -pairs.ftx[c];
@@ -105,7 +108,7 @@ void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& wall
     pairs.a[c] = a;
     pairs.b[c] = b;
   }
-  for (std::size_t c = 0; c < walls.size(); ++c) walls.particle[c] = new_index_[as_size(walls.particle[c])];
+  for (std::size_t c = 0; c < walls.size(); ++c) walls.particle[c] = new_index[as_size(walls.particle[c])];
 }
 
 void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& material,
@@ -118,6 +121,13 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
   {
     const SerialTimer timer(serial_seconds_);
     if (reorder_every_ > 0 && last_.builds % reorder_every_ == 0) reorder(p, pairs, walls);
+    // The new lists' tangential forces are built in the storage of the
+    // slots' forces F: those are results of the last step, dead until this
+    // step's kernel writes every slot's again. So the rebuild keeps no spare
+    // copy of F_t (24 bytes per slot).
+    std::swap(next_pairs_.ftx, pairs.fx);
+    std::swap(next_pairs_.fty, pairs.fy);
+    std::swap(next_pairs_.ftz, pairs.fz);
   }
   build_pairs(p, next_pairs_);
 #pragma omp single
@@ -125,9 +135,9 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     const SerialTimer timer(serial_seconds_);
     build_walls(p, cell, material, next_walls_);
     merge_tangential_forces(pairs, walls);
-    // Only the lists and the carried state were built aside; the constants
-    // and the per-step results are sized in place, so the spare copy costs
-    // 36 bytes per slot rather than a whole second set of arrays.
+    // Only the lists were built aside (the carried state in dead storage,
+    // above); the constants and the per-step results are sized in place, so
+    // the spare costs 12 bytes per slot rather than a second set of arrays.
     std::swap(pairs.a, next_pairs_.a);
     std::swap(pairs.b, next_pairs_.b);
     std::swap(pairs.a_begin, next_pairs_.a_begin);
@@ -136,6 +146,10 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     std::swap(pairs.ftx, next_pairs_.ftx);
     std::swap(pairs.fty, next_pairs_.fty);
     std::swap(pairs.ftz, next_pairs_.ftz);
+    // ... and the old F_t storage becomes the forces F of the new slots.
+    std::swap(pairs.fx, next_pairs_.ftx);
+    std::swap(pairs.fy, next_pairs_.fty);
+    std::swap(pairs.fz, next_pairs_.ftz);
     pairs.resize(pairs.a.size());
     pairs.tangential_ratio = next_walls_.tangential_ratio = material.tangential_ratio;
     std::swap(walls, next_walls_);
@@ -246,6 +260,9 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
     for (auto* v : {&out.ftx, &out.fty, &out.ftz}) v->resize(m);
   }
   std::copy(found.begin(), found.end(), out.b.begin() + out.a_begin[mine.begin]);
+  // Freed, not kept for the next build: 4 bytes per slot for the rest of
+  // the run against a few reallocations while the next search grows it.
+  found = AlignedVector<Index>();
   for (std::size_t i = mine.begin; i < mine.end; ++i)
     for (std::size_t s = as_size(out.a_begin[i]); s < as_size(out.a_begin[i + 1]); ++s) {
       out.a[s] = static_cast<Index>(i);
@@ -256,6 +273,11 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
   {
     const SerialTimer timer(serial_seconds_);
     build_b_index(out, n, count_);
+    // The search's scratch is freed until the next build (which is at
+    // least a few steps away): 20 to 30 bytes per particle for the rest of
+    // the run, against a few allocations per build.
+    count_ = AlignedVector<Index>();
+    cells_ = CellList();
   }
 }
 

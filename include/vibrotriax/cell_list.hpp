@@ -17,7 +17,7 @@ struct CellList {
   AlignedVector<Index> cell_begin;   // ncells + 1 offsets into `sorted`
   AlignedVector<Index> sorted;       // particle indices grouped by cell
   AlignedVector<Index> cell_of;      // cell of each particle
-  AlignedVector<Index> fill_cursor;  // scratch for the scatter, kept to avoid reallocation
+  AlignedVector<Index> fill_cursor;  // scratch for the scatter
 
   // Bins the particles into cubic cells of at least `min_cell_size` covering
   // the box [lo, hi]; particles outside the box go to the nearest cell.

@@ -82,13 +82,11 @@ class NeighborList {
   LastBuild last_;
   double serial_seconds_ = 0.0;              // diagnostics only
   CellList cells_;
-  AlignedVector<Index> count_;               // per-particle scratch
+  AlignedVector<Index> count_;               // per-particle scratch of a build
   std::vector<AlignedVector<Index>> found_;  // per-thread partners found
   PairContacts next_pairs_;                  // lists built here, then swapped in
   WallContacts next_walls_;
   // Scratch for reordering, kept to avoid reallocating.
-  AlignedVector<Index> new_index_;
-  AlignedVector<double> scratch_;
 };
 
 // Brute-force O(N^2) twin of the pair candidate search, for tests.
