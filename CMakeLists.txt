@@ -29,8 +29,9 @@ set(VT_MATH -fno-math-errno -ffp-contract=off)
 set(VT_ARCH "")
 if(VIBROTRIAX_NATIVE)
   # No hardware gathers: the contact loop reads ~20 scattered values per
-  # slot, and on the AMD EPYC (Zen) machines we run on, scalar loads feeding
-  # vector arithmetic are measurably faster (about 30 %) than vgather.
+  # slot, and on the AMD EPYC (Zen 4) machines we run on, scalar loads
+  # feeding vector arithmetic are faster than vgather (the whole step 7 %
+  # on the 10^4 lattice, measured again after the wall kernel vectorised).
   set(VT_ARCH -march=native "-mtune-ctrl=^use_gather_2parts,^use_gather_4parts,^use_gather")
 endif()
 
