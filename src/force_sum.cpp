@@ -12,7 +12,8 @@ __attribute__((optimize("no-tree-vectorize"))) void sum_forces(
     std::size_t end, ForceBlock& out) {
   // Before the first neighbour build there are no slots, so no forces.
   if (pc.a_begin.size() != p.size() + 1 || wc.particle_begin.size() != p.size() + 1) {
-    for (double* f : {out.fx, out.fy, out.fz, out.tx, out.ty, out.tz}) std::fill(f, f + (end - begin), 0.0);
+    for (double* f : {out.fx, out.fy, out.fz, out.tx, out.ty, out.tz})
+      std::fill(f, f + (end - begin), 0.0);
     return;
   }
   // Raw restrict pointers, so the compiler keeps them in registers.

@@ -296,9 +296,9 @@ void expect_series_continues(const std::string& expected_path, const std::string
 // runs of the same physics (parallel regions and barriers per step average
 // over the session and depend on the thread count).
 bool is_wall_clock(const std::string& path) {
-  static const std::set<std::string> top = {"wall_seconds", "particle_steps_per_second",
-                                            "threads", "profile_seconds", "parallel_regions_per_step",
-                                            "barriers_per_step", "serial_fraction"};
+  static const std::set<std::string> top = {
+      "wall_seconds",      "particle_steps_per_second", "threads",        "profile_seconds",
+      "parallel_regions_per_step", "barriers_per_step", "serial_fraction"};
   if (top.count(path)) return true;
   return path.starts_with("stages.") && path.ends_with(".wall_seconds");
 }

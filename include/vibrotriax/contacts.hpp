@@ -54,7 +54,9 @@ struct PairContacts {
 // Candidate (particle, wall) slots, sorted by particle then wall.
 struct WallContacts {
   AlignedVector<Index> particle;
-  AlignedVector<std::int32_t> wall;            // 0..5 (int32: the kernel then vectorises eight slots at a time)
+  // Wall number 0..5. Int32 (checkpoints store int8): with int8 lanes GCC
+  // vectorises the wall kernel 64 slots at a time and spills.
+  AlignedVector<std::int32_t> wall;
   AlignedVector<double> kn, cn;
   double tangential_ratio = 0.0;                 // k_t / k_n, as for pairs
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on the particle
