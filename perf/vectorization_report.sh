@@ -21,12 +21,14 @@ includes=$(flag CXX_INCLUDES)
 cxx_flags=$(flag CXX_FLAGS)
 echo "compiler: $cxx"
 echo "flags:    $cxx_flags"
+# The line is written for a shell (the -mtune-ctrl option is quoted, for its
+# commas and carets): split it the way make's shell does.
+eval "compile=(${cxx:-c++} $defines $includes $cxx_flags)"
 
 for source in src/contact_kernel.cpp src/force_sum.cpp src/integrator.cpp; do
   echo
   echo "$source"
-  # shellcheck disable=SC2086  # the flag strings are lists of words
-  summary=$("${cxx:-c++}" $defines $includes $cxx_flags -fopt-info-vec-optimized -fopt-info-vec-missed \
+  summary=$("${compile[@]}" -fopt-info-vec-optimized -fopt-info-vec-missed \
     -c "$source" -o /dev/null 2>&1 |
     awk -v src="$source" '
       # Only the messages about this file, not the inlined library headers.
