@@ -28,6 +28,7 @@ eval "compile=(${cxx:-c++} $defines $includes $cxx_flags)"
 for source in src/contact_kernel.cpp src/force_sum.cpp src/integrator.cpp; do
   echo
   echo "$source"
+  # shellcheck disable=SC2154  # `compile` is assigned by the eval above
   summary=$("${compile[@]}" -fopt-info-vec-optimized -fopt-info-vec-missed \
     -c "$source" -o /dev/null 2>&1 |
     awk -v src="$source" '
