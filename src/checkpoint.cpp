@@ -523,9 +523,10 @@ void write_checkpoint(const std::string& path, const Config& config, const Simul
     Handle properties(check(H5Pcreate(H5P_FILE_CREATE), temporary, "cannot create properties"),
                       H5Pclose);
     check(H5Pset_userblock(properties.get(), kHeaderBytes), temporary, "cannot set user block");
+    const Handle access = unsieved_file_access(temporary);
     {
       Handle file(check(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, properties.get(),
-                                  H5P_DEFAULT),
+                                  access.get()),
                         temporary, "cannot create checkpoint"),
                   H5Fclose);
       Writer w(file.get(), temporary);
@@ -564,7 +565,8 @@ Checkpoint read_verified(const std::string& path, CheckpointInfo* info) {
   const Header header = verify_header(path);
   silence_hdf5_errors();
   const auto bytes = static_cast<std::int64_t>(fs::file_size(path));
-  const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const Handle access = unsieved_file_access(path);
+  const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, access.get());
   if (id < 0) {
     H5Eclear2(H5E_DEFAULT);
     throw CheckpointError(fmt::format("{}: cannot open the checkpoint as HDF5", path));

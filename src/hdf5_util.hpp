@@ -59,6 +59,22 @@ class Handle {
 // would only duplicate them (and show up for expected failures in tests).
 inline void silence_hdf5_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 
+// File access properties without HDF5's data sieve buffer. HDF5 sizes a
+// contiguous dataset's sieve buffer to the dataset (up to 64 KiB) and, on
+// close, keeps it on a free list of blocks of exactly that size, reused only
+// for another buffer of the same size and never handed back to malloc. A
+// file of many datasets whose sizes change from one write to the next (a
+// checkpoint's contact arrays) so leaves one more block behind each time a
+// size is new: a long run's resident memory crept up by ~7 KiB per such
+// checkpoint. Each dataset here is written or read whole, in one piece, for
+// which the sieve buffer saves nothing: without it, the data goes straight
+// to the file.
+inline Handle unsieved_file_access(const std::string& path) {
+  Handle access(check(H5Pcreate(H5P_FILE_ACCESS), path, "cannot create properties"), H5Pclose);
+  check(H5Pset_sieve_buf_size(access.get(), 0), path, "cannot set the sieve buffer size");
+  return access;
+}
+
 // Variable-length UTF-8: h5py reads it as `str`, and the text lives in the
 // global heap, so a long config does not hit the 64 KiB object-header limit.
 inline Handle utf8_string_type() {
