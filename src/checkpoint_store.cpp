@@ -21,6 +21,20 @@ namespace {
 // for week-long runs, at the cost of one trim per checkpoint.
 void release_free_pages() { malloc_trim(0); }
 
+// Deletes all but the newest `keep` periodic checkpoints in `dir`. The list
+// names every step-*.h5 still there, so with a large --keep (the soak keeps
+// them all) it grows with the run; it is freed here, before the trim, or
+// the pages it took would stay resident until the next checkpoint.
+void remove_old_periodic(const std::string& dir, int keep) {
+  std::vector<fs::path> periodic;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.starts_with("step-") && name.ends_with(".h5")) periodic.push_back(entry.path());
+  }
+  std::sort(periodic.begin(), periodic.end());
+  for (std::size_t k = 0; k + static_cast<std::size_t>(keep) < periodic.size(); ++k) fs::remove(periodic[k]);
+}
+
 }  // namespace
 
 CheckpointStore::CheckpointStore(const std::string& run_dir, int keep)
@@ -34,13 +48,7 @@ std::string CheckpointStore::save_periodic(const Config& config, const Simulatio
   // Zero-padded, so that names sort by step.
   std::string path = (fs::path(dir_) / fmt::format("step-{:012}.h5", sim.step)).string();
   write_checkpoint(path, config, sim, protocol, record);
-  std::vector<fs::path> periodic;
-  for (const auto& entry : fs::directory_iterator(dir_)) {
-    const std::string name = entry.path().filename().string();
-    if (name.starts_with("step-") && name.ends_with(".h5")) periodic.push_back(entry.path());
-  }
-  std::sort(periodic.begin(), periodic.end());
-  for (std::size_t k = 0; k + static_cast<std::size_t>(keep_) < periodic.size(); ++k) fs::remove(periodic[k]);
+  remove_old_periodic(dir_, keep_);
   release_free_pages();
   return path;
 }
