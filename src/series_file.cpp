@@ -29,16 +29,17 @@ constexpr std::int64_t kAutoFlushRows = 1024;
 // enough that a short run does not waste much space on a half-empty chunk.
 constexpr hsize_t kChunkElements = 4096;
 
-// Access properties of every series dataset: a chunk cache of two chunks.
-// Rows are only ever appended, so the last chunk is the only one touched;
-// HDF5's default cache (1 MiB per dataset) instead keeps filling with
-// finished chunks, and the resident memory of a long run grew by ~1 MiB
-// per column before it levelled off.
+// Access properties of every series dataset: no chunk cache; each flush
+// writes each column's new rows in one piece, straight to their place in the
+// file. Rows are only ever appended, so a cache would only hold them until
+// the flush, a chunk per column: HDF5's default (1 MiB per dataset) kept
+// filling with finished chunks, and the resident memory of a long run grew
+// by ~1 MiB per column before it levelled off; a two-chunk cache still took
+// 0.75 MiB in one step, in mid-run, when the series began its second chunk.
 Handle append_access(const std::string& path) {
   Handle access(check(H5Pcreate(H5P_DATASET_ACCESS), path, "cannot create properties"),
                 H5Pclose);
-  check(H5Pset_chunk_cache(access.get(), 11, 2 * kChunkElements * sizeof(double), 1.0), path,
-        "cannot set the chunk cache");
+  check(H5Pset_chunk_cache(access.get(), 0, 0, 1.0), path, "cannot set the chunk cache");
   return access;
 }
 
@@ -66,6 +67,12 @@ SeriesFile::SeriesFile(const std::string& path, std::vector<SeriesColumn> column
     Handle properties(check(H5Pcreate(H5P_DATASET_CREATE), path_, "cannot create properties"),
                       H5Pclose);
     check(H5Pset_chunk(properties.get(), 1, &kChunkElements), path_, "cannot set chunk size");
+    // Else, without a cache, HDF5 would still take each new chunk into
+    // memory, to write it whole with fill values around the first rows. The
+    // part of a chunk beyond the extent is never read (and a continued run's
+    // rows overwrite it), so it needs no fill.
+    check(H5Pset_fill_time(properties.get(), H5D_FILL_TIME_NEVER), path_,
+          "cannot set the fill time");
     const Handle access = append_access(path_);
 
     for (const SeriesColumn& column : columns_) {
