@@ -23,7 +23,14 @@
 # quarter) / median of the first quarter, for RSS (after the first
 # checkpoint, i.e. once every buffer exists) and for the time per step.
 # Both must stay under --limit percent; the script exits 1 otherwise.
-# Results: OUT/soak-report.txt, OUT/rss.tsv (seconds, kB), OUT/steps.tsv.
+# Also reported, not judged: RssAnon (the heap and stacks; the rest of VmRSS
+# is ~13 MiB of mapped libraries) by the same rule, and the trend of VmRSS
+# in MiB per 10^6 steps (median slope between all pairs of samples after the
+# first checkpoint, so that one sample taken during a checkpoint write does
+# not move it), which shows a steady creep that a run too short for the
+# quarters would still pass.
+# Results: OUT/soak-report.txt, OUT/rss.tsv (seconds, VmRSS kB, RssAnon kB),
+# OUT/steps.tsv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -45,7 +52,7 @@ while (($#)); do
     --out) out=$2; shift 2 ;;
     --interval) interval=$2; shift 2 ;;
     --limit) limit=$2; shift 2 ;;
-    -h|--help) sed -n '2,27p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,34p' "$0"; exit 0 ;;
     *) echo "soak: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -81,7 +88,8 @@ start=$(date +%s.%N)
 pid=$!
 : >"$out/rss.tsv"
 while kill -0 "$pid" 2>/dev/null; do
-  rss=$(awk '/^VmRSS:/ {print $2}' "/proc/$pid/status" 2>/dev/null || true)
+  rss=$(awk '/^VmRSS:/ {r = $2} /^RssAnon:/ {a = $2} END {if (r) print r "\t" a}' \
+    "/proc/$pid/status" 2>/dev/null || true)
   [[ -n $rss ]] && printf '%s\t%s\n' "$(date +%s.%N)" "$rss" >>"$out/rss.tsv"
   sleep "$interval"
 done
@@ -111,19 +119,40 @@ def quarters(values):
     first, last = statistics.median(values[:q]), statistics.median(values[-q:])
     return first, last, 100.0 * (last - first) / first
 
+def trend(points):
+    # Median of the slopes between all pairs of points (Theil-Sen).
+    slopes = sorted((y1 - y0) / (x1 - x0) for i, (x0, y0) in enumerate(points)
+                    for x1, y1 in points[i + 1:] if x1 > x0)
+    return statistics.median(slopes) if slopes else 0.0
+
 marks = [tuple(map(float, l.split())) for l in open(f"{out}/steps.tsv") if l.strip()]
 rss = [tuple(map(float, l.split())) for l in open(f"{out}/rss.tsv") if l.strip()]
 per_step = [(t1 - t0) / (s1 - s0) for (s0, t0), (s1, t1) in zip(marks, marks[1:])]
 warm = marks[0][1] if marks else start
-rss_after = [kb for t, kb in rss if t >= warm] or [kb for _, kb in rss]
-r0, r1, rg = quarters(rss_after)
+after = [r for r in rss if r[0] >= warm] or rss
+r0, r1, rg = quarters([r[1] for r in after])
+has_anon = all(len(r) == 3 and r[2] > 0 for r in after)  # RssAnon: Linux >= 4.5
+a0, a1, ag = quarters([r[2] for r in after]) if has_anon else (0.0, 0.0, 0.0)
 t0, t1, tg = quarters(per_step)
+# The step of each sample between the first and the last checkpoint, by
+# linear interpolation between the checkpoints' times.
+def step_at(t):
+    for (s0, m0), (s1, m1) in zip(marks, marks[1:]):
+        if m0 <= t <= m1:
+            return s0 + (t - m0) * (s1 - s0) / (m1 - m0)
+    return None
+stepped = [(step_at(r[0]), r[1]) for r in after if step_at(r[0]) is not None]
+slope = trend(stepped) * 1e6 / 1024  # MiB per 10^6 steps
 ok = rg < limit and tg < limit
 lines = [
     f"soak: {config}, {steps} vibration steps, {threads} thread(s), checkpoint every {every} steps",
     f"  wall time            {end - start:.1f} s ({len(marks)} periodic checkpoints, {len(rss)} RSS samples)",
     f"  resident memory      first quarter {r0 / 1024:.1f} MiB, last quarter {r1 / 1024:.1f} MiB, "
-    f"growth {rg:+.2f} %  (min {min(rss_after) / 1024:.1f}, max {max(rss_after) / 1024:.1f} MiB)",
+    f"growth {rg:+.2f} %  (min {min(r[1] for r in after) / 1024:.1f}, "
+    f"max {max(r[1] for r in after) / 1024:.1f} MiB)",
+    *([f"  of which anonymous   first quarter {a0 / 1024:.1f} MiB, last quarter {a1 / 1024:.1f} MiB, "
+       f"growth {ag:+.2f} %"] if has_anon else []),
+    f"  memory trend         {slope:+.3f} MiB per 10^6 steps",
     f"  time per step        first quarter {1e6 * t0:.2f} us, last quarter {1e6 * t1:.2f} us, "
     f"growth {tg:+.2f} %  (min {1e6 * min(per_step):.2f}, max {1e6 * max(per_step):.2f} us "
     f"over {len(per_step)} intervals of {every} steps)",
