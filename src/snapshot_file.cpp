@@ -217,8 +217,11 @@ SnapshotFile::SnapshotFile(const std::string& h5_path, bool contacts)
       xdmf_path_(fs::path(h5_path).replace_extension(".xdmf").string()),
       contacts_(contacts) {
   silence_hdf5_errors();
-  file_ = check(H5Fcreate(h5_path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), h5_path_,
-                "cannot create file");
+  // Every frame's contact arrays have a new size: without the sieve buffer,
+  // as for checkpoints (hdf5_util.hpp), a long run's memory does not creep.
+  file_ = check(H5Fcreate(h5_path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT,
+                          unsieved_file_access(h5_path_).get()),
+                h5_path_, "cannot create file");
   Handle group(check(H5Gcreate2(file_, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                      h5_path_, "cannot create group 'frames'"),
                H5Gclose);
@@ -230,8 +233,8 @@ SnapshotFile::SnapshotFile(Reopen, const std::string& h5_path, bool contacts, st
       xdmf_path_(fs::path(h5_path).replace_extension(".xdmf").string()),
       contacts_(contacts) {
   silence_hdf5_errors();
-  file_ = check(H5Fopen(h5_path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), h5_path_,
-                "cannot reopen the snapshots to continue them");
+  file_ = check(H5Fopen(h5_path_.c_str(), H5F_ACC_RDWR, unsieved_file_access(h5_path_).get()),
+                h5_path_, "cannot reopen the snapshots to continue them");
   try {
     Handle frames(check(H5Gopen2(file_, "frames", H5P_DEFAULT), h5_path_,
                         "cannot open group 'frames'"),
