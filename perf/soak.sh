@@ -19,9 +19,13 @@
 # checkpoint. While it runs, VmRSS is read from /proc/PID/status every
 # interval; the time per step comes from the modification times of the
 # consecutive checkpoints step-<s>.h5 (K steps each, checkpoint write
-# included). Growth = (median of the last quarter - median of the first
-# quarter) / median of the first quarter, for RSS (after the first
-# checkpoint, i.e. once every buffer exists) and for the time per step.
+# included). Growth = (last quarter - first quarter) / first quarter: for
+# RSS (after the first checkpoint, i.e. once every buffer exists) the
+# quarters' medians; for the time per step the quarters' own time per step,
+# their wall time over their steps. File times have the kernel tick's
+# resolution (4 ms here, 2.5 % of a 20,000-step interval of the small
+# config), so the median of single intervals moved by 1-2 % between runs of
+# the same code; over a quarter's dozen intervals the tick is 0.2 %.
 # Both must stay under --limit percent; the script exits 1 otherwise.
 # Also reported, not judged: RssAnon (the heap and stacks; the rest of VmRSS
 # is ~13 MiB of mapped libraries) by the same rule, and the trend of VmRSS
@@ -133,7 +137,13 @@ after = [r for r in rss if r[0] >= warm] or rss
 r0, r1, rg = quarters([r[1] for r in after])
 has_anon = all(len(r) == 3 and r[2] > 0 for r in after)  # RssAnon: Linux >= 4.5
 a0, a1, ag = quarters([r[2] for r in after]) if has_anon else (0.0, 0.0, 0.0)
-t0, t1, tg = quarters(per_step)
+# A quarter's time per step: its first to its last checkpoint.
+q = max(1, (len(marks) - 1) // 4)
+def rate(part):
+    (s0, m0), (s1, m1) = part[0], part[-1]
+    return (m1 - m0) / (s1 - s0)
+t0, t1 = rate(marks[:q + 1]), rate(marks[-q - 1:])
+tg = 100.0 * (t1 - t0) / t0
 # The step of each sample between the first and the last checkpoint, by
 # linear interpolation between the checkpoints' times.
 def step_at(t):
@@ -153,7 +163,7 @@ lines = [
     *([f"  of which anonymous   first quarter {a0 / 1024:.1f} MiB, last quarter {a1 / 1024:.1f} MiB, "
        f"growth {ag:+.2f} %"] if has_anon else []),
     f"  memory trend         {slope:+.3f} MiB per 10^6 steps",
-    f"  time per step        first quarter {1e6 * t0:.2f} us, last quarter {1e6 * t1:.2f} us, "
+    f"  time per step        first quarter {1e6 * t0:.3f} us, last quarter {1e6 * t1:.3f} us, "
     f"growth {tg:+.2f} %  (min {1e6 * min(per_step):.2f}, max {1e6 * max(per_step):.2f} us "
     f"over {len(per_step)} intervals of {every} steps)",
     f"  verdict              {'FLAT' if ok else 'NOT FLAT'} (limit {limit:g} %)",
