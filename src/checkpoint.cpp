@@ -211,7 +211,8 @@ class Reader {
     if (extent<T>(name) != N) corrupt(fmt::format("'{}' must hold {} values", name, N));
     read(name, v.data(), N);
   }
-  template <class Stored, class T, class A> void array_as(const std::string& name, std::vector<T, A>& v) {
+  template <class Stored, class T, class A>
+  void array_as(const std::string& name, std::vector<T, A>& v) {
     std::vector<Stored> stored;
     array(name, stored);
     v.assign(stored.begin(), stored.end());
