@@ -7,7 +7,14 @@ namespace vt {
 // Not vectorised: the loops run over a particle's few slots (about 3 per
 // side), and GCC's vectorised versions of them, with their trip-count
 // dispatch, measured 3 to 6 % slower over the whole step than plain loops.
-__attribute__((optimize("no-tree-vectorize"))) void sum_forces(
+// (GCC's attribute; clang does not know it, and need not.)
+#if defined(__GNUC__) && !defined(__clang__)
+#define VT_PLAIN_LOOPS __attribute__((optimize("no-tree-vectorize")))
+#else
+#define VT_PLAIN_LOOPS
+#endif
+
+VT_PLAIN_LOOPS void sum_forces(
     const Particles& p, const PairContacts& pc, const WallContacts& wc, std::size_t begin,
     std::size_t end, ForceBlock& out) {
   // Before the first neighbour build there are no slots, so no forces.
