@@ -40,21 +40,22 @@ void build_b_index(PairContacts& pc, std::size_t n, AlignedVector<Index>& cursor
 
 double NeighborList::max_displacement(const Particles& p) const {
   if (last_.builds == 0 || last_.x.size() != p.size()) return INFINITY;
-  double max_sq = 0.0;
-  bool finite = true;
+  double max_sq = 0.0, not_finite = 0.0;
   const ItemRange mine = thread_share(p.size());
   const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
   const double *__restrict x0 = last_.x.data(), *__restrict y0 = last_.y.data(),
                *__restrict z0 = last_.z.data();
-#pragma omp simd reduction(max : max_sq) reduction(&& : finite)
+  // Both reductions in doubles: with a `bool &&` reduction GCC vectorised
+  // the loop but ran its scalar version.
+#pragma omp simd reduction(max : max_sq) reduction(+ : not_finite)
   for (std::size_t i = mine.begin; i < mine.end; ++i) {
     const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
     const double d2 = dx * dx + dy * dy + dz * dz;
-    // std::max would drop a NaN; keep it visible separately.
-    finite = finite && std::isfinite(d2);
+    // std::max would drop a NaN; count it separately.
+    not_finite += std::isfinite(d2) ? 0.0 : 1.0;
     max_sq = std::max(max_sq, d2);
   }
-  return finite ? std::sqrt(max_sq) : NAN;
+  return not_finite == 0.0 ? std::sqrt(max_sq) : NAN;
 }
 
 bool NeighborList::needs_rebuild(double max_particle, const Cell& cell) const {
