@@ -128,6 +128,11 @@ if(VIBROTRIAX_SCALAR)
   # -fno-tree-vectorize alone is not enough: GCC still vectorises the
   # `omp simd` loops unless -fno-tree-loop-vectorize is given explicitly.
   target_compile_options(vibrotriax_core PUBLIC -fno-tree-loop-vectorize -fno-tree-slp-vectorize)
+  # Scalar FMA (the force sum's std::fma), so that the baseline does not pay
+  # for a libm call where the SIMD build has one instruction.
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+    target_compile_options(vibrotriax_core PUBLIC -mfma)
+  endif()
   target_compile_definitions(vibrotriax_core PUBLIC VIBROTRIAX_SCALAR)
 endif()
 if(VIBROTRIAX_BENCHMARKS)
