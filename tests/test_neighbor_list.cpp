@@ -123,12 +123,24 @@ TEST(NeighborList, CarriesTangentialForceAcrossRebuildAndIndexesEverySlotOnce) {
   for (std::size_t c = 0; c < pairs.size(); ++c) pairs.ftx[c] = 1.0 + pairs.a[c] + 1e-3 * pairs.b[c];
   for (std::size_t c = 0; c < walls.size(); ++c) walls.fty[c] = 2.0 + walls.particle[c];
 
+  // The rebuild builds the new tangential forces in the storage of the
+  // per-step forces F (dead until the next kernel): fill F with a sentinel
+  // that must not leak into any new slot.
+  for (auto* f : {&pairs.fx, &pairs.fy, &pairs.fz}) std::fill(f->begin(), f->end(), 7.0);
+
   // Move one particle far away: its slots disappear, all others survive.
   p.x[0] += 0.05;
   neighbors.rebuild(p, cell, vt::Material{}, pairs, walls);
   for (std::size_t c = 0; c < pairs.size(); ++c) {
-    if (pairs.a[c] == 0) continue;  // new neighbours of the moved particle start at zero
-    EXPECT_EQ(pairs.ftx[c], 1.0 + pairs.a[c] + 1e-3 * pairs.b[c]);
+    const double carried = 1.0 + pairs.a[c] + 1e-3 * pairs.b[c];
+    if (pairs.a[c] == 0) {
+      // A new neighbour of the moved particle starts at zero.
+      EXPECT_TRUE(pairs.ftx[c] == 0.0 || pairs.ftx[c] == carried) << pairs.ftx[c];
+    } else {
+      EXPECT_EQ(pairs.ftx[c], carried);
+    }
+    EXPECT_EQ(pairs.fty[c], 0.0);
+    EXPECT_EQ(pairs.ftz[c], 0.0);
   }
   for (std::size_t c = 0; c < walls.size(); ++c)
     if (walls.particle[c] != 0) {
