@@ -2,7 +2,6 @@
 // contact with its six neighbours), one size per argument: the pair force law
 // (contacts/s), the per-particle sum and the neighbour build (particles/s).
 // Threads: OMP_NUM_THREADS, as for the CLI.
-#include <algorithm>
 #include <cstdint>
 
 #include <benchmark/benchmark.h>
@@ -49,15 +48,14 @@ void BM_PairForces(benchmark::State& state) {
 
 void BM_SumForces(benchmark::State& state) {
   vt::Simulation sim = prepared_lattice(state.range(0));
-  const std::size_t n = sim.particles.size();
-  vt::ForceBlock block;  // as the step sums them: block by block
   for (auto _ : state) {
-    for (std::size_t begin = 0; begin < n; begin += vt::ForceBlock::capacity) {
-      vt::sum_forces(sim.particles, sim.pairs, sim.wall_contacts, begin,
-                     std::min(n, begin + vt::ForceBlock::capacity), block);
-      benchmark::DoNotOptimize(block.fx);
-      benchmark::ClobberMemory();
-    }
+    // As the step sums them: block by block.
+    vt::for_each_force_block(sim.particles, sim.pairs, sim.wall_contacts, 0,
+                             sim.particles.size(),
+                             [](std::size_t, std::size_t, const vt::ForceBlock& f) {
+                               benchmark::DoNotOptimize(f.fx);
+                               benchmark::ClobberMemory();
+                             });
   }
   state.SetItemsProcessed(state.iterations() *
                           static_cast<std::int64_t>(sim.particles.size()));

@@ -1,6 +1,5 @@
 #include "vibrotriax/diagnostics.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -12,13 +11,12 @@ double unbalanced_force(const Simulation& sim) {
   const Particles& p = sim.particles;
   // Summed block by block: compaction asks for this every step near its end.
   double resultant = 0.0;
-  ForceBlock f;
-  for (std::size_t begin = 0; begin < p.size(); begin += ForceBlock::capacity) {
-    const std::size_t end = std::min(p.size(), begin + ForceBlock::capacity);
-    sum_forces(p, sim.pairs, sim.wall_contacts, begin, end, f);
-    for (std::size_t k = 0; k < end - begin; ++k)
-      resultant += std::sqrt(f.fx[k] * f.fx[k] + f.fy[k] * f.fy[k] + f.fz[k] * f.fz[k]);
-  }
+  for_each_force_block(p, sim.pairs, sim.wall_contacts, 0, p.size(),
+                       [&](std::size_t first, std::size_t last, const ForceBlock& f) {
+                         for (std::size_t k = 0; k < last - first; ++k)
+                           resultant += std::sqrt(f.fx[k] * f.fx[k] + f.fy[k] * f.fy[k] +
+                                                  f.fz[k] * f.fz[k]);
+                       });
   double contact = 0.0;
   std::size_t contacts = 0;
   const PairContacts& pc = sim.pairs;

@@ -86,23 +86,18 @@ VT_PLAIN_LOOPS void sum_forces(
 }
 
 ParticleForces sum_forces(const Particles& p, const PairContacts& pc, const WallContacts& wc) {
-  const std::size_t n = p.size();
   ParticleForces all;
-  for (auto* a : {&all.fx, &all.fy, &all.fz, &all.tx, &all.ty, &all.tz}) a->resize(n);
-  ForceBlock block;
-  for (std::size_t begin = 0; begin < n; begin += ForceBlock::capacity) {
-    const std::size_t end = std::min(n, begin + ForceBlock::capacity);
-    sum_forces(p, pc, wc, begin, end, block);
-    for (std::size_t i = begin; i < end; ++i) {
-      const std::size_t k = i - begin;
-      all.fx[i] = block.fx[k];
-      all.fy[i] = block.fy[k];
-      all.fz[i] = block.fz[k];
-      all.tx[i] = block.tx[k];
-      all.ty[i] = block.ty[k];
-      all.tz[i] = block.tz[k];
-    }
-  }
+  for (auto* a : {&all.fx, &all.fy, &all.fz, &all.tx, &all.ty, &all.tz}) a->resize(p.size());
+  for_each_force_block(p, pc, wc, 0, p.size(),
+                       [&](std::size_t first, std::size_t last, const ForceBlock& f) {
+                         const std::size_t n = last - first;
+                         std::copy_n(f.fx, n, all.fx.data() + first);
+                         std::copy_n(f.fy, n, all.fy.data() + first);
+                         std::copy_n(f.fz, n, all.fz.data() + first);
+                         std::copy_n(f.tx, n, all.tx.data() + first);
+                         std::copy_n(f.ty, n, all.ty.data() + first);
+                         std::copy_n(f.tz, n, all.tz.data() + first);
+                       });
   return all;
 }
 

@@ -78,15 +78,12 @@ std::size_t advance(Particles& p, const PairContacts& pc, const WallContacts& wc
                     const CellBounds& box, double dt, double local_damping) {
   // Block by block, so the forces are still in L1 when the integration reads
   // them; the buffer is this thread's own, on its stack.
-  constexpr std::size_t block = ForceBlock::capacity;
-  ForceBlock forces;
-  const ItemRange mine = thread_share(p.size(), block);
+  const ItemRange mine = thread_share(p.size(), ForceBlock::capacity);
   std::size_t bad = 0;
-  for (std::size_t begin = mine.begin; begin < mine.end; begin += block) {
-    const std::size_t end = std::min(mine.end, begin + block);
-    sum_forces(p, pc, wc, begin, end, forces);
-    bad += integrate(p, forces, box, dt, local_damping, begin, end);
-  }
+  for_each_force_block(p, pc, wc, mine.begin, mine.end,
+                       [&](std::size_t first, std::size_t last, const ForceBlock& f) {
+                         bad += integrate(p, f, box, dt, local_damping, first, last);
+                       });
   return bad;
 }
 

@@ -9,6 +9,7 @@
 // step's results: 48 bytes per particle less, and the same values.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 
 #include "vibrotriax/aligned_vector.hpp"
@@ -29,6 +30,19 @@ struct ForceBlock {
 // force lands at out.fx[i - begin].
 void sum_forces(const Particles& p, const PairContacts& pc, const WallContacts& wc,
                 std::size_t begin, std::size_t end, ForceBlock& out);
+
+// Sums particles [begin, end) block by block into one buffer on the stack
+// and calls visit(first, last, block) for each block [first, last).
+template <class Visit>
+void for_each_force_block(const Particles& p, const PairContacts& pc, const WallContacts& wc,
+                          std::size_t begin, std::size_t end, Visit&& visit) {
+  ForceBlock block;
+  for (std::size_t first = begin; first < end; first += ForceBlock::capacity) {
+    const std::size_t last = std::min(end, first + ForceBlock::capacity);
+    sum_forces(p, pc, wc, first, last, block);
+    visit(first, last, block);
+  }
+}
 
 // Every particle's, indexed like the particles.
 struct ParticleForces {
