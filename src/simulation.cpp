@@ -38,11 +38,12 @@ void Simulation::blow_up() const {
 }
 
 void Simulation::advance_one_step() {
-  // One parallel region per step. Every loop is work-shared with static
-  // ownership (thread_share.hpp), and there are three barriers: after the
-  // displacement check (the rebuild decision needs all of it), after the
-  // contact kernels (the sums read every slot), and the region's end. A
-  // rebuild adds its own. Stage times are the master thread's view.
+  // One parallel region per step (none on one thread: below). Every loop is
+  // work-shared with static ownership (thread_share.hpp), and there are three
+  // barriers: after the displacement check (the rebuild decision needs all of
+  // it), after the contact kernels (the sums read every slot), and the
+  // region's end. A rebuild adds its own. Stage times are the master
+  // thread's view.
   double moved = 0.0;
   bool moved_is_nan = false, rebuilt = false;
   std::size_t escaped = 0;
