@@ -146,6 +146,20 @@ class Writer {
     const std::vector<Stored> stored(v.begin(), v.end());
     write(name, stored.data(), stored.size());
   }
+  // A per-slot array, or n copies of `shared` where the slots share it.
+  template <class A>
+  void per_slot(const std::string& name, const std::vector<double, A>& v, const double* shared,
+                std::size_t n) {
+    if (shared == nullptr) return array(name, v);
+    // As the dataset's fill value, written as HDF5 allocates it: no copy in
+    // memory (16 bytes per slot, the saving the sharing is for).
+    const std::string operation = "cannot write '" + name + "'";
+    Handle properties(check(H5Pcreate(H5P_DATASET_CREATE), path_, operation), H5Pclose);
+    check(H5Pset_fill_value(properties.get(), memory_type<double>(), shared), path_, operation);
+    check(H5Pset_alloc_time(properties.get(), H5D_ALLOC_TIME_EARLY), path_, operation);
+    check(H5Pset_fill_time(properties.get(), H5D_FILL_TIME_ALLOC), path_, operation);
+    create<double>(name, n, properties.get(), operation);
+  }
   void value(const std::string& name, const double& v) { write(name, &v, 1); }
   void value(const std::string& name, const std::int64_t& v) { write(name, &v, 1); }
   void value(const std::string& name, const bool& v) {
@@ -178,14 +192,19 @@ class Writer {
   }
 
  private:
-  template <class T> void write(const std::string& name, const T* data, std::size_t n) {
-    const std::string operation = "cannot write '" + name + "'";
+  template <class T>
+  Handle create(const std::string& name, std::size_t n, hid_t properties,
+                const std::string& operation) {
     const hsize_t size = n;
     Handle space(check(H5Screate_simple(1, &size, nullptr), path_, operation), H5Sclose);
-    Handle dataset(check(H5Dcreate2(file_, name.c_str(), file_type<T>(), space.get(), lcpl_,
-                                    H5P_DEFAULT, H5P_DEFAULT),
-                         path_, operation),
-                   H5Dclose);
+    return Handle(check(H5Dcreate2(file_, name.c_str(), file_type<T>(), space.get(), lcpl_,
+                                   properties, H5P_DEFAULT),
+                        path_, operation),
+                  H5Dclose);
+  }
+  template <class T> void write(const std::string& name, const T* data, std::size_t n) {
+    const std::string operation = "cannot write '" + name + "'";
+    const Handle dataset = create<T>(name, n, H5P_DEFAULT, operation);
     if (n > 0)
       check(H5Dwrite(dataset.get(), memory_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), path_,
             operation);
@@ -210,6 +229,12 @@ class Reader {
   template <class T, std::size_t N> void array(const std::string& name, std::array<T, N>& v) {
     if (extent<T>(name) != N) corrupt(fmt::format("'{}' must hold {} values", name, N));
     read(name, v.data(), N);
+  }
+  // Per slot in the file even where shared: share_alike_constants restores
+  // the sharing.
+  template <class A>
+  void per_slot(const std::string& name, std::vector<double, A>& v, const double*, std::size_t) {
+    array(name, v);
   }
   template <class Stored, class T, class A>
   void array_as(const std::string& name, std::vector<T, A>& v) {
@@ -311,10 +336,26 @@ class Reader {
   std::int64_t file_bytes_;
 };
 
+// The particles' masses and moments of inertia. The particles do not store
+// them (they follow from the radii and the config's density); the file keeps
+// them for its readers, and reading checks them.
+struct SphereMasses {
+  AlignedVector<double> mass, inertia;
+  static SphereMasses of(const Particles& p) {
+    SphereMasses m;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      m.mass.push_back(p.mass(i));
+      m.inertia.push_back(p.inertia(i));
+    }
+    return m;
+  }
+};
+
 // The one list of what a checkpoint holds, walked by both Writer and Reader
-// so that the two can never disagree. S is Simulation or const Simulation.
-template <class Archive, class S, class P, class R>
-void visit_state(Archive& ar, S& sim, P& st, R& rec) {
+// so that the two can never disagree. S is Simulation or const Simulation,
+// M SphereMasses or const SphereMasses.
+template <class Archive, class S, class P, class R, class M>
+void visit_state(Archive& ar, S& sim, P& st, R& rec, M& masses) {
   auto& p = sim.particles;
   ar.array("particles/x", p.x);
   ar.array("particles/y", p.y);
@@ -337,16 +378,16 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec) {
   ar.array("particles/ty", forces.ty);
   ar.array("particles/tz", forces.tz);
   ar.array("particles/radius", p.radius);
-  ar.array("particles/mass", p.mass);
-  ar.array("particles/inertia", p.inertia);
+  ar.array("particles/mass", masses.mass);
+  ar.array("particles/inertia", masses.inertia);
   ar.array("particles/id", p.id);
 
   auto& pc = sim.pairs;
   ar.array("pairs/a", pc.a);
   ar.array("pairs/b", pc.b);
-  ar.array("pairs/kn", pc.kn);
+  ar.per_slot("pairs/kn", pc.kn, pc.shared.all_alike ? &pc.shared.kn : nullptr, pc.size());
   ar.value("pairs/tangential_ratio", pc.tangential_ratio);
-  ar.array("pairs/cn", pc.cn);
+  ar.per_slot("pairs/cn", pc.cn, pc.shared.all_alike ? &pc.shared.cn : nullptr, pc.size());
   ar.array("pairs/ftx", pc.ftx);
   ar.array("pairs/fty", pc.fty);
   ar.array("pairs/ftz", pc.ftz);
@@ -364,9 +405,9 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec) {
   auto& wc = sim.wall_contacts;
   ar.array("wall_contacts/particle", wc.particle);
   ar.template array_as<std::int8_t>("wall_contacts/wall", wc.wall);
-  ar.array("wall_contacts/kn", wc.kn);
+  ar.per_slot("wall_contacts/kn", wc.kn, wc.shared.all_alike ? &wc.shared.kn : nullptr, wc.size());
   ar.value("wall_contacts/tangential_ratio", wc.tangential_ratio);
-  ar.array("wall_contacts/cn", wc.cn);
+  ar.per_slot("wall_contacts/cn", wc.cn, wc.shared.all_alike ? &wc.shared.cn : nullptr, wc.size());
   ar.array("wall_contacts/ftx", wc.ftx);
   ar.array("wall_contacts/fty", wc.fty);
   ar.array("wall_contacts/ftz", wc.ftz);
@@ -458,13 +499,18 @@ void check_phase_and_walls(const Checkpoint& c, const Reader& reader) {
 }
 
 // Everything that must agree for the state to be usable without crashing.
-void check_consistency(const Checkpoint& c, const Reader& reader) {
+void check_consistency(const Checkpoint& c, const SphereMasses& masses, const Reader& reader) {
   const Particles& p = c.sim.particles;
   const std::size_t n = p.size();
-  for (const auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.radius, &p.mass,
-                        &p.inertia})
+  for (const auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.radius,
+                        &masses.mass, &masses.inertia})
     if (a->size() != n) reader.corrupt("particle arrays differ in length");
   if (p.id.size() != n) reader.corrupt("particle arrays differ in length");
+  for (std::size_t i = 0; i < n; ++i)
+    if (masses.mass[i] != p.mass(i) || masses.inertia[i] != p.inertia(i))
+      reader.corrupt(fmt::format("particle {} has a mass or moment of inertia that its radius "
+                                 "and the config's particles.density do not give",
+                                 p.id[i]));
   if (static_cast<std::int64_t>(n) != c.config.particles.count && c.config.particles.initial_file.empty())
     reader.corrupt(fmt::format("{} particles, the stored config says {}", n,
                                c.config.particles.count));
@@ -516,6 +562,23 @@ void check_consistency(const Checkpoint& c, const Reader& reader) {
   check_phase_and_walls(c, reader);
 }
 
+// Alike spheres' slots share their constants (contacts.hpp). The file holds
+// them per slot, and every one must be the shared value.
+void share_alike_constants(Checkpoint& c, const Reader& reader) {
+  const AlikeConstants alike = alike_constants(c.sim.particles, c.sim.material);
+  const auto share = [&](auto& contacts, const SharedConstants& shared, const char* what) {
+    if (!shared.all_alike) return;
+    for (std::size_t s = 0; s < contacts.size(); ++s)
+      if (contacts.kn[s] != shared.kn || contacts.cn[s] != shared.cn)
+        reader.corrupt(fmt::format("{} slot {} has other contact constants than its spheres give",
+                                   what, s));
+    contacts.shared = shared;
+    contacts.resize(contacts.size());  // frees the per-slot copies
+  };
+  share(c.sim.pairs, alike.pairs, "pair");
+  share(c.sim.wall_contacts, alike.walls, "wall");
+}
+
 void fsync_path(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY);
   if (fd >= 0) {
@@ -555,7 +618,8 @@ void write_checkpoint(const std::string& path, const Config& config, const Simul
       w.text("config", to_toml(config));
       w.text("config_hash", config_hash(config));
       w.text("phase", phase_name(protocol.phase));
-      visit_state(w, sim, protocol, record);
+      const SphereMasses masses = SphereMasses::of(sim.particles);
+      visit_state(w, sim, protocol, record, masses);
       const NeighborState neighbors{sim.neighbors.skin(), sim.neighbors.reorder_every(),
                                   sim.neighbors.last_build()};
       visit_neighbors(w, neighbors);
@@ -600,7 +664,8 @@ Checkpoint read_verified(const std::string& path, CheckpointInfo* info) {
   r.text("phase", phase);
 
   Checkpoint c;
-  visit_state(r, c.sim, c.protocol, c.record);
+  SphereMasses masses;
+  visit_state(r, c.sim, c.protocol, c.record, masses);
   NeighborState neighbors;
   visit_neighbors(r, neighbors);
   try {
@@ -610,7 +675,9 @@ Checkpoint read_verified(const std::string& path, CheckpointInfo* info) {
   }
   if (config_hash(c.config) != stored_hash) r.corrupt("the config does not match its hash");
   c.sim.neighbors.restore(neighbors.skin, neighbors.reorder_every, std::move(neighbors.last));
-  check_consistency(c, r);
+  c.sim.particles.density = c.config.particles.density;
+  check_consistency(c, masses, r);
+  share_alike_constants(c, r);
   if (info != nullptr) {
     info->format_version = header.format;
     info->checksum = header.checksum;

@@ -49,9 +49,10 @@ inline TangentialUpdate contact_force(double nx, double ny, double nz, double ov
           fn * touching};
 }
 
-}  // namespace
-
-void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt) {
+// Alike: the spheres share one radius and the slots one set of constants
+// (contacts.hpp), read as scalars instead of per slot.
+template <bool Alike>
+void pair_forces(PairContacts& pc, const Particles& p, double friction, double dt) {
   const Index* __restrict a = pc.a.data();
   const Index* __restrict b = pc.b.data();
   const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
@@ -61,6 +62,7 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
                *__restrict wz = p.wz.data();
   const double* __restrict radius = p.radius.data();
   const double *__restrict kn = pc.kn.data(), *__restrict cn = pc.cn.data();
+  const SharedConstants shared = pc.shared;
   const double kt_per_kn = pc.tangential_ratio;
   double *__restrict ftx = pc.ftx.data(), *__restrict fty = pc.fty.data(),
          *__restrict ftz = pc.ftz.data();
@@ -73,13 +75,15 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
 #pragma omp simd
   for (std::size_t c = mine.begin; c < mine.end; ++c) {
     const Index i = a[c], j = b[c];
+    const double ra = Alike ? shared.radius : radius[i], rb = Alike ? shared.radius : radius[j];
+    const double kn_c = Alike ? shared.kn : kn[c], cn_c = Alike ? shared.cn : cn[c];
     const double dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
     const double distance = std::sqrt(dx * dx + dy * dy + dz * dz);
     const double inv = 1.0 / distance;
     const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
-    const double overlap = radius[i] + radius[j] - distance;
+    const double overlap = ra + rb - distance;
     // Branch lengths from each centre to the contact point.
-    const double la = radius[i] - 0.5 * overlap, lb = radius[j] - 0.5 * overlap;
+    const double la = ra - 0.5 * overlap, lb = rb - 0.5 * overlap;
     // Contact-point velocities: v_a + w_a x (la n) and v_b + w_b x (-lb n).
     const double cax = wy[i] * nz - wz[i] * ny, cay = wz[i] * nx - wx[i] * nz,
                  caz = wx[i] * ny - wy[i] * nx;
@@ -90,8 +94,8 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
     const double vrz = (vz[j] - lb * cbz) - (vz[i] + la * caz);
     const double spin_n = (wx[i] + wx[j]) * nx + (wy[i] + wy[j]) * ny + (wz[i] + wz[j]) * nz;
 
-    const TangentialUpdate f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn[c],
-                                             kt_per_kn * kn[c], cn[c], friction, dt, ftx[c], fty[c], ftz[c]);
+    const TangentialUpdate f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c,
+                                             kt_per_kn * kn_c, cn_c, friction, dt, ftx[c], fty[c], ftz[c]);
     ftx[c] = f.ftx;
     fty[c] = f.fty;
     ftz[c] = f.ftz;
@@ -108,8 +112,9 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
   }
 }
 
-void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
-                         double friction, double dt) {
+template <bool Alike>
+void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double friction,
+                 double dt) {
   // The six walls as scalars: the loop picks its wall's with two-way
   // selects, which vectorise. Indexing a small array would be a gather, and
   // without hardware gathers that stops the loop from vectorising at all.
@@ -128,6 +133,7 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
                *__restrict wz = p.wz.data();
   const double* __restrict radius = p.radius.data();
   const double *__restrict kn = wc.kn.data(), *__restrict cn = wc.cn.data();
+  const SharedConstants shared = wc.shared;
   const double kt_per_kn = wc.tangential_ratio;
   double *__restrict ftx = wc.ftx.data(), *__restrict fty = wc.fty.data(),
          *__restrict ftz = wc.ftz.data();
@@ -142,6 +148,8 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
 #pragma omp simd
   for (std::size_t c = mine.begin; c < mine.end; ++c) {
     const Index i = particle[c];
+    const double r = Alike ? shared.radius : radius[i];
+    const double kn_c = Alike ? shared.kn : kn[c], cn_c = Alike ? shared.cn : cn[c];
     // The wall's axis and side in doubles: every mask below then has the
     // doubles' lane count (masks from integer lanes need conversions that
     // stop GCC from vectorising the loop).
@@ -156,8 +164,8 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
     const double distance = nx * (x[i] - (high ? x_high : x_low)) +
                             ny * (y[i] - (high ? y_high : y_low)) +
                             nz * (z[i] - (high ? z_high : z_low));
-    const double overlap = radius[i] - distance;
-    const double l = radius[i] - 0.5 * overlap;
+    const double overlap = r - distance;
+    const double l = r - 0.5 * overlap;
     // Sphere contact-point velocity v + w x (-l n), minus the wall's velocity.
     const double cx = wy[i] * nz - wz[i] * ny, cy = wz[i] * nx - wx[i] * nz,
                  cz = wx[i] * ny - wy[i] * nx;
@@ -166,8 +174,8 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
     const double vrz = vz[i] - l * cz - (on_z ? (high ? vz_high : vz_low) : 0.0);
     const double spin_n = wx[i] * nx + wy[i] * ny + wz[i] * nz;
 
-    const TangentialUpdate f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn[c],
-                                             kt_per_kn * kn[c], cn[c], friction, dt, ftx[c], fty[c], ftz[c]);
+    const TangentialUpdate f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c,
+                                             kt_per_kn * kn_c, cn_c, friction, dt, ftx[c], fty[c], ftz[c]);
     ftx[c] = f.ftx;
     fty[c] = f.fty;
     ftz[c] = f.ftz;
@@ -182,6 +190,23 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
   }
 }
 
+}  // namespace
+
+void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt) {
+  if (pc.shared.all_alike)
+    pair_forces<true>(pc, p, friction, dt);
+  else
+    pair_forces<false>(pc, p, friction, dt);
+}
+
+void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
+                         double friction, double dt) {
+  if (wc.shared.all_alike)
+    wall_forces<true>(wc, p, cell, friction, dt);
+  else
+    wall_forces<false>(wc, p, cell, friction, dt);
+}
+
 void sum_wall_forces(const WallContacts& wc, Cell& cell) {
   // In slot order, so the sums do not depend on anything else.
   for (Wall& w : cell.walls) w.normal_force = w.stiffness = w.damping = 0.0;
@@ -189,8 +214,8 @@ void sum_wall_forces(const WallContacts& wc, Cell& cell) {
     if (wc.overlap[c] > 0.0) {
       Wall& w = cell.wall(wc.wall[c]);
       w.normal_force += wc.normal_force[c];
-      w.stiffness += wc.kn[c];
-      w.damping += wc.cn[c];
+      w.stiffness += wc.normal_stiffness(c);
+      w.damping += wc.normal_damping(c);
     }
 }
 

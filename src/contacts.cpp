@@ -2,18 +2,33 @@
 
 namespace vt {
 
+namespace {
+
+void size_constants(AlignedVector<double>& kn, AlignedVector<double>& cn, std::size_t n,
+                    const SharedConstants& shared) {
+  if (shared.all_alike) {
+    kn = AlignedVector<double>();  // frees them
+    cn = AlignedVector<double>();
+  } else {
+    kn.resize(n, 0.0);
+    cn.resize(n, 0.0);
+  }
+}
+
+}  // namespace
+
 void PairContacts::resize(std::size_t n) {
   a.resize(n);
   b.resize(n);
-  for (auto* v : {&kn, &cn, &ftx, &fty, &ftz, &overlap, &fx, &fy, &fz, &mx, &my, &mz})
-    v->resize(n, 0.0);
+  size_constants(kn, cn, n, shared);
+  for (auto* v : {&ftx, &fty, &ftz, &overlap, &fx, &fy, &fz, &mx, &my, &mz}) v->resize(n, 0.0);
 }
 
 void WallContacts::resize(std::size_t n) {
   particle.resize(n);
   wall.resize(n);
-  for (auto* v : {&kn, &cn, &ftx, &fty, &ftz, &overlap, &normal_force, &fx, &fy, &fz,
-                  &mx, &my, &mz})
+  size_constants(kn, cn, n, shared);
+  for (auto* v : {&ftx, &fty, &ftz, &overlap, &normal_force, &fx, &fy, &fz, &mx, &my, &mz})
     v->resize(n, 0.0);
 }
 

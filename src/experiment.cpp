@@ -46,8 +46,9 @@ Simulation build_simulation(const Config& c) {
   }
   Simulation sim;
   sim.particles.resize(spheres.size());
+  sim.particles.density = c.particles.density;
   for (std::size_t i = 0; i < spheres.size(); ++i) {
-    sim.particles.set_sphere(i, spheres[i].position, spheres[i].radius, c.particles.density);
+    sim.particles.set_sphere(i, spheres[i].position, spheres[i].radius);
     sim.particles.id[i] = static_cast<std::int64_t>(i);
   }
   sim.cell = Cell::cube(c.cell.size, WallMode::Stress);

@@ -13,7 +13,9 @@ namespace vt {
 double critical_time_step(const Particles& p, double young) {
   double dt = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const double density = p.mass[i] / (4.0 / 3.0 * std::numbers::pi * p.radius[i] * p.radius[i] * p.radius[i]);
+    // The density back from the mass, as it was when the particles stored
+    // masses: p.density itself can differ in the last bit, and so would dt.
+    const double density = p.mass(i) / (4.0 / 3.0 * std::numbers::pi * p.radius[i] * p.radius[i] * p.radius[i]);
     dt = std::min(dt, p.radius[i] * std::sqrt(density / young));
   }
   return dt;
@@ -42,15 +44,16 @@ std::size_t integrate(Particles& p, const ForceBlock& f, const CellBounds& box, 
          *__restrict wz = p.wz.data() + begin;
   const double *__restrict fx = f.fx, *__restrict fy = f.fy, *__restrict fz = f.fz;
   const double *__restrict tx = f.tx, *__restrict ty = f.ty, *__restrict tz = f.tz;
-  const double *__restrict mass = p.mass.data() + begin,
-               *__restrict inertia = p.inertia.data() + begin;
+  const double* __restrict radius = p.radius.data() + begin;
+  const double density = p.density;
   const double xlo = box.low[0], xhi = box.high[0], ylo = box.low[1], yhi = box.high[1],
                zlo = box.low[2], zhi = box.high[2];
   const std::size_t count = end - begin;
   std::size_t bad = 0;
 #pragma omp simd reduction(+ : bad)
   for (std::size_t i = 0; i < count; ++i) {
-    const double inv_m = 1.0 / mass[i], inv_i = 1.0 / inertia[i];
+    const double mass = sphere_mass(density, radius[i]);
+    const double inv_m = 1.0 / mass, inv_i = 1.0 / sphere_inertia(mass, radius[i]);
     vx[i] += dt * damped(fx[i] * inv_m, vx[i], dt, d);
     vy[i] += dt * damped(fy[i] * inv_m, vy[i], dt, d);
     vz[i] += dt * damped(fz[i] * inv_m, vz[i], dt, d);

@@ -48,6 +48,7 @@ Simulation lattice_pack(int per_side, const Config& c) {
 
   Simulation sim;
   sim.particles.resize(n * n * n);
+  sim.particles.density = c.particles.density;
   // Same uniform mapping as the random cloud: the velocities do not depend on
   // the standard library's distributions.
   std::mt19937_64 rng(static_cast<std::uint64_t>(c.random.seed));
@@ -60,7 +61,7 @@ Simulation lattice_pack(int per_side, const Config& c) {
         const Vec3 position(first + static_cast<double>(l) * spacing,
                             first + static_cast<double>(j) * spacing,
                             first + static_cast<double>(k) * spacing);
-        sim.particles.set_sphere(i, position, r, c.particles.density);
+        sim.particles.set_sphere(i, position, r);
         sim.particles.id[i] = static_cast<std::int64_t>(i);
         // Drawn in a fixed order: as the arguments of one call they would not be.
         const double vx = velocity(), vy = velocity(), vz = velocity();

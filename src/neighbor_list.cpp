@@ -134,6 +134,9 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
 #pragma omp single
   {
     const SerialTimer timer(serial_seconds_);
+    const AlikeConstants alike = alike_constants(p, material);
+    pairs.shared = alike.pairs;
+    next_walls_.shared = alike.walls;
     build_walls(p, cell, material, next_walls_);
     merge_tangential_forces(pairs, walls);
     // Only the lists were built aside (the carried state in dead storage,
@@ -160,11 +163,11 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     for (std::size_t w = 0; w < 6; ++w) last_.walls[w] = cell.walls[w].position;
     ++last_.builds;
   }
-  const ItemRange mine = thread_share(pairs.size());
+  const ItemRange mine = thread_share(pairs.shared.all_alike ? 0 : pairs.size());
   for (std::size_t s = mine.begin; s < mine.end; ++s) {
     const std::size_t i = as_size(pairs.a[s]), j = as_size(pairs.b[s]);
     const ContactConstants k =
-        pair_constants(p.radius[i], p.radius[j], p.mass[i], p.mass[j], material);
+        pair_constants(p.radius[i], p.radius[j], p.mass(i), p.mass(j), material);
     pairs.kn[s] = k.normal_stiffness;
     pairs.cn[s] = k.normal_damping;
   }
@@ -304,15 +307,30 @@ void NeighborList::build_walls(const Particles& p, const Cell& cell, const Mater
     std::size_t s = as_size(out.particle_begin[i]);
     for (int w = 0; w < 6; ++w) {
       if (!(gap(i, w) < skin_)) continue;
-      const ContactConstants k = wall_constants(p.radius[i], p.mass[i], material);
       out.particle[s] = static_cast<Index>(i);
       out.wall[s] = w;
-      out.kn[s] = k.normal_stiffness;
-      out.cn[s] = k.normal_damping;
+      if (!out.shared.all_alike) {
+        const ContactConstants k = wall_constants(p.radius[i], p.mass(i), material);
+        out.kn[s] = k.normal_stiffness;
+        out.cn[s] = k.normal_damping;
+      }
       out.ftx[s] = out.fty[s] = out.ftz[s] = 0.0;
       ++s;
     }
   }
+}
+
+AlikeConstants alike_constants(const Particles& p, const Material& material) {
+  if (p.size() == 0) return {};
+  const double r = p.radius[0];
+  for (const double other : p.radius)
+    if (other != r) return {};
+  // The very calls the slots would make, with every argument the same.
+  const double m = p.mass(0);
+  const ContactConstants pair = pair_constants(r, r, m, m, material);
+  const ContactConstants wall = wall_constants(r, m, material);
+  return {{true, r, pair.normal_stiffness, pair.normal_damping},
+          {true, r, wall.normal_stiffness, wall.normal_damping}};
 }
 
 std::vector<std::pair<Index, Index>> brute_force_pairs(const Particles& p, double cutoff_extra) {

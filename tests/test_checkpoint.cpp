@@ -33,9 +33,9 @@ void expect_same_state(const vt::Simulation& a, const vt::Simulation& b, const s
   const auto& q = b.particles;
   for (auto m : {&vt::Particles::x, &vt::Particles::y, &vt::Particles::z, &vt::Particles::vx,
                  &vt::Particles::vy, &vt::Particles::vz, &vt::Particles::wx, &vt::Particles::wy,
-                 &vt::Particles::wz, &vt::Particles::radius, &vt::Particles::mass,
-                 &vt::Particles::inertia})
+                 &vt::Particles::wz, &vt::Particles::radius})
     EXPECT_TRUE(same_bits(p.*m, q.*m)) << where;
+  EXPECT_EQ(p.density, q.density) << where;
   const vt::ParticleForces f = vt::sum_forces(p, a.pairs, a.wall_contacts),
                            g = vt::sum_forces(q, b.pairs, b.wall_contacts);
   for (auto m : {&vt::ParticleForces::fx, &vt::ParticleForces::fy, &vt::ParticleForces::fz,

@@ -50,6 +50,7 @@ double sphere_mass(double r) { return kDensity * 4.0 / 3.0 * std::numbers::pi * 
 vt::Simulation empty_simulation(std::size_t n, double beta_n, double skin) {
   vt::Simulation sim;
   sim.particles.resize(n);
+  sim.particles.density = kDensity;
   for (std::size_t i = 0; i < n; ++i) sim.particles.id[i] = static_cast<std::int64_t>(i);
   sim.cell = vt::Cell::cube(1.0, vt::WallMode::Fixed);
   sim.material.young = kYoung;
@@ -86,8 +87,8 @@ Impact head_on_impact(double ra, double rb, double beta_n, double speed, double 
   const Vec3 n = Vec3(1.0, 2.0, 2.0) / 3.0;  // a -> b
   const Vec3 centre(0.5, 0.5, 0.5);
   const double gap = 2e-6;
-  sim.particles.set_sphere(0, centre - (ra + 0.5 * gap) * n, ra, kDensity);
-  sim.particles.set_sphere(1, centre + (rb + 0.5 * gap) * n, rb, kDensity);
+  sim.particles.set_sphere(0, centre - (ra + 0.5 * gap) * n, ra);
+  sim.particles.set_sphere(1, centre + (rb + 0.5 * gap) * n, rb);
   sim.particles.set_velocity(0, 0.5 * speed * n);
   sim.particles.set_velocity(1, -0.5 * speed * n);
   sim.dt = fraction * vt::critical_time_step(sim.particles, kYoung);
@@ -112,8 +113,8 @@ Impact head_on_impact(double ra, double rb, double beta_n, double speed, double 
   EXPECT_GT(t_out, t_in);
   // The contact is open: the half-step velocities are now the final ones.
   const double v_after = (sim.particles.velocity(1) - sim.particles.velocity(0)).dot(n);
-  const double ma = sim.particles.mass[0], mb = sim.particles.mass[1];
-  return {t_out - t_in, -v_after / v_before, steps_in, sim.pairs.kn[0], sim.pairs.cn[0],
+  const double ma = sim.particles.mass(0), mb = sim.particles.mass(1);
+  return {t_out - t_in, -v_after / v_before, steps_in, sim.pairs.normal_stiffness(0), sim.pairs.normal_damping(0),
           ma * mb / (ma + mb)};
 }
 
@@ -185,14 +186,14 @@ TEST(ContactLaw, SlidingOnWallReachesCoulombLimitExactly) {
   vt::Simulation sim = empty_simulation(1, 0.3, 1e-3);
   const double u0 = 1e-5;                     // prescribed overlap with the z-low wall
   const Vec3 pos(0.5, 0.5, kRadius - u0);
-  sim.particles.set_sphere(0, pos, kRadius, kDensity);
+  sim.particles.set_sphere(0, pos, kRadius);
   const Vec3 v(0.06, 0.08, 0.0);              // tangential only: v_n = 0, F_n = k_n u_n
   sim.particles.set_velocity(0, v);
   rebuild(sim);
   vt::WallContacts& wc = sim.wall_contacts;
   ASSERT_EQ(wc.size(), 1u);
   ASSERT_EQ(wc.wall[0], 4);                   // only the z-low wall is within the skin
-  const double kn = wc.kn[0], kt = wc.tangential_stiffness(0);
+  const double kn = wc.normal_stiffness(0), kt = wc.tangential_stiffness(0);
   EXPECT_NEAR(kn, kYoung * kRadius, 1e-12 * kn);   // E_wall = E: k_n = E r
   EXPECT_NEAR(kt, 0.3 * kn, 1e-12 * kt);
 
@@ -211,7 +212,7 @@ TEST(ContactLaw, SlidingOnWallReachesCoulombLimitExactly) {
   EXPECT_DOUBLE_EQ(fn, kn * un);
   EXPECT_DOUBLE_EQ(cell.walls[4].normal_force, fn);
   EXPECT_DOUBLE_EQ(cell.walls[4].stiffness, kn);
-  EXPECT_DOUBLE_EQ(cell.walls[4].damping, wc.cn[0]);
+  EXPECT_DOUBLE_EQ(cell.walls[4].damping, wc.normal_damping(0));
   const double limit = mu * std::abs(fn);
   // The limit is reached after limit / increment steps (about 55.6 here, not
   // an integer, so the last sticking step and the first capped one differ).
@@ -303,7 +304,7 @@ TEST(ContactLaw, WallDashpotUsesTheRelativeNormalVelocity) {
       const double inward = vt::Cell::inward_sign(w);
       Vec3 pos(0.5, 0.5, 0.5);
       pos[axis] = sim.cell.walls[w].position + inward * (kRadius - u0);
-      sim.particles.set_sphere(0, pos, kRadius, kDensity);
+      sim.particles.set_sphere(0, pos, kRadius);
       rebuild(sim);
       vt::WallContacts& wc = sim.wall_contacts;
       ASSERT_EQ(wc.size(), 1u);
@@ -314,11 +315,11 @@ TEST(ContactLaw, WallDashpotUsesTheRelativeNormalVelocity) {
       vt::sum_wall_forces(wc, sim.cell);
       const double un = wc.overlap[0];
       EXPECT_NEAR(un, u0, 1e-15);
-      const double expected = wc.kn[0] * un - wc.cn[0] * speed;
+      const double expected = wc.normal_stiffness(0) * un - wc.normal_damping(0) * speed;
       EXPECT_NEAR(wc.normal_force[0], expected, 1e-12 * std::abs(expected))
           << "wall " << w << " speed " << speed;
       EXPECT_NEAR(sim.cell.walls[w].normal_force, expected, 1e-12 * std::abs(expected));
-      EXPECT_EQ(sim.cell.walls[w].damping, wc.cn[0]);
+      EXPECT_EQ(sim.cell.walls[w].damping, wc.normal_damping(0));
       // The force on the sphere points into the cell, with no tangential part.
       const Vec3 f(wc.fx[0], wc.fy[0], wc.fz[0]);
       EXPECT_NEAR(f[axis], inward * expected, 1e-12 * std::abs(expected));
@@ -341,8 +342,8 @@ struct PairSetup {
 PairSetup make_pair(double ra, double rb, double un, const Vec3& n) {
   PairSetup s{empty_simulation(2, 0.3, 1e-3), n.normalized(), ra, rb, un};
   const Vec3 xa(0.5, 0.5, 0.5);
-  s.sim.particles.set_sphere(0, xa, ra, kDensity);
-  s.sim.particles.set_sphere(1, xa + (ra + rb - un) * s.n, rb, kDensity);
+  s.sim.particles.set_sphere(0, xa, ra);
+  s.sim.particles.set_sphere(1, xa + (ra + rb - un) * s.n, rb);
   rebuild(s.sim);
   return s;
 }
@@ -372,7 +373,7 @@ TEST(ContactLaw, SphereSphereSticksThenSlidesWithConsistentTorques) {
                     (p.velocity(0) + p.spin(0).cross(xc - xa));
   const double vn = vrel.dot(n);
   const Vec3 vt_rel = vrel - vn * n;
-  const double kn = pc.kn[0], kt = pc.tangential_stiffness(0), cn = pc.cn[0];
+  const double kn = pc.normal_stiffness(0), kt = pc.tangential_stiffness(0), cn = pc.normal_damping(0);
   // The overlap as the stored positions give it (the prescribed 8e-6 m less
   // the rounding of 0.5 m coordinates, ~1e-11 relative).
   const double un = s.ra + s.rb - (xb - xa).norm();
@@ -450,7 +451,7 @@ TEST(ContactLaw, StoredTangentialForceTurnsWithTheMeanSpinAboutTheNormal) {
   vt::PairContacts& pc = s.sim.pairs;
   ASSERT_EQ(pc.size(), 1u);
   const Vec3 n = s.n;
-  const double fn = pc.kn[0] * s.un;
+  const double fn = pc.normal_stiffness(0) * s.un;
   const Vec3 ft0 = 0.1 * fn * n.unitOrthogonal();   // well inside the Coulomb cone
   const double mu = 0.5, dt = 1e-5, w = 100.0;      // w dt = 1e-3 rad per step
 
@@ -488,7 +489,7 @@ TEST(ContactLaw, StoredTangentialForceIsProjectedOntoTheNewContactPlane) {
   vt::PairContacts& pc = s.sim.pairs;
   ASSERT_EQ(pc.size(), 1u);
   const Vec3 n0 = s.n;
-  const double fn = pc.kn[0] * s.un;
+  const double fn = pc.normal_stiffness(0) * s.un;
   const Vec3 ft0 = 0.2 * fn * n0.unitOrthogonal();
   pc.ftx[0] = ft0.x();
   pc.fty[0] = ft0.y();

@@ -71,6 +71,7 @@ struct SplitMix {
 vt::Simulation elastic_simulation(std::size_t n, double box) {
   vt::Simulation sim;
   sim.particles.resize(n);
+  sim.particles.density = kDensity;
   for (std::size_t i = 0; i < n; ++i) sim.particles.id[i] = static_cast<std::int64_t>(i);
   sim.cell = vt::Cell::cube(box, vt::WallMode::Fixed);
   sim.material.young = kYoung;
@@ -88,12 +89,12 @@ double elastic_energy(const vt::Simulation& sim, bool& touching) {
   touching = false;
   for (std::size_t c = 0; c < sim.pairs.size(); ++c)
     if (sim.pairs.overlap[c] > 0.0) {
-      e += 0.5 * sim.pairs.kn[c] * sim.pairs.overlap[c] * sim.pairs.overlap[c];
+      e += 0.5 * sim.pairs.normal_stiffness(c) * sim.pairs.overlap[c] * sim.pairs.overlap[c];
       touching = true;
     }
   for (std::size_t c = 0; c < sim.wall_contacts.size(); ++c)
     if (sim.wall_contacts.overlap[c] > 0.0) {
-      e += 0.5 * sim.wall_contacts.kn[c] * sim.wall_contacts.overlap[c] *
+      e += 0.5 * sim.wall_contacts.normal_stiffness(c) * sim.wall_contacts.overlap[c] *
            sim.wall_contacts.overlap[c];
       touching = true;
     }
@@ -122,7 +123,7 @@ GasRun run_gas(std::size_t n, double box, double fraction, std::int64_t steps) {
     for (std::size_t j = 0; j < placed; ++j)
       if ((p.position(j) - x).norm() < 2.02 * kRadius) free = false;
     if (!free) continue;
-    p.set_sphere(placed, x, kRadius, kDensity);
+    p.set_sphere(placed, x, kRadius);
     p.set_velocity(placed, 0.3 * Vec3(rng.normal(), rng.normal(), rng.normal()));
     ++placed;
   }
@@ -136,7 +137,7 @@ GasRun run_gas(std::size_t n, double box, double fraction, std::int64_t steps) {
                             p.velocity(i));
       const Vec3 w = 0.5 * (Vec3(v_before[6 * i + 3], v_before[6 * i + 4], v_before[6 * i + 5]) +
                             p.spin(i));
-      e += 0.5 * p.mass[i] * v.squaredNorm() + 0.5 * p.inertia[i] * w.squaredNorm();
+      e += 0.5 * p.mass(i) * v.squaredNorm() + 0.5 * p.inertia(i) * w.squaredNorm();
     }
     return e;
   };
@@ -221,8 +222,8 @@ double collision_energy_error(double fraction, double phase) {
   vt::Particles& p = sim.particles;
   const Vec3 n = Vec3(2.0, 1.0, -2.0) / 3.0, centre(0.5, 0.5, 0.5);
   const double speed = 0.5;
-  p.set_sphere(0, centre - (kRadius + 5e-6) * n, kRadius, kDensity);
-  p.set_sphere(1, centre + (kRadius + 5e-6) * n, kRadius, kDensity);
+  p.set_sphere(0, centre - (kRadius + 5e-6) * n, kRadius);
+  p.set_sphere(1, centre + (kRadius + 5e-6) * n, kRadius);
   p.set_velocity(0, 0.5 * speed * n);
   p.set_velocity(1, -0.5 * speed * n);
   sim.dt = fraction * vt::critical_time_step(p, kYoung);
@@ -230,8 +231,8 @@ double collision_energy_error(double fraction, double phase) {
   // contact begins at that phase of a step.
   p.set_position(1, p.position(1) + phase * speed * sim.dt * n);
   auto energy = [&] {
-    return 0.5 * p.mass[0] * p.velocity(0).squaredNorm() +
-           0.5 * p.mass[1] * p.velocity(1).squaredNorm();
+    return 0.5 * p.mass(0) * p.velocity(0).squaredNorm() +
+           0.5 * p.mass(1) * p.velocity(1).squaredNorm();
   };
   const double e0 = energy();
   bool started = false;

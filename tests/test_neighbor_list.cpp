@@ -22,8 +22,9 @@ vt::Particles polydisperse_cloud(int n, double size, std::uint64_t seed) {
   std::uniform_real_distribution<double> shrink(0.5, 1.0);
   vt::Particles p;
   p.resize(spheres.size());
+  p.density = 1000.0;
   for (std::size_t i = 0; i < spheres.size(); ++i) {
-    p.set_sphere(i, spheres[i].position, spheres[i].radius * shrink(rng), 1000.0);
+    p.set_sphere(i, spheres[i].position, spheres[i].radius * shrink(rng));
     p.id[i] = static_cast<std::int64_t>(i);
   }
   return p;
@@ -218,8 +219,9 @@ TEST(NeighborList, ReorderingRenumbersInCellOrderAndKeepsEveryContactState) {
 TEST(CellList, RefusesBoxesWithTooManyCellsInsteadOfOverflowing) {
   vt::Particles p;
   p.resize(2);
-  p.set_sphere(0, {0.0, 0.0, 0.0}, 1e-6, 1000.0);
-  p.set_sphere(1, {1.0, 1.0, 1.0}, 1e-6, 1000.0);
+  p.density = 1000.0;
+  p.set_sphere(0, {0.0, 0.0, 0.0}, 1e-6);
+  p.set_sphere(1, {1.0, 1.0, 1.0}, 1e-6);
   vt::CellList cells;
   try {
     cells.build(p, {0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}, 1e-5);

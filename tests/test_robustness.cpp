@@ -832,14 +832,13 @@ CheckpointCase mutate_checkpoint(Rng& rng, const std::string& base, const std::v
 std::string index_problem(const vt::Checkpoint& c) {
   const auto& p = c.sim.particles;
   const std::size_t n = p.size();
-  for (const auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.radius, &p.mass,
-                        &p.inertia})
+  for (const auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.radius})
     if (a->size() != n) return "particle arrays differ in length";
   if (p.id.size() != n) return "particle ids";
   const auto& pc = c.sim.pairs;
   const std::size_t m = pc.size();
   if (pc.b.size() != m || pc.b_slot.size() != m || pc.fx.size() != m || pc.mz.size() != m ||
-      pc.kn.size() != m || pc.ftx.size() != m)
+      pc.kn.size() != (pc.shared.all_alike ? 0 : m) || pc.ftx.size() != m)
     return "pair arrays differ in length";
   // Before the first step (never built) there are no slots and no index
   // arrays at all; the first step builds them.
@@ -862,7 +861,7 @@ std::string index_problem(const vt::Checkpoint& c) {
         return "a pair offset out of range";
   const auto& wc = c.sim.wall_contacts;
   const std::size_t k = wc.size();
-  if (wc.wall.size() != k || wc.fx.size() != k || wc.mz.size() != k || wc.kn.size() != k ||
+  if (wc.wall.size() != k || wc.fx.size() != k || wc.mz.size() != k || wc.kn.size() != (wc.shared.all_alike ? 0 : k) ||
       wc.particle_begin.size() != n + 1)
     return "wall contact arrays differ in length";
   for (std::size_t s = 0; s < k; ++s)

@@ -98,10 +98,11 @@ TEST(StrainDrive, SimulationAppliesTheProtocolIncrementEachStep) {
   const OneThread one_thread;
   vt::Simulation sim;
   sim.particles.resize(1);
+  sim.particles.density = 1000.0;
   sim.particles.id[0] = 0;
   sim.cell = strain_cell();
   for (int w = 0; w < 4; ++w) sim.cell.walls[w].mode = vt::WallMode::Fixed;
-  sim.particles.set_sphere(0, vt::Vec3(0.15, 0.15, 0.165), 0.01, 1000.0);
+  sim.particles.set_sphere(0, vt::Vec3(0.15, 0.15, 0.165), 0.01);
   sim.dt = kDt;
   sim.neighbors = vt::NeighborList(0.002);
   const double l0 = sim.cell.length(2);

@@ -21,9 +21,21 @@ using Index = std::int32_t;
 // halve the memory of the index arrays.
 constexpr std::size_t as_size(Index i) { return static_cast<std::size_t>(i); }
 
+// The constants every slot shares when all spheres are alike: one radius,
+// hence one mass, as in every sample the config generates. The slots then
+// store none (16 bytes per slot less), and the kernels read neither them nor
+// the radii: two streams and two gathers fewer per pair.
+struct SharedConstants {
+  bool all_alike = false;
+  double radius = 0.0;                           // m
+  double kn = 0.0, cn = 0.0;                     // N/m, N s/m
+};
+
 struct PairContacts {
   AlignedVector<Index> a, b;                     // particle storage indices, a < b
-  AlignedVector<double> kn, cn;                  // contact constants (Ip2)
+  // Contact constants (Ip2): one per slot, or none and `shared`.
+  AlignedVector<double> kn, cn;
+  SharedConstants shared;
   // k_t / k_n, the same for every slot (E_T / E_N of SPEC 2): one number
   // instead of an array of k_t, 8 bytes per slot less to store and stream.
   double tangential_ratio = 0.0;
@@ -41,13 +53,16 @@ struct PairContacts {
   AlignedVector<Index> a_begin, b_begin, b_slot;
 
   std::size_t size() const { return a.size(); }
-  double tangential_stiffness(std::size_t c) const { return tangential_ratio * kn[c]; }
+  double normal_stiffness(std::size_t c) const { return shared.all_alike ? shared.kn : kn[c]; }
+  double normal_damping(std::size_t c) const { return shared.all_alike ? shared.cn : cn[c]; }
+  double tangential_stiffness(std::size_t c) const { return tangential_ratio * normal_stiffness(c); }
   // |F_n| = |F - F_t|: not stored, the step never needs it (only snapshots
   // do), which saves the kernel a store stream.
   double normal_force_magnitude(std::size_t c) const {
     const double x = fx[c] - ftx[c], y = fy[c] - fty[c], z = fz[c] - ftz[c];
     return std::sqrt(x * x + y * y + z * z);
   }
+  // Sizes every per-slot array; the constants only unless `shared`.
   void resize(std::size_t n);
 };
 
@@ -57,7 +72,8 @@ struct WallContacts {
   // Wall number 0..5. Int32 (checkpoints store int8): with int8 lanes GCC
   // vectorises the wall kernel 64 slots at a time and spills.
   AlignedVector<std::int32_t> wall;
-  AlignedVector<double> kn, cn;
+  AlignedVector<double> kn, cn;                  // as for pairs: per slot, or `shared`
+  SharedConstants shared;
   double tangential_ratio = 0.0;                 // k_t / k_n, as for pairs
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on the particle
   AlignedVector<double> overlap, normal_force;
@@ -66,7 +82,9 @@ struct WallContacts {
   AlignedVector<Index> particle_begin;           // CSR by particle
 
   std::size_t size() const { return particle.size(); }
-  double tangential_stiffness(std::size_t c) const { return tangential_ratio * kn[c]; }
+  double normal_stiffness(std::size_t c) const { return shared.all_alike ? shared.kn : kn[c]; }
+  double normal_damping(std::size_t c) const { return shared.all_alike ? shared.cn : cn[c]; }
+  double tangential_stiffness(std::size_t c) const { return tangential_ratio * normal_stiffness(c); }
   void resize(std::size_t n);
 };
 

@@ -89,6 +89,13 @@ class NeighborList {
   // Scratch for reordering, kept to avoid reallocating.
 };
 
+// The constants every pair slot and every wall slot share when all spheres
+// have one radius (contacts.hpp); `all_alike` is false in both otherwise.
+struct AlikeConstants {
+  SharedConstants pairs, walls;
+};
+AlikeConstants alike_constants(const Particles& p, const Material& material);
+
 // Brute-force O(N^2) twin of the pair candidate search, for tests.
 std::vector<std::pair<Index, Index>> brute_force_pairs(const Particles& p, double cutoff_extra);
 
