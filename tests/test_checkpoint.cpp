@@ -3,6 +3,7 @@
 // ends, from compaction, shear and vibration alike.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -50,6 +51,14 @@ void expect_same_state(const vt::Simulation& a, const vt::Simulation& b, const s
                  &vt::PairContacts::overlap, &vt::PairContacts::fx, &vt::PairContacts::mz})
     EXPECT_TRUE(same_bits(c.*m, d.*m)) << where;
   EXPECT_EQ(c.tangential_ratio, d.tangential_ratio) << where;
+  for (const auto* shared : {&a.pairs.shared, &a.wall_contacts.shared}) {
+    const vt::SharedConstants& other =
+        shared == &a.pairs.shared ? b.pairs.shared : b.wall_contacts.shared;
+    EXPECT_EQ(shared->all_alike, other.all_alike) << where;
+    EXPECT_EQ(shared->radius, other.radius) << where;
+    EXPECT_EQ(shared->kn, other.kn) << where;
+    EXPECT_EQ(shared->cn, other.cn) << where;
+  }
   EXPECT_TRUE(same_bits(a.wall_contacts.ftx, b.wall_contacts.ftx)) << where;
   EXPECT_TRUE(same_bits(a.wall_contacts.particle, b.wall_contacts.particle)) << where;
   for (int w = 0; w < 6; ++w) {
@@ -100,6 +109,12 @@ TEST(Checkpoint, RoundTripRestoresEveryBit) {
   double tangential = 0.0;
   for (double f : back.sim.pairs.ftx) tangential += std::abs(f);
   EXPECT_GT(tangential, 0.0) << "the saved state should carry tangential forces";
+
+  // The sample's spheres are alike, so its slots share their constants
+  // after reading too, and the file lists them per slot for its readers.
+  EXPECT_TRUE(back.sim.pairs.shared.all_alike);
+  EXPECT_TRUE(back.sim.pairs.kn.empty());
+  EXPECT_TRUE(back.sim.wall_contacts.shared.all_alike);
 
   const vt::CheckpointInfo info = vt::inspect_checkpoint(path);
   EXPECT_EQ(info.step, 12000);
@@ -241,4 +256,51 @@ TEST(Checkpoint, RejectsTwoFlippedSignBits) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("checksum mismatch"), std::string::npos) << e.what();
   }
+}
+
+// Masses and contact constants are derived from the radii, the density and
+// the material, not stored in memory; the file still holds them, and a file
+// whose copies disagree with what the config gives is refused, naming what.
+TEST(Checkpoint, RejectsMassesAndConstantsThatTheConfigDoesNotGive) {
+  const vt::Config config = small_config();
+  vt::Simulation sim = vt::build_simulation(config);
+  vt::Protocol protocol(config, sim);
+  for (int s = 0; s < 500; ++s) protocol.advance();
+  ASSERT_TRUE(sim.pairs.shared.all_alike);
+  ASSERT_GT(sim.pairs.size(), 3u);
+  const std::string dir = temp_dir("derived");
+  auto expect_rejected = [&](const vt::Simulation& state, const std::string& name,
+                             const std::string& says) {
+    const std::string path = dir + "/" + name;
+    vt::write_checkpoint(path, config, state, protocol.state, {});
+    try {
+      vt::read_checkpoint(path);
+      ADD_FAILURE() << name << " was accepted";
+    } catch (const vt::CheckpointError& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+  };
+  // Masses from another density than the config's.
+  vt::Simulation denser = sim;
+  denser.particles.density = 1.001 * config.particles.density;
+  expect_rejected(denser, "density.h5",
+                  "particle " + std::to_string(sim.particles.id[0]) +
+                      " has a mass or moment of inertia");
+  // One slot with its own k_n among alike spheres.
+  vt::Simulation stiffer = sim;
+  stiffer.pairs.shared.all_alike = false;
+  stiffer.pairs.resize(sim.pairs.size());
+  std::fill(stiffer.pairs.kn.begin(), stiffer.pairs.kn.end(), sim.pairs.shared.kn);
+  std::fill(stiffer.pairs.cn.begin(), stiffer.pairs.cn.end(), sim.pairs.shared.cn);
+  stiffer.pairs.kn[3] *= 2.0;
+  expect_rejected(stiffer, "stiffer.h5", "pair slot 3 has other contact constants");
+  // The same per-slot copies with the shared values are accepted, and shared again.
+  stiffer.pairs.kn[3] = sim.pairs.shared.kn;
+  const std::string path = dir + "/per-slot.h5";
+  vt::write_checkpoint(path, config, stiffer, protocol.state, {});
+  const vt::Checkpoint back = vt::read_checkpoint(path);
+  EXPECT_TRUE(back.sim.pairs.shared.all_alike);
+  EXPECT_TRUE(back.sim.pairs.kn.empty());
+  EXPECT_EQ(back.sim.pairs.shared.kn, sim.pairs.shared.kn);
 }

@@ -7,16 +7,21 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <numbers>
 
 #include <Eigen/Geometry>
 
+#include "vibrotriax/config.hpp"
 #include "vibrotriax/contact_kernel.hpp"
+#include "vibrotriax/experiment.hpp"
 #include "vibrotriax/force_sum.hpp"
 #include "vibrotriax/integrator.hpp"
+#include "vibrotriax/protocol.hpp"
 #include "vibrotriax/simulation.hpp"
 
 namespace {
@@ -515,3 +520,57 @@ TEST(ContactLaw, StoredTangentialForceIsProjectedOntoTheNewContactPlane) {
 }
 
 }  // namespace
+
+// The kernels' two paths: alike spheres read one radius and one set of
+// constants as scalars, and must give the very bits that the same constants
+// stored per slot give. On a sheared sample (sticking and sliding contacts,
+// open slots, walls), for one kernel call from the same state.
+TEST(ContactLaw, SharedConstantsGiveTheSameBitsAsPerSlotConstants) {
+  const OneThread one_thread;
+  const vt::Config config = vt::load_config(std::string(VT_SOURCE_DIR) + "/configs/small.toml");
+  vt::Simulation sim = vt::build_simulation(config);
+  vt::Protocol protocol(config, sim);
+  while (sim.step < 12000) protocol.advance();  // mid-shear: friction on
+  ASSERT_TRUE(sim.pairs.shared.all_alike);
+  ASSERT_TRUE(sim.wall_contacts.shared.all_alike);
+  EXPECT_TRUE(sim.pairs.kn.empty());
+
+  vt::PairContacts per_slot = sim.pairs;
+  per_slot.shared.all_alike = false;
+  per_slot.resize(per_slot.size());
+  std::fill(per_slot.kn.begin(), per_slot.kn.end(), sim.pairs.shared.kn);
+  std::fill(per_slot.cn.begin(), per_slot.cn.end(), sim.pairs.shared.cn);
+  vt::WallContacts walls_per_slot = sim.wall_contacts;
+  walls_per_slot.shared.all_alike = false;
+  walls_per_slot.resize(walls_per_slot.size());
+  std::fill(walls_per_slot.kn.begin(), walls_per_slot.kn.end(), sim.wall_contacts.shared.kn);
+  std::fill(walls_per_slot.cn.begin(), walls_per_slot.cn.end(), sim.wall_contacts.shared.cn);
+
+  vt::compute_pair_forces(sim.pairs, sim.particles, sim.friction, sim.dt);
+  vt::compute_pair_forces(per_slot, sim.particles, sim.friction, sim.dt);
+  vt::compute_wall_forces(sim.wall_contacts, sim.particles, sim.cell, sim.wall_friction, sim.dt);
+  vt::compute_wall_forces(walls_per_slot, sim.particles, sim.cell, sim.wall_friction, sim.dt);
+  auto same = [](const vt::AlignedVector<double>& a, const vt::AlignedVector<double>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+  };
+  std::size_t touching = 0, sliding = 0;
+  for (std::size_t c = 0; c < sim.pairs.size(); ++c) {
+    touching += sim.pairs.overlap[c] > 0.0;
+    const double ft = std::hypot(sim.pairs.ftx[c], sim.pairs.fty[c], sim.pairs.ftz[c]);
+    sliding += sim.pairs.overlap[c] > 0.0 &&
+               ft >= (1.0 - 1e-12) * sim.friction * sim.pairs.normal_force_magnitude(c);
+  }
+  EXPECT_GT(touching, 100u);
+  EXPECT_GT(sliding, 0u) << "no contact at the Coulomb limit: the cap was not exercised";
+  EXPECT_LT(touching, sim.pairs.size()) << "no open slot";
+  for (auto m : {&vt::PairContacts::ftx, &vt::PairContacts::fty, &vt::PairContacts::ftz,
+                 &vt::PairContacts::overlap, &vt::PairContacts::fx, &vt::PairContacts::fy,
+                 &vt::PairContacts::fz, &vt::PairContacts::mx, &vt::PairContacts::my,
+                 &vt::PairContacts::mz})
+    EXPECT_TRUE(same(sim.pairs.*m, per_slot.*m));
+  for (auto m : {&vt::WallContacts::ftx, &vt::WallContacts::fty, &vt::WallContacts::ftz,
+                 &vt::WallContacts::overlap, &vt::WallContacts::normal_force,
+                 &vt::WallContacts::fx, &vt::WallContacts::fy, &vt::WallContacts::fz,
+                 &vt::WallContacts::mx, &vt::WallContacts::my, &vt::WallContacts::mz})
+    EXPECT_TRUE(same(sim.wall_contacts.*m, walls_per_slot.*m));
+}

@@ -238,3 +238,46 @@ TEST(CellList, RefusesBoxesWithTooManyCellsInsteadOfOverflowing) {
   EXPECT_EQ(cells.cell_of[1], cells.cell_index(99, 99, 99));
   EXPECT_THROW(cells.build(p, {0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}, 1.0 / 1100), std::length_error);
 }
+
+// Slots share their contact constants exactly when every sphere has one
+// radius; one odd sphere is enough for per-slot constants, which must then be
+// each pair's own (Ip2 of SPEC 2).
+TEST(NeighborList, SlotsShareTheirConstantsOnlyWhenEverySphereIsAlike) {
+  const vt::Material material;
+  const auto spheres = vt::random_cloud(300, 0.01, 0.16, 7);
+  vt::Particles alike;
+  alike.resize(spheres.size());
+  alike.density = 1000.0;
+  for (std::size_t i = 0; i < spheres.size(); ++i) {
+    alike.set_sphere(i, spheres[i].position, 0.01);
+    alike.id[i] = static_cast<std::int64_t>(i);
+  }
+  for (const bool one_odd : {false, true}) {
+    vt::Particles p = alike;
+    if (one_odd) p.radius[123] = 0.0099;
+    vt::Cell cell = vt::Cell::cube(0.16, vt::WallMode::Fixed);
+    vt::NeighborList list(0.004);
+    vt::PairContacts pairs;
+    vt::WallContacts walls;
+    list.rebuild(p, cell, material, pairs, walls);
+    ASSERT_GT(pairs.size(), 50u);
+    ASSERT_GT(walls.size(), 5u);
+    EXPECT_EQ(pairs.shared.all_alike, !one_odd);
+    EXPECT_EQ(walls.shared.all_alike, !one_odd);
+    EXPECT_EQ(pairs.kn.size(), one_odd ? pairs.size() : 0u);
+    EXPECT_EQ(walls.cn.size(), one_odd ? walls.size() : 0u);
+    for (std::size_t c = 0; c < pairs.size(); ++c) {
+      const auto i = static_cast<std::size_t>(pairs.a[c]), j = static_cast<std::size_t>(pairs.b[c]);
+      const vt::ContactConstants k =
+          vt::pair_constants(p.radius[i], p.radius[j], p.mass(i), p.mass(j), material);
+      EXPECT_EQ(pairs.normal_stiffness(c), k.normal_stiffness) << c;
+      EXPECT_EQ(pairs.normal_damping(c), k.normal_damping) << c;
+    }
+    for (std::size_t c = 0; c < walls.size(); ++c) {
+      const auto i = static_cast<std::size_t>(walls.particle[c]);
+      const vt::ContactConstants k = vt::wall_constants(p.radius[i], p.mass(i), material);
+      EXPECT_EQ(walls.normal_stiffness(c), k.normal_stiffness) << c;
+      EXPECT_EQ(walls.normal_damping(c), k.normal_damping) << c;
+    }
+  }
+}
