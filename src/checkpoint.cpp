@@ -10,6 +10,7 @@
 #include <string_view>
 #include <filesystem>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -240,6 +241,8 @@ class Reader {
   void array_as(const std::string& name, std::vector<T, A>& v) {
     std::vector<Stored> stored;
     array(name, stored);
+    for (const Stored value : stored)
+      if (!std::in_range<T>(value)) corrupt(fmt::format("'{}' holds {}, out of range", name, value));
     v.assign(stored.begin(), stored.end());
   }
   void value(const std::string& name, double& v) { scalar(name, v); }
@@ -380,7 +383,7 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec, M& masses) {
   ar.array("particles/radius", p.radius);
   ar.array("particles/mass", masses.mass);
   ar.array("particles/inertia", masses.inertia);
-  ar.array("particles/id", p.id);
+  ar.template array_as<std::int64_t>("particles/id", p.id);
 
   auto& pc = sim.pairs;
   ar.array("pairs/a", pc.a);

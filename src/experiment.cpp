@@ -49,7 +49,7 @@ Simulation build_simulation(const Config& c) {
   sim.particles.density = c.particles.density;
   for (std::size_t i = 0; i < spheres.size(); ++i) {
     sim.particles.set_sphere(i, spheres[i].position, spheres[i].radius);
-    sim.particles.id[i] = static_cast<std::int64_t>(i);
+    sim.particles.id[i] = static_cast<std::int32_t>(i);
   }
   sim.cell = Cell::cube(c.cell.size, WallMode::Stress);
   sim.material = {c.particles.young, c.particles.tangential_ratio, c.particles.damping_ratio,

@@ -62,7 +62,7 @@ Simulation lattice_pack(int per_side, const Config& c) {
                             first + static_cast<double>(j) * spacing,
                             first + static_cast<double>(k) * spacing);
         sim.particles.set_sphere(i, position, r);
-        sim.particles.id[i] = static_cast<std::int64_t>(i);
+        sim.particles.id[i] = static_cast<std::int32_t>(i);
         // Drawn in a fixed order: as the arguments of one call they would not be.
         const double vx = velocity(), vy = velocity(), vz = velocity();
         sim.particles.set_velocity(i, Vec3(vx, vy, vz));

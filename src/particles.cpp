@@ -15,9 +15,9 @@ void Particles::permute(const AlignedVector<std::int32_t>& order, AlignedVector<
     for (std::size_t k = 0; k < n; ++k) scratch[k] = (*a)[static_cast<std::size_t>(order[k])];
     a->swap(scratch);
   }
-  // Ids are integers below 2^53, exact in a double.
+  // Ids are 32-bit integers, exact in a double.
   for (std::size_t k = 0; k < n; ++k) scratch[k] = static_cast<double>(id[static_cast<std::size_t>(order[k])]);
-  for (std::size_t k = 0; k < n; ++k) id[k] = static_cast<std::int64_t>(scratch[k]);
+  for (std::size_t k = 0; k < n; ++k) id[k] = static_cast<std::int32_t>(scratch[k]);
 }
 
 }  // namespace vt

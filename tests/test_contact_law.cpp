@@ -56,7 +56,7 @@ vt::Simulation empty_simulation(std::size_t n, double beta_n, double skin) {
   vt::Simulation sim;
   sim.particles.resize(n);
   sim.particles.density = kDensity;
-  for (std::size_t i = 0; i < n; ++i) sim.particles.id[i] = static_cast<std::int64_t>(i);
+  for (std::size_t i = 0; i < n; ++i) sim.particles.id[i] = static_cast<std::int32_t>(i);
   sim.cell = vt::Cell::cube(1.0, vt::WallMode::Fixed);
   sim.material.young = kYoung;
   sim.material.wall_young = kYoung;

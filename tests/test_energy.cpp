@@ -72,7 +72,7 @@ vt::Simulation elastic_simulation(std::size_t n, double box) {
   vt::Simulation sim;
   sim.particles.resize(n);
   sim.particles.density = kDensity;
-  for (std::size_t i = 0; i < n; ++i) sim.particles.id[i] = static_cast<std::int64_t>(i);
+  for (std::size_t i = 0; i < n; ++i) sim.particles.id[i] = static_cast<std::int32_t>(i);
   sim.cell = vt::Cell::cube(box, vt::WallMode::Fixed);
   sim.material.young = kYoung;
   sim.material.wall_young = kYoung;

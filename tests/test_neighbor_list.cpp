@@ -25,7 +25,7 @@ vt::Particles polydisperse_cloud(int n, double size, std::uint64_t seed) {
   p.density = 1000.0;
   for (std::size_t i = 0; i < spheres.size(); ++i) {
     p.set_sphere(i, spheres[i].position, spheres[i].radius * shrink(rng));
-    p.id[i] = static_cast<std::int64_t>(i);
+    p.id[i] = static_cast<std::int32_t>(i);
   }
   return p;
 }
@@ -188,13 +188,13 @@ TEST(NeighborList, ReorderingRenumbersInCellOrderAndKeepsEveryContactState) {
   auto expected = [&](vt::Index a, vt::Index b) { return static_cast<double>(p.id[b] - p.id[a]); };
   for (std::size_t c = 0; c < pairs.size(); ++c) pairs.ftx[c] = expected(pairs.a[c], pairs.b[c]);
   for (std::size_t c = 0; c < walls.size(); ++c) walls.fty[c] = 2.0 + p.id[walls.particle[c]];
-  const std::vector<std::int64_t> ids_before(p.id.begin(), p.id.end());
+  const std::vector<std::int32_t> ids_before(p.id.begin(), p.id.end());
   const std::size_t slots = pairs.size();
 
   neighbors.restore(0.01, 1, neighbors.last_build());  // reorder at the next build
   neighbors.rebuild(p, cell, vt::Material{}, pairs, walls);
 
-  EXPECT_NE(std::vector<std::int64_t>(p.id.begin(), p.id.end()), ids_before);
+  EXPECT_NE(std::vector<std::int32_t>(p.id.begin(), p.id.end()), ids_before);
   for (std::size_t i = 0; i < p.size(); ++i)
     EXPECT_EQ(p.position(i), position_of.at(p.id[i])) << "particle id " << p.id[i];
   ASSERT_EQ(pairs.size(), slots);
@@ -250,7 +250,7 @@ TEST(NeighborList, SlotsShareTheirConstantsOnlyWhenEverySphereIsAlike) {
   alike.density = 1000.0;
   for (std::size_t i = 0; i < spheres.size(); ++i) {
     alike.set_sphere(i, spheres[i].position, 0.01);
-    alike.id[i] = static_cast<std::int64_t>(i);
+    alike.id[i] = static_cast<std::int32_t>(i);
   }
   for (const bool one_odd : {false, true}) {
     vt::Particles p = alike;

@@ -34,7 +34,8 @@ struct Particles {
   // stream.
   double density = 0.0;
   // Stable identity (input order); storage order may change when reordering.
-  AlignedVector<std::int64_t> id;
+  // 32 bits, as the storage indices (files keep 64).
+  AlignedVector<std::int32_t> id;
 
   std::size_t size() const { return x.size(); }
   void resize(std::size_t n);
