@@ -241,8 +241,10 @@ class Reader {
   void array_as(const std::string& name, std::vector<T, A>& v) {
     std::vector<Stored> stored;
     array(name, stored);
-    for (const Stored value : stored)
-      if (!std::in_range<T>(value)) corrupt(fmt::format("'{}' holds {}, out of range", name, value));
+    // (Doubles read into floats round, as the floats were made.)
+    if constexpr (std::is_integral_v<T>)
+      for (const Stored value : stored)
+        if (!std::in_range<T>(value)) corrupt(fmt::format("'{}' holds {}, out of range", name, value));
     v.assign(stored.begin(), stored.end());
   }
   void value(const std::string& name, double& v) { scalar(name, v); }
@@ -487,9 +489,9 @@ struct NeighborState {
 template <class Archive, class N> void visit_neighbors(Archive& ar, N& n) {
   ar.value("neighbors/skin", n.skin);
   ar.value("neighbors/reorder_every", n.reorder_every);
-  ar.array("neighbors/x", n.last.x);
-  ar.array("neighbors/y", n.last.y);
-  ar.array("neighbors/z", n.last.z);
+  ar.template array_as<double>("neighbors/x", n.last.x);
+  ar.template array_as<double>("neighbors/y", n.last.y);
+  ar.template array_as<double>("neighbors/z", n.last.z);
   ar.array("neighbors/walls", n.last.walls);
   ar.value("neighbors/builds", n.last.builds);
 }

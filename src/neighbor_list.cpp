@@ -43,19 +43,30 @@ double NeighborList::max_displacement(const Particles& p) const {
   double max_sq = 0.0, not_finite = 0.0;
   const ItemRange mine = thread_share(p.size());
   const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
-  const double *__restrict x0 = last_.x.data(), *__restrict y0 = last_.y.data(),
-               *__restrict z0 = last_.z.data();
+  const float *__restrict x0 = last_.x.data(), *__restrict y0 = last_.y.data(),
+              *__restrict z0 = last_.z.data();
   // Both reductions in doubles: with a `bool &&` reduction GCC vectorised
   // the loop but ran its scalar version.
 #pragma omp simd reduction(max : max_sq) reduction(+ : not_finite)
   for (std::size_t i = mine.begin; i < mine.end; ++i) {
-    const double dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
+    const double dx = x[i] - static_cast<double>(x0[i]), dy = y[i] - static_cast<double>(y0[i]),
+                 dz = z[i] - static_cast<double>(z0[i]);
     const double d2 = dx * dx + dy * dy + dz * dz;
     // std::max would drop a NaN; count it separately.
     not_finite += std::isfinite(d2) ? 0.0 : 1.0;
     max_sq = std::max(max_sq, d2);
   }
-  return not_finite == 0.0 ? std::sqrt(max_sq) : NAN;
+  return not_finite == 0.0 ? std::sqrt(max_sq) + last_.rounding : NAN;
+}
+
+void NeighborList::LastBuild::set_rounding() {
+  float largest = 0.0f;
+  for (const auto* v : {&x, &y, &z})
+    for (const float c : *v) largest = std::max(largest, std::abs(c));
+  // Rounding to nearest errs by at most half the spacing at the result, and
+  // the spacing grows with the magnitude (a NaN leaves it to the check).
+  const double spacing = std::nextafter(largest, INFINITY) - largest;
+  rounding = 0.5 * std::sqrt(3.0) * spacing;
 }
 
 bool NeighborList::needs_rebuild(double max_particle, const Cell& cell) const {
@@ -157,9 +168,11 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     pairs.resize(pairs.a.size());
     pairs.tangential_ratio = next_walls_.tangential_ratio = material.tangential_ratio;
     std::swap(walls, next_walls_);
+    // Converted to float: rounded to nearest, as LastBuild::rounding assumes.
     last_.x.assign(p.x.begin(), p.x.end());
     last_.y.assign(p.y.begin(), p.y.end());
     last_.z.assign(p.z.begin(), p.z.end());
+    last_.set_rounding();
     for (std::size_t w = 0; w < 6; ++w) last_.walls[w] = cell.walls[w].position;
     ++last_.builds;
   }

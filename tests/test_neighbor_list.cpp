@@ -281,3 +281,35 @@ TEST(NeighborList, SlotsShareTheirConstantsOnlyWhenEverySphereIsAlike) {
     }
   }
 }
+
+// The positions of the last build are kept in single precision; the
+// displacement the rebuild decision uses must still bound the true one (from
+// the double positions at the build) from above, and exceed it by at most
+// twice the stated rounding (once in the distance, once added).
+TEST(NeighborList, DisplacementFromSinglePrecisionReferencesNeverUnderestimates) {
+  vt::Particles p = polydisperse_cloud(400, 0.3, 11);
+  const vt::Cell cell = vt::Cell::cube(0.3, vt::WallMode::Fixed);
+  vt::NeighborList list(0.002);
+  vt::PairContacts pairs;
+  vt::WallContacts walls;
+  list.rebuild(p, cell, vt::Material{}, pairs, walls);
+  const vt::Particles at_build = p;
+  const double rounding = list.last_build().rounding;
+  EXPECT_GT(rounding, 0.0);
+  EXPECT_LT(rounding, 3e-8);  // SPEC cell of 0.3 m: float spacing 3e-8 m
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> step(-1e-6, 1e-6);
+  for (int move = 0; move < 200; ++move) {
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      p.x[i] += step(rng);
+      p.y[i] += step(rng);
+      p.z[i] += step(rng);
+    }
+    double truth = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      truth = std::max(truth, (p.position(i) - at_build.position(i)).norm());
+    const double bound = list.max_displacement(p);
+    ASSERT_GE(bound, truth) << "after " << move + 1 << " moves";
+    ASSERT_LE(bound, truth + 2.0 * rounding + 1e-15) << "after " << move + 1 << " moves";
+  }
+}

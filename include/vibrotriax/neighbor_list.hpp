@@ -22,9 +22,18 @@ class NeighborList {
  public:
   // What the rebuild decision depends on: part of the run's state.
   struct LastBuild {
-    AlignedVector<double> x, y, z;             // particle positions at the last build
+    // Particle positions at the last build, in single precision: they only
+    // time the rebuilds, and max_displacement adds their rounding error to
+    // every displacement, so a rebuild may come a step early but never late.
+    // 12 bytes per particle less.
+    AlignedVector<float> x, y, z;
     std::array<double, 6> walls{};             // wall positions at the last build
     std::int64_t builds = 0;
+    // A bound on |position - stored position| for every particle: half the
+    // float spacing at the largest stored coordinate, times sqrt(3). Derived
+    // from x, y, z (set_rounding), below 3e-8 m in a 0.3 m cell.
+    double rounding = 0.0;
+    void set_rounding();
   };
 
   // `reorder_every`: every that many builds (and at the first), particles
@@ -42,16 +51,19 @@ class NeighborList {
     skin_ = skin;
     reorder_every_ = reorder_every;
     last_ = std::move(last);
+    last_.set_rounding();
   }
 
   // True once a pair or a particle-wall gap may have closed by more than the
-  // skin since the last build: 2 max|dx| > skin, or max|dx| + max|dwall| > skin.
+  // skin since the last build: 2 max|dx| > skin, or max|dx| + max|dwall| > skin
+  // (max|dx| bounded from above: LastBuild::rounding).
   bool needs_rebuild(const Particles& p, const Cell& cell) const {
     return needs_rebuild(max_displacement(p), cell);
   }
   bool needs_rebuild(double max_particle, const Cell& cell) const;
-  // The largest particle displacement since the last build (infinite before
-  // the first); NaN if a position is not finite. Work-shared: inside a
+  // An upper bound on the largest particle displacement since the last build,
+  // within LastBuild::rounding of it (infinite before the first); NaN if a
+  // position is not finite. Work-shared: inside a
   // parallel region, each thread's answer covers its share of the particles.
   double max_displacement(const Particles& p) const;
 
