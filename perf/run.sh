@@ -16,6 +16,9 @@ case "${1:-}" in
   *) echo "usage: perf/run.sh [--quick]" >&2; exit 2 ;;
 esac
 
+# The code measured, named before this script writes its results (which are
+# tracked files, and would make every run "dirty").
+code=$(git describe --always --dirty 2>/dev/null || echo "not a git checkout")
 ./scripts/build.sh
 # -fno-tree-vectorize is what one would try first; VIBROTRIAX_SCALAR adds the
 # flags that also stop GCC from vectorising the `omp simd` loops.
@@ -89,7 +92,6 @@ for c in "${reorder_cases[@]}"; do
 done
 
 # The table and the figure, from the JSON files alone.
-code=$(git describe --always --dirty 2>/dev/null || echo "not a git checkout")
 /usr/bin/python3 - "$results" "$(nproc)" "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)" \
   "$code" <<'PY'
 import glob, json, os, sys

@@ -348,6 +348,8 @@ struct SphereMasses {
   AlignedVector<double> mass, inertia;
   static SphereMasses of(const Particles& p) {
     SphereMasses m;
+    m.mass.reserve(p.size());
+    m.inertia.reserve(p.size());
     for (std::size_t i = 0; i < p.size(); ++i) {
       m.mass.push_back(p.mass(i));
       m.inertia.push_back(p.inertia(i));

@@ -62,9 +62,9 @@ class NeighborList {
   }
   bool needs_rebuild(double max_particle, const Cell& cell) const;
   // An upper bound on the largest particle displacement since the last build,
-  // within LastBuild::rounding of it (infinite before the first); NaN if a
-  // position is not finite. Work-shared: inside a
-  // parallel region, each thread's answer covers its share of the particles.
+  // at most twice LastBuild::rounding above it (infinite before the first);
+  // NaN if a position is not finite. Work-shared: inside a parallel region,
+  // each thread's answer covers its share of the particles.
   double max_displacement(const Particles& p) const;
 
   // Rebuilds both candidate lists, carrying the tangential forces of slots

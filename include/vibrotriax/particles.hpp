@@ -43,9 +43,9 @@ struct Particles {
   Vec3 position(std::size_t i) const { return {x[i], y[i], z[i]}; }
   Vec3 velocity(std::size_t i) const { return {vx[i], vy[i], vz[i]}; }
   Vec3 spin(std::size_t i) const { return {wx[i], wy[i], wz[i]}; }
-  void set_position(std::size_t i, const Vec3& p) { x[i] = p.x(); y[i] = p.y(); z[i] = p.z(); }
   double mass(std::size_t i) const { return sphere_mass(density, radius[i]); }
   double inertia(std::size_t i) const { return sphere_inertia(mass(i), radius[i]); }
+  void set_position(std::size_t i, const Vec3& p) { x[i] = p.x(); y[i] = p.y(); z[i] = p.z(); }
   void set_velocity(std::size_t i, const Vec3& v) { vx[i] = v.x(); vy[i] = v.y(); vz[i] = v.z(); }
   void set_spin(std::size_t i, const Vec3& w) { wx[i] = w.x(); wy[i] = w.y(); wz[i] = w.z(); }
 
