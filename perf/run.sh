@@ -31,8 +31,8 @@ mkdir -p "$results"
 rm -f "$results"/*.json
 
 # Cases as "workload particles steps": each timed run about 1e7
-# particle-steps (0.5-2 s at 50-200 ns per particle-step), and the fastest of
-# five kept: other processes on a shared machine steal time at random, and
+# particle-steps (0.5-2 s at 50-200 ns per particle-step), and the fastest
+# kept (below): other processes on a shared machine steal time at random, and
 # short runs give more chances of an undisturbed one. Fewer steps at 10^6,
 # where building the lattice alone takes seconds. The reference sample's
 # point A (compaction and shear, ~15-25 s) is prepared by the first reference
@@ -41,7 +41,31 @@ rm -f "$results"/*.json
 # runs of this script load it in well under a second, and all of them time the
 # very same state. The cache file is keyed by the config hash, the code
 # version and the checkpoint format; one that does not load is prepared again.
-repeat=5
+# Besides the noise within a process, this VM runs a whole process now and
+# then in a slow mode (up to 1.6x slower in every repeat, about one process in
+# three in some hours, none in others; cause not found): so each case runs in
+# `processes` processes of `repeat` timed runs each, and the fastest run of
+# all is kept.
+repeat=3
+processes=3
+
+# fastest_of JSON COMMAND...: runs COMMAND --json in separate processes and
+# keeps the JSON of the fastest, printing each process's speed.
+fastest_of() {
+  local json=$1 best=0 p
+  shift
+  for ((p = 1; p <= processes; p++)); do
+    "$@" --json "$json.$p" | grep -E 'particle-steps/s|cpu/wall|point A|note:'
+    local speed
+    speed=$(/usr/bin/python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["particle_steps_per_second"])' "$json.$p")
+    if /usr/bin/python3 -c 'import sys; sys.exit(0 if float(sys.argv[1]) > float(sys.argv[2]) else 1)' "$speed" "$best"; then
+      best=$speed
+      mv "$json.$p" "$json"
+    else
+      rm -f "$json.$p"
+    fi
+  done
+}
 if ((quick)); then
   cases=("lattice 1000 10000" "lattice 10000 1000" "reference 1200 2000")
   thread_counts=(1)
@@ -66,10 +90,9 @@ for threads in "${thread_counts[@]}"; do
       [[ $build == scalar ]] && size_option+=(--reorder-every 0)
       [[ $workload == reference ]] && size_option=()
       json="$results/${build}_${workload}_${particles}_t${threads}.json"
-      echo "== $build, $workload, N ~ $particles, $threads thread(s), $repeat x $steps steps"
-      "$binary" bench --workload "$workload" "${size_option[@]}" --steps "$steps" \
-        --warmup "$warmup" --repeat "$repeat" --threads "$threads" --json "$json" |
-        grep -E 'particle-steps/s|cpu/wall|point A|note:'
+      echo "== $build, $workload, N ~ $particles, $threads thread(s), $processes x $repeat x $steps steps"
+      fastest_of "$json" "$binary" bench --workload "$workload" "${size_option[@]}" \
+        --steps "$steps" --warmup "$warmup" --repeat "$repeat" --threads "$threads"
     done
   done
 done
@@ -85,22 +108,23 @@ for c in "${reorder_cases[@]}"; do
   read -r particles steps <<<"$c"
   for every in 20 0; do
     echo "== reordering: shuffled lattice, N ~ $particles, renumbered every $every builds"
-    build/vibrotriax bench --particles "$particles" --shuffle --reorder-every "$every" \
-      --steps "$steps" --warmup 5 --repeat "$repeat" --threads 1 \
-      --json "$results/reorder/shuffled_${particles}_every${every}.json" | grep -E 'particle-steps/s'
+    fastest_of "$results/reorder/shuffled_${particles}_every${every}.json" \
+      build/vibrotriax bench --particles "$particles" --shuffle --reorder-every "$every" \
+      --steps "$steps" --warmup 5 --repeat "$repeat" --threads 1
   done
 done
 
 # The table and the figure, from the JSON files alone.
 /usr/bin/python3 - "$results" "$(nproc)" "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)" \
-  "$code" <<'PY'
+  "$code" "$processes" <<'PY'
 import glob, json, os, sys
 
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-results, cpus, cpu_model, code = sys.argv[1], sys.argv[2], sys.argv[3].strip(), sys.argv[4]
+results, cpus, cpu_model, code, processes = (sys.argv[1], sys.argv[2], sys.argv[3].strip(),
+                                              sys.argv[4], sys.argv[5])
 runs = []
 for path in sorted(glob.glob(os.path.join(results, "*.json"))):
     with open(path) as f:
@@ -116,7 +140,7 @@ lines = [
     "",
     f"Code {code}. {cpu_model}, {cpus} CPUs. simd = `build/` (-march=native); scalar = `build-scalar/` "
     "(no -march, auto-vectorisation off, and on the lattice no renumbering). Each row is the fastest of "
-    f"{max(r['repeat'] for r in runs)} timed runs. Stage shares are % of the timed wall "
+    f"{processes} processes x {max(r['repeat'] for r in runs)} timed runs. Stage shares are % of the timed wall "
     "time; *other* is time outside `advance_one_step` (protocol bookkeeping). cpu/wall "
     "near the thread count means the threads had their cores; when it is not, the "
     "CPU ns/particle-step (CPU seconds of all threads, so it includes barrier spinning) "
