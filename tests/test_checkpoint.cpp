@@ -24,8 +24,10 @@ vt::Config small_config() {
 }
 
 template <class V> bool same_bits(const V& a, const V& b) {
+  // (memcmp of the null data() of empty vectors is undefined, even for 0 bytes.)
   return a.size() == b.size() &&
-         std::memcmp(a.data(), b.data(), a.size() * sizeof(typename V::value_type)) == 0;
+         (a.empty() ||
+          std::memcmp(a.data(), b.data(), a.size() * sizeof(typename V::value_type)) == 0);
 }
 
 // Every array and scalar of the state, compared bit for bit.

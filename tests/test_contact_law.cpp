@@ -551,7 +551,8 @@ TEST(ContactLaw, SharedConstantsGiveTheSameBitsAsPerSlotConstants) {
   vt::compute_wall_forces(sim.wall_contacts, sim.particles, sim.cell, sim.wall_friction, sim.dt);
   vt::compute_wall_forces(walls_per_slot, sim.particles, sim.cell, sim.wall_friction, sim.dt);
   auto same = [](const vt::AlignedVector<double>& a, const vt::AlignedVector<double>& b) {
-    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+    return a.size() == b.size() && !a.empty() &&
+           std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
   };
   std::size_t touching = 0, sliding = 0;
   for (std::size_t c = 0; c < sim.pairs.size(); ++c) {
