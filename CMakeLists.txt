@@ -79,6 +79,17 @@ endif()
 target_compile_definitions(vibrotriax_core PUBLIC
   VIBROTRIAX_VERSION="${PROJECT_VERSION}"
   VIBROTRIAX_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+# The source revision (git describe), regenerated at every build: the bench
+# cache is keyed by it, since a point A prepared by other code may be another
+# state (src/bench_cache.cpp).
+set(VT_REVISION_HEADER ${CMAKE_BINARY_DIR}/generated/vibrotriax/source_revision.hpp)
+add_custom_target(vt_source_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${VT_REVISION_HEADER}
+          -P ${CMAKE_SOURCE_DIR}/scripts/source_revision.cmake
+  BYPRODUCTS ${VT_REVISION_HEADER}
+  COMMENT "source revision")
+add_dependencies(vibrotriax_core vt_source_revision)
+target_include_directories(vibrotriax_core PRIVATE ${CMAKE_BINARY_DIR}/generated)
 
 file(GLOB VT_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
 add_executable(vibrotriax ${VT_CLI_SOURCES})

@@ -35,12 +35,13 @@ rm -f "$results"/*.json
 # kept (below): other processes on a shared machine steal time at random, and
 # short runs give more chances of an undisturbed one. Fewer steps at 10^6,
 # where building the lattice alone takes seconds. The reference sample's
-# point A (compaction and shear, ~15-25 s) is prepared by the first reference
+# point A (compaction and shear, ~6 s) is prepared by the first reference
 # bench only and cached in $XDG_CACHE_HOME/vibrotriax (or ~/.cache/vibrotriax;
 # `bench --cache DIR` elsewhere): the scalar build, the 2-thread rows and later
 # runs of this script load it in well under a second, and all of them time the
 # very same state. The cache file is keyed by the config hash, the code
-# version and the checkpoint format; one that does not load is prepared again.
+# version, the source revision and the checkpoint format; one that does not
+# load is prepared again.
 # Besides the noise within a process, this VM runs a whole process now and
 # then in a slow mode (up to 1.6x slower in every repeat, about one process in
 # three in some hours, none in others; cause not found): so each case runs in

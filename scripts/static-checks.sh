@@ -27,6 +27,8 @@ if ((${#need[@]})); then
   apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
 fi
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_EXPORT_COMPILE_COMMANDS=ON >/dev/null
+# The one generated header (the source revision), which both tools include.
+cmake --build "$build" --target vt_source_revision >/dev/null
 
 status=0
 sources=(src/*.cpp src/cli/*.cpp)
@@ -43,7 +45,7 @@ if [[ $what == all || $what == cppcheck ]]; then
   # Inline `// cppcheck-suppress` comments are honoured (--inline-suppr).
   cppcheck --quiet --error-exitcode=1 --inline-suppr --std=c++20 --language=c++ \
     --enable=warning,performance,portability -j "$jobs" \
-    -I include -I src -D__GNUC__ -DVIBROTRIAX_VERSION='"0"' -DVIBROTRIAX_BUILD_TYPE='"x"' \
+    -I include -I src -I "$build/generated" -D__GNUC__ -DVIBROTRIAX_VERSION='"0"' -DVIBROTRIAX_BUILD_TYPE='"x"' \
     --suppress='*:/usr/*' --suppress=missingIncludeSystem --suppress=unmatchedSuppression \
     --suppress=useStlAlgorithm \
     --suppress=knownConditionTrueFalse:src/cli/main.cpp \

@@ -12,6 +12,7 @@
 
 #include "vibrotriax/experiment.hpp"
 #include "vibrotriax/run_record.hpp"
+#include "vibrotriax/source_revision.hpp"
 
 namespace vt {
 
@@ -48,8 +49,9 @@ std::string default_bench_cache_dir() {
 }
 
 std::string point_a_cache_path(const std::string& dir, const Config& config) {
-  return (fs::path(dir) / fmt::format("point-A-{}-v{}-f{}.h5", config_hash(config),
-                                      VIBROTRIAX_VERSION, kCheckpointFormat))
+  return (fs::path(dir) / fmt::format("point-A-{}-v{}-{}-f{}.h5", config_hash(config),
+                                      VIBROTRIAX_VERSION, VIBROTRIAX_SOURCE_REVISION,
+                                      kCheckpointFormat))
       .string();
 }
 

@@ -1,11 +1,13 @@
 // The point-A state of `vibrotriax bench --workload reference`: prepared once
-// from scratch (compaction and shear, ~15 s for the reference sample) and
+// from scratch (compaction and shear, ~6 s for the reference sample) and
 // cached as a checkpoint, or taken from a run's point-A checkpoint.
 //
 // The cache file is named by everything that decides whether it can stand
 // for the state this binary would prepare: the config hash, the checkpoint
-// format and the code version. It is not keyed by the build (SIMD, scalar,
-// compiler): any build that reads the format continues the same state, so
+// format, the code version and the source revision (git describe at build
+// time; "unknown" outside a checkout), since a change to the engine can move
+// point A. It is not keyed by the build (SIMD, scalar, compiler): any build
+// of the same source that reads the format continues the same state, so
 // perf/run.sh's two builds time the very same point A. A file that does not
 // load (torn, corrupt, another format, another config) is simply prepared
 // again.

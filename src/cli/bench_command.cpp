@@ -302,7 +302,7 @@ PointA point_a_cached(const BenchArgs& args) {
   // The built-in config is the 1200-sphere reference sample, whose
   // preparation time is known; other configs take what they take.
   const bool reference = config_hash(a.config) == config_hash(Config{});
-  fmt::print("preparing point A (compaction and shear{}){}\n", reference ? ", ~15 s" : "",
+  fmt::print("preparing point A (compaction and shear{}){}\n", reference ? ", ~6 s" : "",
              path.empty() ? std::string() : ", caching to " + path);
   std::fflush(stdout);
   a.state = run_to_point_a(a.config);
@@ -454,7 +454,7 @@ Command add_bench_command(CLI::App& app) {
       "bench", "Measure particle-steps per second and the step's stage breakdown");
   cmd->add_option("--workload", args->workload,
                   "lattice: simple-cubic pack, every neighbour in contact; reference: the "
-                  "default sample vibrating from point A (prepared once, ~15 s, then cached)")
+                  "default sample vibrating from point A (prepared once, ~6 s, then cached)")
       ->check(CLI::IsMember({"lattice", "reference"}))
       ->capture_default_str();
   CLI::Option* particles =
