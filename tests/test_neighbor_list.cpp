@@ -36,6 +36,20 @@ std::set<std::pair<vt::Index, vt::Index>> candidate_set(const vt::PairContacts& 
   return s;
 }
 
+// The candidate lists of `p` in a cube of side `size` with fixed walls:
+// built on construction, and again by rebuild().
+struct BuiltLists {
+  vt::Cell cell;
+  vt::NeighborList neighbors;
+  vt::PairContacts pairs;
+  vt::WallContacts walls;
+  BuiltLists(vt::Particles& p, double size, double skin)
+      : cell(vt::Cell::cube(size, vt::WallMode::Fixed)), neighbors(skin) {
+    rebuild(p);
+  }
+  void rebuild(vt::Particles& p) { neighbors.rebuild(p, cell, vt::Material{}, pairs, walls); }
+};
+
 double wall_gap(const vt::Particles& p, const vt::Cell& cell, std::size_t i, int w) {
   const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
   const int k = vt::Cell::axis_of(w);
@@ -115,11 +129,9 @@ TEST(NeighborList, NeverMissesATouchingPairOrWallUnderRandomMotion) {
 
 TEST(NeighborList, CarriesTangentialForceAcrossRebuildAndIndexesEverySlotOnce) {
   vt::Particles p = polydisperse_cloud(150, 0.15, 3);
-  const vt::Cell cell = vt::Cell::cube(0.15, vt::WallMode::Fixed);
-  vt::NeighborList neighbors(0.01);
-  vt::PairContacts pairs;
-  vt::WallContacts walls;
-  neighbors.rebuild(p, cell, vt::Material{}, pairs, walls);
+  BuiltLists built(p, 0.15, 0.01);
+  vt::PairContacts& pairs = built.pairs;
+  vt::WallContacts& walls = built.walls;
   ASSERT_GT(pairs.size(), 30u);
   for (std::size_t c = 0; c < pairs.size(); ++c) pairs.ftx[c] = 1.0 + pairs.a[c] + 1e-3 * pairs.b[c];
   for (std::size_t c = 0; c < walls.size(); ++c) walls.fty[c] = 2.0 + walls.particle[c];
@@ -131,7 +143,7 @@ TEST(NeighborList, CarriesTangentialForceAcrossRebuildAndIndexesEverySlotOnce) {
 
   // Move one particle far away: its slots disappear, all others survive.
   p.x[0] += 0.05;
-  neighbors.rebuild(p, cell, vt::Material{}, pairs, walls);
+  built.rebuild(p);
   for (std::size_t c = 0; c < pairs.size(); ++c) {
     const double carried = 1.0 + pairs.a[c] + 1e-3 * pairs.b[c];
     if (pairs.a[c] == 0) {
@@ -177,11 +189,9 @@ TEST(NeighborList, ReorderingRenumbersInCellOrderAndKeepsEveryContactState) {
   std::map<std::int64_t, vt::Vec3> position_of;
   for (std::size_t i = 0; i < p.size(); ++i) position_of[p.id[i]] = p.position(i);
 
-  const vt::Cell cell = vt::Cell::cube(0.15, vt::WallMode::Fixed);
-  vt::NeighborList neighbors(0.01, 0);
-  vt::PairContacts pairs;
-  vt::WallContacts walls;
-  neighbors.rebuild(p, cell, vt::Material{}, pairs, walls);
+  BuiltLists built(p, 0.15, 0.01);  // never renumbered, until restore() below
+  vt::PairContacts& pairs = built.pairs;
+  vt::WallContacts& walls = built.walls;
   ASSERT_GT(pairs.size(), 30u);
   // A stored force that is antisymmetric in the pair's ids, as the force on
   // "b" is: if renumbering swaps the ends, it must flip sign.
@@ -191,8 +201,8 @@ TEST(NeighborList, ReorderingRenumbersInCellOrderAndKeepsEveryContactState) {
   const std::vector<std::int32_t> ids_before(p.id.begin(), p.id.end());
   const std::size_t slots = pairs.size();
 
-  neighbors.restore(0.01, 1, neighbors.last_build());  // reorder at the next build
-  neighbors.rebuild(p, cell, vt::Material{}, pairs, walls);
+  built.neighbors.restore(0.01, 1, built.neighbors.last_build());  // reorder at the next build
+  built.rebuild(p);
 
   EXPECT_NE(std::vector<std::int32_t>(p.id.begin(), p.id.end()), ids_before);
   for (std::size_t i = 0; i < p.size(); ++i)
@@ -255,11 +265,9 @@ TEST(NeighborList, SlotsShareTheirConstantsOnlyWhenEverySphereIsAlike) {
   for (const bool one_odd : {false, true}) {
     vt::Particles p = alike;
     if (one_odd) p.radius[123] = 0.0099;
-    vt::Cell cell = vt::Cell::cube(0.16, vt::WallMode::Fixed);
-    vt::NeighborList list(0.004);
-    vt::PairContacts pairs;
-    vt::WallContacts walls;
-    list.rebuild(p, cell, material, pairs, walls);
+    const BuiltLists built(p, 0.16, 0.004);
+    const vt::PairContacts& pairs = built.pairs;
+    const vt::WallContacts& walls = built.walls;
     ASSERT_GT(pairs.size(), 50u);
     ASSERT_GT(walls.size(), 5u);
     EXPECT_EQ(pairs.shared.all_alike, !one_odd);
@@ -288,13 +296,9 @@ TEST(NeighborList, SlotsShareTheirConstantsOnlyWhenEverySphereIsAlike) {
 // twice the stated rounding (once in the distance, once added).
 TEST(NeighborList, DisplacementFromSinglePrecisionReferencesNeverUnderestimates) {
   vt::Particles p = polydisperse_cloud(400, 0.3, 11);
-  const vt::Cell cell = vt::Cell::cube(0.3, vt::WallMode::Fixed);
-  vt::NeighborList list(0.002);
-  vt::PairContacts pairs;
-  vt::WallContacts walls;
-  list.rebuild(p, cell, vt::Material{}, pairs, walls);
+  const BuiltLists built(p, 0.3, 0.002);
   const vt::Particles at_build = p;
-  const double rounding = list.last_build().rounding;
+  const double rounding = built.neighbors.last_build().rounding;
   EXPECT_GT(rounding, 0.0);
   EXPECT_LT(rounding, 3e-8);  // SPEC cell of 0.3 m: float spacing 3e-8 m
   std::mt19937_64 rng(5);
@@ -308,7 +312,7 @@ TEST(NeighborList, DisplacementFromSinglePrecisionReferencesNeverUnderestimates)
     double truth = 0.0;
     for (std::size_t i = 0; i < p.size(); ++i)
       truth = std::max(truth, (p.position(i) - at_build.position(i)).norm());
-    const double bound = list.max_displacement(p);
+    const double bound = built.neighbors.max_displacement(p);
     ASSERT_GE(bound, truth) << "after " << move + 1 << " moves";
     ASSERT_LE(bound, truth + 2.0 * rounding + 1e-15) << "after " << move + 1 << " moves";
   }
