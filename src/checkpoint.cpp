@@ -392,9 +392,9 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec, M& masses) {
   auto& pc = sim.pairs;
   ar.array("pairs/a", pc.a);
   ar.array("pairs/b", pc.b);
-  ar.per_slot("pairs/kn", pc.kn, pc.shared.all_alike ? &pc.shared.kn : nullptr, pc.size());
+  ar.per_slot("pairs/kn", pc.kn, pc.alike ? &pc.alike->kn : nullptr, pc.size());
   ar.value("pairs/tangential_ratio", pc.tangential_ratio);
-  ar.per_slot("pairs/cn", pc.cn, pc.shared.all_alike ? &pc.shared.cn : nullptr, pc.size());
+  ar.per_slot("pairs/cn", pc.cn, pc.alike ? &pc.alike->cn : nullptr, pc.size());
   ar.array("pairs/ftx", pc.ftx);
   ar.array("pairs/fty", pc.fty);
   ar.array("pairs/ftz", pc.ftz);
@@ -412,9 +412,9 @@ void visit_state(Archive& ar, S& sim, P& st, R& rec, M& masses) {
   auto& wc = sim.wall_contacts;
   ar.array("wall_contacts/particle", wc.particle);
   ar.template array_as<std::int8_t>("wall_contacts/wall", wc.wall);
-  ar.per_slot("wall_contacts/kn", wc.kn, wc.shared.all_alike ? &wc.shared.kn : nullptr, wc.size());
+  ar.per_slot("wall_contacts/kn", wc.kn, wc.alike ? &wc.alike->kn : nullptr, wc.size());
   ar.value("wall_contacts/tangential_ratio", wc.tangential_ratio);
-  ar.per_slot("wall_contacts/cn", wc.cn, wc.shared.all_alike ? &wc.shared.cn : nullptr, wc.size());
+  ar.per_slot("wall_contacts/cn", wc.cn, wc.alike ? &wc.alike->cn : nullptr, wc.size());
   ar.array("wall_contacts/ftx", wc.ftx);
   ar.array("wall_contacts/fty", wc.fty);
   ar.array("wall_contacts/ftz", wc.ftz);
@@ -572,18 +572,18 @@ void check_consistency(const Checkpoint& c, const SphereMasses& masses, const Re
 // Alike spheres' slots share their constants (contacts.hpp). The file holds
 // them per slot, and every one must be the shared value.
 void share_alike_constants(Checkpoint& c, const Reader& reader) {
-  const AlikeConstants alike = alike_constants(c.sim.particles, c.sim.material);
-  const auto share = [&](auto& contacts, const SharedConstants& shared, const char* what) {
-    if (!shared.all_alike) return;
+  const auto share = [&](auto& contacts, const std::optional<AlikeConstants>& alike,
+                         const char* what) {
+    if (!alike) return;
     for (std::size_t s = 0; s < contacts.size(); ++s)
-      if (contacts.kn[s] != shared.kn || contacts.cn[s] != shared.cn)
+      if (contacts.kn[s] != alike->kn || contacts.cn[s] != alike->cn)
         reader.corrupt(fmt::format("{} slot {} has other contact constants than its spheres give",
                                    what, s));
-    contacts.shared = shared;
+    contacts.alike = alike;
     contacts.resize(contacts.size());  // frees the per-slot copies
   };
-  share(c.sim.pairs, alike.pairs, "pair");
-  share(c.sim.wall_contacts, alike.walls, "wall");
+  share(c.sim.pairs, alike_pair_constants(c.sim.particles, c.sim.material), "pair");
+  share(c.sim.wall_contacts, alike_wall_constants(c.sim.particles, c.sim.material), "wall");
 }
 
 void fsync_path(const std::string& path) {

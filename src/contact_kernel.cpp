@@ -8,16 +8,17 @@ namespace vt {
 
 namespace {
 
-// Everything the pair and wall slots share once the geometry is known: the
-// relative velocity at the contact point of "b" with respect to "a", the
-// unit normal n from a to b, the overlap. Written as straight-line scalar
-// code with selects instead of branches, so the compiler vectorises the
-// loops that call it.
-struct TangentialUpdate {
+// The new tangential force and the normal force of a slot.
+struct ContactForce {
   double ftx, fty, ftz, fn;
 };
 
-inline TangentialUpdate contact_force(double nx, double ny, double nz, double overlap,
+// The contact law (SPEC 2) once the geometry is known, shared by pair and
+// wall slots: the relative velocity at the contact point of "b" with
+// respect to "a", the unit normal n from a to b, the overlap. Straight-line
+// scalar code with selects instead of branches, so that the compiler
+// vectorises the loops that call it.
+inline ContactForce contact_force(double nx, double ny, double nz, double overlap,
                                       double vrx, double vry, double vrz, double spin_n,
                                       double kn, double kt, double cn, double friction,
                                       double dt, double ftx, double fty, double ftz) {
@@ -49,9 +50,9 @@ inline TangentialUpdate contact_force(double nx, double ny, double nz, double ov
           fn * touching};
 }
 
-// Alike: the spheres share one radius and the slots one set of constants
-// (contacts.hpp), read as scalars instead of per slot.
-template <bool Alike>
+// AllAlike: the spheres share one radius and the slots one set of
+// constants (contacts.hpp), read as scalars instead of per slot.
+template <bool AllAlike>
 void pair_forces(PairContacts& pc, const Particles& p, double friction, double dt) {
   const Index* __restrict a = pc.a.data();
   const Index* __restrict b = pc.b.data();
@@ -62,7 +63,7 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
                *__restrict wz = p.wz.data();
   const double* __restrict radius = p.radius.data();
   const double *__restrict kn = pc.kn.data(), *__restrict cn = pc.cn.data();
-  const SharedConstants shared = pc.shared;
+  const AlikeConstants alike = pc.alike.value_or(AlikeConstants{});
   const double kt_per_kn = pc.tangential_ratio;
   double *__restrict ftx = pc.ftx.data(), *__restrict fty = pc.fty.data(),
          *__restrict ftz = pc.ftz.data();
@@ -75,8 +76,8 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
 #pragma omp simd
   for (std::size_t c = mine.begin; c < mine.end; ++c) {
     const Index i = a[c], j = b[c];
-    const double ra = Alike ? shared.radius : radius[i], rb = Alike ? shared.radius : radius[j];
-    const double kn_c = Alike ? shared.kn : kn[c], cn_c = Alike ? shared.cn : cn[c];
+    const double ra = AllAlike ? alike.radius : radius[i], rb = AllAlike ? alike.radius : radius[j];
+    const double kn_c = AllAlike ? alike.kn : kn[c], cn_c = AllAlike ? alike.cn : cn[c];
     const double dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
     const double distance = std::sqrt(dx * dx + dy * dy + dz * dz);
     const double inv = 1.0 / distance;
@@ -94,7 +95,7 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
     const double vrz = (vz[j] - lb * cbz) - (vz[i] + la * caz);
     const double spin_n = (wx[i] + wx[j]) * nx + (wy[i] + wy[j]) * ny + (wz[i] + wz[j]) * nz;
 
-    const TangentialUpdate f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c,
+    const ContactForce f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c,
                                              kt_per_kn * kn_c, cn_c, friction, dt, ftx[c], fty[c], ftz[c]);
     ftx[c] = f.ftx;
     fty[c] = f.fty;
@@ -112,7 +113,7 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
   }
 }
 
-template <bool Alike>
+template <bool AllAlike>
 void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double friction,
                  double dt) {
   // The six walls as scalars: the loop picks its wall's with two-way
@@ -133,7 +134,7 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
                *__restrict wz = p.wz.data();
   const double* __restrict radius = p.radius.data();
   const double *__restrict kn = wc.kn.data(), *__restrict cn = wc.cn.data();
-  const SharedConstants shared = wc.shared;
+  const AlikeConstants alike = wc.alike.value_or(AlikeConstants{});
   const double kt_per_kn = wc.tangential_ratio;
   double *__restrict ftx = wc.ftx.data(), *__restrict fty = wc.fty.data(),
          *__restrict ftz = wc.ftz.data();
@@ -148,8 +149,8 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
 #pragma omp simd
   for (std::size_t c = mine.begin; c < mine.end; ++c) {
     const Index i = particle[c];
-    const double r = Alike ? shared.radius : radius[i];
-    const double kn_c = Alike ? shared.kn : kn[c], cn_c = Alike ? shared.cn : cn[c];
+    const double r = AllAlike ? alike.radius : radius[i];
+    const double kn_c = AllAlike ? alike.kn : kn[c], cn_c = AllAlike ? alike.cn : cn[c];
     // The wall's axis and side in doubles: every mask below then has the
     // doubles' lane count (masks from integer lanes need conversions that
     // stop GCC from vectorising the loop).
@@ -174,7 +175,7 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
     const double vrz = vz[i] - l * cz - (on_z ? (high ? vz_high : vz_low) : 0.0);
     const double spin_n = wx[i] * nx + wy[i] * ny + wz[i] * nz;
 
-    const TangentialUpdate f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c,
+    const ContactForce f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c,
                                              kt_per_kn * kn_c, cn_c, friction, dt, ftx[c], fty[c], ftz[c]);
     ftx[c] = f.ftx;
     fty[c] = f.fty;
@@ -193,7 +194,7 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
 }  // namespace
 
 void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt) {
-  if (pc.shared.all_alike)
+  if (pc.alike)
     pair_forces<true>(pc, p, friction, dt);
   else
     pair_forces<false>(pc, p, friction, dt);
@@ -201,7 +202,7 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
 
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
                          double friction, double dt) {
-  if (wc.shared.all_alike)
+  if (wc.alike)
     wall_forces<true>(wc, p, cell, friction, dt);
   else
     wall_forces<false>(wc, p, cell, friction, dt);

@@ -5,8 +5,8 @@ namespace vt {
 namespace {
 
 void size_constants(AlignedVector<double>& kn, AlignedVector<double>& cn, std::size_t n,
-                    const SharedConstants& shared) {
-  if (shared.all_alike) {
+                    const std::optional<AlikeConstants>& alike) {
+  if (alike) {
     kn = AlignedVector<double>();  // frees them
     cn = AlignedVector<double>();
   } else {
@@ -20,14 +20,14 @@ void size_constants(AlignedVector<double>& kn, AlignedVector<double>& cn, std::s
 void PairContacts::resize(std::size_t n) {
   a.resize(n);
   b.resize(n);
-  size_constants(kn, cn, n, shared);
+  size_constants(kn, cn, n, alike);
   for (auto* v : {&ftx, &fty, &ftz, &overlap, &fx, &fy, &fz, &mx, &my, &mz}) v->resize(n, 0.0);
 }
 
 void WallContacts::resize(std::size_t n) {
   particle.resize(n);
   wall.resize(n);
-  size_constants(kn, cn, n, shared);
+  size_constants(kn, cn, n, alike);
   for (auto* v : {&ftx, &fty, &ftz, &overlap, &normal_force, &fx, &fy, &fz, &mx, &my, &mz})
     v->resize(n, 0.0);
 }

@@ -6,9 +6,8 @@
 namespace vt {
 
 // Not vectorised: the loops run over a particle's few slots (about 3 per
-// side), and GCC's vectorised versions of them, with their trip-count
-// dispatch, measured 3 to 6 % slower over the whole step than plain loops.
-// (GCC's attribute; clang does not know it, and need not.)
+// side), too few for GCC's vectorised versions with their trip-count
+// dispatch to pay. (GCC's attribute; clang does not know it, and need not.)
 #if defined(__GNUC__) && !defined(__clang__)
 #define VT_PLAIN_LOOPS __attribute__((optimize("no-tree-vectorize")))
 #else
@@ -30,25 +29,25 @@ VT_PLAIN_LOOPS void sum_forces(
   const double *__restrict cfx = pc.fx.data(), *__restrict cfy = pc.fy.data(),
                *__restrict cfz = pc.fz.data();
   const double *__restrict cmx = pc.mx.data(), *__restrict cmy = pc.my.data(),
-               *__restrict cmz = pc.mz.data(), *__restrict cu = pc.overlap.data();
+               *__restrict cmz = pc.mz.data(), *__restrict pair_overlap = pc.overlap.data();
   const double *__restrict wfx = wc.fx.data(), *__restrict wfy = wc.fy.data(),
                *__restrict wfz = wc.fz.data();
   const double *__restrict wmx = wc.mx.data(), *__restrict wmy = wc.my.data(),
-               *__restrict wmz = wc.mz.data(), *__restrict wu = wc.overlap.data();
+               *__restrict wmz = wc.mz.data(), *__restrict wall_overlap = wc.overlap.data();
   const double* __restrict radius = p.radius.data();
   for (std::size_t i = begin; i < end; ++i) {
     const double r = radius[i];
     double fx = 0.0, fy = 0.0, fz = 0.0, tx = 0.0, ty = 0.0, tz = 0.0;
     // As "a" the slots are contiguous and the force on a is minus the stored
     // one; the torque is the lever arm r - u/2 times the slot's moment.
-    // Fused multiply-adds, written out: one rounding instead of two and
-    // fewer operations in a loop bound by them (the step 3 % faster). As
-    // std::fma the bits are the same on every machine (one instruction with
-    // hardware FMA, the same correctly rounded result from libm without) and
-    // for any thread count (the loops are scalar: no vector body whose
-    // remainder could round otherwise, the reason the kernels have none).
+    // Fused multiply-adds, written out: one rounding instead of two, in a
+    // loop bound by its operations. As std::fma the bits are the same on
+    // every machine (one instruction with hardware FMA, the same correctly
+    // rounded result from libm without) and for any thread count (the loops
+    // are scalar: no vector body whose remainder could round otherwise, the
+    // reason the kernels have none).
     for (Index c = a_begin[i]; c < a_begin[i + 1]; ++c) {
-      const double l = std::fma(-0.5, cu[c], r);
+      const double l = std::fma(-0.5, pair_overlap[c], r);
       fx -= cfx[c];
       fy -= cfy[c];
       fz -= cfz[c];
@@ -58,7 +57,7 @@ VT_PLAIN_LOOPS void sum_forces(
     }
     for (Index s = b_begin[i]; s < b_begin[i + 1]; ++s) {
       const Index c = b_slot[s];
-      const double l = std::fma(-0.5, cu[c], r);
+      const double l = std::fma(-0.5, pair_overlap[c], r);
       fx += cfx[c];
       fy += cfy[c];
       fz += cfz[c];
@@ -67,7 +66,7 @@ VT_PLAIN_LOOPS void sum_forces(
       tz = std::fma(l, cmz[c], tz);
     }
     for (Index c = w_begin[i]; c < w_begin[i + 1]; ++c) {
-      const double l = std::fma(-0.5, wu[c], r);
+      const double l = std::fma(-0.5, wall_overlap[c], r);
       fx += wfx[c];
       fy += wfy[c];
       fz += wfz[c];

@@ -77,8 +77,8 @@ CellBounds CellBounds::of(const Cell& cell) {
   return {{cell.low(0), cell.low(1), cell.low(2)}, {cell.high(0), cell.high(1), cell.high(2)}};
 }
 
-std::size_t advance(Particles& p, const PairContacts& pc, const WallContacts& wc,
-                    const CellBounds& box, double dt, double local_damping) {
+std::size_t sum_and_integrate(Particles& p, const PairContacts& pc, const WallContacts& wc,
+                              const CellBounds& box, double dt, double local_damping) {
   // Block by block, so the forces are still in L1 when the integration reads
   // them; the buffer is this thread's own, on its stack.
   const ItemRange mine = thread_share(p.size(), ForceBlock::capacity);

@@ -145,9 +145,8 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
 #pragma omp single
   {
     const SerialTimer timer(serial_seconds_);
-    const AlikeConstants alike = alike_constants(p, material);
-    pairs.shared = alike.pairs;
-    next_walls_.shared = alike.walls;
+    pairs.alike = alike_pair_constants(p, material);
+    next_walls_.alike = alike_wall_constants(p, material);
     build_walls(p, cell, material, next_walls_);
     merge_tangential_forces(pairs, walls);
     // Only the lists were built aside (the carried state in dead storage,
@@ -176,7 +175,7 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     for (std::size_t w = 0; w < 6; ++w) last_.walls[w] = cell.walls[w].position;
     ++last_.builds;
   }
-  const ItemRange mine = thread_share(pairs.shared.all_alike ? 0 : pairs.size());
+  const ItemRange mine = thread_share(pairs.alike ? 0 : pairs.size());
   for (std::size_t s = mine.begin; s < mine.end; ++s) {
     const std::size_t i = as_size(pairs.a[s]), j = as_size(pairs.b[s]);
     const ContactConstants k =
@@ -322,7 +321,7 @@ void NeighborList::build_walls(const Particles& p, const Cell& cell, const Mater
       if (!(gap(i, w) < skin_)) continue;
       out.particle[s] = static_cast<Index>(i);
       out.wall[s] = w;
-      if (!out.shared.all_alike) {
+      if (!out.alike) {
         const ContactConstants k = wall_constants(p.radius[i], p.mass(i), material);
         out.kn[s] = k.normal_stiffness;
         out.cn[s] = k.normal_damping;
@@ -333,17 +332,32 @@ void NeighborList::build_walls(const Particles& p, const Cell& cell, const Mater
   }
 }
 
-AlikeConstants alike_constants(const Particles& p, const Material& material) {
-  if (p.size() == 0) return {};
+namespace {
+
+// The one radius of all spheres, if they are alike.
+std::optional<double> common_radius(const Particles& p) {
+  if (p.size() == 0) return std::nullopt;
   const double r = p.radius[0];
   for (const double other : p.radius)
-    if (other != r) return {};
-  // The very calls the slots would make, with every argument the same.
-  const double m = p.mass(0);
-  const ContactConstants pair = pair_constants(r, r, m, m, material);
-  const ContactConstants wall = wall_constants(r, m, material);
-  return {{true, r, pair.normal_stiffness, pair.normal_damping},
-          {true, r, wall.normal_stiffness, wall.normal_damping}};
+    if (other != r) return std::nullopt;
+  return r;
+}
+
+}  // namespace
+
+// The very calls the slots would make, with every argument the same.
+std::optional<AlikeConstants> alike_pair_constants(const Particles& p, const Material& material) {
+  const std::optional<double> r = common_radius(p);
+  if (!r) return std::nullopt;
+  const ContactConstants k = pair_constants(*r, *r, p.mass(0), p.mass(0), material);
+  return AlikeConstants{*r, k.normal_stiffness, k.normal_damping};
+}
+
+std::optional<AlikeConstants> alike_wall_constants(const Particles& p, const Material& material) {
+  const std::optional<double> r = common_radius(p);
+  if (!r) return std::nullopt;
+  const ContactConstants k = wall_constants(*r, p.mass(0), material);
+  return AlikeConstants{*r, k.normal_stiffness, k.normal_damping};
 }
 
 std::vector<std::pair<Index, Index>> brute_force_pairs(const Particles& p, double cutoff_extra) {

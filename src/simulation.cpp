@@ -52,7 +52,7 @@ void Simulation::advance_one_step() {
   // The step's body; run by a team, or by this thread alone when one thread
   // is asked for. Every OpenMP barrier costs a futex syscall even in a team
   // of one (libgomp wakes possible sleepers unconditionally): three per step,
-  // about 5 % of a 1000-particle step. Outside a parallel region the same
+  // a measurable part of a small step. Outside a parallel region the same
   // directives are orphaned and cost nothing.
   const auto body = [&] {
     const bool master = omp_get_thread_num() == 0;
@@ -76,7 +76,8 @@ void Simulation::advance_one_step() {
       compute_wall_forces(wall_contacts, particles, cell, wall_friction, dt);
 #pragma omp barrier
       if (master) lap(times.contact_kernel, t);
-      const std::size_t bad = advance(particles, pairs, wall_contacts, box, dt, local_damping);
+      const std::size_t bad =
+          sum_and_integrate(particles, pairs, wall_contacts, box, dt, local_damping);
 #pragma omp atomic
       escaped += bad;
       if (master) lap(times.sum_and_integration, t);

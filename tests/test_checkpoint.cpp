@@ -53,13 +53,13 @@ void expect_same_state(const vt::Simulation& a, const vt::Simulation& b, const s
                  &vt::PairContacts::overlap, &vt::PairContacts::fx, &vt::PairContacts::mz})
     EXPECT_TRUE(same_bits(c.*m, d.*m)) << where;
   EXPECT_EQ(c.tangential_ratio, d.tangential_ratio) << where;
-  for (const auto* shared : {&a.pairs.shared, &a.wall_contacts.shared}) {
-    const vt::SharedConstants& other =
-        shared == &a.pairs.shared ? b.pairs.shared : b.wall_contacts.shared;
-    EXPECT_EQ(shared->all_alike, other.all_alike) << where;
-    EXPECT_EQ(shared->radius, other.radius) << where;
-    EXPECT_EQ(shared->kn, other.kn) << where;
-    EXPECT_EQ(shared->cn, other.cn) << where;
+  for (const auto& [mine, theirs] : {std::pair{&a.pairs.alike, &b.pairs.alike},
+                                     std::pair{&a.wall_contacts.alike, &b.wall_contacts.alike}}) {
+    ASSERT_EQ(mine->has_value(), theirs->has_value()) << where;
+    if (!mine->has_value()) continue;
+    EXPECT_EQ((*mine)->radius, (*theirs)->radius) << where;
+    EXPECT_EQ((*mine)->kn, (*theirs)->kn) << where;
+    EXPECT_EQ((*mine)->cn, (*theirs)->cn) << where;
   }
   EXPECT_TRUE(same_bits(a.wall_contacts.ftx, b.wall_contacts.ftx)) << where;
   EXPECT_TRUE(same_bits(a.wall_contacts.particle, b.wall_contacts.particle)) << where;
@@ -114,9 +114,9 @@ TEST(Checkpoint, RoundTripRestoresEveryBit) {
 
   // The sample's spheres are alike, so its slots share their constants
   // after reading too, and the file lists them per slot for its readers.
-  EXPECT_TRUE(back.sim.pairs.shared.all_alike);
+  EXPECT_TRUE(back.sim.pairs.alike.has_value());
   EXPECT_TRUE(back.sim.pairs.kn.empty());
-  EXPECT_TRUE(back.sim.wall_contacts.shared.all_alike);
+  EXPECT_TRUE(back.sim.wall_contacts.alike.has_value());
 
   const vt::CheckpointInfo info = vt::inspect_checkpoint(path);
   EXPECT_EQ(info.step, 12000);
@@ -268,7 +268,7 @@ TEST(Checkpoint, RejectsMassesAndConstantsThatTheConfigDoesNotGive) {
   vt::Simulation sim = vt::build_simulation(config);
   vt::Protocol protocol(config, sim);
   for (int s = 0; s < 500; ++s) protocol.advance();
-  ASSERT_TRUE(sim.pairs.shared.all_alike);
+  ASSERT_TRUE(sim.pairs.alike.has_value());
   ASSERT_GT(sim.pairs.size(), 3u);
   const std::string dir = temp_dir("derived");
   auto expect_rejected = [&](const vt::Simulation& state, const std::string& name,
@@ -291,18 +291,18 @@ TEST(Checkpoint, RejectsMassesAndConstantsThatTheConfigDoesNotGive) {
                       " has a mass or moment of inertia");
   // One slot with its own k_n among alike spheres.
   vt::Simulation stiffer = sim;
-  stiffer.pairs.shared.all_alike = false;
+  stiffer.pairs.alike.reset();
   stiffer.pairs.resize(sim.pairs.size());
-  std::fill(stiffer.pairs.kn.begin(), stiffer.pairs.kn.end(), sim.pairs.shared.kn);
-  std::fill(stiffer.pairs.cn.begin(), stiffer.pairs.cn.end(), sim.pairs.shared.cn);
+  std::fill(stiffer.pairs.kn.begin(), stiffer.pairs.kn.end(), sim.pairs.alike->kn);
+  std::fill(stiffer.pairs.cn.begin(), stiffer.pairs.cn.end(), sim.pairs.alike->cn);
   stiffer.pairs.kn[3] *= 2.0;
   expect_rejected(stiffer, "stiffer.h5", "pair slot 3 has other contact constants");
   // The same per-slot copies with the shared values are accepted, and shared again.
-  stiffer.pairs.kn[3] = sim.pairs.shared.kn;
+  stiffer.pairs.kn[3] = sim.pairs.alike->kn;
   const std::string path = dir + "/per-slot.h5";
   vt::write_checkpoint(path, config, stiffer, protocol.state, {});
   const vt::Checkpoint back = vt::read_checkpoint(path);
-  EXPECT_TRUE(back.sim.pairs.shared.all_alike);
+  EXPECT_TRUE(back.sim.pairs.alike.has_value());
   EXPECT_TRUE(back.sim.pairs.kn.empty());
-  EXPECT_EQ(back.sim.pairs.shared.kn, sim.pairs.shared.kn);
+  EXPECT_EQ(back.sim.pairs.alike->kn, sim.pairs.alike->kn);
 }

@@ -531,20 +531,20 @@ TEST(ContactLaw, SharedConstantsGiveTheSameBitsAsPerSlotConstants) {
   vt::Simulation sim = vt::build_simulation(config);
   vt::Protocol protocol(config, sim);
   while (sim.step < 12000) protocol.advance();  // mid-shear: friction on
-  ASSERT_TRUE(sim.pairs.shared.all_alike);
-  ASSERT_TRUE(sim.wall_contacts.shared.all_alike);
+  ASSERT_TRUE(sim.pairs.alike.has_value());
+  ASSERT_TRUE(sim.wall_contacts.alike.has_value());
   EXPECT_TRUE(sim.pairs.kn.empty());
 
   vt::PairContacts per_slot = sim.pairs;
-  per_slot.shared.all_alike = false;
+  per_slot.alike.reset();
   per_slot.resize(per_slot.size());
-  std::fill(per_slot.kn.begin(), per_slot.kn.end(), sim.pairs.shared.kn);
-  std::fill(per_slot.cn.begin(), per_slot.cn.end(), sim.pairs.shared.cn);
+  std::fill(per_slot.kn.begin(), per_slot.kn.end(), sim.pairs.alike->kn);
+  std::fill(per_slot.cn.begin(), per_slot.cn.end(), sim.pairs.alike->cn);
   vt::WallContacts walls_per_slot = sim.wall_contacts;
-  walls_per_slot.shared.all_alike = false;
+  walls_per_slot.alike.reset();
   walls_per_slot.resize(walls_per_slot.size());
-  std::fill(walls_per_slot.kn.begin(), walls_per_slot.kn.end(), sim.wall_contacts.shared.kn);
-  std::fill(walls_per_slot.cn.begin(), walls_per_slot.cn.end(), sim.wall_contacts.shared.cn);
+  std::fill(walls_per_slot.kn.begin(), walls_per_slot.kn.end(), sim.wall_contacts.alike->kn);
+  std::fill(walls_per_slot.cn.begin(), walls_per_slot.cn.end(), sim.wall_contacts.alike->cn);
 
   vt::compute_pair_forces(sim.pairs, sim.particles, sim.friction, sim.dt);
   vt::compute_pair_forces(per_slot, sim.particles, sim.friction, sim.dt);

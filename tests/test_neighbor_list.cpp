@@ -270,8 +270,8 @@ TEST(NeighborList, SlotsShareTheirConstantsOnlyWhenEverySphereIsAlike) {
     const vt::WallContacts& walls = built.walls;
     ASSERT_GT(pairs.size(), 50u);
     ASSERT_GT(walls.size(), 5u);
-    EXPECT_EQ(pairs.shared.all_alike, !one_odd);
-    EXPECT_EQ(walls.shared.all_alike, !one_odd);
+    EXPECT_EQ(pairs.alike.has_value(), !one_odd);
+    EXPECT_EQ(walls.alike.has_value(), !one_odd);
     EXPECT_EQ(pairs.kn.size(), one_odd ? pairs.size() : 0u);
     EXPECT_EQ(walls.cn.size(), one_odd ? walls.size() : 0u);
     for (std::size_t c = 0; c < pairs.size(); ++c) {

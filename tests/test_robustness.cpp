@@ -838,7 +838,7 @@ std::string index_problem(const vt::Checkpoint& c) {
   const auto& pc = c.sim.pairs;
   const std::size_t m = pc.size();
   if (pc.b.size() != m || pc.b_slot.size() != m || pc.fx.size() != m || pc.mz.size() != m ||
-      pc.kn.size() != (pc.shared.all_alike ? 0 : m) || pc.ftx.size() != m)
+      pc.kn.size() != (pc.alike.has_value() ? 0 : m) || pc.ftx.size() != m)
     return "pair arrays differ in length";
   // Before the first step (never built) there are no slots and no index
   // arrays at all; the first step builds them.
@@ -861,7 +861,7 @@ std::string index_problem(const vt::Checkpoint& c) {
         return "a pair offset out of range";
   const auto& wc = c.sim.wall_contacts;
   const std::size_t k = wc.size();
-  if (wc.wall.size() != k || wc.fx.size() != k || wc.mz.size() != k || wc.kn.size() != (wc.shared.all_alike ? 0 : k) ||
+  if (wc.wall.size() != k || wc.fx.size() != k || wc.mz.size() != k || wc.kn.size() != (wc.alike.has_value() ? 0 : k) ||
       wc.particle_begin.size() != n + 1)
     return "wall contact arrays differ in length";
   for (std::size_t s = 0; s < k; ++s)

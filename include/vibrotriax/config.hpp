@@ -52,9 +52,9 @@ struct Config {
   struct Integrator {
     double dt_fraction = 0.5;           // dt = f dt_cr
     double local_damping = 0.2;         // Cundall non-viscous damping d
-    // Verlet skin, in units of the smallest radius. 0.1: on the reference run
-    // a rebuild every ~250 steps, and the fewest slots that are not contacts
-    // (0.2 had 40 % of the slots open and was 20 % slower in all).
+    // Verlet skin, in units of the smallest radius: few slots that are not
+    // contacts, against a rebuild every few hundred steps (perf/README.md,
+    // "Measured choices").
     double skin = 0.1;
     std::int64_t reorder_every = 20;    // neighbour builds between spatial reorderings; 0: never
     bool operator==(const Integrator&) const = default;

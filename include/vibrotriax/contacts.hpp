@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <optional>
 
 #include "vibrotriax/aligned_vector.hpp"
 
@@ -21,31 +22,27 @@ using Index = std::int32_t;
 // halve the memory of the index arrays.
 constexpr std::size_t as_size(Index i) { return static_cast<std::size_t>(i); }
 
-// The constants every slot shares when all spheres are alike: one radius,
-// hence one mass, as in every sample the config generates. The slots then
-// store none (16 bytes per slot less), and the kernels read neither them nor
-// the radii: two streams and two gathers fewer per pair.
-struct SharedConstants {
-  bool all_alike = false;
+// The constants every slot shares when all spheres are alike (one radius,
+// hence one mass, as in every sample the config generates): the slots then
+// store none, and the kernels read neither them nor the radii.
+struct AlikeConstants {
   double radius = 0.0;                           // m
   double kn = 0.0, cn = 0.0;                     // N/m, N s/m
 };
 
 struct PairContacts {
   AlignedVector<Index> a, b;                     // particle storage indices, a < b
-  // Contact constants (Ip2): one per slot, or none and `shared`.
+  // Contact constants (Ip2): one per slot, or none when all spheres are alike.
   AlignedVector<double> kn, cn;
-  SharedConstants shared;
-  // k_t / k_n, the same for every slot (E_T / E_N of SPEC 2): one number
-  // instead of an array of k_t, 8 bytes per slot less to store and stream.
+  std::optional<AlikeConstants> alike;
+  // k_t / k_n, the same for every slot (E_T / E_N of SPEC 2).
   double tangential_ratio = 0.0;
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on b, N
   // Results of the current step (zero where the pair is not touching).
   AlignedVector<double> overlap;                 // u_n, m (negative: open)
   AlignedVector<double> fx, fy, fz;              // total force on b (on a: minus), N
   // The torque per unit lever arm, -n x F_t, the same for both ends: an end
-  // of radius R feels (R - overlap/2) times it. One vector instead of two
-  // torques is three fewer stores per slot in the kernel.
+  // of radius R feels (R - overlap/2) times it.
   AlignedVector<double> mx, my, mz;              // N
 
   // CSR: particle i's contacts as "a" are [a_begin[i], a_begin[i+1]); as "b"
@@ -53,27 +50,26 @@ struct PairContacts {
   AlignedVector<Index> a_begin, b_begin, b_slot;
 
   std::size_t size() const { return a.size(); }
-  double normal_stiffness(std::size_t c) const { return shared.all_alike ? shared.kn : kn[c]; }
-  double normal_damping(std::size_t c) const { return shared.all_alike ? shared.cn : cn[c]; }
+  double normal_stiffness(std::size_t c) const { return alike ? alike->kn : kn[c]; }
+  double normal_damping(std::size_t c) const { return alike ? alike->cn : cn[c]; }
   double tangential_stiffness(std::size_t c) const { return tangential_ratio * normal_stiffness(c); }
-  // |F_n| = |F - F_t|: not stored, the step never needs it (only snapshots
-  // do), which saves the kernel a store stream.
+  // |F_n| = |F - F_t|: not stored, since the step itself never needs it.
   double normal_force_magnitude(std::size_t c) const {
     const double x = fx[c] - ftx[c], y = fy[c] - fty[c], z = fz[c] - ftz[c];
     return std::sqrt(x * x + y * y + z * z);
   }
-  // Sizes every per-slot array; the constants only unless `shared`.
+  // Sizes every per-slot array; the constants only unless `alike`.
   void resize(std::size_t n);
 };
 
 // Candidate (particle, wall) slots, sorted by particle then wall.
 struct WallContacts {
   AlignedVector<Index> particle;
-  // Wall number 0..5. Int32 (checkpoints store int8): with int8 lanes GCC
-  // vectorises the wall kernel 64 slots at a time and spills.
+  // Wall number 0..5. Int32, not int8 (as in checkpoints): with int8 lanes
+  // GCC vectorises the wall kernel 64 slots at a time and spills.
   AlignedVector<std::int32_t> wall;
-  AlignedVector<double> kn, cn;                  // as for pairs: per slot, or `shared`
-  SharedConstants shared;
+  AlignedVector<double> kn, cn;                  // as for pairs: per slot, or `alike`
+  std::optional<AlikeConstants> alike;
   double tangential_ratio = 0.0;                 // k_t / k_n, as for pairs
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on the particle
   AlignedVector<double> overlap, normal_force;
@@ -82,8 +78,8 @@ struct WallContacts {
   AlignedVector<Index> particle_begin;           // CSR by particle
 
   std::size_t size() const { return particle.size(); }
-  double normal_stiffness(std::size_t c) const { return shared.all_alike ? shared.kn : kn[c]; }
-  double normal_damping(std::size_t c) const { return shared.all_alike ? shared.cn : cn[c]; }
+  double normal_stiffness(std::size_t c) const { return alike ? alike->kn : kn[c]; }
+  double normal_damping(std::size_t c) const { return alike ? alike->cn : cn[c]; }
   double tangential_stiffness(std::size_t c) const { return tangential_ratio * normal_stiffness(c); }
   void resize(std::size_t n);
 };

@@ -6,7 +6,7 @@
 // only between its sum and its integration, so it sums block by block into
 // a buffer on the stack (integrator.cpp). Diagnostics, snapshots, checkpoints
 // and blow-up reports sum them again from the slots, which hold the last
-// step's results: 48 bytes per particle less, and the same values.
+// step's results: the same values, and six arrays fewer.
 #pragma once
 
 #include <algorithm>

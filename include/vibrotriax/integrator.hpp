@@ -31,8 +31,8 @@ struct CellBounds {
 // outside the cell afterwards (0 on a healthy step). Work-shared like the
 // contact kernels: inside a parallel region each thread does its share of
 // the particles and returns its part of the count.
-std::size_t advance(Particles& p, const PairContacts& pc, const WallContacts& wc,
-                    const CellBounds& box, double dt, double local_damping);
+std::size_t sum_and_integrate(Particles& p, const PairContacts& pc, const WallContacts& wc,
+                              const CellBounds& box, double dt, double local_damping);
 
 // The first particle (storage index) that is not finite or has left the cell,
 // with the offending quantity's name; for the blow-up report.

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -25,7 +26,6 @@ class NeighborList {
     // Particle positions at the last build, in single precision: they only
     // time the rebuilds, and max_displacement adds their rounding error to
     // every displacement, so a rebuild may come a step early but never late.
-    // 12 bytes per particle less.
     AlignedVector<float> x, y, z;
     std::array<double, 6> walls{};             // wall positions at the last build
     std::int64_t builds = 0;
@@ -101,12 +101,10 @@ class NeighborList {
   // Scratch for reordering, kept to avoid reallocating.
 };
 
-// The constants every pair slot and every wall slot share when all spheres
-// have one radius (contacts.hpp); `all_alike` is false in both otherwise.
-struct AlikeConstants {
-  SharedConstants pairs, walls;
-};
-AlikeConstants alike_constants(const Particles& p, const Material& material);
+// The constants every pair slot, and every wall slot, shares when all
+// spheres are alike (contacts.hpp); none otherwise.
+std::optional<AlikeConstants> alike_pair_constants(const Particles& p, const Material& material);
+std::optional<AlikeConstants> alike_wall_constants(const Particles& p, const Material& material);
 
 // Brute-force O(N^2) twin of the pair candidate search, for tests.
 std::vector<std::pair<Index, Index>> brute_force_pairs(const Particles& p, double cutoff_extra);

@@ -30,8 +30,7 @@ struct Particles {
   AlignedVector<double> radius;
   // All spheres are of one material (SPEC 2), so a sphere's mass and moment
   // of inertia follow from its radius: computed where needed rather than
-  // stored, 16 bytes per particle less to hold and for the integrator to
-  // stream.
+  // stored and streamed.
   double density = 0.0;
   // Stable identity (input order); storage order may change when reordering.
   // 32 bits, as the storage indices (files keep 64).
