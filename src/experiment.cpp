@@ -30,42 +30,6 @@ double degrees(double radians) { return radians * 180.0 / std::numbers::pi; }
 
 }  // namespace
 
-Simulation build_simulation(const Config& c) {
-  // A sample that cannot be built is bad input, reported before any step.
-  std::vector<Sphere> spheres;
-  try {
-    spheres = c.particles.initial_file.empty()
-                  ? random_cloud(c.particles.count, c.particles.radius, c.cell.size,
-                                 static_cast<std::uint64_t>(c.random.seed))
-                  : read_packing_csv(c.particles.initial_file, c.cell.size);
-  } catch (const std::runtime_error& e) {
-    throw ConfigError(fmt::format("{}: {}",
-                                  c.particles.initial_file.empty() ? "particles.count"
-                                                                   : "particles.initial_file",
-                                  e.what()));
-  }
-  Simulation sim;
-  sim.particles.resize(spheres.size());
-  sim.particles.density = c.particles.density;
-  for (std::size_t i = 0; i < spheres.size(); ++i) {
-    sim.particles.set_sphere(i, spheres[i].position, spheres[i].radius);
-    sim.particles.id[i] = static_cast<std::int32_t>(i);
-  }
-  sim.cell = Cell::cube(c.cell.size, WallMode::Stress);
-  sim.material = {c.particles.young, c.particles.tangential_ratio, c.particles.damping_ratio,
-                  c.cell.wall_young};
-  sim.servo = {c.servo.stress_damping, c.servo.memory, c.servo.max_velocity,
-               c.servo.count_dashpots};
-  sim.dt = c.integrator.dt_fraction * critical_time_step(sim.particles, c.particles.young);
-  sim.local_damping = c.integrator.local_damping;
-  sim.friction = c.particles.compaction_friction;
-  sim.wall_friction = c.cell.wall_friction;
-  double r_min = INFINITY;
-  for (const Sphere& s : spheres) r_min = std::min(r_min, s.radius);
-  sim.neighbors = NeighborList(c.integrator.skin * r_min, c.integrator.reorder_every);
-  return sim;
-}
-
 std::int64_t sample_interval(const Config& c, double dt) {
   if (c.output.sample_every > 0) return c.output.sample_every;
   return std::max<std::int64_t>(1, std::llround(1.0 / (20.0 * c.vibration.frequency * dt)));

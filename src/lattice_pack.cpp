@@ -9,7 +9,7 @@
 #include <fmt/format.h>
 
 #include "vibrotriax/contact_law.hpp"
-#include "vibrotriax/integrator.hpp"
+#include "vibrotriax/sample.hpp"
 
 namespace vt {
 
@@ -25,8 +25,7 @@ int lattice_side_for(std::int64_t particles) {
 }
 
 double lattice_wall_overlap(const Config& c) {
-  const Material material{c.particles.young, c.particles.tangential_ratio,
-                          c.particles.damping_ratio, c.cell.wall_young};
+  const Material material = material_of(c);
   const double r = c.particles.radius;
   // The mass only enters the damping, not k_n.
   const double pair_kn = pair_constants(r, r, 1.0, 1.0, material).normal_stiffness;
@@ -69,15 +68,9 @@ Simulation lattice_pack(int per_side, const Config& c) {
       }
 
   sim.cell = Cell::cube(2.0 * first + static_cast<double>(n - 1) * spacing, WallMode::Fixed);
-  sim.material = {c.particles.young, c.particles.tangential_ratio, c.particles.damping_ratio,
-                  c.cell.wall_young};
-  sim.servo = {c.servo.stress_damping, c.servo.memory, c.servo.max_velocity,
-               c.servo.count_dashpots};
-  sim.dt = c.integrator.dt_fraction * critical_time_step(sim.particles, c.particles.young);
-  sim.local_damping = c.integrator.local_damping;
+  apply_config(c, sim);
+  // The law of the shear and the vibration, which the benchmarks time.
   sim.friction = c.particles.friction;
-  sim.wall_friction = c.cell.wall_friction;
-  sim.neighbors = NeighborList(c.integrator.skin * r, c.integrator.reorder_every);
   return sim;
 }
 

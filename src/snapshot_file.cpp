@@ -1,9 +1,6 @@
 #include "vibrotriax/snapshot_file.hpp"
 
-#include "hdf5_util.hpp"
-
 #include <fmt/format.h>
-#include <hdf5.h>
 
 #include <array>
 #include <cmath>
@@ -13,11 +10,10 @@
 #include <vector>
 
 #include "vibrotriax/force_sum.hpp"
+#include "hdf5_archive.hpp"
 #include "vibrotriax/json_writer.hpp"
 
 namespace vt {
-
-using namespace hdf5;
 
 namespace {
 
@@ -28,67 +24,19 @@ namespace fs = std::filesystem;
 // a resume rebuilds the index from the HDF5 file).
 constexpr double kXdmfRewriteSeconds = 2.0;
 
-void write_dataset(hid_t group, const std::string& name, hid_t file_type, hid_t memory_type,
-                   std::vector<hsize_t> dims, const void* data, const std::string& path) {
-  const std::string operation = "cannot write snapshot dataset '" + name + "'";
-  Handle space(check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), path,
-                     operation),
-               H5Sclose);
-  Handle dataset(check(H5Dcreate2(group, name.c_str(), file_type, space.get(), H5P_DEFAULT,
-                                  H5P_DEFAULT, H5P_DEFAULT),
-                       path, operation),
-                 H5Dclose);
-  check(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), path,
-        operation);
-}
-
-void write_doubles(hid_t group, const std::string& name, const std::vector<double>& values,
-                   hsize_t columns, const std::string& path) {
+// Row-major n x columns (or n values when columns is 1).
+template <class T>
+void write_table(const h5::Group& group, const std::string& name, const std::vector<T>& values,
+                 hsize_t columns) {
   const hsize_t rows = values.size() / columns;
-  write_dataset(group, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
-                columns == 1 ? std::vector<hsize_t>{rows} : std::vector<hsize_t>{rows, columns},
-                values.data(), path);
-}
-
-void write_ints(hid_t group, const std::string& name, const std::vector<std::int32_t>& values,
-                hsize_t columns, const std::string& path) {
-  const hsize_t rows = values.size() / columns;
-  write_dataset(group, name, H5T_STD_I32LE, H5T_NATIVE_INT32,
-                columns == 1 ? std::vector<hsize_t>{rows} : std::vector<hsize_t>{rows, columns},
-                values.data(), path);
-}
-
-template <class Attribute>
-void write_scalar_attribute(hid_t object, const char* name, hid_t file_type, hid_t memory_type,
-                            const Attribute& value, const std::string& path) {
-  const std::string operation = std::string("cannot write attribute '") + name + "'";
-  Handle space(check(H5Screate(H5S_SCALAR), path, operation), H5Sclose);
-  Handle attribute(
-      check(H5Acreate2(object, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT), path,
-            operation),
-      H5Aclose);
-  check(H5Awrite(attribute.get(), memory_type, &value), path, operation);
-}
-
-template <class Attribute>
-Attribute read_scalar_attribute(hid_t object, const char* name, hid_t memory_type,
-                                const std::string& path) {
-  const std::string operation = std::string("cannot read attribute '") + name + "'";
-  Handle attribute(check(H5Aopen(object, name, H5P_DEFAULT), path, operation), H5Aclose);
-  Attribute value{};
-  check(H5Aread(attribute.get(), memory_type, &value), path, operation);
-  return value;
+  group.write(name, std::span<const T>(values),
+              columns == 1 ? std::vector<hsize_t>{rows} : std::vector<hsize_t>{rows, columns});
 }
 
 // Rows of a dataset, or -1 when it does not exist.
-std::int64_t rows_of(hid_t group, const std::string& name, const std::string& path) {
-  if (H5Lexists(group, name.c_str(), H5P_DEFAULT) <= 0) return -1;
-  Handle dataset(check(H5Dopen2(group, name.c_str(), H5P_DEFAULT), path, "cannot open " + name),
-                 H5Dclose);
-  Handle space(check(H5Dget_space(dataset.get()), path, "cannot read " + name), H5Sclose);
-  hsize_t dims[2] = {0, 0};
-  check(H5Sget_simple_extent_dims(space.get(), dims, nullptr), path, "cannot read " + name);
-  return static_cast<std::int64_t>(dims[0]);
+std::int64_t rows_of(const h5::Group& group, const std::string& name) {
+  if (!group.has(name)) return -1;
+  return static_cast<std::int64_t>(group.dims(name).at(0));
 }
 
 std::string frame_group(std::int64_t step) { return fmt::format("/frames/step-{:012d}", step); }
@@ -98,17 +46,16 @@ std::string frame_group(std::int64_t step) { return fmt::format("/frames/step-{:
 // cells shows nothing (except through Glyph).
 constexpr const char* kVertices = "/particle_vertices";
 
-void write_vertices(hid_t file, std::size_t n, const std::string& path) {
-  if (rows_of(file, kVertices, path) == static_cast<std::int64_t>(n)) return;
-  if (H5Lexists(file, kVertices, H5P_DEFAULT) > 0)
-    check(H5Ldelete(file, kVertices, H5P_DEFAULT), path, "cannot replace particle_vertices");
+void write_vertices(const h5::Group& file, std::size_t n) {
+  if (rows_of(file, kVertices) == static_cast<std::int64_t>(n)) return;
+  if (file.has(kVertices)) file.remove(kVertices);
   std::vector<std::int32_t> vertices(n);
   for (std::size_t i = 0; i < n; ++i) vertices[i] = static_cast<std::int32_t>(i);
-  write_ints(file, kVertices, vertices, 1, path);
+  write_table(file, kVertices, vertices, 1);
 }
 
 // The particle and wall data of one frame, in storage order.
-void write_particles(hid_t frame, const Simulation& sim, const std::string& path) {
+void write_particles(const h5::Group& frame, const Simulation& sim) {
   const Particles& p = sim.particles;
   const std::size_t n = p.size();
   std::vector<double> position(3 * n), velocity(3 * n), spin(3 * n), force(3 * n), radius(n);
@@ -133,21 +80,19 @@ void write_particles(hid_t frame, const Simulation& sim, const std::string& path
       ++coordination[static_cast<std::size_t>(pc.a[c])];
       ++coordination[static_cast<std::size_t>(pc.b[c])];
     }
-  Handle group(check(H5Gcreate2(frame, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path,
-                     "cannot create group 'particles'"),
-               H5Gclose);
-  write_doubles(group.get(), "position", position, 3, path);
-  write_doubles(group.get(), "radius", radius, 1, path);
-  write_doubles(group.get(), "velocity", velocity, 3, path);
-  write_doubles(group.get(), "spin", spin, 3, path);
-  write_doubles(group.get(), "force", force, 3, path);
-  write_ints(group.get(), "coordination_number", coordination, 1, path);
-  write_ints(group.get(), "id", id, 1, path);
+  const auto group = frame.create_group("particles");
+  write_table(group, "position", position, 3);
+  write_table(group, "radius", radius, 1);
+  write_table(group, "velocity", velocity, 3);
+  write_table(group, "spin", spin, 3);
+  write_table(group, "force", force, 3);
+  write_table(group, "coordination_number", coordination, 1);
+  write_table(group, "id", id, 1);
 }
 
 // The cell's 8 corners (corner c has bit k set when it is on the high side
 // of axis k) and each wall as the quad of the 4 corners on its side.
-void write_walls(hid_t frame, const Cell& cell, const std::string& path) {
+void write_walls(const h5::Group& frame, const Cell& cell) {
   std::vector<double> corners;  // x, y, z of corner 0, then of corner 1, ...
   corners.reserve(24);
   for (int c = 0; c < 8; ++c)
@@ -163,17 +108,15 @@ void write_walls(hid_t frame, const Cell& cell, const std::string& path) {
     normal_force.push_back(wall.normal_force);
     stress.push_back(wall.normal_force / cell.area(a));
   }
-  Handle group(check(H5Gcreate2(frame, "walls", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path,
-                     "cannot create group 'walls'"),
-               H5Gclose);
-  write_doubles(group.get(), "corners", corners, 3, path);
-  write_ints(group.get(), "quads", quads, 4, path);
-  write_doubles(group.get(), "normal_force", normal_force, 1, path);
-  write_doubles(group.get(), "stress", stress, 1, path);
+  const auto group = frame.create_group("walls");
+  write_table(group, "corners", corners, 3);
+  write_table(group, "quads", quads, 4);
+  write_table(group, "normal_force", normal_force, 1);
+  write_table(group, "stress", stress, 1);
 }
 
 // Touching sphere pairs as lines between the particles' positions.
-std::int64_t write_contacts(hid_t frame, const PairContacts& pc, const std::string& path) {
+std::int64_t write_contacts(const h5::Group& frame, const PairContacts& pc) {
   std::vector<std::int32_t> pairs;
   std::vector<double> normal, tangential;
   for (std::size_t c = 0; c < pc.size(); ++c)
@@ -184,12 +127,10 @@ std::int64_t write_contacts(hid_t frame, const PairContacts& pc, const std::stri
       tangential.push_back(
           std::sqrt(pc.ftx[c] * pc.ftx[c] + pc.fty[c] * pc.fty[c] + pc.ftz[c] * pc.ftz[c]));
     }
-  Handle group(check(H5Gcreate2(frame, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path,
-                     "cannot create group 'contacts'"),
-               H5Gclose);
-  write_ints(group.get(), "pairs", pairs, 2, path);
-  write_doubles(group.get(), "normal_force", normal, 1, path);
-  write_doubles(group.get(), "tangential_force", tangential, 1, path);
+  const auto group = frame.create_group("contacts");
+  write_table(group, "pairs", pairs, 2);
+  write_table(group, "normal_force", normal, 1);
+  write_table(group, "tangential_force", tangential, 1);
   return static_cast<std::int64_t>(normal.size());
 }
 
@@ -215,80 +156,45 @@ std::string attribute(const std::string& name, const char* type, const char* cen
 SnapshotFile::SnapshotFile(const std::string& h5_path, bool contacts)
     : h5_path_(h5_path),
       xdmf_path_(fs::path(h5_path).replace_extension(".xdmf").string()),
-      contacts_(contacts) {
-  silence_hdf5_errors();
-  // Every frame's contact arrays have a new size: without the sieve buffer,
-  // as for checkpoints (hdf5_util.hpp), a long run's memory does not creep.
-  file_ = check(H5Fcreate(h5_path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT,
-                          unsieved_file_access(h5_path_).get()),
-                h5_path_, "cannot create file");
-  Handle group(check(H5Gcreate2(file_, "frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                     h5_path_, "cannot create group 'frames'"),
-               H5Gclose);
+      contacts_(contacts),
+      file_(std::make_unique<h5::File>(h5::File::create(h5_path_))) {
+  file_->create_group("frames");
   write_xdmf();
 }
 
 SnapshotFile::SnapshotFile(Reopen, const std::string& h5_path, bool contacts, std::int64_t step)
     : h5_path_(h5_path),
       xdmf_path_(fs::path(h5_path).replace_extension(".xdmf").string()),
-      contacts_(contacts) {
-  silence_hdf5_errors();
-  file_ = check(H5Fopen(h5_path_.c_str(), H5F_ACC_RDWR, unsieved_file_access(h5_path_).get()),
-                h5_path_, "cannot reopen the snapshots to continue them");
-  try {
-    Handle frames(check(H5Gopen2(file_, "frames", H5P_DEFAULT), h5_path_,
-                        "cannot open group 'frames'"),
-                  H5Gclose);
-    H5G_info_t info;
-    check(H5Gget_info(frames.get(), &info), h5_path_, "cannot list 'frames'");
-    std::vector<std::string> names;
-    for (hsize_t i = 0; i < info.nlinks; ++i) {
-      char name[64] = {};
-      check(H5Lget_name_by_idx(frames.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name,
-                               sizeof name, H5P_DEFAULT),
-            h5_path_, "cannot list 'frames'");
-      names.emplace_back(name);
+      contacts_(contacts),
+      file_(std::make_unique<h5::File>(
+          h5::File::open(h5_path_, true, {}, "cannot reopen the snapshots to continue them"))) {
+  const auto frames = file_->open_group("frames");
+  for (const std::string& name : frames.members()) {  // in step order: the names are zero-padded
+    const auto group = frames.open_group(name);
+    Frame frame;
+    frame.group = "/frames/" + name;
+    frame.step = group.int_attribute("step");
+    if (frame.step > step) {
+      frames.remove(name);
+      continue;
     }
-    for (const std::string& name : names) {  // in step order: the names are zero-padded
-      Handle group(check(H5Gopen2(frames.get(), name.c_str(), H5P_DEFAULT), h5_path_,
-                         "cannot open frame " + name),
-                   H5Gclose);
-      Frame frame;
-      frame.group = "/frames/" + name;
-      frame.step = read_scalar_attribute<std::int64_t>(group.get(), "step", H5T_NATIVE_INT64,
-                                                       h5_path_);
-      if (frame.step > step) {
-        check(H5Ldelete(frames.get(), name.c_str(), H5P_DEFAULT), h5_path_,
-              "cannot drop frame " + name);
-        continue;
-      }
-      frame.time = read_scalar_attribute<double>(group.get(), "time", H5T_NATIVE_DOUBLE,
-                                                 h5_path_);
-      frame.particles = rows_of(group.get(), "particles/radius", h5_path_);
-      frame.contacts = rows_of(group.get(), "contacts/normal_force", h5_path_);
-      frames_.push_back(frame);
-    }
-    check(H5Fflush(file_, H5F_SCOPE_LOCAL), h5_path_, "cannot flush file");
-    write_xdmf();
-  } catch (...) {
-    close_file();
-    throw;
+    frame.time = group.double_attribute("time");
+    frame.particles = rows_of(group, "particles/radius");
+    frame.contacts = rows_of(group, "contacts/normal_force");
+    frames_.push_back(frame);
   }
+  file_->flush();
+  write_xdmf();
 }
 
 SnapshotFile::~SnapshotFile() {
-  close_file();
+  file_.reset();
   const bool already_reported = xdmf_failed_;
   try {
     write_xdmf();
   } catch (const std::exception& error) {
     if (!already_reported) std::fprintf(stderr, "vibrotriax: %s\n", error.what());
   }
-}
-
-void SnapshotFile::close_file() noexcept {
-  if (file_ >= 0) H5Fclose(file_);
-  file_ = -1;
 }
 
 void SnapshotFile::write(const Simulation& sim) {
@@ -298,19 +204,16 @@ void SnapshotFile::write(const Simulation& sim) {
   frame.step = sim.step;
   frame.time = static_cast<double>(sim.step) * sim.dt;  // as the series' t
   frame.particles = static_cast<std::int64_t>(sim.particles.size());
-  Handle group(check(H5Gcreate2(file_, frame.group.c_str(), H5P_DEFAULT, H5P_DEFAULT,
-                                H5P_DEFAULT),
-                     h5_path_, "cannot create group '" + frame.group + "'"),
-               H5Gclose);
-  write_scalar_attribute(group.get(), "step", H5T_STD_I64LE, H5T_NATIVE_INT64, frame.step,
-                         h5_path_);
-  write_scalar_attribute(group.get(), "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, frame.time,
-                         h5_path_);
-  write_vertices(file_, sim.particles.size(), h5_path_);
-  write_particles(group.get(), sim, h5_path_);
-  write_walls(group.get(), sim.cell, h5_path_);
-  if (contacts_) frame.contacts = write_contacts(group.get(), sim.pairs, h5_path_);
-  check(H5Fflush(file_, H5F_SCOPE_LOCAL), h5_path_, "cannot flush file");
+  {
+    const auto group = file_->create_group(frame.group);
+    group.set_attribute("step", frame.step);
+    group.set_attribute("time", frame.time);
+    write_vertices(*file_, sim.particles.size());
+    write_particles(group, sim);
+    write_walls(group, sim.cell);
+    if (contacts_) frame.contacts = write_contacts(group, sim.pairs);
+  }
+  file_->flush();
   frames_.push_back(frame);
   const auto now = std::chrono::steady_clock::now();
   if (std::chrono::duration<double>(now - last_xdmf_).count() > kXdmfRewriteSeconds) write_xdmf();

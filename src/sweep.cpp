@@ -1,9 +1,6 @@
 #include "vibrotriax/sweep.hpp"
 
-#include "hdf5_util.hpp"
-
 #include <fmt/format.h>
-#include <hdf5.h>
 #include <sys/file.h>
 #include <toml++/toml.h>
 #include <fcntl.h>
@@ -22,6 +19,7 @@
 #include <sstream>
 #include <thread>
 
+#include "hdf5_archive.hpp"
 #include "vibrotriax/checkpoint_store.hpp"
 #include "vibrotriax/json_reader.hpp"
 #include "vibrotriax/json_writer.hpp"
@@ -539,27 +537,17 @@ std::string to_csv(const std::vector<TableColumn>& columns) {
   return text;
 }
 
-void write_group(hid_t file, const std::string& name, const std::vector<TableColumn>& columns,
-                 const std::string& path) {
-  using namespace hdf5;
-  Handle group(check(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), path,
-                     "cannot create group '" + name + "'"),
-               H5Gclose);
+void write_group(const h5::Group& file, const std::string& name,
+                 const std::vector<TableColumn>& columns) {
+  const auto group = file.create_group(name);
   for (const TableColumn& column : columns) {
-    const std::string operation = "cannot write '" + name + "/" + column.name + "'";
-    const hsize_t rows = column.values.size();
-    Handle space(check(H5Screate_simple(1, &rows, nullptr), path, operation), H5Sclose);
-    Handle dataset(check(H5Dcreate2(group.get(), column.name.c_str(),
-                                    column.integer ? H5T_STD_I64LE : H5T_IEEE_F64LE, space.get(),
-                                    H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                         path, operation),
-                   H5Dclose);
-    if (rows > 0)
-      check(H5Dwrite(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
-                     column.values.data()),
-            path, operation);
-    write_string_attribute(dataset.get(), "unit", column.unit, path);
-    write_string_attribute(dataset.get(), "description", column.description, path);
+    const h5::Meta meta{column.unit, column.description};
+    if (column.integer) {
+      const std::vector<std::int64_t> values(column.values.begin(), column.values.end());
+      group.write(column.name, values, &meta);
+    } else {
+      group.write(column.name, column.values, &meta);
+    }
   }
 }
 
@@ -669,17 +657,14 @@ std::vector<TableColumn> stats_table(const std::vector<SweepRow>& rows) {
 
 void write_sweep_h5(const std::string& path, SweepVariable vary,
                     const std::vector<TableColumn>& cases, const std::vector<TableColumn>* stats) {
-  using namespace hdf5;
-  silence_hdf5_errors();
   // Written beside and renamed, so a reader never sees a half-written file.
   const std::string temporary = path + ".tmp";
   {
-    Handle file(check(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                      temporary, "cannot create file"),
-                H5Fclose);
-    write_string_attribute(file.get(), "vary", sweep_variable_name(vary), temporary);
-    write_group(file.get(), "cases", cases, temporary);
-    if (stats != nullptr) write_group(file.get(), "stats", *stats, temporary);
+    h5::File file = h5::File::create(temporary, {.unsieved = false});
+    file.set_attribute("vary", std::string(sweep_variable_name(vary)));
+    write_group(file, "cases", cases);
+    if (stats != nullptr) write_group(file, "stats", *stats);
+    file.close();
   }
   fs::rename(temporary, path);
 }

@@ -13,13 +13,10 @@
 #include "vibrotriax/json_writer.hpp"
 #include "vibrotriax/progress.hpp"
 #include "vibrotriax/run_record.hpp"
+#include "vibrotriax/sample.hpp"
 #include "vibrotriax/simulation.hpp"
 
 namespace vt {
-
-// The sample of a config in its initial cubic cell: spheres from the random
-// cloud or the CSV file, the material, dt = f dt_cr.
-Simulation build_simulation(const Config& config);
 
 // Steps between samples: output.sample_every, or about 20 per vibration period.
 std::int64_t sample_interval(const Config& config, double dt);

@@ -31,8 +31,9 @@ double lattice_wall_overlap(const Config& config = {});
 int lattice_side_for(std::int64_t particles);
 
 // per_side^3 spheres of config.particles.radius at spacing 2 r - pair
-// overlap, inside six Fixed walls at lattice_wall_overlap(config), with the config's material, friction
-// (particles.friction, the shear value), damping, dt fraction and skin.
+// overlap, inside six Fixed walls at lattice_wall_overlap(config), with the
+// parameters of apply_config (sample.hpp) and the friction of the shear,
+// particles.friction.
 // Velocities are uniform in [-lattice_velocity, lattice_velocity] per
 // component from config.random.seed; spins start at zero. Particle i, j, k
 // (x fastest) has storage index and id i + n (j + n k).

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <utility>
@@ -51,14 +52,13 @@ class SeriesFile {
   bool flush_failed() const { return flush_failed_; }
 
  private:
+  struct Storage;                 // the open file and its datasets (HDF5, private)
   std::int64_t pending_rows() const;
-  void close_all() noexcept;
   std::string path_;              // for error messages
   std::vector<SeriesColumn> columns_;
   std::vector<double> pending_;   // row-major buffer of unflushed rows
   std::int64_t rows_on_disk_ = 0;
-  std::int64_t file_ = -1;        // hid_t, kept opaque so HDF5 headers stay private
-  std::vector<std::int64_t> datasets_;
+  std::unique_ptr<Storage> storage_;
   // Set while a flush has failed (and thrown to the caller, who reports
   // it): the destructor then retries without printing the error again.
   bool flush_failed_ = false;

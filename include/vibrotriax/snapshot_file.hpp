@@ -7,12 +7,17 @@
 
 #include <chrono>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "vibrotriax/simulation.hpp"
 
 namespace vt {
+
+namespace h5 {
+class File;
+}
 
 class SnapshotFile {
  public:
@@ -41,11 +46,10 @@ class SnapshotFile {
     std::int64_t contacts = -1;  // -1: written without the contact network
   };
   void write_xdmf();
-  void close_file() noexcept;
 
   std::string h5_path_, xdmf_path_;
   bool contacts_;
-  std::int64_t file_ = -1;       // hid_t, kept opaque so HDF5 headers stay private
+  std::unique_ptr<h5::File> file_;
   std::vector<Frame> frames_;
   std::chrono::steady_clock::time_point last_xdmf_;
   // Set while writing the .xdmf has failed (and thrown to the caller, who

@@ -1,0 +1,24 @@
+// What a checkpoint's state must satisfy before the engine may touch it:
+// array lengths that agree, indices in range, ordered CSR offsets, masses and
+// contact constants that the spheres and the config give. Each failure is a
+// CheckpointError "corrupt checkpoint" naming the file. Internal.
+#pragma once
+
+#include <string>
+
+#include "checkpoint_schema.hpp"
+#include "vibrotriax/checkpoint.hpp"
+
+namespace vt {
+
+[[noreturn]] void corrupt(const std::string& path, const std::string& why);
+
+// Everything that must agree for the state to be usable without crashing.
+void check_consistency(const Checkpoint& c, const SphereMasses& masses, const std::string& path);
+
+// Alike spheres' slots share their constants (contacts.hpp). The file holds
+// them per slot, and every one must be the shared value; the per-slot copies
+// are then freed.
+void share_alike_constants(Checkpoint& c, const std::string& path);
+
+}  // namespace vt
