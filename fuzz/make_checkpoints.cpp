@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string>
 
+#include "vibrotriax/sample.hpp"
 #include "vibrotriax/checkpoint.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/experiment.hpp"

@@ -10,7 +10,7 @@
 
 #include <fmt/format.h>
 
-#include "vibrotriax/experiment.hpp"
+#include "vibrotriax/sample.hpp"
 #include "vibrotriax/run_record.hpp"
 #include "vibrotriax/source_revision.hpp"
 

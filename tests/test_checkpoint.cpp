@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 
+#include "vibrotriax/sample.hpp"
 #include "vibrotriax/checkpoint.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/experiment.hpp"

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "vibrotriax/sample.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/diagnostics.hpp"
 #include "vibrotriax/experiment.hpp"

@@ -16,6 +16,7 @@
 
 #include <Eigen/Geometry>
 
+#include "vibrotriax/sample.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/contact_kernel.hpp"
 #include "vibrotriax/experiment.hpp"

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <omp.h>
 
+#include "vibrotriax/sample.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/experiment.hpp"
 #include "vibrotriax/force_sum.hpp"

@@ -42,6 +42,7 @@
 #include <utility>
 #include <vector>
 
+#include "vibrotriax/sample.hpp"
 #include "vibrotriax/checkpoint.hpp"
 #include "vibrotriax/checksum.hpp"
 #include "vibrotriax/config.hpp"

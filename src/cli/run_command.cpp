@@ -11,6 +11,7 @@
 #include "vibrotriax/checkpoint.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/experiment.hpp"
+#include "vibrotriax/fork_stage.hpp"
 
 namespace vt::cli {
 

@@ -62,12 +62,12 @@ int run_session(const SessionArgs& args, const std::string& out_dir, double log_
     return 2;
   }
   if (!args.inject_nan.empty() &&
-      std::sscanf(args.inject_nan.c_str(), "%ld:%ld", &options.inject_nan_step,
-                  &options.inject_nan_particle) != 2) {
+      std::sscanf(args.inject_nan.c_str(), "%ld:%ld", &options.fault.nan_step,
+                  &options.fault.nan_particle) != 2) {
     fmt::print(stderr, "error: --inject-nan expects STEP:ID, got '{}'\n", args.inject_nan);
     return 2;
   }
-  if (!args.inject_nan.empty() && options.inject_nan_step < 1) {
+  if (!args.inject_nan.empty() && options.fault.nan_step < 1) {
     fmt::print(stderr, "error: --inject-nan {}: STEP must be at least 1\n", args.inject_nan);
     return 2;
   }

@@ -1,0 +1,64 @@
+// What a run writes into its directory: the time series (results.h5), the
+// ParaView snapshots (snapshots.h5 + .xdmf), the checkpoints and
+// summary.json. The rules that keep them consistent with one another are
+// here, once: a checkpoint is written only after the samples it counts are
+// on disk, and a continued run first cuts every file back to the state it
+// continues from.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "vibrotriax/checkpoint_store.hpp"
+#include "vibrotriax/config.hpp"
+#include "vibrotriax/protocol.hpp"
+#include "vibrotriax/run_record.hpp"
+#include "vibrotriax/run_summary.hpp"
+#include "vibrotriax/series_file.hpp"
+#include "vibrotriax/simulation.hpp"
+#include "vibrotriax/snapshot_file.hpp"
+
+namespace vt {
+
+// Steps between samples: output.sample_every, or about 20 per vibration period.
+std::int64_t sample_interval(const Config& config, double dt);
+
+class RunOutputs {
+ public:
+  // The outputs of a run in `dir`; none at all when `dir` is empty. A fresh
+  // run creates them; a continued one keeps the first `series_rows` samples
+  // of results.h5 and the snapshot frames up to `sim.step`.
+  enum class Start { Fresh, Continue };
+  RunOutputs(const std::string& dir, const Config& config, const Simulation& sim, Start start,
+             std::int64_t series_rows, int keep_checkpoints);
+
+  // One series row of the current state, when one is due: every
+  // sample_interval steps and at each stage end.
+  void sample(const Simulation& sim, const ProtocolState& state, bool stage_ended);
+  // A snapshot frame, when one is due: every output.snapshot_every steps
+  // and, with output.snapshot_stage_ends, at the start and each stage end.
+  void snapshot(const Simulation& sim, bool stage_boundary);
+  std::int64_t series_rows() const { return series_ ? series_->rows_written() : 0; }
+
+  // Writes a checkpoint (named, or periodic when `name` is empty) and
+  // returns its path ("" when the run writes no files).
+  std::string checkpoint(const std::string& name, const Config& config, const Simulation& sim,
+                         const ProtocolState& protocol, const RunRecord& record);
+
+  void flush();
+  // After a failure, which may be the series itself (a full disk): flushes
+  // what it can, and prints a flush error only if it is news.
+  void flush_after_failure() noexcept;
+  void write_summary(const RunSummary& summary) const;
+
+ private:
+  std::string dir_;
+  const Config& config_;
+  std::int64_t every_;
+  std::unique_ptr<SeriesFile> series_;
+  std::unique_ptr<SnapshotFile> snapshots_;
+  std::unique_ptr<CheckpointStore> checkpoints_;
+};
+
+}  // namespace vt

@@ -1,0 +1,145 @@
+#include "vibrotriax/run_summary.hpp"
+
+#include <algorithm>
+#include <numbers>
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include "vibrotriax/diagnostics.hpp"
+
+namespace vt {
+
+namespace {
+
+double degrees(double radians) { return radians * 180.0 / std::numbers::pi; }
+
+}  // namespace
+
+RunSummary summarize_progress(const Config& config, const Simulation& sim,
+                              const RunRecord& record, double wall_seconds,
+                              std::int64_t session_steps) {
+  RunSummary summary;
+  summary.particles = static_cast<std::int64_t>(sim.particles.size());
+  summary.dt = sim.dt;
+  summary.threads = omp_get_max_threads();
+  summary.vibration = config.vibration.enabled;
+  summary.stages = record.stages;
+  summary.total_steps = sim.step;
+  summary.wall_seconds = wall_seconds;
+  summary.neighbor_builds = sim.neighbors.builds();
+  summary.times = sim.times;
+  summary.session_steps = session_steps;
+  return summary;
+}
+
+RunSummary summarize_completed(const Config& config, const Simulation& sim,
+                               const ProtocolState& st, const RunRecord& record,
+                               double wall_seconds, std::int64_t session_steps) {
+  RunSummary summary = summarize_progress(config, sim, record, wall_seconds, session_steps);
+  const double pressure = config.compaction.pressure;
+  summary.compaction_stress_error = st.compaction_stress_error;
+  summary.compaction_unbalanced = st.compaction_unbalanced;
+  summary.sigma_z_a = st.sigma_z_a;
+  summary.eps_z_a = st.eps_z_a;
+  summary.eps_v_a = st.eps_v_a;
+  summary.sigma_z_b =
+      st.window_sum / static_cast<double>(std::max<std::int64_t>(1, st.window_steps));
+  summary.eps_v_b = measure(sim, st.reference_length, pressure).volumetric_strain;
+  summary.phi_a_deg = degrees(friction_angle(summary.sigma_z_a, pressure));
+  summary.phi_b_deg = degrees(friction_angle(summary.sigma_z_b, pressure));
+  summary.delta_phi_deg = summary.phi_b_deg - summary.phi_a_deg;
+  summary.lateral_stress_shear = st.lateral_mean_shear;
+  summary.lateral_stress_final =
+      st.lateral_steps > 0 ? st.lateral_sum / static_cast<double>(st.lateral_steps) : 0.0;
+  return summary;
+}
+
+double RunSummary::particle_steps_per_second() const {
+  return wall_seconds > 0 ? static_cast<double>(particles) * static_cast<double>(total_steps) /
+                                wall_seconds
+                          : 0.0;
+}
+
+JsonObject RunSummary::to_json() const {
+  JsonObject stages_json;
+  for (const StageRecord& s : stages)
+    stages_json.add(s.name, JsonObject()
+                                .add("steps", s.steps)
+                                .add("sim_seconds", s.sim_seconds)
+                                .add("wall_seconds", s.wall_seconds));
+  JsonObject j;
+  j.add("status", status);
+  if (!error.empty()) j.add("error", error);
+  j.add("code_version", VIBROTRIAX_VERSION)
+      .add("particles", particles)
+      .add("dt", dt)
+      .add("threads", threads)
+      .add("vibration", vibration)
+      .add("phi_A_deg", phi_a_deg)
+      .add("phi_B_deg", phi_b_deg)
+      .add("delta_phi_deg", delta_phi_deg)
+      .add("sigma_z_A", sigma_z_a)
+      .add("sigma_z_B", sigma_z_b)
+      .add("eps_z_A", eps_z_a)
+      .add("eps_v_A", eps_v_a)
+      .add("eps_v_B", eps_v_b)
+      .add("delta_eps_v", eps_v_b - eps_v_a)
+      .add("compaction_stress_error", compaction_stress_error)
+      .add("compaction_unbalanced_force", compaction_unbalanced)
+      .add("lateral_stress_mean_shear", lateral_stress_shear)
+      .add("lateral_stress_mean_final", lateral_stress_final)
+      .add("stages", stages_json)
+      .add("total_steps", total_steps)
+      .add("wall_seconds", wall_seconds)
+      .add("particle_steps_per_second", particle_steps_per_second())
+      .add("neighbor_builds", neighbor_builds);
+  JsonObject profile;
+  for (const auto& [name, seconds] : times.named()) profile.add(name, seconds);
+  j.add("profile_seconds", profile)
+      .add("parallel_regions_per_step", times.parallel_regions_per_step())
+      .add("barriers_per_step", times.barriers_per_step())
+      .add("serial_fraction", times.serial_fraction());
+  return j;
+}
+
+std::string RunSummary::profile_text() const {
+  const double total = times.total();
+  std::string s = fmt::format("  time per stage of the step (this session, {} steps):\n", session_steps);
+  for (const auto& [name, seconds] : times.named())
+    s += fmt::format("    {:<16} {:>8.3f} s  {:5.1f} %  {:8.1f} ns/particle-step\n", name, seconds,
+                     total > 0 ? 100.0 * seconds / total : 0.0,
+                     session_steps > 0 ? 1e9 * seconds / (static_cast<double>(session_steps) *
+                                                           static_cast<double>(particles))
+                                       : 0.0);
+  s += fmt::format("    {:.2f} parallel regions and {:.2f} barriers per step, {:.2f} % of the time "
+                   "in single-thread sections\n",
+                   times.parallel_regions_per_step(), times.barriers_per_step(),
+                   100.0 * times.serial_fraction());
+  return s;
+}
+
+std::string RunSummary::to_text() const {
+  std::string s;
+  s += fmt::format("{} particles, dt = {:.4g} s, {} thread{}\n", particles, dt, threads,
+                   threads == 1 ? "" : "s");
+  for (const StageRecord& st : stages)
+    s += fmt::format("  {:<12} {:>9} steps  {:>8.4f} s simulated  {:>8.2f} s wall\n", st.name,
+                     st.steps, st.sim_seconds, st.wall_seconds);
+  s += fmt::format("  compaction: stress error {:.2e}, unbalanced force {:.2e}\n",
+                   compaction_stress_error, compaction_unbalanced);
+  s += fmt::format("  point A: sigma_z = {:.1f} Pa  phi_A = {:.3f} deg  eps_v = {:.5f}\n",
+                   sigma_z_a, phi_a_deg, eps_v_a);
+  s += fmt::format("  point B: sigma_z = {:.1f} Pa  phi_B = {:.3f} deg  eps_v = {:.5f} ({})\n",
+                   sigma_z_b, phi_b_deg, eps_v_b,
+                   vibration ? "windowed mean after vibration" : "windowed mean, no vibration");
+  s += fmt::format("  delta_phi = {:+.3f} deg   delta eps_v = {:+.5f}\n", delta_phi_deg,
+                   eps_v_b - eps_v_a);
+  s += fmt::format("  lateral stress (time mean): shear {:.1f} Pa, final stage {:.1f} Pa\n",
+                   lateral_stress_shear, lateral_stress_final);
+  s += fmt::format("  {} steps in {:.2f} s: {:.3g} particle-steps/s\n", total_steps, wall_seconds,
+                   particle_steps_per_second());
+  return s;
+}
+
+}  // namespace vt
