@@ -1,9 +1,7 @@
-// Parameter sweeps of the vibration (SPEC 6: delta_phi against A_v at fixed
-// f_v, and against f_v at fixed A_d). Phases 1 and 2 do not depend on
-// vibration.*, so they run once per seed (DIR/seed-<s>/base, which continues
-// the shear past A without vibration: the reference curve), and every case
-// forks from that seed's point-A checkpoint into DIR/case-<k>. A case gives
-// bitwise the summary of a standalone run of its config.
+// What a sweep is: a base config, the values that vary, the seeds, and the
+// cases they make (SPEC 6: delta_phi against A_v at fixed f_v, and against
+// f_v at fixed A_d). Running them is sweep_run.hpp, their directory
+// sweep_layout.hpp, their results sweep_collect.hpp.
 //
 // The sweep file:
 //
@@ -22,12 +20,10 @@
 #pragma once
 
 #include <cstdint>
-#include <cstdio>
 #include <string>
 #include <vector>
 
 #include "vibrotriax/config.hpp"
-#include "vibrotriax/experiment.hpp"
 
 namespace vt {
 
@@ -67,50 +63,5 @@ struct Sweep {
 // Reads and validates a sweep file and its base config (every case config
 // is validated too). Throws ConfigError naming the key.
 Sweep load_sweep(const std::string& path);
-
-// The layout of a sweep directory.
-std::string sweep_base_dir(const std::string& out, std::int64_t seed);   // DIR/seed-<s>/base
-std::string sweep_point_a(const std::string& out, std::int64_t seed);    // .../checkpoints/point-A.h5
-std::string sweep_case_dir(const std::string& out, int index);           // DIR/case-<k>
-
-// DIR/sweep-cases.csv: the case list, so that sweep-collect needs only DIR.
-void write_case_list(const Sweep& sweep, const std::string& out);
-
-// Whether DIR/case-<k>/summary.json says completed. Throws ConfigError when
-// the directory holds a run of another config (a changed sweep file).
-bool case_completed(const Sweep& sweep, const std::string& out, const SweepCase& c);
-
-// Runs one case: makes or waits for its seed's point-A checkpoint (see
-// ensure_point_a), then forks from it (or, after a SIGINT/SIGTERM, resumes
-// the case from its own newest checkpoint). `log` gets a line when the case
-// has to wait or make the base (nullptr: silent).
-RunSummary run_case(const Sweep& sweep, const std::string& out, const SweepCase& c,
-                    const RunOptions& options, double base_timeout, std::FILE* log);
-
-// The point-A checkpoint of `seed`, made if needed. Concurrent tasks (a job
-// array, --jobs) agree through DIR/seed-<s>/base.lock (flock, released when
-// its holder dies): whoever holds it makes, resumes or finishes the base;
-// the others poll until point-A.h5 exists, at most `timeout` seconds.
-std::string ensure_point_a(const Sweep& sweep, const std::string& out, std::int64_t seed,
-                           const RunOptions& options, double timeout, std::FILE* log);
-
-struct SweepRow {
-  SweepCase c;
-  double phi_a_deg = 0, phi_b_deg = 0, delta_phi_deg = 0;
-  double eps_v_a = 0, eps_v_b = 0, delta_eps_v = 0;
-  double wall_seconds = 0;  // the case's own (vibration stage) wall time
-};
-
-struct SweepCollection {
-  std::vector<SweepRow> rows;        // the finished cases
-  std::vector<std::string> missing;  // "case 3 (seed 2, A_v = 0.5 1/s, f_v = 125 Hz): why"
-  int cases = 0;
-};
-
-// Reads the case list and every finished case's summary.json, writes
-// DIR/sweep.csv and DIR/sweep.h5 (group `cases`; with several seeds also
-// DIR/sweep_stats.csv and group `stats`: mean and standard deviation per
-// parameter value). Throws std::runtime_error when DIR is not a sweep.
-SweepCollection collect_sweep(const std::string& out);
 
 }  // namespace vt

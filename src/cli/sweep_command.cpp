@@ -2,10 +2,6 @@
 // or run them all on this machine, --jobs at a time. Each case runs in a
 // child process (this binary, `sweep --case K`), so a crash or a blow-up
 // stays in its case, and the parent only schedules and reports.
-#include <fcntl.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <csignal>
@@ -21,11 +17,15 @@
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
+#include "cli/process_pool.hpp"
 #include "cli/run_session.hpp"
 #include "vibrotriax/json_reader.hpp"
 #include "vibrotriax/progress.hpp"
 #include "vibrotriax/stop_signal.hpp"
 #include "vibrotriax/sweep.hpp"
+#include "vibrotriax/sweep_collect.hpp"
+#include "vibrotriax/sweep_layout.hpp"
+#include "vibrotriax/sweep_run.hpp"
 
 namespace vt::cli {
 
@@ -93,47 +93,17 @@ int run_one(const SweepArgs& args, const Sweep& sweep) {
                      });
 }
 
-// A child process running `sweep FILE --out DIR --case K`, its output in
-// DIR/logs/case-K.log.
-struct Task {
-  pid_t pid = -1;
-  SweepCase c;
-  Clock::time_point started;
-  bool base_ready = false;  // its point-A existed at launch: its time is the case's alone
-  std::string log;
-};
+// The command line of the child process that runs case K.
+std::vector<std::string> case_command(const SweepArgs& args, const SweepCase& c, int threads) {
+  return {fs::read_symlink("/proc/self/exe").string(), "sweep", args.file, "--out", args.out,
+          "--case", std::to_string(c.index), "--threads", std::to_string(threads),
+          "--checkpoint-every", args.session.checkpoint_every, "--keep",
+          std::to_string(args.session.keep), "--base-timeout",
+          fmt::format("{}", args.base_timeout), "--quiet"};
+}
 
-Task launch(const SweepArgs& args, const std::string& exe, const SweepCase& c, int threads) {
-  Task task;
-  task.c = c;
-  task.started = Clock::now();
-  task.base_ready = fs::exists(sweep_point_a(args.out, c.seed));
-  task.log = (fs::path(args.out) / "logs" / fmt::format("case-{}.log", c.index)).string();
-  // Everything is prepared before fork(): only async-signal-safe calls in between.
-  std::vector<std::string> argv_text = {
-      exe, "sweep", args.file, "--out", args.out, "--case", std::to_string(c.index),
-      "--threads", std::to_string(threads), "--checkpoint-every", args.session.checkpoint_every,
-      "--keep", std::to_string(args.session.keep), "--base-timeout",
-      fmt::format("{}", args.base_timeout), "--quiet"};
-  std::vector<char*> argv;
-  argv.reserve(argv_text.size() + 1);
-  for (std::string& a : argv_text) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const int log_fd = ::open(task.log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-  const int null_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
-  if (log_fd < 0 || null_fd < 0) throw std::runtime_error("cannot open " + task.log);
-  task.pid = ::fork();
-  if (task.pid == 0) {
-    ::dup2(null_fd, 0);
-    ::dup2(log_fd, 1);
-    ::dup2(log_fd, 2);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  ::close(log_fd);
-  ::close(null_fd);
-  if (task.pid < 0) throw std::runtime_error("fork failed");
-  return task;
+std::string case_log(const SweepArgs& args, const SweepCase& c) {
+  return (fs::path(args.out) / "logs" / fmt::format("case-{}.log", c.index)).string();
 }
 
 std::string last_line(const std::string& path) {
@@ -144,109 +114,70 @@ std::string last_line(const std::string& path) {
   return last;
 }
 
-// All cases on this machine, `jobs` processes of `threads` threads.
-int run_all(const SweepArgs& args, const Sweep& sweep) {
-  const int threads = args.session.threads > 0 ? args.session.threads : 1;
-  const int jobs = args.jobs > 0 ? args.jobs
-                                 : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) /
-                                                   threads);
-  const auto cases = sweep.cases();
-  // The first case of each seed goes first: it makes that seed's base, so
-  // the bases of all seeds run side by side.
+// The cases still to run, the first case of each seed first: it makes that
+// seed's base, so that the bases of all seeds run side by side.
+std::vector<SweepCase> cases_to_run(const Sweep& sweep, const std::string& out, int& done) {
   std::vector<SweepCase> pending;
-  int done_before = 0;
-  try {
-    write_case_list(sweep, args.out);
-    for (const bool first_of_seed : {true, false})
-      for (const SweepCase& c : cases)
-        if ((c.value_index == 0) == first_of_seed) {
-          if (case_completed(sweep, args.out, c))
-            ++done_before;
-          else
-            pending.push_back(c);
-        }
-  } catch (const ConfigError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return 2;
-  }
-  fs::create_directories(fs::path(args.out) / "logs");
-  const std::string exe = fs::read_symlink("/proc/self/exe").string();
-  fmt::print("sweep {}: {} cases ({} values x {} seeds), {} already completed; {} job{} x {} "
-             "thread{}\n",
-             args.file, cases.size(), sweep.values.size(), sweep.seeds.size(), done_before, jobs,
-             jobs == 1 ? "" : "s", threads, threads == 1 ? "" : "s");
-  std::fflush(stdout);
-
-  install_stop_handlers();
-  const auto start = Clock::now();
-  const std::size_t to_run = pending.size();
-  std::vector<Task> running;
-  std::vector<double> case_seconds;  // of cases whose base was ready
-  int finished = 0, failed = 0, stopped_by = 0;
-  while (!pending.empty() || !running.empty()) {
-    if (const int sig = stop_signal(); sig != 0 && stopped_by == 0) {
-      stopped_by = sig;
-      pending.clear();
-      for (const Task& t : running) ::kill(t.pid, sig);  // each writes a checkpoint and exits
-    }
-    // Cases whose base is ready, or of a seed no running task is making.
-    while (static_cast<int>(running.size()) < jobs) {
-      auto next = std::find_if(pending.begin(), pending.end(), [&](const SweepCase& c) {
-        return fs::exists(sweep_point_a(args.out, c.seed)) ||
-               std::none_of(running.begin(), running.end(),
-                            [&](const Task& t) { return t.c.seed == c.seed; });
-      });
-      if (next == pending.end()) break;
-      running.push_back(launch(args, exe, *next, threads));
-      if (!running.back().base_ready)
-        fmt::print("seed {}: case {} makes or finds the base run in {}\n", next->seed,
-                   next->index, sweep_base_dir(args.out, next->seed));
-      pending.erase(next);
-    }
-    int status = 0;
-    const pid_t pid = ::waitpid(-1, &status, WNOHANG);
-    if (pid <= 0) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      continue;
-    }
-    const auto it = std::find_if(running.begin(), running.end(),
-                                 [&](const Task& t) { return t.pid == pid; });
-    if (it == running.end()) continue;
-    const Task task = *it;
-    running.erase(it);
-    ++finished;
-    const double seconds = seconds_since(task.started);
-    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    std::string outcome;
-    if (code == 0) {
-      if (task.base_ready) case_seconds.push_back(seconds);
-      try {
-        const JsonValue summary = read_json_file(
-            (fs::path(sweep_case_dir(args.out, task.c.index)) / "summary.json").string());
-        outcome = fmt::format("delta_phi = {:+.3f} deg", summary.number_at({"delta_phi_deg"}));
-      } catch (const JsonError& e) {
-        outcome = e.what();
+  for (const bool first_of_seed : {true, false})
+    for (const SweepCase& c : sweep.cases())
+      if ((c.value_index == 0) == first_of_seed) {
+        if (case_completed(sweep, out, c))
+          ++done;
+        else
+          pending.push_back(c);
       }
-    } else if (stopped_by != 0 && code == 128 + stopped_by) {
-      outcome = "stopped after a checkpoint";
-    } else {
-      ++failed;
-      outcome = fmt::format("FAILED (exit {}): {}  [log: {}]", code, last_line(task.log), task.log);
-    }
-    // Case times once the bases are made, else the mean so far of everything.
-    const std::size_t left = pending.size() + running.size();
-    double mean = seconds_since(start) / finished * std::min(jobs, static_cast<int>(to_run));
-    if (!case_seconds.empty()) {
-      mean = 0.0;
-      for (const double s : case_seconds) mean += s;
-      mean /= static_cast<double>(case_seconds.size());
-    }
-    fmt::print("[{}/{}] {}: {} in {}; ETA {}\n", finished, to_run, task.c.name(), outcome,
-               format_duration(seconds),
-               format_duration(mean * static_cast<double>(left) / jobs));
-    std::fflush(stdout);
-  }
+  return pending;
+}
 
+// The ETA of a sweep: the mean time of the cases whose base was ready when
+// they started (their time is the case's alone), else the mean so far of
+// everything.
+class SweepClock {
+ public:
+  SweepClock(int jobs, std::size_t cases) : jobs_(jobs), cases_(cases) {}
+  void ended(double seconds, bool base_was_ready) {
+    ++finished_;
+    if (base_was_ready) case_seconds_.push_back(seconds);
+  }
+  int finished() const { return finished_; }
+  double eta(std::size_t left) const {
+    double mean = seconds_since(start_) / finished_ * std::min(static_cast<double>(jobs_), static_cast<double>(cases_));
+    if (!case_seconds_.empty()) {
+      mean = 0.0;
+      for (const double s : case_seconds_) mean += s;
+      mean /= static_cast<double>(case_seconds_.size());
+    }
+    return mean * static_cast<double>(left) / jobs_;
+  }
+  double elapsed() const { return seconds_since(start_); }
+
+ private:
+  Clock::time_point start_ = Clock::now();
+  int jobs_;
+  std::size_t cases_;
+  int finished_ = 0;
+  std::vector<double> case_seconds_;
+};
+
+// What became of a case's process, for its progress line.
+std::string outcome(const SweepArgs& args, const SweepCase& c, int code, int stopped_by) {
+  if (code == 0) {
+    try {
+      const JsonValue summary =
+          read_json_file((fs::path(sweep_case_dir(args.out, c.index)) / "summary.json").string());
+      return fmt::format("delta_phi = {:+.3f} deg", summary.number_at({"delta_phi_deg"}));
+    } catch (const JsonError& e) {
+      return e.what();
+    }
+  }
+  if (stopped_by != 0 && code == 128 + stopped_by) return "stopped after a checkpoint";
+  return fmt::format("FAILED (exit {}): {}  [log: {}]", code, last_line(case_log(args, c)),
+                     case_log(args, c));
+}
+
+// The final report; the exit code of the sweep.
+int report(const SweepArgs& args, const Sweep& sweep, const SweepClock& clock, int failed,
+           int stopped_by) {
   const SweepCollection collection = collect_sweep(args.out);
   if (stopped_by != 0) {
     fmt::print(stderr,
@@ -257,12 +188,86 @@ int run_all(const SweepArgs& args, const Sweep& sweep) {
     return 128 + stopped_by;
   }
   fmt::print("sweep done in {}: {} of {} cases in {}/sweep.csv, {}/sweep.h5{}\n",
-             format_duration(seconds_since(start)), collection.rows.size(), collection.cases,
-             args.out, args.out,
+             format_duration(clock.elapsed()), collection.rows.size(), collection.cases, args.out,
+             args.out,
              sweep.seeds.size() > 1 ? fmt::format(", {}/sweep_stats.csv", args.out) : "");
   std::fflush(stdout);
   for (const std::string& missing : collection.missing) fmt::print(stderr, "missing: {}\n", missing);
   return failed == 0 && collection.missing.empty() ? 0 : 1;
+}
+
+// Starts cases while the pool has room: those whose base is ready, or of a
+// seed no running case is making. Remembers which started with their base
+// ready: their time is the case's alone.
+void launch_ready(const SweepArgs& args, const std::vector<SweepCase>& cases,
+                  std::vector<SweepCase>& pending, ProcessPool& pool,
+                  std::vector<bool>& base_ready, int threads) {
+  while (!pool.full()) {
+    const std::vector<int> running = pool.tags();
+    const auto next = std::find_if(pending.begin(), pending.end(), [&](const SweepCase& c) {
+      return fs::exists(sweep_point_a(args.out, c.seed)) ||
+             std::none_of(running.begin(), running.end(), [&](int k) {
+               return cases[static_cast<std::size_t>(k)].seed == c.seed;
+             });
+    });
+    if (next == pending.end()) return;
+    const auto k = static_cast<std::size_t>(next->index);
+    base_ready[k] = fs::exists(sweep_point_a(args.out, next->seed));
+    pool.launch(case_command(args, *next, threads), case_log(args, *next), next->index);
+    if (!base_ready[k])
+      fmt::print("seed {}: case {} makes or finds the base run in {}\n", next->seed, next->index,
+                 sweep_base_dir(args.out, next->seed));
+    pending.erase(next);
+  }
+}
+
+// All cases on this machine, `jobs` child processes of `threads` threads.
+int run_all(const SweepArgs& args, const Sweep& sweep) {
+  const int threads = args.session.threads > 0 ? args.session.threads : 1;
+  const int jobs = args.jobs > 0 ? args.jobs
+                                 : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) /
+                                                   threads);
+  int done_before = 0;
+  std::vector<SweepCase> pending;
+  try {
+    write_case_list(sweep, args.out);
+    pending = cases_to_run(sweep, args.out, done_before);
+  } catch (const ConfigError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 2;
+  }
+  fs::create_directories(fs::path(args.out) / "logs");
+  fmt::print("sweep {}: {} cases ({} values x {} seeds), {} already completed; {} job{} x {} "
+             "thread{}\n",
+             args.file, sweep.cases().size(), sweep.values.size(), sweep.seeds.size(),
+             done_before, jobs, jobs == 1 ? "" : "s", threads, threads == 1 ? "" : "s");
+  std::fflush(stdout);
+
+  install_stop_handlers();
+  const std::vector<SweepCase> cases = sweep.cases();
+  const std::size_t to_run = pending.size();
+  std::vector<bool> base_ready(cases.size());
+  ProcessPool pool(jobs);
+  SweepClock clock(jobs, to_run);
+  int failed = 0, stopped_by = 0;
+  while (!pending.empty() || !pool.empty()) {
+    if (const int sig = stop_signal(); sig != 0 && stopped_by == 0) {
+      stopped_by = sig;
+      pending.clear();
+      pool.signal_all(sig);  // each writes a checkpoint and exits
+    }
+    launch_ready(args, cases, pending, pool, base_ready, threads);
+    const auto ended = pool.reap(std::chrono::milliseconds(50));
+    if (!ended) continue;
+    const SweepCase& c = cases[static_cast<std::size_t>(ended->tag)];
+    clock.ended(ended->seconds, base_ready[static_cast<std::size_t>(c.index)]);
+    if (ended->code != 0 && !(stopped_by != 0 && ended->code == 128 + stopped_by)) ++failed;
+    fmt::print("[{}/{}] {}: {} in {}; ETA {}\n", clock.finished(), to_run, c.name(),
+               outcome(args, c, ended->code, stopped_by), format_duration(ended->seconds),
+               format_duration(clock.eta(pending.size() + pool.tags().size())));
+    std::fflush(stdout);
+  }
+  return report(args, sweep, clock, failed, stopped_by);
 }
 
 int sweep_command(const SweepArgs& args) {

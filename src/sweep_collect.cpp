@@ -1,0 +1,228 @@
+#include "vibrotriax/sweep_collect.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "hdf5_archive.hpp"
+#include "vibrotriax/json_reader.hpp"
+#include "vibrotriax/json_writer.hpp"
+#include "vibrotriax/sweep_layout.hpp"
+
+namespace vt {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct TableColumn {
+  std::string name, unit, description;
+  std::vector<double> values;
+  bool integer = false;
+};
+
+// The same columns as a CSV table and as a group of 1-D datasets.
+std::string to_csv(const std::vector<TableColumn>& columns) {
+  std::string text;
+  for (std::size_t k = 0; k < columns.size(); ++k)
+    text += (k == 0 ? "" : ",") + columns[k].name;
+  text += "\n";
+  const std::size_t rows = columns.empty() ? 0 : columns[0].values.size();
+  for (std::size_t r = 0; r < rows; ++r) {
+    for (std::size_t k = 0; k < columns.size(); ++k) {
+      const double x = columns[k].values[r];
+      text += k == 0 ? "" : ",";
+      text += columns[k].integer ? fmt::format("{}", std::llround(x)) : fmt::format("{}", x);
+    }
+    text += "\n";
+  }
+  return text;
+}
+
+void write_group(const h5::Group& file, const std::string& name,
+                 const std::vector<TableColumn>& columns) {
+  const auto group = file.create_group(name);
+  for (const TableColumn& column : columns) {
+    const h5::Meta meta{column.unit, column.description};
+    if (column.integer) {
+      const std::vector<std::int64_t> values(column.values.begin(), column.values.end());
+      group.write(column.name, values, &meta);
+    } else {
+      group.write(column.name, column.values, &meta);
+    }
+  }
+}
+
+// The results of every quantity, with the accessor that reads it from a row.
+struct Quantity {
+  const char* name;
+  const char* unit;
+  const char* description;
+  double SweepRow::*field;
+};
+
+const std::vector<Quantity>& quantities() {
+  static const std::vector<Quantity> list = {
+      {"phi_A_deg", "deg", "friction angle at point A", &SweepRow::phi_a_deg},
+      {"phi_B_deg", "deg", "friction angle at point B (windowed mean)", &SweepRow::phi_b_deg},
+      {"delta_phi_deg", "deg", "phi_B - phi_A", &SweepRow::delta_phi_deg},
+      {"eps_v_A", "1", "volumetric strain at point A", &SweepRow::eps_v_a},
+      {"eps_v_B", "1", "volumetric strain at point B", &SweepRow::eps_v_b},
+      {"delta_eps_v", "1", "eps_v_B - eps_v_A", &SweepRow::delta_eps_v},
+  };
+  return list;
+}
+
+// The vibration parameters of a list of cases.
+std::vector<TableColumn> parameter_columns(const std::vector<SweepCase>& cases) {
+  std::vector<TableColumn> columns = {
+      {"A_v", "1/s", "axial strain-rate amplitude", {}, false},
+      {"f_v", "Hz", "vibration frequency", {}, false},
+      {"A_d", "1", "strain amplitude A_v / (2 pi f_v)", {}, false},
+      {"A_a", "1/s^2", "acceleration amplitude A_v 2 pi f_v", {}, false},
+  };
+  for (const SweepCase& c : cases) {
+    columns[0].values.push_back(c.amplitude);
+    columns[1].values.push_back(c.frequency);
+    columns[2].values.push_back(c.strain_amplitude());
+    columns[3].values.push_back(c.acceleration_amplitude());
+  }
+  return columns;
+}
+
+std::vector<TableColumn> case_table(const std::vector<SweepRow>& rows) {
+  std::vector<SweepCase> cases;
+  TableColumn index{"case", "1", "case index (DIR/case-<k>)", {}, true};
+  TableColumn seed{"seed", "1", "random.seed of the packing", {}, true};
+  for (const SweepRow& row : rows) {
+    cases.push_back(row.c);
+    index.values.push_back(row.c.index);
+    seed.values.push_back(static_cast<double>(row.c.seed));
+  }
+  std::vector<TableColumn> columns = {index, seed};
+  for (TableColumn& column : parameter_columns(cases)) columns.push_back(std::move(column));
+  for (const Quantity& q : quantities()) {
+    TableColumn column{q.name, q.unit, q.description, {}, false};
+    for (const SweepRow& row : rows) column.values.push_back(row.*q.field);
+    columns.push_back(std::move(column));
+  }
+  TableColumn wall{"wall_seconds", "s", "wall-clock time of the case's vibration stage", {}, false};
+  for (const SweepRow& row : rows) wall.values.push_back(row.wall_seconds);
+  columns.push_back(std::move(wall));
+  return columns;
+}
+
+// Mean and sample standard deviation over the seeds, per parameter value.
+std::vector<TableColumn> stats_table(const std::vector<SweepRow>& rows) {
+  std::vector<std::vector<const SweepRow*>> groups;
+  std::vector<int> value_of_group;
+  for (const SweepRow& row : rows) {
+    auto it = std::find(value_of_group.begin(), value_of_group.end(), row.c.value_index);
+    if (it == value_of_group.end()) {
+      value_of_group.push_back(row.c.value_index);
+      groups.emplace_back();
+      it = value_of_group.end() - 1;
+    }
+    groups[static_cast<std::size_t>(it - value_of_group.begin())].push_back(&row);
+  }
+  std::vector<SweepCase> first_of_group;
+  TableColumn seeds{"seeds", "1", "number of seeds averaged", {}, true};
+  for (const auto& group : groups) {
+    first_of_group.push_back(group.front()->c);
+    seeds.values.push_back(static_cast<double>(group.size()));
+  }
+  std::vector<TableColumn> columns = parameter_columns(first_of_group);
+  columns.push_back(seeds);
+  for (const Quantity& q : quantities()) {
+    TableColumn mean{std::string(q.name) + "_mean", q.unit,
+                     std::string("mean over the seeds of ") + q.description, {}, false};
+    TableColumn std_dev{std::string(q.name) + "_std", q.unit,
+                        std::string("sample standard deviation over the seeds of ") +
+                            q.description,
+                        {}, false};
+    for (const auto& group : groups) {
+      double sum = 0.0;
+      for (const SweepRow* row : group) sum += row->*q.field;
+      const double m = sum / static_cast<double>(group.size());
+      double squares = 0.0;
+      for (const SweepRow* row : group) squares += (row->*q.field - m) * (row->*q.field - m);
+      mean.values.push_back(m);
+      std_dev.values.push_back(group.size() > 1
+                                   ? std::sqrt(squares / static_cast<double>(group.size() - 1))
+                                   : NAN);
+    }
+    columns.push_back(std::move(mean));
+    columns.push_back(std::move(std_dev));
+  }
+  return columns;
+}
+
+void write_sweep_h5(const std::string& path, SweepVariable vary,
+                    const std::vector<TableColumn>& cases, const std::vector<TableColumn>* stats) {
+  // Written beside and renamed, so a reader never sees a half-written file.
+  const std::string temporary = path + ".tmp";
+  {
+    h5::File file = h5::File::create(temporary, {.unsieved = false});
+    file.set_attribute("vary", std::string(sweep_variable_name(vary)));
+    write_group(file, "cases", cases);
+    if (stats != nullptr) write_group(file, "stats", *stats);
+    file.close();
+  }
+  fs::rename(temporary, path);
+}
+
+}  // namespace
+
+SweepCollection collect_sweep(const std::string& out) {
+  const CaseList list = read_case_list(out);
+  SweepCollection collection;
+  collection.cases = static_cast<int>(list.cases.size());
+  std::set<std::int64_t> seeds;
+  for (const SweepCase& c : list.cases) {
+    seeds.insert(c.seed);
+    const std::string summary_path = (fs::path(sweep_case_dir(out, c.index)) / "summary.json").string();
+    if (!fs::exists(summary_path)) {
+      collection.missing.push_back(c.name() + ": not run (no summary.json)");
+      continue;
+    }
+    try {
+      const JsonValue summary = read_json_file(summary_path);
+      const std::string status = summary.string_or_empty("status");
+      if (status != "completed") {
+        const std::string error = summary.string_or_empty("error");
+        collection.missing.push_back(fmt::format("{}: {}{}", c.name(),
+                                                 status.empty() ? "no status" : status,
+                                                 error.empty() ? "" : ": " + error));
+        continue;
+      }
+      SweepRow row;
+      row.c = c;
+      row.phi_a_deg = summary.number_at({"phi_A_deg"});
+      row.phi_b_deg = summary.number_at({"phi_B_deg"});
+      row.delta_phi_deg = summary.number_at({"delta_phi_deg"});
+      row.eps_v_a = summary.number_at({"eps_v_A"});
+      row.eps_v_b = summary.number_at({"eps_v_B"});
+      row.delta_eps_v = summary.number_at({"delta_eps_v"});
+      row.wall_seconds = summary.number_at({"stages", "vibration", "wall_seconds"});
+      collection.rows.push_back(row);
+    } catch (const JsonError& e) {
+      collection.missing.push_back(fmt::format("{}: unreadable summary: {}", c.name(),
+                                               e.what()));
+    }
+  }
+  const std::vector<TableColumn> cases = case_table(collection.rows);
+  write_file_atomically((fs::path(out) / "sweep.csv").string(), to_csv(cases));
+  if (seeds.size() > 1) {
+    const std::vector<TableColumn> stats = stats_table(collection.rows);
+    write_file_atomically((fs::path(out) / "sweep_stats.csv").string(), to_csv(stats));
+    write_sweep_h5((fs::path(out) / "sweep.h5").string(), list.vary, cases, &stats);
+  } else {
+    write_sweep_h5((fs::path(out) / "sweep.h5").string(), list.vary, cases, nullptr);
+  }
+  return collection;
+}
+
+}  // namespace vt
