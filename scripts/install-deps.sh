@@ -3,7 +3,8 @@
 # Idempotent: skips apt entirely when everything is already present.
 set -euo pipefail
 packages=(cmake g++ make pkg-config libeigen3-dev libhdf5-dev libfmt-dev
-          libtomlplusplus-dev libcli11-dev libgtest-dev libbenchmark-dev
+          libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libseccomp-dev libgtest-dev
+          libbenchmark-dev
           python3-h5py python3-numpy python3-matplotlib)
 missing=()
 for p in "${packages[@]}"; do

@@ -7,7 +7,7 @@
 #include <fmt/format.h>
 
 #include "vibrotriax/diagnostics.hpp"
-#include "vibrotriax/json_writer.hpp"
+#include "vibrotriax/atomic_file.hpp"
 #include "vibrotriax/series_record.hpp"
 
 namespace vt {
@@ -83,7 +83,7 @@ void RunOutputs::flush_after_failure() noexcept {
 
 void RunOutputs::write_summary(const RunSummary& summary) const {
   if (!dir_.empty())
-    write_file_atomically((fs::path(dir_) / "summary.json").string(), summary.to_json().dump() + "\n");
+    write_file_atomically((fs::path(dir_) / "summary.json").string(), to_text(summary.to_json()));
 }
 
 }  // namespace vt

@@ -61,45 +61,44 @@ double RunSummary::particle_steps_per_second() const {
                           : 0.0;
 }
 
-JsonObject RunSummary::to_json() const {
-  JsonObject stages_json;
+Json RunSummary::to_json() const {
+  Json stages_json = Json::object();
   for (const StageRecord& s : stages)
-    stages_json.add(s.name, JsonObject()
-                                .add("steps", s.steps)
-                                .add("sim_seconds", s.sim_seconds)
-                                .add("wall_seconds", s.wall_seconds));
-  JsonObject j;
-  j.add("status", status);
-  if (!error.empty()) j.add("error", error);
-  j.add("code_version", VIBROTRIAX_VERSION)
-      .add("particles", particles)
-      .add("dt", dt)
-      .add("threads", threads)
-      .add("vibration", vibration)
-      .add("phi_A_deg", phi_a_deg)
-      .add("phi_B_deg", phi_b_deg)
-      .add("delta_phi_deg", delta_phi_deg)
-      .add("sigma_z_A", sigma_z_a)
-      .add("sigma_z_B", sigma_z_b)
-      .add("eps_z_A", eps_z_a)
-      .add("eps_v_A", eps_v_a)
-      .add("eps_v_B", eps_v_b)
-      .add("delta_eps_v", eps_v_b - eps_v_a)
-      .add("compaction_stress_error", compaction_stress_error)
-      .add("compaction_unbalanced_force", compaction_unbalanced)
-      .add("lateral_stress_mean_shear", lateral_stress_shear)
-      .add("lateral_stress_mean_final", lateral_stress_final)
-      .add("stages", stages_json)
-      .add("total_steps", total_steps)
-      .add("wall_seconds", wall_seconds)
-      .add("particle_steps_per_second", particle_steps_per_second())
-      .add("neighbor_builds", neighbor_builds);
-  JsonObject profile;
-  for (const auto& [name, seconds] : times.named()) profile.add(name, seconds);
-  j.add("profile_seconds", profile)
-      .add("parallel_regions_per_step", times.parallel_regions_per_step())
-      .add("barriers_per_step", times.barriers_per_step())
-      .add("serial_fraction", times.serial_fraction());
+    stages_json[s.name] = {{"steps", s.steps},
+                           {"sim_seconds", s.sim_seconds},
+                           {"wall_seconds", s.wall_seconds}};
+  Json j;
+  j["status"] = status;
+  if (!error.empty()) j["error"] = error;
+  j["code_version"] = VIBROTRIAX_VERSION;
+  j["particles"] = particles;
+  j["dt"] = dt;
+  j["threads"] = threads;
+  j["vibration"] = vibration;
+  j["phi_A_deg"] = phi_a_deg;
+  j["phi_B_deg"] = phi_b_deg;
+  j["delta_phi_deg"] = delta_phi_deg;
+  j["sigma_z_A"] = sigma_z_a;
+  j["sigma_z_B"] = sigma_z_b;
+  j["eps_z_A"] = eps_z_a;
+  j["eps_v_A"] = eps_v_a;
+  j["eps_v_B"] = eps_v_b;
+  j["delta_eps_v"] = eps_v_b - eps_v_a;
+  j["compaction_stress_error"] = compaction_stress_error;
+  j["compaction_unbalanced_force"] = compaction_unbalanced;
+  j["lateral_stress_mean_shear"] = lateral_stress_shear;
+  j["lateral_stress_mean_final"] = lateral_stress_final;
+  j["stages"] = stages_json;
+  j["total_steps"] = total_steps;
+  j["wall_seconds"] = wall_seconds;
+  j["particle_steps_per_second"] = particle_steps_per_second();
+  j["neighbor_builds"] = neighbor_builds;
+  Json profile = Json::object();
+  for (const auto& [name, seconds] : times.named()) profile[name] = seconds;
+  j["profile_seconds"] = profile;
+  j["parallel_regions_per_step"] = times.parallel_regions_per_step();
+  j["barriers_per_step"] = times.barriers_per_step();
+  j["serial_fraction"] = times.serial_fraction();
   return j;
 }
 

@@ -11,7 +11,7 @@
 
 #include "vibrotriax/force_sum.hpp"
 #include "hdf5_archive.hpp"
-#include "vibrotriax/json_writer.hpp"
+#include "vibrotriax/atomic_file.hpp"
 
 namespace vt {
 

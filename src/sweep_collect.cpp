@@ -8,8 +8,8 @@
 #include <fmt/format.h>
 
 #include "hdf5_archive.hpp"
-#include "vibrotriax/json_reader.hpp"
-#include "vibrotriax/json_writer.hpp"
+#include "vibrotriax/atomic_file.hpp"
+#include "vibrotriax/json.hpp"
 #include "vibrotriax/sweep_layout.hpp"
 
 namespace vt {
@@ -189,10 +189,10 @@ SweepCollection collect_sweep(const std::string& out) {
       continue;
     }
     try {
-      const JsonValue summary = read_json_file(summary_path);
-      const std::string status = summary.string_or_empty("status");
+      const Json summary = read_json_file(summary_path);
+      const std::string status = string_or_empty(summary, "status");
       if (status != "completed") {
-        const std::string error = summary.string_or_empty("error");
+        const std::string error = string_or_empty(summary, "error");
         collection.missing.push_back(fmt::format("{}: {}{}", c.name(),
                                                  status.empty() ? "no status" : status,
                                                  error.empty() ? "" : ": " + error));
@@ -200,13 +200,13 @@ SweepCollection collect_sweep(const std::string& out) {
       }
       SweepRow row;
       row.c = c;
-      row.phi_a_deg = summary.number_at({"phi_A_deg"});
-      row.phi_b_deg = summary.number_at({"phi_B_deg"});
-      row.delta_phi_deg = summary.number_at({"delta_phi_deg"});
-      row.eps_v_a = summary.number_at({"eps_v_A"});
-      row.eps_v_b = summary.number_at({"eps_v_B"});
-      row.delta_eps_v = summary.number_at({"delta_eps_v"});
-      row.wall_seconds = summary.number_at({"stages", "vibration", "wall_seconds"});
+      row.phi_a_deg = number_at(summary, {"phi_A_deg"});
+      row.phi_b_deg = number_at(summary, {"phi_B_deg"});
+      row.delta_phi_deg = number_at(summary, {"delta_phi_deg"});
+      row.eps_v_a = number_at(summary, {"eps_v_A"});
+      row.eps_v_b = number_at(summary, {"eps_v_B"});
+      row.delta_eps_v = number_at(summary, {"delta_eps_v"});
+      row.wall_seconds = number_at(summary, {"stages", "vibration", "wall_seconds"});
       collection.rows.push_back(row);
     } catch (const JsonError& e) {
       collection.missing.push_back(fmt::format("{}: unreadable summary: {}", c.name(),

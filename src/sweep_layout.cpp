@@ -12,8 +12,8 @@
 
 #include <fmt/format.h>
 
-#include "vibrotriax/json_reader.hpp"
-#include "vibrotriax/json_writer.hpp"
+#include "vibrotriax/atomic_file.hpp"
+#include "vibrotriax/json.hpp"
 #include "vibrotriax/series_file.hpp"
 
 namespace vt {
@@ -108,7 +108,7 @@ bool run_completed(const std::string& dir) {
   const std::string summary = (fs::path(dir) / "summary.json").string();
   if (!fs::exists(summary) || !fs::exists(fs::path(dir) / "results.h5")) return false;
   try {
-    return read_json_file(summary).string_or_empty("status") == "completed";
+    return string_or_empty(read_json_file(summary), "status") == "completed";
   } catch (const JsonError&) {
     return false;
   }

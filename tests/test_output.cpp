@@ -1,7 +1,8 @@
 // Output files: the HDF5 time series and the JSON summary. Both are read back
 // by independent readers (h5py, Python's json) as well as by our own code,
 // so that a bug shared by writer and reader cannot hide.
-#include "vibrotriax/json_writer.hpp"
+#include "vibrotriax/atomic_file.hpp"
+#include "vibrotriax/json.hpp"
 #include "vibrotriax/series_file.hpp"
 
 #include <gtest/gtest.h>
@@ -299,41 +300,9 @@ TEST(SeriesFile, ErrorsNameThePathAndWhatFailed) {
 }
 
 // ---------------------------------------------------------------------------
-// JsonWriter
+// JSON (nlohmann-json, as configured in vibrotriax/json.hpp)
 
-TEST(JsonWriter, PrettyPrintsNestedObjectsInInsertionOrder) {
-  vt::JsonObject walls;
-  walls.add("x", 40000.0).add("count", 6);
-  vt::JsonObject summary;
-  summary.add("phase", "compaction")
-      .add("converged", true)
-      .add("walls", walls)
-      .add("empty", vt::JsonObject{})
-      .add("steps", std::int64_t{-9007199254740993})
-      .add("phi", 0.5);
-  EXPECT_EQ(summary.dump(),
-            "{\n"
-            "  \"phase\": \"compaction\",\n"
-            "  \"converged\": true,\n"
-            "  \"walls\": {\n"
-            "    \"x\": 40000.0,\n"
-            "    \"count\": 6\n"
-            "  },\n"
-            "  \"empty\": {},\n"
-            "  \"steps\": -9007199254740993,\n"
-            "  \"phi\": 0.5\n"
-            "}");
-  EXPECT_EQ(walls.dump(4), "{\n    \"x\": 40000.0,\n    \"count\": 6\n}");
-  EXPECT_EQ(vt::JsonObject{}.dump(), "{}");
-}
-
-TEST(JsonWriter, RejectsDuplicateKeys) {
-  vt::JsonObject object;
-  object.add("phi", 0.5);
-  EXPECT_THROW(object.add("phi", 0.6), std::invalid_argument);
-}
-
-TEST(JsonWriter, DoublesReadBackBitwiseInPython) {
+TEST(Json, DoublesReadBackBitwiseInPython) {
   if (!python_has("json")) GTEST_SKIP() << "no /usr/bin/python3";
   const std::vector<double> values = {0.1,
                                       1e-300,
@@ -344,16 +313,16 @@ TEST(JsonWriter, DoublesReadBackBitwiseInPython) {
                                       5e-324,  // smallest subnormal
                                       std::numeric_limits<double>::max(),
                                       -2.5e22};
-  vt::JsonObject numbers;
-  for (std::size_t i = 0; i < values.size(); ++i) numbers.add("v" + std::to_string(i), values[i]);
-  vt::JsonObject summary;
-  summary.add("numbers", numbers)
-      .add("nan", std::numeric_limits<double>::quiet_NaN())
-      .add("inf", -std::numeric_limits<double>::infinity());
+  vt::Json numbers = vt::Json::object();
+  for (std::size_t i = 0; i < values.size(); ++i) numbers["v" + std::to_string(i)] = values[i];
+  vt::Json summary;
+  summary["numbers"] = numbers;
+  summary["nan"] = std::numeric_limits<double>::quiet_NaN();
+  summary["inf"] = -std::numeric_limits<double>::infinity();
 
   ScratchDir dir;
   const std::string path = dir.file("summary.json");
-  vt::write_file_atomically(path, summary.dump() + "\n");
+  vt::write_file_atomically(path, vt::to_text(summary));
   const std::string output = run_python(dir, R"(
 import json, struct
 d = json.load(open(')" + path + R"('))
@@ -367,27 +336,60 @@ print(d['nan'], d['inf'])
                 std::to_string(std::bit_cast<std::int64_t>(values[i])) + "\n";
   expected += "None None\n";
   EXPECT_EQ(output, expected);
+  // And in our own reader, in the order written.
+  const vt::Json back = vt::read_json_file(path);
+  std::size_t i = 0;
+  for (const auto& [key, x] : back["numbers"].items()) {
+    EXPECT_EQ(key, "v" + std::to_string(i));
+    EXPECT_EQ(std::bit_cast<std::int64_t>(x.get<double>()), std::bit_cast<std::int64_t>(values[i]));
+    ++i;
+  }
+  EXPECT_EQ(i, values.size());
 }
 
-TEST(JsonWriter, EscapesQuotesBackslashesAndControlCharacters) {
-  const std::string text = "say \"hi\" C:\\dir\nline\ttab\x01 φ";
-  vt::JsonObject object;
-  object.add("k\"ey", text);
-  EXPECT_EQ(object.dump(0), "{\n\"k\\\"ey\": \"say \\\"hi\\\" C:\\\\dir\\nline\\ttab\\u0001 φ\"\n}");
-
+TEST(Json, TextThatIsNotUtf8IsStillWrittenAndReadsInPython) {
+  // An error message naming a file whose name is not UTF-8: summary.json of
+  // the failed run must still be written (the bytes replaced), not throw.
+  vt::Json summary;
+  summary["status"] = "failed";
+  summary["error"] = std::string("/data/run\xff\xfe/results.h5: cannot create file");
+  summary["quote"] = "say \"hi\" C:\\dir\nline\ttab\x01 φ";
+  std::string text;
+  ASSERT_NO_THROW(text = vt::to_text(summary));
+  EXPECT_EQ(text.back(), '\n');
   if (!python_has("json")) GTEST_SKIP() << "no /usr/bin/python3";
   ScratchDir dir;
   const std::string path = dir.file("summary.json");
-  vt::write_file_atomically(path, object.dump());
+  vt::write_file_atomically(path, text);
   const std::string output = run_python(dir, R"(
 import json
 d = json.load(open(')" + path + R"(', encoding='utf-8'))
-print(d == {'k"ey': 'say "hi" C:\\dir\nline\ttab\x01 \u03c6'})
+print(d['status'], d['error'].startswith('/data/run'), d['error'].endswith('cannot create file'))
+print(d['quote'] == 'say "hi" C:\\dir\nline\ttab\x01 \u03c6')
 )");
-  EXPECT_EQ(output, "True\n");
+  EXPECT_EQ(output, "failed True True\nTrue\n");
 }
 
-TEST(JsonWriter, AtomicWriteReplacesTheFileAndLeavesNoTemporary) {
+TEST(Json, ReadErrorsNameTheFileAndThePath) {
+  ScratchDir dir;
+  const std::string path = dir.file("summary.json");
+  std::ofstream(path) << "{\"stages\": {\"vibration\": {\"steps\": 3}}, \"status\": 7}";
+  const vt::Json summary = vt::read_json_file(path);
+  EXPECT_EQ(vt::number_at(summary, {"stages", "vibration", "steps"}), 3.0);
+  EXPECT_EQ(vt::string_or_empty(summary, "status"), "");  // not a string
+  try {
+    vt::number_at(summary, {"stages", "vibration", "wall_seconds"});
+    ADD_FAILURE() << "a missing path must throw";
+  } catch (const vt::JsonError& e) {
+    EXPECT_NE(std::string(e.what()).find("stages.vibration.wall_seconds"), std::string::npos);
+  }
+  std::ofstream(path) << "{\"truncated\": ";
+  expect_runtime_error_naming([&] { vt::read_json_file(path); }, {path});
+  expect_runtime_error_naming([&] { vt::read_json_file(dir.file("missing.json")); },
+                              {dir.file("missing.json")});
+}
+
+TEST(AtomicFile, ReplacesTheFileAndLeavesNoTemporary) {
   ScratchDir dir;
   const std::string path = dir.file("summary.json");
   std::ofstream(path) << "old contents, longer than the new ones";

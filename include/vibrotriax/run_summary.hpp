@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "vibrotriax/config.hpp"
-#include "vibrotriax/json_writer.hpp"
+#include "vibrotriax/json.hpp"
 #include "vibrotriax/protocol.hpp"
 #include "vibrotriax/run_record.hpp"
 #include "vibrotriax/simulation.hpp"
@@ -34,7 +34,7 @@ struct RunSummary {
   std::int64_t session_steps = 0;       // steps run in this session
 
   double particle_steps_per_second() const;
-  JsonObject to_json() const;
+  Json to_json() const;
   std::string to_text() const;
   std::string profile_text() const;     // the step breakdown, for --profile
 };

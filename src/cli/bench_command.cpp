@@ -16,7 +16,8 @@
 #include "cli/bench_result.hpp"
 #include "cli/bench_workloads.hpp"
 #include "cli/commands.hpp"
-#include "vibrotriax/json_writer.hpp"
+#include "vibrotriax/atomic_file.hpp"
+#include "vibrotriax/json.hpp"
 
 namespace vt::cli {
 
@@ -31,7 +32,7 @@ int bench(const BenchArgs& args) {
     r.repeat = args.repeat;
     r.load = load;
     fmt::print("{}", to_text(r));
-    if (!args.json.empty()) write_file_atomically(args.json, to_json(r).dump() + "\n");
+    if (!args.json.empty()) write_file_atomically(args.json, vt::to_text(to_json(r)));
     return 0;
   } catch (const std::invalid_argument& e) {
     fmt::print(stderr, "error: {}\n", e.what());

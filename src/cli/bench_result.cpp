@@ -44,45 +44,49 @@ std::string to_text(const BenchResult& r) {
   return s;
 }
 
-JsonObject to_json(const BenchResult& r) {
-  JsonObject stages;
-  for (const Stage& st : r.stages()) stages.add(st.key, st.seconds);
-  JsonObject j;
-  j.add("workload", r.workload)
-      .add("description", r.description)
-      .add("particles", r.particles);
-  if (r.lattice_side > 0)
-    j.add("lattice_side", r.lattice_side).add("shuffled", r.shuffled).add("reorder_every", r.reorder_every);
-  if (!r.point_a_source.empty())
-    j.add("point_a_source", r.point_a_source)
-        .add("point_a_file", r.point_a_file)
-        .add("config_hash", r.config_hash);
-  j.add("steps", r.m.steps)
-      .add("repeat", r.repeat)
-      .add("wall_seconds", r.m.wall_seconds)
-      .add("particle_steps_per_second", r.particle_steps_per_second())
-      .add("ns_per_particle_step", r.ns_per_particle_step())
-      .add("seconds_per_step", r.seconds_per_step())
-      .add("threads", r.threads)
-      .add("peak_rss_bytes", r.peak_rss)
-      .add("baseline_rss_bytes", r.baseline_rss)
-      .add("bytes_per_particle", r.bytes_per_particle())
-      .add("simd", simd_isa())
-      .add("cpu_seconds", r.m.cpu_seconds)
-      .add("cpu_per_wall", r.m.cpu_per_wall())
-      .add("load_average", r.load)
-      .add("stages", stages)
-      .add("contacts", r.pair_contacts)
-      .add("wall_contacts", r.wall_contacts)
-      .add("contact_slots", r.pair_slots)
-      .add("neighbor_rebuilds", r.m.rebuilds)
-      .add("parallel_regions_per_step", r.m.times.parallel_regions_per_step())
-      .add("barriers_per_step", r.m.times.barriers_per_step())
-      .add("serial_fraction", r.m.times.serial_fraction())
-      .add("dt", r.dt)
-      .add("build_type", VIBROTRIAX_BUILD_TYPE)
-      .add("compiler", __VERSION__)
-      .add("code_version", VIBROTRIAX_VERSION);
+Json to_json(const BenchResult& r) {
+  Json stages = Json::object();
+  for (const Stage& st : r.stages()) stages[st.key] = st.seconds;
+  Json j;
+  j["workload"] = r.workload;
+  j["description"] = r.description;
+  j["particles"] = r.particles;
+  if (r.lattice_side > 0) {
+    j["lattice_side"] = r.lattice_side;
+    j["shuffled"] = r.shuffled;
+    j["reorder_every"] = r.reorder_every;
+  }
+  if (!r.point_a_source.empty()) {
+    j["point_a_source"] = r.point_a_source;
+    j["point_a_file"] = r.point_a_file;
+    j["config_hash"] = r.config_hash;
+  }
+  j["steps"] = r.m.steps;
+  j["repeat"] = r.repeat;
+  j["wall_seconds"] = r.m.wall_seconds;
+  j["particle_steps_per_second"] = r.particle_steps_per_second();
+  j["ns_per_particle_step"] = r.ns_per_particle_step();
+  j["seconds_per_step"] = r.seconds_per_step();
+  j["threads"] = r.threads;
+  j["peak_rss_bytes"] = r.peak_rss;
+  j["baseline_rss_bytes"] = r.baseline_rss;
+  j["bytes_per_particle"] = r.bytes_per_particle();
+  j["simd"] = simd_isa();
+  j["cpu_seconds"] = r.m.cpu_seconds;
+  j["cpu_per_wall"] = r.m.cpu_per_wall();
+  j["load_average"] = r.load;
+  j["stages"] = stages;
+  j["contacts"] = r.pair_contacts;
+  j["wall_contacts"] = r.wall_contacts;
+  j["contact_slots"] = r.pair_slots;
+  j["neighbor_rebuilds"] = r.m.rebuilds;
+  j["parallel_regions_per_step"] = r.m.times.parallel_regions_per_step();
+  j["barriers_per_step"] = r.m.times.barriers_per_step();
+  j["serial_fraction"] = r.m.times.serial_fraction();
+  j["dt"] = r.dt;
+  j["build_type"] = VIBROTRIAX_BUILD_TYPE;
+  j["compiler"] = __VERSION__;
+  j["code_version"] = VIBROTRIAX_VERSION;
   return j;
 }
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "cli/bench_harness.hpp"
-#include "vibrotriax/json_writer.hpp"
+#include "vibrotriax/json.hpp"
 #include "vibrotriax/simulation.hpp"
 
 namespace vt::cli {
@@ -68,6 +68,6 @@ struct BenchResult {
 void count_contacts(const Simulation& sim, BenchResult& r);
 
 std::string to_text(const BenchResult& r);
-JsonObject to_json(const BenchResult& r);
+Json to_json(const BenchResult& r);
 
 }  // namespace vt::cli

@@ -19,7 +19,7 @@
 #include "cli/commands.hpp"
 #include "cli/process_pool.hpp"
 #include "cli/run_session.hpp"
-#include "vibrotriax/json_reader.hpp"
+#include "vibrotriax/json.hpp"
 #include "vibrotriax/progress.hpp"
 #include "vibrotriax/stop_signal.hpp"
 #include "vibrotriax/sweep.hpp"
@@ -163,9 +163,9 @@ class SweepClock {
 std::string outcome(const SweepArgs& args, const SweepCase& c, int code, int stopped_by) {
   if (code == 0) {
     try {
-      const JsonValue summary =
+      const Json summary =
           read_json_file((fs::path(sweep_case_dir(args.out, c.index)) / "summary.json").string());
-      return fmt::format("delta_phi = {:+.3f} deg", summary.number_at({"delta_phi_deg"}));
+      return fmt::format("delta_phi = {:+.3f} deg", number_at(summary, {"delta_phi_deg"}));
     } catch (const JsonError& e) {
       return e.what();
     }
