@@ -106,31 +106,39 @@ target_compile_options(vibrotriax PRIVATE ${VT_CONVERSION_WARNINGS})
 if(VIBROTRIAX_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
-  file(GLOB VT_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
-  add_executable(vibrotriax_tests ${VT_TEST_SOURCES})
-  target_link_libraries(vibrotriax_tests PRIVATE vibrotriax_core GTest::gtest GTest::gtest_main)
-  target_compile_definitions(vibrotriax_tests PRIVATE
-    VT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" VT_CLI_PATH="$<TARGET_FILE:vibrotriax>")
-  add_dependencies(vibrotriax_tests vibrotriax)
   include(GoogleTest)
-  # Passive waiting: tests run more threads than this machine has cores, where
-  # spinning OpenMP barriers would crawl.
-  gtest_discover_tests(vibrotriax_tests DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
-
-  # The fast subset, for the sanitizer step of CI (scripts/sanitize.sh --ci):
-  # input handling, checkpoints, the contact law, the neighbour search and the
-  # CLI's fault handling, where memory errors and UB would hide, without the
-  # physics-length runs. Its own executable, so that CI compiles only these
-  # test files (half the build time); built only when asked for.
-  set(VT_FAST_TEST_SOURCES tests/test_config.cpp tests/test_checksum.cpp tests/test_checkpoint.cpp
-      tests/test_contact_law.cpp tests/test_neighbor_list.cpp tests/test_packing.cpp
-      tests/test_robustness.cpp tests/test_faults_cli.cpp)
-  add_executable(vibrotriax_fast_tests EXCLUDE_FROM_ALL ${VT_FAST_TEST_SOURCES})
-  target_link_libraries(vibrotriax_fast_tests PRIVATE vibrotriax_core GTest::gtest GTest::gtest_main)
-  target_compile_definitions(vibrotriax_fast_tests PRIVATE
-    VT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" VT_CLI_PATH="$<TARGET_FILE:vibrotriax>")
-  add_dependencies(vibrotriax_fast_tests vibrotriax)
+  # One executable per kind of test (tests/<kind>/), each test labelled with
+  # its kind: unit (one piece against an oracle or a closed form), physics
+  # (short runs against the physics), cli (the real binary end to end),
+  # robustness (damaged input, faults, mutations). The suites in
+  # VT_SLOW_SUITES (whole experiments, long compactions) are labelled
+  # <kind>-slow instead (one label: list-valued properties do not survive
+  # test discovery), so that `-L physics` still selects them and `-LE slow`
+  # leaves them out, as `scripts/test.sh --fast` does (with the cli kind).
+  set(VT_SLOW_SUITES ReferenceExperiment Compaction Determinism)
+  list(TRANSFORM VT_SLOW_SUITES APPEND ".*" OUTPUT_VARIABLE vt_slow_filters)
+  list(JOIN vt_slow_filters ":" vt_slow_filter)
+  # For running a test executable by hand without them (scripts/sanitize.sh).
+  file(WRITE ${CMAKE_BINARY_DIR}/slow-suites.gtest-filter "${vt_slow_filter}\n")
+  foreach(kind unit physics cli robustness)
+    file(GLOB vt_kind_sources CONFIGURE_DEPENDS tests/${kind}/*.cpp)
+    set(target vibrotriax_${kind}_tests)
+    add_executable(${target} ${vt_kind_sources})
+    target_link_libraries(${target} PRIVATE vibrotriax_core GTest::gtest GTest::gtest_main)
+    target_include_directories(${target} PRIVATE tests/support)
+    target_compile_definitions(${target} PRIVATE
+      VT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" VT_CLI_PATH="$<TARGET_FILE:vibrotriax>")
+    add_dependencies(${target} vibrotriax)
+    # Passive waiting: tests run more threads than this machine has cores,
+    # where spinning OpenMP barriers would crawl.
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${vt_slow_filter}"
+                         PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE LABELS ${kind})
+    foreach(suite ${VT_SLOW_SUITES})
+      gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "${suite}.*"
+                           PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE
+                                      LABELS ${kind}-slow)
+    endforeach()
+  endforeach()
 endif()
 
 # ---- Performance harness (perf/README.md) ---------------------------------
@@ -155,11 +163,12 @@ endif()
 # ---- end of the performance harness ---------------------------------------
 
 # ---- Sanitizer build of the tests, and fuzz targets (fuzz/README.md) -------
-if(VIBROTRIAX_SANITIZE AND TARGET vibrotriax_tests AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+if(VIBROTRIAX_SANITIZE AND VIBROTRIAX_TESTS AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC 12 with -fsanitize=address warns "may be used uninitialized" inside
   # libstdc++'s <regex> (std::function in _StateT), a known false positive.
-  target_compile_options(vibrotriax_tests PRIVATE -Wno-maybe-uninitialized)
-  target_compile_options(vibrotriax_fast_tests PRIVATE -Wno-maybe-uninitialized)
+  foreach(kind unit physics cli robustness)
+    target_compile_options(vibrotriax_${kind}_tests PRIVATE -Wno-maybe-uninitialized)
+  endforeach()
 endif()
 if(VIBROTRIAX_FUZZ)
   foreach(target fuzz_config fuzz_checkpoint)

@@ -9,18 +9,17 @@
 #   BUILD_DIR=... JOBS=... CTEST_ARGS="-R Robustness" scripts/sanitize.sh
 #   scripts/sanitize.sh --ci       # the CI step: a smaller build and subset
 #
-# --ci (what .ci/run runs, about 7 min on 2 shared cores, most of it the
-# build): builds only the CLI and vibrotriax_fast_tests (CMakeLists.txt:
-# config, checksum, checkpoint, contact law, neighbour and cell lists,
-# packing, the robustness mutations and the CLI fault tests) at -O1 -g1 in
-# build-sanitize-ci/, and runs that one executable, so that shared fixtures
-# are built once, with VT_ROBUSTNESS_CASES=300 mutations per campaign
-# instead of 1400/1200. -O1 is what the sanitizers' authors recommend; -g1
-# (line tables) still gives file:line in every report.
+# --ci (what .ci/run runs, most of it the build): builds only the CLI and
+# the unit, physics and robustness test executables (config, checksum,
+# checkpoints, contact law, neighbour and cell lists, packing, outputs, the
+# robustness mutations and the CLI fault tests; not the cli kind) at -O1 -g1
+# in build-sanitize-ci/, with VT_ROBUSTNESS_CASES=300 mutations per
+# campaign instead of 1400/1200. -O1 is what the sanitizers' authors
+# recommend; -g1 (line tables) still gives file:line in every report.
 #
-# Left out by default, because they only repeat long physics runs that the
-# other tests already cover under the sanitizers (each takes minutes here):
-# ReferenceExperiment.*, Determinism.*, Compaction.*.
+# Left out by default (the slow label: CMakeLists.txt VT_SLOW_SUITES),
+# because they only repeat long physics runs that the other tests already
+# cover under the sanitizers (each takes minutes here).
 #
 # Sanitizer options (also written to build-sanitize/sanitizer-env.sh, so that
 # a test can be rerun by hand with the same settings):
@@ -48,7 +47,8 @@ if ((ci)); then
   build_dir=${BUILD_DIR:-build-sanitize-ci}
   cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVIBROTRIAX_SANITIZE=ON \
     "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" >/dev/null
-  cmake --build "$build_dir" -j"$jobs" --target vibrotriax vibrotriax_fast_tests
+  cmake --build "$build_dir" -j"$jobs" --target vibrotriax vibrotriax_unit_tests \
+    vibrotriax_physics_tests vibrotriax_robustness_tests
 else
   build_dir=${BUILD_DIR:-build-sanitize}
   cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVIBROTRIAX_SANITIZE=ON >/dev/null
@@ -71,15 +71,19 @@ export LSAN_OPTIONS='$LSAN_OPTIONS'
 export OMP_WAIT_POLICY=PASSIVE
 EOF
 
-exclude='^(ReferenceExperiment|Determinism|Compaction)\.'
-ctest_filter=(-E "$exclude")
+ctest_filter=(-LE slow)
 [[ ${SANITIZE_ALL:-0} == 1 ]] && ctest_filter=()
 
 start=$(date +%s)
 status=0
 if ((ci)); then
-  (cd "$build_dir" && VT_ROBUSTNESS_CASES=${VT_ROBUSTNESS_CASES:-300} \
-     timeout 1200 ./vibrotriax_fast_tests) || status=$?
+  # Each executable in one process, so that its shared fixtures (the small
+  # reference run) are made once, not once per test as under ctest.
+  slow=$(cat "$build_dir/slow-suites.gtest-filter")
+  for kind in unit physics robustness; do
+    (cd "$build_dir" && VT_ROBUSTNESS_CASES=${VT_ROBUSTNESS_CASES:-300} OMP_WAIT_POLICY=PASSIVE \
+       timeout 1200 "./vibrotriax_${kind}_tests" "--gtest_filter=-$slow") || status=$?
+  done
 else
   (cd "$build_dir" && ctest --output-on-failure -j1 --timeout 1200 "${ctest_filter[@]}" \
      ${CTEST_ARGS:-}) || status=$?

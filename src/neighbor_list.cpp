@@ -360,15 +360,4 @@ std::optional<AlikeConstants> alike_wall_constants(const Particles& p, const Mat
   return AlikeConstants{*r, k.normal_stiffness, k.normal_damping};
 }
 
-std::vector<std::pair<Index, Index>> brute_force_pairs(const Particles& p, double cutoff_extra) {
-  std::vector<std::pair<Index, Index>> result;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    for (std::size_t j = i + 1; j < p.size(); ++j) {
-      const double d = (p.position(j) - p.position(i)).norm();
-      if (d < p.radius[i] + p.radius[j] + cutoff_extra)
-        result.emplace_back(static_cast<Index>(i), static_cast<Index>(j));
-    }
-  return result;
-}
-
 }  // namespace vt

@@ -106,7 +106,4 @@ class NeighborList {
 std::optional<AlikeConstants> alike_pair_constants(const Particles& p, const Material& material);
 std::optional<AlikeConstants> alike_wall_constants(const Particles& p, const Material& material);
 
-// Brute-force O(N^2) twin of the pair candidate search, for tests.
-std::vector<std::pair<Index, Index>> brute_force_pairs(const Particles& p, double cutoff_extra);
-
 }  // namespace vt

@@ -503,12 +503,8 @@ INSTANTIATE_TEST_SUITE_P(
                  {"integrator.dt_fraction"}, {}},
         BadInput{"count_far_too_large", "", {"particles.count=5000"},
                  {"particles.count", "cell.size"}, {}},
-        // BUG (src/config.cpp:44/413 with src/cli/run_command.cpp:75-76):
-        // 400 spheres fill 0.34 of the cell, under the 0.45 that validate()
-        // accepts, but random_cloud() cannot place them (it stops at ~0.31
-        // here); its runtime_error reaches run_command's catch-all, which
-        // exits 1 (run failed) and prints a blank line before "error:".
-        // Bad input should exit 2. Fails until that is fixed.
+        // 400 spheres fill 0.34 of the cell, more than a random cloud can
+        // hold: bad input (exit 2) naming the keys, not a failed run.
         BadInput{"count_cannot_be_placed", "", {"particles.count=400"},
                  {"particles.count", "cell.size"}, {}},
         // Valid-looking configs whose run would not fit in memory or never
@@ -539,10 +535,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"malformed_toml_value", "[particles]\ncount = 200\nradius = = 0.01\n", {},
                  {"case.toml:3"}, {}},
         BadInput{"malformed_toml_header", "[particles\ncount = 200\n", {}, {"case.toml:1"}, {}},
-        // BUG (src/cli/run_command.cpp:75-76): read_packing_csv's errors are
-        // bad input, but they are thrown inside run_experiment and reach the
-        // catch-all, which exits 1 and prints a blank line before "error:".
-        // The three CSV cases fail on the exit code and the line count.
+        // A bad packing file is bad input too (exit 2, one line naming the
+        // file and the line), though it is read only when the run starts.
         BadInput{"csv_malformed_row", "", {"particles.initial_file=@DIR@/bad.csv"},
                  {"@DIR@/bad.csv:3"},
                  {{"bad.csv", std::string(kGoodCsvHead) + "0.1,0.1,abc,0.01\n"}}},

@@ -9,6 +9,7 @@
 #include <map>
 #include <set>
 
+#include "brute_force_pairs.hpp"
 #include "vibrotriax/cell_list.hpp"
 #include "vibrotriax/limits.hpp"
 #include "vibrotriax/neighbor_list.hpp"
@@ -83,7 +84,7 @@ TEST(NeighborList, NeverMissesATouchingPairOrWallUnderRandomMotion) {
     if (neighbors.needs_rebuild(p, cell)) {
       neighbors.rebuild(p, cell, material, pairs, walls);
       // At a rebuild the candidate list is exactly the brute-force one, sorted.
-      const auto brute = vt::brute_force_pairs(p, skin);
+      const auto brute = vt_test::brute_force_pairs(p, skin);
       ASSERT_EQ(pairs.size(), brute.size()) << "step " << step;
       for (std::size_t c = 0; c < brute.size(); ++c) {
         ASSERT_EQ(pairs.a[c], brute[c].first);
@@ -92,7 +93,7 @@ TEST(NeighborList, NeverMissesATouchingPairOrWallUnderRandomMotion) {
       ++rebuilds_checked;
     }
     const auto candidates = candidate_set(pairs);
-    for (const auto& [i, j] : vt::brute_force_pairs(p, 0.0)) {
+    for (const auto& [i, j] : vt_test::brute_force_pairs(p, 0.0)) {
       ++touching_seen;
       ASSERT_TRUE(candidates.count({i, j})) << "missed touching pair " << i << "," << j
                                             << " at step " << step;

@@ -212,7 +212,7 @@ std::vector<double> series_steps(const fs::path& out) {
 }
 
 // The small config's default sample interval: ~20 samples per vibration
-// period (experiment.cpp sample_interval), from the dt the run reports.
+// period (run_outputs.cpp sample_interval), from the dt the run reports.
 std::int64_t default_sample_every(const fs::path& out) {
   const double dt = read_json((out / "summary.json").string()).at("dt").number();
   return std::max<std::int64_t>(1, std::llround(1.0 / (20.0 * 125.0 * dt)));
@@ -360,9 +360,8 @@ TEST(FaultsCliDiskFull, CheckpointLargerThanTheFileSizeLimitFailsTheRunCleanly) 
 // before is valid and can be continued with `run --from-checkpoint`.
 // What is not guaranteed: results.h5 itself (HDF5 1.10 files are not
 // crash-consistent: after a failed metadata flush the file does not open),
-// and summary.json (see the report: the flush in the failure handler of
-// experiment.cpp throws again and skips it), so a summary is checked only
-// if present.
+// and summary.json (on a full disk it may not fit either), so a summary is
+// checked only if present.
 TEST(FaultsCliDiskFull, ResultsFileOverTheLimitKeepsTheEarlierCheckpointsUsable) {
   const ScratchDir scratch;
   const fs::path out = scratch.path() / "out";

@@ -117,11 +117,9 @@ TEST(Packing, RandomCloudTooDenseThrowsAClearMessage) {
 }
 
 TEST(Packing, RandomCloudSphereLargerThanTheCubeThrows) {
-  // BUG (src/packing.cpp:42, random_cloud): there is no check that
-  // 2 * radius <= size; with size - 2 r < 0 the centre r + (size - 2 r) u
-  // still lies in (0, size], so a sphere sticking out of the cube is returned
-  // instead of the std::runtime_error the header promises when the spheres
-  // cannot be placed. validate() in src/config.cpp guards the CLI path only.
+  // A sphere wider than the cube cannot be placed: random_cloud says so
+  // itself (validate() guards only the config path), rather than return a
+  // centre r + (size - 2 r) u that leaves the sphere sticking out.
   const std::string too_big = error_of([] { vt::random_cloud(1, 0.1, 0.1, 1); });
   EXPECT_FALSE(too_big.empty());
 }

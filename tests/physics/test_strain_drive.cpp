@@ -8,28 +8,13 @@
 #include <cstdio>
 #include <numbers>
 
+#include "one_thread.hpp"
 #include "vibrotriax/contact_law.hpp"
 #include "vibrotriax/servo.hpp"
 #include "vibrotriax/simulation.hpp"
 #include "vibrotriax/walls.hpp"
 
 namespace {
-
-// These tests step a handful of spheres thousands of times: OpenMP's
-// fork/join per parallel loop then costs more than the work (milliseconds per
-// step on busy cores). The engine's results do not depend on the thread count
-// (fixed static schedules, per-particle sums in slot order), so the stepping
-// tests run on one thread and restore the setting afterwards.
-class OneThread {
- public:
-  OneThread() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
-  ~OneThread() { omp_set_num_threads(saved_); }
-  OneThread(const OneThread&) = delete;
-  OneThread& operator=(const OneThread&) = delete;
-
- private:
-  int saved_;
-};
 
 // The reference vibration (SPEC 5) and the step of the reference material at
 // f = 0.5: dt = 0.5 r sqrt(rho / E) = 1.58e-5 s.
@@ -95,7 +80,7 @@ TEST(StrainDrive, FollowsImposedRateExactly) {
 TEST(StrainDrive, SimulationAppliesTheProtocolIncrementEachStep) {
   // The same drive through Simulation::advance_one_step (one free sphere in
   // the middle, far from every wall, so no wall feels a contact).
-  const OneThread one_thread;
+  const vt_test::OneThread one_thread;
   vt::Simulation sim;
   sim.particles.resize(1);
   sim.particles.density = 1000.0;

@@ -28,6 +28,7 @@
 #include <utility>
 #include <vector>
 
+#include "one_thread.hpp"
 #include "vibrotriax/integrator.hpp"
 #include "vibrotriax/simulation.hpp"
 
@@ -36,22 +37,6 @@ namespace {
 using vt::Vec3;
 
 constexpr double kRadius = 0.01, kDensity = 1000, kYoung = 1e8;
-
-// These tests step a few dozen spheres 10^4-10^5 times: OpenMP's
-// fork/join per parallel loop then costs more than the work (milliseconds per
-// step on busy cores). The engine's results do not depend on the thread count
-// (fixed static schedules, per-particle sums in slot order), so the stepping
-// tests run on one thread and restore the setting afterwards.
-class OneThread {
- public:
-  OneThread() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
-  ~OneThread() { omp_set_num_threads(saved_); }
-  OneThread(const OneThread&) = delete;
-  OneThread& operator=(const OneThread&) = delete;
-
- private:
-  int saved_;
-};
 
 // Small deterministic generator (identical sequence on every platform).
 struct SplitMix {
@@ -185,7 +170,7 @@ GasRun run_gas(std::size_t n, double box, double fraction, std::int64_t steps) {
 }
 
 TEST(Energy, GasInABoxConservesEnergy) {
-  const OneThread one_thread;
+  const vt_test::OneThread one_thread;
   // 50 spheres (17 % solid fraction) in a 0.1 m box at f = 0.01 for 5 10^4
   // steps (16 ms, ~60 collisions). 10^4 steps at this f would cover only
   // 3 ms and about a dozen collisions, so the run is longer.
@@ -247,7 +232,7 @@ double collision_energy_error(double fraction, double phase) {
 }
 
 TEST(Energy, CollisionEnergyErrorIsSecondOrderInTheTimeStep) {
-  const OneThread one_thread;
+  const vt_test::OneThread one_thread;
   // Why the gas drifts at all, and why f = 0.01 is needed for 1e-6: the
   // energy error of a single elastic collision, over entry phases, is bounded
   // by a constant times (omega dt)^2 and has no systematic sign.

@@ -16,6 +16,7 @@
 
 #include <Eigen/Geometry>
 
+#include "one_thread.hpp"
 #include "vibrotriax/sample.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/contact_kernel.hpp"
@@ -33,22 +34,6 @@ constexpr double kRadius = 0.01;    // m (SPEC 1)
 constexpr double kDensity = 1000;   // kg/m^3
 constexpr double kYoung = 1e8;      // Pa
 constexpr double kEps = std::numeric_limits<double>::epsilon();
-
-// These tests step a handful of spheres thousands of times: OpenMP's
-// fork/join per parallel loop then costs more than the work (milliseconds per
-// step on busy cores). The engine's results do not depend on the thread count
-// (fixed static schedules, per-particle sums in slot order), so the stepping
-// tests run on one thread and restore the setting afterwards.
-class OneThread {
- public:
-  OneThread() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
-  ~OneThread() { omp_set_num_threads(saved_); }
-  OneThread(const OneThread&) = delete;
-  OneThread& operator=(const OneThread&) = delete;
-
- private:
-  int saved_;
-};
 
 double sphere_mass(double r) { return kDensity * 4.0 / 3.0 * std::numbers::pi * r * r * r; }
 
@@ -88,7 +73,7 @@ struct Impact {
 // Two spheres approach along an oblique axis with relative speed `speed`,
 // starting `gap` apart; runs until the contact has opened again.
 Impact head_on_impact(double ra, double rb, double beta_n, double speed, double fraction) {
-  const OneThread one_thread;
+  const vt_test::OneThread one_thread;
   vt::Simulation sim = empty_simulation(2, beta_n, 1e-3);
   const Vec3 n = Vec3(1.0, 2.0, 2.0) / 3.0;  // a -> b
   const Vec3 centre(0.5, 0.5, 0.5);
@@ -527,7 +512,7 @@ TEST(ContactLaw, StoredTangentialForceIsProjectedOntoTheNewContactPlane) {
 // stored per slot give. On a sheared sample (sticking and sliding contacts,
 // open slots, walls), for one kernel call from the same state.
 TEST(ContactLaw, SharedConstantsGiveTheSameBitsAsPerSlotConstants) {
-  const OneThread one_thread;
+  const vt_test::OneThread one_thread;
   const vt::Config config = vt::load_config(std::string(VT_SOURCE_DIR) + "/configs/small.toml");
   vt::Simulation sim = vt::build_simulation(config);
   vt::Protocol protocol(config, sim);

@@ -997,14 +997,8 @@ TEST(CheckpointCliBadFileNewer, MessageSaysNewerAndNamesBothFormats) {
 // A valid checkpoint of another run (another config) cannot continue this
 // run's results: results.h5 would hold one config's samples up to the
 // checkpoint and another's after it, under the first one's `config`.
-// BUG (src/cli/resume_command.cpp:32-41 and src/experiment.cpp:233): resume
-// reads the --from checkpoint and calls resume_experiment() without comparing
-// its config (or config hash) with the run's (the `config` root attribute of
-// DIR/results.h5); execute() reopens the series with SeriesFile::Reopen, which
-// checks only the row count. It exits 0, rewrites DIR/results.h5 with the
-// other run's vibration after point A and DIR/summary.json with the other
-// run's phi_B_deg, while results.h5 still says vibration.amplitude = 0.735.
-// This test fails until resume refuses such a checkpoint (exit 2).
+// Resume compares the checkpoint's config with the one in DIR/results.h5 and
+// refuses (exit 2) rather than continue one run's series with another's.
 TEST(CheckpointCliBadFileMismatch, ResumeFromAnotherRunsCheckpointIsRefused) {
   const ReferenceRun& ref = small_reference();
   ASSERT_REFERENCE_OK(ref);
@@ -1107,18 +1101,9 @@ TEST(CheckpointCliFork, FromPointARefusesKeysThatCannotChangeAnyMore) {
   }
 }
 
-// BUG (src/experiment.cpp:157 with src/experiment.cpp:295/322 and
-// src/protocol.cpp:131): end-compaction.h5 is saved after protocol.advance()
-// has already called begin_shear(), so its saved phase is "shear" (`inspect`
-// prints "phase shear" for it) and check_fork_config(), which allows shear.*
-// only when state.phase == Phase::Compaction, refuses the fork with exit 2:
-// "shear.axial_strain = 0.003 differs from the checkpoint's shear.axial_strain
-// = 0.002, and it cannot change after the state was saved (shear); only
-// vibration.* and output.* may". So no checkpoint at all allows a shear.*
-// fork. Note also that begin_shear() has already set sim.friction =
-// particles.friction (src/protocol.cpp:57) in that state, so allowing
-// particles.friction there would also need the fork to re-apply it.
-// This test fails until that is fixed.
+// end-compaction.h5 is the state at the end of compaction, before the shear
+// begins (next_stage_pending): shear.* can still change there
+// (fork_stage.hpp), and the fork equals a run with that shear from the start.
 TEST(CheckpointCliFork, FromEndOfCompactionAllowsShearKeys) {
   const ReferenceRun& ref = small_reference();
   ASSERT_REFERENCE_OK(ref);
