@@ -17,9 +17,7 @@ void check_phase_and_walls(const Checkpoint& c, const std::string& path) {
     if (static_cast<int>(w.mode) > 2) corrupt(path, "unknown wall mode");
 }
 
-}  // namespace
-
-void check_consistency(const Checkpoint& c, const SphereMasses& masses, const std::string& path) {
+void check_particles(const Checkpoint& c, const SphereMasses& masses, const std::string& path) {
   const Particles& p = c.sim.particles;
   const std::size_t n = p.size();
   for (const auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.radius,
@@ -29,55 +27,72 @@ void check_consistency(const Checkpoint& c, const SphereMasses& masses, const st
   for (std::size_t i = 0; i < n; ++i)
     if (masses.mass[i] != p.mass(i) || masses.inertia[i] != p.inertia(i))
       corrupt(path, fmt::format("particle {} has a mass or moment of inertia that its radius "
-                                 "and the config's particles.density do not give",
-                                 p.id[i]));
-  if (static_cast<std::int64_t>(n) != c.config.particles.count && c.config.particles.initial_file.empty())
+                                "and the config's particles.density do not give",
+                                p.id[i]));
+  if (static_cast<std::int64_t>(n) != c.config.particles.count &&
+      c.config.particles.initial_file.empty())
     corrupt(path, fmt::format("{} particles, the stored config says {}", n,
-                               c.config.particles.count));
-  // Before the first step the neighbour list has never been built: no
-  // slots, no index arrays, no reference positions; the first step builds
-  // them all. That state (a checkpoint at step 0) is consistent too.
+                              c.config.particles.count));
+}
+
+// Before the first step the neighbour list has never been built: no slots,
+// no index arrays, no reference positions; the first step builds them all.
+// That state (a checkpoint at step 0) is consistent too.
+bool never_built(const Checkpoint& c) {
   const auto& last = c.sim.neighbors.last_build();
-  const bool never_built = last.builds == 0 && last.x.empty() && last.y.empty() &&
-                           last.z.empty() && c.sim.pairs.a.empty() &&
-                           c.sim.pairs.a_begin.empty() && c.sim.pairs.b_begin.empty() &&
-                           c.sim.wall_contacts.particle.empty() &&
-                           c.sim.wall_contacts.particle_begin.empty();
-  const PairContacts& pc = c.sim.pairs;
+  return last.builds == 0 && last.x.empty() && last.y.empty() && last.z.empty() &&
+         c.sim.pairs.a.empty() && c.sim.pairs.a_begin.empty() && c.sim.pairs.b_begin.empty() &&
+         c.sim.wall_contacts.particle.empty() && c.sim.wall_contacts.particle_begin.empty();
+}
+
+void check_pairs(const PairContacts& pc, std::size_t n, bool built, const std::string& path) {
   const std::size_t m = pc.size();
   for (const auto* a : {&pc.kn, &pc.cn, &pc.ftx, &pc.fty, &pc.ftz, &pc.overlap,
                         &pc.fx, &pc.fy, &pc.fz, &pc.mx, &pc.my, &pc.mz})
     if (a->size() != m) corrupt(path, "pair arrays differ in length");
   if (pc.b.size() != m || pc.b_slot.size() != m)
     corrupt(path, "pair index arrays have the wrong length");
-  if (!never_built && (pc.a_begin.size() != n + 1 || pc.b_begin.size() != n + 1))
+  if (built && (pc.a_begin.size() != n + 1 || pc.b_begin.size() != n + 1))
     corrupt(path, "pair index arrays have the wrong length");
   for (std::size_t s = 0; s < m; ++s)
     if (pc.a[s] < 0 || pc.a[s] >= pc.b[s] || static_cast<std::size_t>(pc.b[s]) >= n ||
         pc.b_slot[s] < 0 || static_cast<std::size_t>(pc.b_slot[s]) >= m)
       corrupt(path, "a pair refers to a particle that does not exist");
   for (const auto* offsets : {&pc.a_begin, &pc.b_begin})
-    for (std::size_t i = 0; i < n && !never_built; ++i)
+    for (std::size_t i = 0; i < n && built; ++i)
       if ((*offsets)[i] > (*offsets)[i + 1] || (*offsets)[0] != 0 ||
           static_cast<std::size_t>((*offsets)[n]) != m)
         corrupt(path, "the pair index is not ordered");
-  const WallContacts& wc = c.sim.wall_contacts;
+}
+
+void check_walls(const WallContacts& wc, std::size_t n, bool built, const std::string& path) {
   const std::size_t k = wc.size();
   for (const auto* a : {&wc.kn, &wc.cn, &wc.ftx, &wc.fty, &wc.ftz, &wc.overlap,
                         &wc.normal_force, &wc.fx, &wc.fy, &wc.fz, &wc.mx, &wc.my, &wc.mz})
     if (a->size() != k) corrupt(path, "wall contact arrays differ in length");
   if (wc.wall.size() != k ||
-      (!never_built && (wc.particle_begin.size() != n + 1 || wc.particle_begin[0] != 0 ||
-                        static_cast<std::size_t>(wc.particle_begin[n]) != k)))
+      (built && (wc.particle_begin.size() != n + 1 || wc.particle_begin[0] != 0 ||
+                 static_cast<std::size_t>(wc.particle_begin[n]) != k)))
     corrupt(path, "wall contact index arrays have the wrong length");
-  for (std::size_t i = 0; i < n && !never_built; ++i)
+  for (std::size_t i = 0; i < n && built; ++i)
     if (wc.particle_begin[i] > wc.particle_begin[i + 1])
       corrupt(path, "the wall contact index is not ordered");
   for (std::size_t s = 0; s < k; ++s)
     if (wc.particle[s] < 0 || static_cast<std::size_t>(wc.particle[s]) >= n || wc.wall[s] < 0 ||
         wc.wall[s] > 5)
       corrupt(path, "a wall contact refers to a particle or wall that does not exist");
-  if (!never_built && (last.x.size() != n || last.y.size() != n || last.z.size() != n))
+}
+
+}  // namespace
+
+void check_consistency(const Checkpoint& c, const SphereMasses& masses, const std::string& path) {
+  check_particles(c, masses, path);
+  const std::size_t n = c.sim.particles.size();
+  const bool built = !never_built(c);
+  check_pairs(c.sim.pairs, n, built, path);
+  check_walls(c.sim.wall_contacts, n, built, path);
+  const auto& last = c.sim.neighbors.last_build();
+  if (built && (last.x.size() != n || last.y.size() != n || last.z.size() != n))
     corrupt(path, "neighbour reference positions have the wrong length");
   check_phase_and_walls(c, path);
 }

@@ -111,8 +111,18 @@ bool Protocol::advance() {
     else
       begin_final_stage();
   }
+  set_strain_increment();
+  sim_.advance_one_step();
+  if (state.phase == Phase::Compaction) return compaction_ended();
+  state.lateral_sum += 0.5 * (sim_.cell.stress(0) + sim_.cell.stress(1));
+  ++state.lateral_steps;
+  return state.phase == Phase::Vibration || state.past_point_a ? final_stage_ended()
+                                                               : point_a_reached();
+}
+
+// The axial strain of this step, integrated exactly over [t, t + dt].
+void Protocol::set_strain_increment() {
   const double dt = sim_.dt;
-  // The axial strain of this step, integrated exactly over [t, t + dt].
   if (state.phase == Phase::Shear) {
     sim_.strain_increment[2] = axial_rate_ * dt;
   } else if (state.phase == Phase::Vibration) {
@@ -121,61 +131,58 @@ bool Protocol::advance() {
     sim_.strain_increment[2] = config_.vibration.amplitude / omega *
                                (std::cos(omega * t0) - std::cos(omega * (t0 + dt)));
   }
+}
 
-  sim_.advance_one_step();
-
+bool Protocol::compaction_ended() {
   const double pressure = config_.compaction.pressure;
-  if (state.phase == Phase::Compaction) {
-    double error = 0.0;
-    for (int k = 0; k < 3; ++k)
-      error = std::max(error, std::abs(sim_.cell.stress(k) - pressure) / pressure);
-    last_stress_error_ = error;
-    if (error < config_.compaction.stress_tolerance) {
-      const double unbalanced = unbalanced_force(sim_);
-      if (unbalanced < config_.compaction.unbalanced_tolerance) {
-        state.compaction_stress_error = error;
-        state.compaction_unbalanced = unbalanced;
-        state.next_stage_pending = true;
-        return true;
-      }
-    }
-    if (stage_time() > config_.compaction.max_time)
-      throw std::runtime_error(fmt::format(
-          "compaction did not converge within compaction.max_time = {} s: stress error {:.3g} "
-          "(tolerance {}), unbalanced force {:.3g} (tolerance {})",
-          config_.compaction.max_time, error, config_.compaction.stress_tolerance,
-          unbalanced_force(sim_), config_.compaction.unbalanced_tolerance));
-    return false;
-  }
-
-  state.lateral_sum += 0.5 * (sim_.cell.stress(0) + sim_.cell.stress(1));
-  ++state.lateral_steps;
-  const double duration = stage_duration();
-  const bool final_stage = state.phase == Phase::Vibration || state.past_point_a;
-  if (final_stage) {
-    const double window = config_.vibration.window_periods / config_.vibration.frequency;
-    if (stage_time() > duration - window) {
-      state.window_sum += sim_.cell.stress(2);
-      ++state.window_steps;
-    }
-    // Compare step counts, not accumulated times, so the end is exact.
-    if (sim_.step - state.phase_start_step >= static_cast<std::int64_t>(std::llround(duration / dt))) {
-      state.finished = true;
+  double error = 0.0;
+  for (int k = 0; k < 3; ++k)
+    error = std::max(error, std::abs(sim_.cell.stress(k) - pressure) / pressure);
+  last_stress_error_ = error;
+  if (error < config_.compaction.stress_tolerance) {
+    const double unbalanced = unbalanced_force(sim_);
+    if (unbalanced < config_.compaction.unbalanced_tolerance) {
+      state.compaction_stress_error = error;
+      state.compaction_unbalanced = unbalanced;
+      state.next_stage_pending = true;
       return true;
     }
-    return false;
   }
-  // Monotonic shear before point A.
-  const double eps_z = std::log(sim_.cell.length(2) / state.reference_length[2]);
-  if (-eps_z >= config_.shear.axial_strain) {
-    const Diagnostics d = measure(sim_, state.reference_length, pressure);
-    state.sigma_z_a = d.stress[2];
-    state.eps_v_a = d.volumetric_strain;
-    state.eps_z_a = eps_z;
-    state.next_stage_pending = true;
+  if (stage_time() > config_.compaction.max_time)
+    throw std::runtime_error(fmt::format(
+        "compaction did not converge within compaction.max_time = {} s: stress error {:.3g} "
+        "(tolerance {}), unbalanced force {:.3g} (tolerance {})",
+        config_.compaction.max_time, error, config_.compaction.stress_tolerance,
+        unbalanced_force(sim_), config_.compaction.unbalanced_tolerance));
+  return false;
+}
+
+// The window of point B, and the end of the run.
+bool Protocol::final_stage_ended() {
+  const double duration = stage_duration();
+  const double window = config_.vibration.window_periods / config_.vibration.frequency;
+  if (stage_time() > duration - window) {
+    state.window_sum += sim_.cell.stress(2);
+    ++state.window_steps;
+  }
+  // Compare step counts, not accumulated times, so the end is exact.
+  if (sim_.step - state.phase_start_step >=
+      static_cast<std::int64_t>(std::llround(duration / sim_.dt))) {
+    state.finished = true;
     return true;
   }
   return false;
+}
+
+bool Protocol::point_a_reached() {
+  const double eps_z = std::log(sim_.cell.length(2) / state.reference_length[2]);
+  if (!(-eps_z >= config_.shear.axial_strain)) return false;
+  const Diagnostics d = measure(sim_, state.reference_length, config_.compaction.pressure);
+  state.sigma_z_a = d.stress[2];
+  state.eps_v_a = d.volumetric_strain;
+  state.eps_z_a = eps_z;
+  state.next_stage_pending = true;
+  return true;
 }
 
 }  // namespace vt

@@ -151,7 +151,63 @@ std::string attribute(const std::string& name, const char* type, const char* cen
       name, type, center, item);
 }
 
+// The opening of a frame's grid in the collection `block`. The block in the
+// name tells the grids of one step apart in ParaView's list of grids.
+std::string grid_open(const char* block, std::int64_t step, double time) {
+  return fmt::format(
+      "    <Grid Name=\"{} step {}\" GridType=\"Uniform\">\n      <Time Value=\"{}\"/>\n", block,
+      step, time);
+}
+
 }  // namespace
+
+std::string SnapshotFile::particles_grid(const std::string& h5, const Frame& f) {
+  const std::string n = std::to_string(f.particles);
+  const std::string at = f.group + "/particles/";
+  std::string grid = grid_open("particles", f.step, f.time);
+  grid += fmt::format(
+      "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" "
+      "NodesPerElement=\"1\">\n        {}\n      </Topology>\n"
+      "      <Geometry GeometryType=\"XYZ\">\n        {}\n      </Geometry>\n",
+      n, data_item(h5, kVertices, n, true), data_item(h5, at + "position", n + " 3", false));
+  grid += attribute("radius", "Scalar", "Node", data_item(h5, at + "radius", n, false));
+  for (const char* vector : {"velocity", "spin", "force"})
+    grid += attribute(vector, "Vector", "Node", data_item(h5, at + vector, n + " 3", false));
+  for (const char* scalar : {"coordination_number", "id"})
+    grid += attribute(scalar, "Scalar", "Node", data_item(h5, at + scalar, n, true));
+  return grid + "    </Grid>\n";
+}
+
+std::string SnapshotFile::walls_grid(const std::string& h5, const Frame& f) {
+  const std::string at = f.group + "/walls/";
+  std::string grid = grid_open("walls", f.step, f.time);
+  grid += fmt::format(
+      "      <Topology TopologyType=\"Quadrilateral\" NumberOfElements=\"6\">\n        {}\n"
+      "      </Topology>\n      <Geometry GeometryType=\"XYZ\">\n        {}\n"
+      "      </Geometry>\n",
+      data_item(h5, at + "quads", "6 4", true), data_item(h5, at + "corners", "8 3", false));
+  for (const char* scalar : {"normal_force", "stress"})
+    grid += attribute(scalar, "Scalar", "Cell", data_item(h5, at + scalar, "6", false));
+  return grid + "    </Grid>\n";
+}
+
+// An empty topology is not valid XDMF: a frame without touching pairs (the
+// initial cloud) has no contacts grid.
+std::string SnapshotFile::contacts_grid(const std::string& h5, const Frame& f) {
+  if (f.contacts <= 0) return "";
+  const std::string m = std::to_string(f.contacts), n = std::to_string(f.particles);
+  const std::string at = f.group + "/contacts/";
+  std::string grid = grid_open("contacts", f.step, f.time);
+  grid += fmt::format(
+      "      <Topology TopologyType=\"Polyline\" NodesPerElement=\"2\" "
+      "NumberOfElements=\"{}\">\n        {}\n      </Topology>\n"
+      "      <Geometry GeometryType=\"XYZ\">\n        {}\n      </Geometry>\n",
+      m, data_item(h5, at + "pairs", m + " 2", true),
+      data_item(h5, f.group + "/particles/position", n + " 3", false));
+  for (const char* scalar : {"normal_force", "tangential_force"})
+    grid += attribute(scalar, "Scalar", "Cell", data_item(h5, at + scalar, m, false));
+  return grid + "    </Grid>\n";
+}
 
 SnapshotFile::SnapshotFile(const std::string& h5_path, bool contacts)
     : h5_path_(h5_path),
@@ -223,54 +279,9 @@ void SnapshotFile::write_xdmf() {
   const std::string h5 = fs::path(h5_path_).filename().string();
   std::string particles, walls, contacts;
   for (const Frame& f : frames_) {
-    const std::string open = fmt::format(
-        "    <Grid Name=\"step {}\" GridType=\"Uniform\">\n      <Time Value=\"{}\"/>\n", f.step,
-        f.time);
-    const std::string n = std::to_string(f.particles);
-    const std::string at = f.group + "/particles/";
-    particles += open;
-    particles += fmt::format(
-        "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\" "
-        "NodesPerElement=\"1\">\n        {}\n      </Topology>\n"
-        "      <Geometry GeometryType=\"XYZ\">\n        {}\n      </Geometry>\n",
-        n, data_item(h5, kVertices, n, true), data_item(h5, at + "position", n + " 3", false));
-    particles += attribute("radius", "Scalar", "Node", data_item(h5, at + "radius", n, false));
-    for (const char* vector : {"velocity", "spin", "force"})
-      particles += attribute(vector, "Vector", "Node",
-                             data_item(h5, at + vector, n + " 3", false));
-    for (const char* scalar : {"coordination_number", "id"})
-      particles += attribute(scalar, "Scalar", "Node", data_item(h5, at + scalar, n, true));
-    particles += "    </Grid>\n";
-
-    const std::string wall_at = f.group + "/walls/";
-    walls += open;
-    walls += fmt::format(
-        "      <Topology TopologyType=\"Quadrilateral\" NumberOfElements=\"6\">\n        {}\n"
-        "      </Topology>\n      <Geometry GeometryType=\"XYZ\">\n        {}\n"
-        "      </Geometry>\n",
-        data_item(h5, wall_at + "quads", "6 4", true),
-        data_item(h5, wall_at + "corners", "8 3", false));
-    for (const char* scalar : {"normal_force", "stress"})
-      walls += attribute(scalar, "Scalar", "Cell", data_item(h5, wall_at + scalar, "6", false));
-    walls += "    </Grid>\n";
-
-    // An empty topology is not valid XDMF: a frame without touching pairs
-    // (the initial cloud) has no contacts grid.
-    if (f.contacts > 0) {
-      const std::string m = std::to_string(f.contacts);
-      const std::string contact_at = f.group + "/contacts/";
-      contacts += open;
-      contacts += fmt::format(
-          "      <Topology TopologyType=\"Polyline\" NodesPerElement=\"2\" "
-          "NumberOfElements=\"{}\">\n        {}\n      </Topology>\n"
-          "      <Geometry GeometryType=\"XYZ\">\n        {}\n      </Geometry>\n",
-          m, data_item(h5, contact_at + "pairs", m + " 2", true),
-          data_item(h5, at + "position", n + " 3", false));
-      for (const char* scalar : {"normal_force", "tangential_force"})
-        contacts += attribute(scalar, "Scalar", "Cell",
-                              data_item(h5, contact_at + scalar, m, false));
-      contacts += "    </Grid>\n";
-    }
+    particles += particles_grid(h5, f);
+    walls += walls_grid(h5, f);
+    contacts += contacts_grid(h5, f);
   }
   auto collection = [](const char* name, const std::string& grids) {
     return fmt::format(

@@ -68,6 +68,11 @@ class Protocol {
   void begin_compaction();
   void begin_shear();
   void begin_final_stage();   // vibration, or shear past point A
+  void set_strain_increment();
+  // After a step of each stage: whether the stage ended with it.
+  bool compaction_ended();
+  bool point_a_reached();
+  bool final_stage_ended();
   double stage_duration() const;
 
   const Config& config_;

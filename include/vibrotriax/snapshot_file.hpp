@@ -45,6 +45,10 @@ class SnapshotFile {
     std::int64_t particles = 0;
     std::int64_t contacts = -1;  // -1: written without the contact network
   };
+  // One Uniform grid of each collection for frame f, in the XDMF index.
+  static std::string particles_grid(const std::string& h5_name, const Frame& f);
+  static std::string walls_grid(const std::string& h5_name, const Frame& f);
+  static std::string contacts_grid(const std::string& h5_name, const Frame& f);
   void write_xdmf();
 
   std::string h5_path_, xdmf_path_;
