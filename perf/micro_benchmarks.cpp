@@ -37,8 +37,10 @@ void set_size_counters(benchmark::State& state, const vt::Simulation& sim) {
 // limit, which costs the kernel the same as in a run (it is branch-free).
 void BM_PairForces(benchmark::State& state) {
   vt::Simulation sim = prepared_lattice(state.range(0));
+  vt::StepDissipation dissipation;
+  dissipation.fit(sim.particles.size(), sim.pairs.size(), sim.wall_contacts.size());
   for (auto _ : state) {
-    vt::compute_pair_forces(sim.pairs, sim.particles, sim.friction, sim.dt);
+    vt::compute_pair_forces(sim.pairs, sim.particles, sim.friction, sim.dt, dissipation);
     benchmark::DoNotOptimize(sim.pairs.fx.data());
     benchmark::ClobberMemory();
   }

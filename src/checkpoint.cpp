@@ -60,6 +60,9 @@ class Writer {
     value(name, static_cast<std::int64_t>(v));
   }
   void text(const std::string& name, const std::string& v) { file_.set_attribute(name, v); }
+  // Writes every field of every format.
+  template <class Fields> void since(std::int64_t, Fields&& fields) { fields(); }
+  void require(bool, const char*) const {}
   void stages(const std::vector<StageRecord>& stages) {
     std::string names;
     std::vector<std::int64_t> steps;
@@ -84,7 +87,8 @@ class Writer {
 // each one's existence, rank, exact type and size before reading it.
 class Reader {
  public:
-  Reader(const h5::File& file, std::int64_t file_bytes) : file_(file), file_bytes_(file_bytes) {}
+  Reader(const h5::File& file, std::int64_t file_bytes, std::int64_t format)
+      : file_(file), file_bytes_(file_bytes), format_(format) {}
 
   template <class T, class A> void array(const std::string& name, std::vector<T, A>& v) {
     v.resize(extent<T>(name));
@@ -131,6 +135,13 @@ class Reader {
       corrupt(fmt::format("attribute '{}' is missing or unreadable", name));
     }
   }
+  // Fields added in `format`: read only from files of that format on.
+  template <class Fields> void since(std::int64_t format, Fields&& fields) {
+    if (format_ >= format) fields();
+  }
+  void require(bool condition, const char* why) const {
+    if (!condition) corrupt(why);
+  }
   void stages(std::vector<StageRecord>& stages) {
     std::string names;
     std::vector<std::int64_t> steps;
@@ -147,7 +158,7 @@ class Reader {
           wall_seconds.size() != steps.size())
         corrupt("the stage records are inconsistent");
       stages.push_back({names.substr(start, end - start), steps[k], sim_seconds[k],
-                        wall_seconds[k]});
+                        wall_seconds[k], {}});
       start = end + 1;
     }
   }
@@ -186,6 +197,7 @@ class Reader {
 
   const h5::File& file_;
   std::int64_t file_bytes_;
+  std::int64_t format_;
 };
 
 // What a checkpoint says about itself, besides the state.
@@ -213,7 +225,7 @@ Checkpoint read_verified(const std::string& path, CheckpointInfo* info) {
       throw CheckpointError(fmt::format("{}: cannot open the checkpoint as HDF5", path));
     }
   }();
-  Reader r(file, bytes);
+  Reader r(file, bytes, header.format);
   Labels labels;
   visit_labels(r, labels);
 
@@ -232,6 +244,10 @@ Checkpoint read_verified(const std::string& path, CheckpointInfo* info) {
   c.sim.particles.density = c.config.particles.density;
   check_consistency(c, masses, path);
   share_alike_constants(c, path);
+  // Sized as the engine keeps them (a format-2 file has no dashpot forces:
+  // they start at zero).
+  c.sim.pairs.resize(c.sim.pairs.size());
+  c.sim.wall_contacts.resize(c.sim.wall_contacts.size());
   if (info != nullptr) {
     info->format_version = header.format;
     info->checksum = header.checksum;

@@ -52,6 +52,8 @@ void check_pairs(const PairContacts& pc, std::size_t n, bool built, const std::s
     if (a->size() != m) corrupt(path, "pair arrays differ in length");
   if (pc.b.size() != m || pc.b_slot.size() != m)
     corrupt(path, "pair index arrays have the wrong length");
+  if (!pc.dashpot.empty() && pc.dashpot.size() != m)  // empty: format 2
+    corrupt(path, "pair arrays differ in length");
   if (built && (pc.a_begin.size() != n + 1 || pc.b_begin.size() != n + 1))
     corrupt(path, "pair index arrays have the wrong length");
   for (std::size_t s = 0; s < m; ++s)
@@ -70,6 +72,8 @@ void check_walls(const WallContacts& wc, std::size_t n, bool built, const std::s
   for (const auto* a : {&wc.kn, &wc.cn, &wc.ftx, &wc.fty, &wc.ftz, &wc.overlap,
                         &wc.normal_force, &wc.fx, &wc.fy, &wc.fz, &wc.mx, &wc.my, &wc.mz})
     if (a->size() != k) corrupt(path, "wall contact arrays differ in length");
+  if (!wc.dashpot.empty() && wc.dashpot.size() != k)  // empty: format 2
+    corrupt(path, "wall contact arrays differ in length");
   if (wc.wall.size() != k ||
       (built && (wc.particle_begin.size() != n + 1 || wc.particle_begin[0] != 0 ||
                  static_cast<std::size_t>(wc.particle_begin[n]) != k)))

@@ -5,7 +5,9 @@
 #pragma once
 
 #include <cstdint>
+#include <array>
 #include <string>
+#include <vector>
 #include <type_traits>
 
 #include <fmt/format.h>
@@ -31,6 +33,32 @@ struct SphereMasses {
     return m;
   }
 };
+
+// The ledger at each finished stage's end: one array per term, a value per
+// stage (R is RunRecord or const RunRecord).
+template <class Archive, class R> void visit_stage_energies(Archive& ar, R& record) {
+  constexpr std::size_t kTerms = 7;
+  static constexpr const char* kNames[kTerms] = {
+      "run/stages/work_boundary",       "run/stages/dissipated_viscous",
+      "run/stages/dissipated_friction", "run/stages/dissipated_damping",
+      "run/stages/energy_kinetic",      "run/stages/energy_elastic",
+      "run/stages/initial_energy"};
+  const auto terms_of = [](auto& e) {
+    return std::array{&e.ledger.work_boundary,      &e.ledger.dissipated_viscous,
+                      &e.ledger.dissipated_friction, &e.ledger.dissipated_damping,
+                      &e.kinetic,                    &e.elastic,
+                      &e.initial};
+  };
+  for (std::size_t t = 0; t < kTerms; ++t) {
+    std::vector<double> values;
+    for (auto& stage : record.stages) values.push_back(*terms_of(stage.energy)[t]);
+    ar.array(kNames[t], values);
+    ar.require(values.size() == record.stages.size(), "the stage records are inconsistent");
+    if constexpr (!std::is_const_v<R>)
+      for (std::size_t k = 0; k < record.stages.size(); ++k)
+        *terms_of(record.stages[k].energy)[t] = values[k];
+  }
+}
 
 // The whole state but the neighbour list's private part. S is Simulation or
 // const Simulation (and P, R, M alike const or not).
@@ -152,6 +180,30 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
   ar.value("run/stage_wall_seconds", record.stage_wall_seconds);
   ar.value("run/wall_seconds", record.wall_seconds);
   ar.value("run/series_rows", record.series_rows);
+  // Format 3: the energy ledger, the statistics of A and B, the vibration
+  // period in progress. A format-2 state has none of them: its run keeps
+  // them from the state it continues at.
+  ar.since(3, [&] {
+    ar.template array_as<double>("pairs/dashpot", sim.pairs.dashpot);
+    ar.template array_as<double>("wall_contacts/dashpot", sim.wall_contacts.dashpot);
+    ar.value("energy/work_boundary", sim.energy.work_boundary);
+    ar.value("energy/dissipated_viscous", sim.energy.dissipated_viscous);
+    ar.value("energy/dissipated_friction", sim.energy.dissipated_friction);
+    ar.value("energy/dissipated_damping", sim.energy.dissipated_damping);
+    ar.value("run/initial_energy", record.initial_energy);
+    visit_stage_energies(ar, record);
+    ar.value("run/period_rows", record.period_rows);
+    ar.array("run/network_at_a", record.network_at_a);
+    ar.array("run/network_window_sum", record.network_window_sum);
+    ar.value("run/network_window_samples", record.network_window_samples);
+    ar.value("run/period/index", record.period.period);
+    ar.array("run/period/t", record.period.t);
+    ar.array("run/period/sigma_z", record.period.sigma_z);
+    ar.array("run/period/eps_z", record.period.eps_z);
+    ar.array("run/period/eps_v", record.period.eps_v);
+    ar.array("run/period/sliding_fraction", record.period.sliding_fraction);
+    ar.array("run/period/fabric_anisotropy", record.period.fabric_anisotropy);
+  });
 }
 
 // The neighbour list's private state goes through a plain struct.

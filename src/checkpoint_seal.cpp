@@ -101,14 +101,14 @@ SealedHeader verify_sealed(const std::string& path) {
   h.checksum = sum;
   if (h.format < 1)
     throw CheckpointError(fmt::format("{}: not a vibrotriax checkpoint (format {})", path, h.format));
-  if (h.format < kCheckpointFormat)
+  if (h.format < kOldestCheckpointFormat)
     // Format 1's checksum missed some damage (see checksum.hpp); reading such
     // a file would trust it, so it is refused rather than half-checked.
     throw CheckpointError(fmt::format(
         "{}: checkpoint format {} was written by an older vibrotriax and is no longer read "
-        "(this one, {}, reads format {}): resume it with the vibrotriax that wrote it, or "
-        "rerun from the config",
-        path, h.format, VIBROTRIAX_VERSION, kCheckpointFormat));
+        "(this one, {}, reads formats {} to {}): resume it with the vibrotriax that wrote it, "
+        "or rerun from the config",
+        path, h.format, VIBROTRIAX_VERSION, kOldestCheckpointFormat, kCheckpointFormat));
   if (h.format > kCheckpointFormat)
     throw CheckpointError(fmt::format(
         "{}: checkpoint format {} is newer than this vibrotriax ({}) reads (format {}): "

@@ -22,6 +22,7 @@ void PairContacts::resize(std::size_t n) {
   b.resize(n);
   size_constants(kn, cn, n, alike);
   for (auto* v : {&ftx, &fty, &ftz, &overlap, &fx, &fy, &fz, &mx, &my, &mz}) v->resize(n, 0.0);
+  dashpot.resize(n, 0.0f);
 }
 
 void WallContacts::resize(std::size_t n) {
@@ -30,6 +31,7 @@ void WallContacts::resize(std::size_t n) {
   size_constants(kn, cn, n, alike);
   for (auto* v : {&ftx, &fty, &ftz, &overlap, &normal_force, &fx, &fy, &fz, &mx, &my, &mz})
     v->resize(n, 0.0);
+  dashpot.resize(n, 0.0f);
 }
 
 }  // namespace vt

@@ -59,15 +59,20 @@ Diagnostics measure(const Simulation& sim, const std::array<double, 3>& referenc
   const double n = static_cast<double>(p.size());
   d.coordination_number = n > 0 ? 2.0 * static_cast<double>(touching) / n : 0.0;
 
-  double solid = 0.0, kinetic = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  double solid = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
     solid += 4.0 / 3.0 * std::numbers::pi * p.radius[i] * p.radius[i] * p.radius[i];
+  d.porosity = 1.0 - solid / sim.cell.volume();
+  d.kinetic_energy = kinetic_energy(p);
+  return d;
+}
+
+double kinetic_energy(const Particles& p) {
+  double kinetic = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
     kinetic += 0.5 * p.mass(i) * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]) +
                0.5 * p.inertia(i) * (p.wx[i] * p.wx[i] + p.wy[i] * p.wy[i] + p.wz[i] * p.wz[i]);
-  }
-  d.porosity = 1.0 - solid / sim.cell.volume();
-  d.kinetic_energy = kinetic;
-  return d;
+  return kinetic;
 }
 
 }  // namespace vt

@@ -318,9 +318,10 @@ void File::close() { check(handle_.close(), path(), "cannot close file"); }
 
 namespace {
 
-// 32 KiB of float64 per chunk: large enough for fast sequential reads, small
-// enough that a short run does not waste much space on a half-empty chunk.
-constexpr hsize_t kColumnChunk = 4096;
+// 8 KiB of float64 per chunk: large enough for fast sequential reads, small
+// enough that a short run of some 60 columns does not take megabytes of
+// half-empty chunks.
+constexpr hsize_t kColumnChunk = 1024;
 
 // No chunk cache: each flush writes each column's new rows in one piece,
 // straight to their place in the file. Rows are only ever appended, so a

@@ -5,10 +5,14 @@
 #include <limits>
 #include <numbers>
 
+#include "vibrotriax/energy_ledger.hpp"
 #include "vibrotriax/force_sum.hpp"
 #include "vibrotriax/thread_share.hpp"
 
 namespace vt {
+
+static_assert(StepDissipation::kBlock == ForceBlock::capacity,
+              "the damping work is summed per ForceBlock: one block each");
 
 double critical_time_step(const Particles& p, double young) {
   double dt = std::numeric_limits<double>::infinity();
@@ -29,10 +33,23 @@ inline double damped(double accel, double velocity, double dt, double d) {
   return accel * (1.0 - d * s);
 }
 
+// Advances one velocity component by its damped acceleration and returns
+// twice the power local damping takes out of it, per unit of mass: the
+// damping force (a - a_damped) against the velocity at the step's middle,
+// (v_old + v_new) / 2 (energy_ledger.hpp).
+inline double kick(double& velocity, double accel, double dt, double d) {
+  const double damped_accel = damped(accel, velocity, dt, d);
+  const double before = velocity;
+  velocity += dt * damped_accel;
+  return (accel - damped_accel) * (before + velocity);
+}
+
 // Integrates particles [begin, end) from the forces the sum just wrote into
-// `f` (particle i at f.fx[i - begin]).
-std::size_t integrate(Particles& p, const ForceBlock& f, const CellBounds& box, double dt,
-                      double d, std::size_t begin, std::size_t end) {
+// `f` (particle i at f.fx[i - begin]). Counts the particles that are not
+// finite or outside the cell into `bad`; returns the work local damping took
+// out, J.
+double integrate(Particles& p, const ForceBlock& f, const CellBounds& box, double dt, double d,
+                 std::size_t begin, std::size_t end, std::size_t& bad) {
   // Raw restrict pointers, offset to the block: through the vectors the
   // compiler cannot prove the arrays distinct and falls back to gathers and
   // scatters.
@@ -49,26 +66,28 @@ std::size_t integrate(Particles& p, const ForceBlock& f, const CellBounds& box, 
   const double xlo = box.low[0], xhi = box.high[0], ylo = box.low[1], yhi = box.high[1],
                zlo = box.low[2], zhi = box.high[2];
   const std::size_t count = end - begin;
-  std::size_t bad = 0;
-#pragma omp simd reduction(+ : bad)
+  double outside = 0.0, damping = 0.0;
+#pragma omp simd reduction(+ : outside, damping)
   for (std::size_t i = 0; i < count; ++i) {
     const double mass = sphere_mass(density, radius[i]);
-    const double inv_m = 1.0 / mass, inv_i = 1.0 / sphere_inertia(mass, radius[i]);
-    vx[i] += dt * damped(fx[i] * inv_m, vx[i], dt, d);
-    vy[i] += dt * damped(fy[i] * inv_m, vy[i], dt, d);
-    vz[i] += dt * damped(fz[i] * inv_m, vz[i], dt, d);
-    wx[i] += dt * damped(tx[i] * inv_i, wx[i], dt, d);
-    wy[i] += dt * damped(ty[i] * inv_i, wy[i], dt, d);
-    wz[i] += dt * damped(tz[i] * inv_i, wz[i], dt, d);
+    const double inertia = sphere_inertia(mass, radius[i]);
+    const double inv_m = 1.0 / mass, inv_i = 1.0 / inertia;
+    const double translation = kick(vx[i], fx[i] * inv_m, dt, d) +
+                               kick(vy[i], fy[i] * inv_m, dt, d) +
+                               kick(vz[i], fz[i] * inv_m, dt, d);
+    const double rotation = kick(wx[i], tx[i] * inv_i, dt, d) + kick(wy[i], ty[i] * inv_i, dt, d) +
+                            kick(wz[i], tz[i] * inv_i, dt, d);
+    damping += mass * translation + inertia * rotation;
     x[i] += dt * vx[i];
     y[i] += dt * vy[i];
     z[i] += dt * vz[i];
     // Written so that NaN fails the test too.
     const bool inside = x[i] >= xlo && x[i] <= xhi && y[i] >= ylo && y[i] <= yhi &&
                         z[i] >= zlo && z[i] <= zhi && std::isfinite(wx[i] + wy[i] + wz[i]);
-    bad += inside ? 0 : 1;
+    outside += inside ? 0.0 : 1.0;
   }
-  return bad;
+  bad += static_cast<std::size_t>(outside);
+  return 0.5 * dt * damping;
 }
 
 }  // namespace
@@ -78,14 +97,16 @@ CellBounds CellBounds::of(const Cell& cell) {
 }
 
 std::size_t sum_and_integrate(Particles& p, const PairContacts& pc, const WallContacts& wc,
-                              const CellBounds& box, double dt, double local_damping) {
+                              const CellBounds& box, double dt, double local_damping,
+                              double* damping_blocks) {
   // Block by block, so the forces are still in L1 when the integration reads
   // them; the buffer is this thread's own, on its stack.
   const ItemRange mine = thread_share(p.size(), ForceBlock::capacity);
   std::size_t bad = 0;
   for_each_force_block(p, pc, wc, mine.begin, mine.end,
                        [&](std::size_t first, std::size_t last, const ForceBlock& f) {
-                         bad += integrate(p, f, box, dt, local_damping, first, last);
+                         damping_blocks[first / ForceBlock::capacity] =
+                             integrate(p, f, box, dt, local_damping, first, last, bad);
                        });
   return bad;
 }

@@ -160,6 +160,7 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     std::swap(pairs.ftx, next_pairs_.ftx);
     std::swap(pairs.fty, next_pairs_.fty);
     std::swap(pairs.ftz, next_pairs_.ftz);
+    std::swap(pairs.dashpot, next_pairs_.dashpot);
     // ... and the old F_t storage becomes the forces F of the new slots.
     std::swap(pairs.fx, next_pairs_.ftx);
     std::swap(pairs.fy, next_pairs_.fty);
@@ -199,6 +200,7 @@ void NeighborList::merge_tangential_forces(const PairContacts& pairs, const Wall
         next.ftx[s] = pairs.ftx[c];
         next.fty[s] = pairs.fty[c];
         next.ftz[s] = pairs.ftz[c];
+        next.dashpot[s] = pairs.dashpot[c];
       }
   }
   WallContacts& next_walls = next_walls_;
@@ -210,6 +212,7 @@ void NeighborList::merge_tangential_forces(const PairContacts& pairs, const Wall
         next_walls.ftx[s] = walls.ftx[c];
         next_walls.fty[s] = walls.fty[c];
         next_walls.ftz[s] = walls.ftz[c];
+        next_walls.dashpot[s] = walls.dashpot[c];
       }
   }
 }
@@ -274,6 +277,7 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
     const auto m = static_cast<std::size_t>(out.a_begin[n]);
     for (auto* v : {&out.a, &out.b}) v->resize(m);
     for (auto* v : {&out.ftx, &out.fty, &out.ftz}) v->resize(m);
+    out.dashpot.resize(m);
   }
   std::copy(found.begin(), found.end(), out.b.begin() + out.a_begin[mine.begin]);
   // Freed, not kept for the next build: 4 bytes per slot for the rest of
@@ -283,6 +287,7 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
     for (std::size_t s = as_size(out.a_begin[i]); s < as_size(out.a_begin[i + 1]); ++s) {
       out.a[s] = static_cast<Index>(i);
       out.ftx[s] = out.fty[s] = out.ftz[s] = 0.0;
+      out.dashpot[s] = 0.0f;
     }
 #pragma omp barrier
 #pragma omp single
@@ -327,6 +332,7 @@ void NeighborList::build_walls(const Particles& p, const Cell& cell, const Mater
         out.cn[s] = k.normal_damping;
       }
       out.ftx[s] = out.fty[s] = out.ftz[s] = 0.0;
+      out.dashpot[s] = 0.0f;
       ++s;
     }
   }

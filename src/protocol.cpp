@@ -157,11 +157,16 @@ bool Protocol::compaction_ended() {
   return false;
 }
 
+bool Protocol::in_point_b_window() const {
+  if (!(state.phase == Phase::Vibration || state.past_point_a)) return false;
+  const double window = config_.vibration.window_periods / config_.vibration.frequency;
+  return stage_time() > stage_duration() - window;
+}
+
 // The window of point B, and the end of the run.
 bool Protocol::final_stage_ended() {
   const double duration = stage_duration();
-  const double window = config_.vibration.window_periods / config_.vibration.frequency;
-  if (stage_time() > duration - window) {
+  if (in_point_b_window()) {
     state.window_sum += sim_.cell.stress(2);
     ++state.window_steps;
   }

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "vibrotriax/diagnostics.hpp"
 #include "vibrotriax/stop_signal.hpp"
 
 namespace vt {
@@ -58,7 +59,7 @@ RunLoop::RunLoop(const Config& config, Simulation& sim, Protocol& protocol, RunR
       start_(start),
       options_(options),
       first_step_(sim.step),
-      outputs_(out_dir_checked(options, sim), config, sim, start, record_.series_rows,
+      outputs_(out_dir_checked(options, sim), config, sim, start, record_,
                options.keep_checkpoints),
       checkpoint_clock_(options.checkpoints, sim.step, sim.dt) {}
 
@@ -78,8 +79,12 @@ RunSummary RunLoop::run() {
 }
 
 void RunLoop::start() {
+  // A fork keeps the E_0 of the run it continues; a fresh run starts at rest
+  // or, from a packing, with what it has.
+  if (start_ == RunOutputs::Start::Fresh && sim_.step == 0)
+    record_.initial_energy = kinetic_energy(sim_.particles) + elastic_energy(sim_);
   if (start_ != RunOutputs::Start::Fresh) return;
-  outputs_.sample(sim_, protocol_.state, true);
+  last_ = sample();
   outputs_.snapshot(sim_, true);
 }
 
@@ -92,7 +97,7 @@ void RunLoop::step() {
   options_.fault.apply(sim_);
   {
     const OutputTimer timer(sim_);
-    outputs_.sample(sim_, protocol_.state, stage_ended);
+    if (outputs_.sample_due(sim_, stage_ended)) last_ = sample();
     outputs_.snapshot(sim_, stage_ended);
   }
   if (options_.progress && (sim_.step & 63) == 0) report_progress();
@@ -104,10 +109,38 @@ void RunLoop::step() {
   if (const int sig = stop_signal(); sig != 0) throw Interrupted(sig, checkpoint(""));
 }
 
+// An observation of the state now: a row of the series, the statistics of
+// points A and B, and the vibration period it falls in.
+Observation RunLoop::sample() {
+  const ProtocolState& st = protocol_.state;
+  Observation o = observe(sim_, st, config_, record_.initial_energy);
+  outputs_.sample(sim_, o);
+  const auto values = network_values(o.network);
+  if (st.phase == Phase::Shear && st.next_stage_pending && !st.past_point_a) {
+    record_.network_at_a.clear();
+    for (const auto& [name, value] : values) record_.network_at_a.push_back(value);
+  }
+  if (protocol_.in_point_b_window()) {
+    record_.network_window_sum.resize(values.size(), 0.0);
+    for (std::size_t k = 0; k < values.size(); ++k) record_.network_window_sum[k] += values[k].second;
+    ++record_.network_window_samples;
+  }
+  if (st.phase == Phase::Vibration)
+    if (const auto period = add_period_sample(
+            record_.period, config_.vibration.frequency,
+            static_cast<double>(st.phase_start_step) * sim_.dt, o.t, o.macro.stress[2],
+            o.macro.strain[2], o.macro.volumetric_strain, o.network.sliding_fraction,
+            o.network.contacts.anisotropy))
+      outputs_.period(*period);
+  return o;
+}
+
 void RunLoop::end_stage(const std::string& label) {
   const std::int64_t steps = sim_.step - record_.stage_first_step;
+  // A stage's end is always sampled: its last observation is this step's.
   record_.stages.push_back({label, steps, static_cast<double>(steps) * sim_.dt,
-                            record_.stage_wall_seconds + seconds_since(stage_start_)});
+                            record_.stage_wall_seconds + seconds_since(stage_start_),
+                            last_.energy});
   record_.stage_first_step = sim_.step;
   record_.stage_wall_seconds = 0.0;
   stage_start_ = Clock::now();
@@ -161,6 +194,7 @@ RunSummary RunLoop::finish() {
 RunRecord RunLoop::record_now() const {
   RunRecord r = record_;
   r.series_rows = outputs_.series_rows();
+  r.period_rows = outputs_.period_rows();
   r.stage_wall_seconds += seconds_since(stage_start_);
   r.wall_seconds += session_seconds();
   return r;

@@ -6,7 +6,6 @@
 
 #include <fmt/format.h>
 
-#include "vibrotriax/diagnostics.hpp"
 #include "vibrotriax/atomic_file.hpp"
 #include "vibrotriax/series_record.hpp"
 
@@ -20,19 +19,21 @@ std::int64_t sample_interval(const Config& c, double dt) {
 }
 
 RunOutputs::RunOutputs(const std::string& dir, const Config& config, const Simulation& sim,
-                       Start start, std::int64_t series_rows, int keep_checkpoints)
+                       Start start, const RunRecord& record, int keep_checkpoints)
     : dir_(dir), config_(config), every_(sample_interval(config, sim.dt)) {
   if (dir_.empty()) return;
   const fs::path out(dir_);
   const std::string results = (out / "results.h5").string();
+  std::vector<SeriesTable> tables{{"series", series_columns()}, {"periods", period_columns()}};
   if (start == Start::Fresh)
     series_ = std::make_unique<SeriesFile>(
-        results, series_columns(),
+        results, std::move(tables),
         std::vector<std::pair<std::string, std::string>>{{"config", to_toml(config)},
                                                          {"code_version", VIBROTRIAX_VERSION}});
   else
-    series_ = std::make_unique<SeriesFile>(SeriesFile::Reopen{}, results, series_columns(),
-                                           series_rows);
+    series_ = std::make_unique<SeriesFile>(
+        SeriesFile::Reopen{}, results, std::move(tables),
+        std::vector<std::int64_t>{record.series_rows, record.period_rows});
   checkpoints_ = std::make_unique<CheckpointStore>(dir_, keep_checkpoints);
   const Config::Output& output = config.output;
   if (output.snapshot_every > 0 || output.snapshot_stage_ends) {
@@ -45,10 +46,12 @@ RunOutputs::RunOutputs(const std::string& dir, const Config& config, const Simul
   }
 }
 
-void RunOutputs::sample(const Simulation& sim, const ProtocolState& state, bool stage_ended) {
-  if (!series_ || !(stage_ended || sim.step % every_ == 0)) return;
-  series_->append(series_row(sim, state.phase,
-                             measure(sim, state.reference_length, config_.compaction.pressure)));
+void RunOutputs::sample(const Simulation& sim, const Observation& observation) {
+  if (series_) series_->append(kSeries, series_row(sim, observation));
+}
+
+void RunOutputs::period(const PeriodResponse& response) {
+  if (series_) series_->append(kPeriods, period_row(response));
 }
 
 void RunOutputs::snapshot(const Simulation& sim, bool stage_boundary) {

@@ -1,12 +1,14 @@
 #include "vibrotriax/run_summary.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numbers>
 
 #include <fmt/format.h>
 #include <omp.h>
 
 #include "vibrotriax/diagnostics.hpp"
+#include "vibrotriax/series_record.hpp"
 
 namespace vt {
 
@@ -16,10 +18,36 @@ double degrees(double radians) { return radians * 180.0 / std::numbers::pi; }
 
 }  // namespace
 
+namespace {
+
+// Each stage's change of the ledger: the balance at its end less the one at
+// its start (the run's start, E_0, for the first).
+std::vector<RunSummary::StageEnergy> stage_energies(const RunRecord& record) {
+  std::vector<RunSummary::StageEnergy> result;
+  EnergyBalance start;
+  start.kinetic = record.initial_energy;  // E_0: its split does not matter here
+  for (const StageRecord& stage : record.stages) {
+    const EnergyBalance& end = stage.energy;
+    result.push_back({stage.name, end.ledger.work_boundary - start.ledger.work_boundary,
+                      end.kinetic - start.kinetic, end.elastic - start.elastic,
+                      end.ledger.dissipated_viscous - start.ledger.dissipated_viscous,
+                      end.ledger.dissipated_friction - start.ledger.dissipated_friction,
+                      end.ledger.dissipated_damping - start.ledger.dissipated_damping});
+    start = end;
+  }
+  return result;
+}
+
+}  // namespace
+
 RunSummary summarize_progress(const Config& config, const Simulation& sim,
                               const RunRecord& record, double wall_seconds,
                               std::int64_t session_steps) {
   RunSummary summary;
+  summary.energy = stage_energies(record);
+  for (const RunSummary::StageEnergy& e : summary.energy)
+    summary.energy_closure_error_max =
+        std::max(summary.energy_closure_error_max, std::abs(e.closure_error()));
   summary.particles = static_cast<std::int64_t>(sim.particles.size());
   summary.dt = sim.dt;
   summary.threads = omp_get_max_threads();
@@ -52,7 +80,25 @@ RunSummary summarize_completed(const Config& config, const Simulation& sim,
   summary.lateral_stress_shear = st.lateral_mean_shear;
   summary.lateral_stress_final =
       st.lateral_steps > 0 ? st.lateral_sum / static_cast<double>(st.lateral_steps) : 0.0;
+  const auto names = network_values(Network{});
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const auto at = [&](const std::vector<double>& v, double scale) {
+      return k < v.size() ? v[k] * scale : 0.0;
+    };
+    summary.network_a.emplace_back(names[k].first, at(record.network_at_a, 1.0));
+    summary.network_b.emplace_back(
+        names[k].first,
+        at(record.network_window_sum,
+           1.0 / static_cast<double>(std::max<std::int64_t>(1, record.network_window_samples))));
+  }
   return summary;
+}
+
+double RunSummary::StageEnergy::closure_error() const {
+  if (work_boundary == 0.0) return 0.0;
+  return (work_boundary - energy_kinetic - energy_elastic - dissipated_viscous -
+          dissipated_friction - dissipated_damping) /
+         work_boundary;
 }
 
 double RunSummary::particle_steps_per_second() const {
@@ -89,6 +135,19 @@ Json RunSummary::to_json() const {
   j["lateral_stress_mean_shear"] = lateral_stress_shear;
   j["lateral_stress_mean_final"] = lateral_stress_final;
   j["stages"] = stages_json;
+  for (const auto& [point, values] : {std::pair{"_A", &network_a}, std::pair{"_B", &network_b}})
+    for (const auto& [name, value] : *values) j[name + point] = value;
+  Json energy_json = Json::object();
+  for (const StageEnergy& e : energy)
+    energy_json[e.stage] = {{"work_boundary", e.work_boundary},
+                            {"energy_kinetic", e.energy_kinetic},
+                            {"energy_elastic", e.energy_elastic},
+                            {"dissipated_viscous", e.dissipated_viscous},
+                            {"dissipated_friction", e.dissipated_friction},
+                            {"dissipated_damping", e.dissipated_damping},
+                            {"closure_error", e.closure_error()}};
+  j["energy"] = energy_json;
+  j["energy_closure_error_max"] = energy_closure_error_max;
   j["total_steps"] = total_steps;
   j["wall_seconds"] = wall_seconds;
   j["particle_steps_per_second"] = particle_steps_per_second();

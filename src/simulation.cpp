@@ -49,6 +49,7 @@ void Simulation::advance_one_step() {
   std::size_t escaped = 0;
   const double serial_before = neighbors.serial_seconds();
   const CellBounds box = CellBounds::of(cell);
+  dissipation_.fit(particles.size(), pairs.size(), wall_contacts.size());
   // The step's body; run by a team, or by this thread alone when one thread
   // is asked for. Every OpenMP barrier costs a futex syscall even in a team
   // of one (libgomp wakes possible sleepers unconditionally): three per step,
@@ -69,15 +70,17 @@ void Simulation::advance_one_step() {
     if (!moved_is_nan) {
       if (neighbors.needs_rebuild(moved, cell)) {
         neighbors.rebuild(particles, cell, material, pairs, wall_contacts);
+#pragma omp single
+        dissipation_.fit(particles.size(), pairs.size(), wall_contacts.size());
         if (master) rebuilt = true;
       }
       if (master) lap(times.neighbor_build, t);
-      compute_pair_forces(pairs, particles, friction, dt);
-      compute_wall_forces(wall_contacts, particles, cell, wall_friction, dt);
+      compute_pair_forces(pairs, particles, friction, dt, dissipation_);
+      compute_wall_forces(wall_contacts, particles, cell, wall_friction, dt, dissipation_);
 #pragma omp barrier
       if (master) lap(times.contact_kernel, t);
-      const std::size_t bad =
-          sum_and_integrate(particles, pairs, wall_contacts, box, dt, local_damping);
+      const std::size_t bad = sum_and_integrate(particles, pairs, wall_contacts, box, dt,
+                                                local_damping, dissipation_.damping.data());
 #pragma omp atomic
       escaped += bad;
       if (master) lap(times.sum_and_integration, t);
@@ -103,15 +106,20 @@ void Simulation::advance_one_step() {
   times.serial += neighbors.serial_seconds() - serial_before;
   if (team) {
     ++times.parallel_regions;
-    times.barriers += kBarriersPerStep + (rebuilt ? NeighborList::kBarriersPerBuild : 0);
+    times.barriers += kBarriersPerStep + (rebuilt ? kBarriersPerRebuild : 0);
   }
   ++times.steps;
   if (moved_is_nan || escaped != 0) blow_up();
+  dissipation_.add_to(energy);
   ++step;
 }
 
 void Simulation::move_walls() {
   sum_wall_forces(wall_contacts, cell);
+  // Where the walls stood a step ago (they have moved at `velocity` since).
+  std::array<double, 6> before{};
+  for (int w = 0; w < 6; ++w)
+    before[static_cast<std::size_t>(w)] = cell.wall(w).position - cell.wall(w).velocity * dt;
   // Targets from the faces as they are now, before any wall moves.
   const std::array<double, 3> area{cell.area(0), cell.area(1), cell.area(2)};
   for (int w = 0; w < 6; ++w) {
@@ -122,6 +130,13 @@ void Simulation::move_walls() {
   for (int axis = 0; axis < 3; ++axis)
     if (cell.walls[Cell::low_wall(axis)].mode == WallMode::StrainRate)
       strain_step(cell, axis, strain_increment[static_cast<std::size_t>(axis)], strain_lag, dt);
+  // The walls' work on the spheres: this step's force against the wall's
+  // displacement centred on the step, (x(t+dt) - x(t-dt)) / 2, inward.
+  for (int w = 0; w < 6; ++w) {
+    const auto k = static_cast<std::size_t>(w);
+    energy.work_boundary += cell.wall(w).normal_force * Cell::inward_sign(w) * 0.5 *
+                            (cell.wall(w).position - before[k]);
+  }
 }
 
 }  // namespace vt

@@ -15,9 +15,11 @@
 
 namespace vt {
 
-// Format 2: the checksum of vibrotriax/checksum.hpp (format 1, with a weaker
-// checksum, is refused).
-inline constexpr std::int64_t kCheckpointFormat = 2;
+// Format 3 adds the energy ledger and the statistics of points A and B to
+// format 2 (format 2 is still read: a run continued from it counts them
+// from there on). Format 1, with a weaker checksum, is refused.
+inline constexpr std::int64_t kCheckpointFormat = 3;
+inline constexpr std::int64_t kOldestCheckpointFormat = 2;
 
 // A checkpoint that cannot be used: unreadable, torn, corrupt, from a newer
 // format. The message names the file and the reason.

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "vibrotriax/contacts.hpp"
+#include "vibrotriax/energy_ledger.hpp"
 #include "vibrotriax/particles.hpp"
 #include "vibrotriax/walls.hpp"
 
@@ -14,9 +15,17 @@ namespace vt {
 // Sphere-sphere slots: overlap, normal force k_n u_n - c_n v_n (unclipped),
 // tangential force rotated with the contact plane, incremented by -k_t v_t dt
 // and capped at mu |F_n|; open slots get zero force and drop their state.
-void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt);
+// The energy the slots dissipate goes into `dissipation`'s pair blocks
+// (energy_ledger.hpp), fitted to the slots before the call.
+void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
+                         StepDissipation& dissipation);
 
 // Sphere-wall slots, the same law against a moving plane.
+void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
+                         double friction, double dt, StepDissipation& dissipation);
+
+// The same outside a parallel region, the dissipation discarded (tests).
+void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt);
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
                          double friction, double dt);
 

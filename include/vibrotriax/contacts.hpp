@@ -38,6 +38,11 @@ struct PairContacts {
   // k_t / k_n, the same for every slot (E_T / E_N of SPEC 2).
   double tangential_ratio = 0.0;
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on b, N
+  // The dashpot's force c_n v_n of the last step, N (0 where open): the
+  // energy ledger counts its work a step late, against the velocity centred
+  // on that step (energy_ledger.hpp). Single precision: it feeds only the
+  // ledger, and 4 bytes per slot less.
+  AlignedVector<float> dashpot;
   // Results of the current step (zero where the pair is not touching).
   AlignedVector<double> overlap;                 // u_n, m (negative: open)
   AlignedVector<double> fx, fy, fz;              // total force on b (on a: minus), N
@@ -72,6 +77,7 @@ struct WallContacts {
   std::optional<AlikeConstants> alike;
   double tangential_ratio = 0.0;                 // k_t / k_n, as for pairs
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on the particle
+  AlignedVector<float> dashpot;                  // as for pairs
   AlignedVector<double> overlap, normal_force;
   AlignedVector<double> fx, fy, fz;              // total force on the particle
   AlignedVector<double> mx, my, mz;              // torque per lever arm, as for pairs

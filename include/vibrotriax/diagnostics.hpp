@@ -28,6 +28,9 @@ double unbalanced_force(const Simulation& sim);
 
 double friction_angle(double sigma_axial, double confining);
 
+// Translational and rotational kinetic energy, J.
+double kinetic_energy(const Particles& p);
+
 Diagnostics measure(const Simulation& sim, const std::array<double, 3>& reference_length,
                     double confining_pressure);
 

@@ -30,9 +30,12 @@ struct CellBounds {
 // (Yade's cundallDamp2nd). Returns how many particles are not finite or lie
 // outside the cell afterwards (0 on a healthy step). Work-shared like the
 // contact kernels: inside a parallel region each thread does its share of
-// the particles and returns its part of the count.
+// the particles and returns its part of the count. The work local damping
+// takes out goes into damping_blocks[k], one per ForceBlock of 256
+// particles (the blocks of StepDissipation::damping).
 std::size_t sum_and_integrate(Particles& p, const PairContacts& pc, const WallContacts& wc,
-                              const CellBounds& box, double dt, double local_damping);
+                              const CellBounds& box, double dt, double local_damping,
+                              double* damping_blocks);
 
 // The first particle (storage index) that is not finite or has left the cell,
 // with the offending quantity's name; for the blow-up report.

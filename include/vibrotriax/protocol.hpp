@@ -61,6 +61,8 @@ class Protocol {
   double vibration_period() const { return 1.0 / config_.vibration.frequency; }
   // Stress error and unbalanced force of the compaction, as last checked.
   double last_stress_error() const { return last_stress_error_; }
+  // Whether the state is in the final stage's last window (point B's).
+  bool in_point_b_window() const;
 
   ProtocolState state;
 

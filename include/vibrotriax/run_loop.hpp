@@ -54,6 +54,7 @@ class RunLoop {
   using Clock = std::chrono::steady_clock;
   void start();
   void step();
+  Observation sample();
   void end_stage(const std::string& label);
   void report_progress();
   std::string checkpoint(const std::string& name);
@@ -73,6 +74,7 @@ class RunLoop {
   std::int64_t first_step_;
   RunOutputs outputs_;
   CheckpointClock checkpoint_clock_;
+  Observation last_;  // the latest sample
 };
 
 }  // namespace vt

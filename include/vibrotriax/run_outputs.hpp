@@ -16,6 +16,7 @@
 #include "vibrotriax/run_record.hpp"
 #include "vibrotriax/run_summary.hpp"
 #include "vibrotriax/series_file.hpp"
+#include "vibrotriax/series_record.hpp"
 #include "vibrotriax/simulation.hpp"
 #include "vibrotriax/snapshot_file.hpp"
 
@@ -27,19 +28,25 @@ std::int64_t sample_interval(const Config& config, double dt);
 class RunOutputs {
  public:
   // The outputs of a run in `dir`; none at all when `dir` is empty. A fresh
-  // run creates them; a continued one keeps the first `series_rows` samples
-  // of results.h5 and the snapshot frames up to `sim.step`.
+  // run creates them; a continued one keeps the rows of results.h5 that the
+  // record counts and the snapshot frames up to `sim.step`.
   enum class Start { Fresh, Continue };
   RunOutputs(const std::string& dir, const Config& config, const Simulation& sim, Start start,
-             std::int64_t series_rows, int keep_checkpoints);
+             const RunRecord& record, int keep_checkpoints);
 
-  // One series row of the current state, when one is due: every
-  // sample_interval steps and at each stage end.
-  void sample(const Simulation& sim, const ProtocolState& state, bool stage_ended);
+  // Whether the run samples at this step: every sample_interval steps and at
+  // each stage end.
+  bool sample_due(const Simulation& sim, bool stage_ended) const {
+    return stage_ended || sim.step % every_ == 0;
+  }
+  // A row of `series`, and of `periods`.
+  void sample(const Simulation& sim, const Observation& observation);
+  void period(const PeriodResponse& response);
   // A snapshot frame, when one is due: every output.snapshot_every steps
   // and, with output.snapshot_stage_ends, at the start and each stage end.
   void snapshot(const Simulation& sim, bool stage_boundary);
-  std::int64_t series_rows() const { return series_ ? series_->rows_written() : 0; }
+  std::int64_t series_rows() const { return series_ ? series_->rows_written(kSeries) : 0; }
+  std::int64_t period_rows() const { return series_ ? series_->rows_written(kPeriods) : 0; }
 
   // Writes a checkpoint (named, or periodic when `name` is empty) and
   // returns its path ("" when the run writes no files).
@@ -53,6 +60,7 @@ class RunOutputs {
   void write_summary(const RunSummary& summary) const;
 
  private:
+  static constexpr std::size_t kSeries = 0, kPeriods = 1;  // the tables of results.h5
   std::string dir_;
   const Config& config_;
   std::int64_t every_;

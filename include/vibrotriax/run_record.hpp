@@ -6,6 +6,9 @@
 #include <string>
 #include <vector>
 
+#include "vibrotriax/dynamic_response.hpp"
+#include "vibrotriax/energy_ledger.hpp"
+
 namespace vt {
 
 struct StageRecord {
@@ -13,6 +16,7 @@ struct StageRecord {
   std::int64_t steps = 0;
   double sim_seconds = 0.0;
   double wall_seconds = 0.0;
+  EnergyBalance energy;                  // the ledger at the stage's end
 };
 
 struct RunRecord {
@@ -21,6 +25,13 @@ struct RunRecord {
   double stage_wall_seconds = 0.0;       // wall time of the current stage in earlier sessions
   double wall_seconds = 0.0;             // wall time of earlier sessions
   std::int64_t series_rows = 0;          // samples in results.h5 up to this state
+  std::int64_t period_rows = 0;          // vibration periods in results.h5 up to this state
+  double initial_energy = 0.0;           // J, E_0: kinetic + elastic at the start
+  // The contact network (network_values) at point A, and summed over the
+  // samples in point B's window.
+  std::vector<double> network_at_a, network_window_sum;
+  std::int64_t network_window_samples = 0;
+  PeriodSamples period;                  // the vibration period in progress
 };
 
 }  // namespace vt

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,17 @@ struct RunSummary {
   double compaction_stress_error = 0, compaction_unbalanced = 0;
   double lateral_stress_shear = 0, lateral_stress_final = 0;  // time averages, Pa
   std::vector<StageRecord> stages;
+  // The contact network at A and as window means at B (network_values).
+  std::vector<std::pair<std::string, double>> network_a, network_b;
+  // Each stage's change of every ledger term, J, and its closure error.
+  struct StageEnergy {
+    std::string stage;
+    double work_boundary = 0, energy_kinetic = 0, energy_elastic = 0;
+    double dissipated_viscous = 0, dissipated_friction = 0, dissipated_damping = 0;
+    double closure_error() const;  // relative to the stage's work, 0 without work
+  };
+  std::vector<StageEnergy> energy;
+  double energy_closure_error_max = 0.0;  // over the stages, in size
   std::int64_t total_steps = 0;
   double wall_seconds = 0.0;
   std::int64_t neighbor_builds = 0;

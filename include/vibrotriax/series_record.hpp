@@ -1,17 +1,43 @@
-// The columns of the `series` output and how a sample fills them.
+// What a run observes when it samples, and how the observations fill the
+// tables of results.h5: `series` (every sample) and `periods` (every whole
+// vibration period).
 #pragma once
 
+#include <cstdint>
+#include <string>
+#include <utility>
 #include <vector>
 
+#include "vibrotriax/config.hpp"
 #include "vibrotriax/diagnostics.hpp"
+#include "vibrotriax/dynamic_response.hpp"
+#include "vibrotriax/energy_ledger.hpp"
+#include "vibrotriax/micromechanics.hpp"
 #include "vibrotriax/protocol.hpp"
 #include "vibrotriax/series_file.hpp"
 
 namespace vt {
 
-std::vector<SeriesColumn> series_columns();
+struct Observation {
+  double t = 0.0;
+  std::int64_t step = 0;
+  Phase phase = Phase::Compaction;
+  Diagnostics macro;
+  Network network;
+  EnergyBalance energy;
+};
 
+// The state of `sim` as a sample sees it; `initial_energy` is E_0 of the run.
+Observation observe(const Simulation& sim, const ProtocolState& state, const Config& config,
+                    double initial_energy);
+
+std::vector<SeriesColumn> series_columns();
 // One row in the order of series_columns().
-std::vector<double> series_row(const Simulation& sim, Phase phase, const Diagnostics& d);
+std::vector<double> series_row(const Simulation& sim, const Observation& o);
+
+std::vector<SeriesColumn> period_columns();
+
+// The contact-network quantities summary.json reports at A and B, by name.
+std::vector<std::pair<std::string, double>> network_values(const Network& n);
 
 }  // namespace vt

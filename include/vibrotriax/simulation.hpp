@@ -10,6 +10,7 @@
 
 #include "vibrotriax/contact_law.hpp"
 #include "vibrotriax/contacts.hpp"
+#include "vibrotriax/energy_ledger.hpp"
 #include "vibrotriax/neighbor_list.hpp"
 #include "vibrotriax/particles.hpp"
 #include "vibrotriax/servo.hpp"
@@ -74,17 +75,22 @@ struct Simulation {
   double strain_lag = 0.0;
 
   std::int64_t step = 0;
+  // Cumulative work and dissipation (energy_ledger.hpp); part of the state.
+  EnergyLedger energy;
   StageTimes times;   // diagnostics only, not part of the physical state
 
   // One step: refresh the neighbour lists if needed, contact forces, sums,
   // integration, then the walls react to the forces they felt.
   void advance_one_step();
-  // The barriers of a step without a rebuild (see advance_one_step).
+  // The barriers of a step without a rebuild (see advance_one_step), and
+  // those a rebuild adds: its own, and the resizing of the step's sums.
   static constexpr int kBarriersPerStep = 3;
+  static constexpr int kBarriersPerRebuild = NeighborList::kBarriersPerBuild + 1;
 
  private:
   void move_walls();
   [[noreturn]] void blow_up() const;
+  StepDissipation dissipation_;   // the step's partial sums (scratch)
 };
 
 }  // namespace vt

@@ -304,7 +304,7 @@ TEST(BenchOptions, LatticeTableHasNoOutputRow) {
 }
 
 // With a team, the step is one parallel region; the bench reports its
-// barriers (three a step, a rebuild adds vt::NeighborList::kBarriersPerBuild)
+// barriers (three a step, a rebuild adds vt::Simulation::kBarriersPerRebuild)
 // and the share of the step spent on one thread. Two threads: the shares are
 // what a user of a bigger machine would read. One thread runs the step
 // outside any region, with no barrier (each costs a syscall in libgomp).
@@ -322,7 +322,7 @@ TEST(BenchOptions, ReportsBarriersAndSerialFraction) {
   EXPECT_EQ(j.at("parallel_regions_per_step").number(), 1.0);
   const double rebuilds = j.at("neighbor_rebuilds").number();
   EXPECT_EQ(j.at("barriers_per_step").number(),
-            3.0 + vt::NeighborList::kBarriersPerBuild * rebuilds / 50.0);
+            3.0 + vt::Simulation::kBarriersPerRebuild * rebuilds / 50.0);
   // The walls are fixed here, but their servo step and the sums still run
   // on one thread: a small, nonzero share.
   const double serial = j.at("serial_fraction").number();

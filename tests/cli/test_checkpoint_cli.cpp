@@ -1031,7 +1031,7 @@ TEST(CheckpointCliInspect, PrintsTheVerifiedStateOfACheckpoint) {
   EXPECT_EQ(fields["phase"], "vibration");
   EXPECT_EQ(fields["step"], summary.at("total_steps").text);
   EXPECT_EQ(fields["particles"], "200");
-  EXPECT_EQ(fields["format"], std::string("2 (written by vibrotriax ") + VIBROTRIAX_VERSION + ")");
+  EXPECT_EQ(fields["format"], std::string("3 (written by vibrotriax ") + VIBROTRIAX_VERSION + ")");
   EXPECT_TRUE(std::regex_match(fields["config hash"], std::regex("[0-9a-f]{16}")))
       << fields["config hash"];
   EXPECT_TRUE(std::regex_match(fields["checksum"], std::regex("[0-9a-f]{16} \\(verified\\)")))

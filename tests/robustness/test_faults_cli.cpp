@@ -324,8 +324,8 @@ TEST(FaultsCliDiskFull, CheckpointLargerThanTheFileSizeLimitFailsTheRunCleanly) 
   const ScratchDir scratch;
   const fs::path out = scratch.path() / "out";
   // 2500 spheres: a checkpoint is over 1.1 MB from the start (and grows with
-  // the contacts); results.h5 stays at ~0.8 MB (one 4096-row chunk per
-  // column) for the first 4096 samples.
+  // the contacts); results.h5 stays at ~0.5 MB (one 1024-row chunk per
+  // column) for the first 1024 samples.
   Limits limits;
   limits.file_size_bytes = 1000 * 1024;
   const CliResult r = run_program(
@@ -352,8 +352,9 @@ TEST(FaultsCliDiskFull, CheckpointLargerThanTheFileSizeLimitFailsTheRunCleanly) 
   EXPECT_EQ(series_steps(out), sample_steps_through(out, step));
 }
 
-// results.h5 outgrows the limit (one sample per step: its second chunk is
-// allocated at step 4096) after several checkpoints were written. Exit 1
+// results.h5 outgrows the limit (one sample per step: a new chunk of every
+// column is allocated every 1024 steps) after several checkpoints were
+// written. Exit 1
 // naming results.h5, no crash (HDF5 1.10 used to crash at exit closing the
 // file a second time: SIGSEGV in H5_term_library; the CLI now disables
 // HDF5's exit handler), no temporary left, and every checkpoint written
@@ -384,8 +385,11 @@ TEST(FaultsCliDiskFull, ResultsFileOverTheLimitKeepsTheEarlierCheckpointsUsable)
   // Two periodic checkpoints (--keep 2) from before the fault, both valid.
   const int checkpoints = expect_checkpoints_valid(scratch, out);
   EXPECT_EQ(checkpoints, 2);
-  const fs::path newest = out / "checkpoints" / "step-000000004000.h5";
-  ASSERT_TRUE(fs::exists(newest)) << r;
+  fs::path newest;
+  for (const auto& entry : fs::directory_iterator(out / "checkpoints"))
+    if (entry.path().filename().string().starts_with("step-") && entry.path().filename() > newest.filename())
+      newest = entry.path();
+  ASSERT_FALSE(newest.empty()) << r;
   // ... and the state in it continues, into a new directory, without limit.
   const fs::path fork = scratch.path() / "fork";
   const CliResult resumed = run_cli_bounded(
@@ -406,8 +410,8 @@ TEST(FaultsCliDiskFull, FullTmpfsEndsTheRunWithExitOneAndValidCheckpoints) {
   const fs::path mount_point = scratch.path() / "disk";
   const fs::path copy = scratch.path() / "copy";
   fs::create_directories(mount_point);
-  // 1.3 MB: results.h5 (0.8 MB) and two checkpoints (0.22 MB each) fit, the
-  // third does not. The outputs are copied out before the namespace ends.
+  // 1.3 MB: results.h5 (0.5 MB) and a few checkpoints (0.22 MB each) fit, the
+  // rest do not. The outputs are copied out before the namespace ends.
   const std::string script =
       "mount -t tmpfs -o size=1300k vt_full \"$1\" || exit 200\n"
       "\"$2\" run \"$3\" --out \"$1/out\" --quiet --threads 1 --checkpoint-every 1000steps "

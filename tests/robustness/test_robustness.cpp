@@ -890,7 +890,7 @@ std::string write_base_checkpoint(const fs::path& path) {
   vt::Protocol protocol(config, sim);
   while (sim.step < 300) protocol.advance();
   vt::RunRecord record;
-  record.stages.push_back({"compaction", 300, 300 * sim.dt, 0.1});
+  record.stages.push_back({"compaction", 300, 300 * sim.dt, 0.1, {}});
   vt::write_checkpoint(path.string(), config, sim, protocol.state, record);
   return read_bytes(path);
 }

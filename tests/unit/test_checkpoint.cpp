@@ -91,7 +91,7 @@ TEST(Checkpoint, RoundTripRestoresEveryBit) {
   vt::Protocol protocol(config, sim);
   while (sim.step < 12000) protocol.advance();  // mid-shear: friction on, tangential forces set
   vt::RunRecord record;
-  record.stages.push_back({"compaction", 9441, 0.15, 0.3});
+  record.stages.push_back({"compaction", 9441, 0.15, 0.3, {}});
   record.series_rows = 42;
 
   const std::string path = temp_dir("roundtrip") + "/state.h5";
