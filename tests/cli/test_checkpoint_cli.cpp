@@ -231,39 +231,49 @@ bool same_bits(double a, double b) {
   return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
-// Every column of the series, sample for sample, bitwise (NaN equals NaN);
-// with `prefix_only`, `got` may be shorter (a run stopped early).
-void expect_same_series(const std::string& expected_path, const std::string& got_path,
-                        bool prefix_only = false) {
-  SCOPED_TRACE("series of " + got_path + " against " + expected_path);
+// Every column of the series, sample for sample, and of the periods table,
+// bitwise (NaN equals NaN); with `prefix_only`, `got` may be shorter (a run
+// stopped early).
+void expect_same_table(const std::string& expected_path, const std::string& got_path,
+                       const std::string& group, bool prefix_only) {
+  SCOPED_TRACE(group + " of " + got_path + " against " + expected_path);
   SeriesData expected, got;
-  ASSERT_NO_THROW(expected = read_series(expected_path));
-  ASSERT_NO_THROW(got = read_series(got_path)) << got_path << " is not readable";
+  ASSERT_NO_THROW(expected = read_series(expected_path, group));
+  ASSERT_NO_THROW(got = read_series(got_path, group)) << got_path << " is not readable";
   ASSERT_FALSE(expected.columns.empty());
   std::vector<std::string> expected_names, got_names;
   for (const auto& [name, values] : expected.columns) expected_names.push_back(name);
   for (const auto& [name, values] : got.columns) got_names.push_back(name);
-  ASSERT_EQ(got_names, expected_names) << "the series have different columns";
+  ASSERT_EQ(got_names, expected_names) << "the tables have different columns";
   EXPECT_EQ(got.units, expected.units);
   EXPECT_TRUE(got.config == expected.config) << "the root attribute 'config' differs";
   const std::size_t rows = expected.columns.begin()->second.size();
   for (const auto& [name, values] : expected.columns) {
     const std::vector<double>& other = got.columns.at(name);
     if (prefix_only) {
-      EXPECT_LE(other.size(), values.size()) << "series/" << name << " has more rows";
-      EXPECT_GE(other.size(), 1u) << "series/" << name << " is empty";
+      EXPECT_LE(other.size(), values.size()) << group << "/" << name << " has more rows";
     } else {
-      EXPECT_EQ(values.size(), rows) << "series/" << name;
-      EXPECT_EQ(other.size(), values.size()) << "series/" << name << ": row count differs";
+      EXPECT_EQ(values.size(), rows) << group << "/" << name;
+      EXPECT_EQ(other.size(), values.size()) << group << "/" << name << ": row count differs";
     }
     const std::size_t n = std::min(other.size(), values.size());
     for (std::size_t i = 0; i < n; ++i)
       if (!same_bits(values[i], other[i])) {
-        ADD_FAILURE() << "series/" << name << " differs first at row " << i << " (of " << n
+        ADD_FAILURE() << group << "/" << name << " differs first at row " << i << " (of " << n
                       << "): expected " << values[i] << ", got " << other[i];
         break;
       }
   }
+}
+
+void expect_same_series(const std::string& expected_path, const std::string& got_path,
+                        bool prefix_only = false) {
+  expect_same_table(expected_path, got_path, "series", prefix_only);
+  SeriesData got;
+  ASSERT_NO_THROW(got = read_series(got_path));
+  for (const auto& [name, values] : got.columns)
+    EXPECT_GE(values.size(), 1u) << "series/" << name << " is empty";
+  expect_same_table(expected_path, got_path, "periods", prefix_only);
 }
 
 // A series that starts from a saved state (a fork): every column equals the

@@ -1,12 +1,34 @@
 // The whole reference experiment of SPEC.md (1200 spheres, three stages,
 // ~170,000 steps) in-process: the protocol's criteria hold where the study
-// needs them, and the results are physically sensible.
+// needs them, the results are physically sensible, and the energy ledger
+// closes.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include <algorithm>
+#include <string>
+
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/experiment.hpp"
+
+namespace {
+
+// The per-stage terms of a run's summary, and its closure with one of them
+// left out.
+using Term = double vt::RunSummary::StageEnergy::*;
+double closure_without(const vt::RunSummary::StageEnergy& e, Term left_out) {
+  double sinks = 0.0;
+  for (const Term t : {&vt::RunSummary::StageEnergy::energy_kinetic,
+                       &vt::RunSummary::StageEnergy::energy_elastic,
+                       &vt::RunSummary::StageEnergy::dissipated_viscous,
+                       &vt::RunSummary::StageEnergy::dissipated_friction,
+                       &vt::RunSummary::StageEnergy::dissipated_damping})
+    if (t != left_out) sinks += e.*t;
+  return (e.work_boundary - sinks) / e.work_boundary;
+}
+
+}  // namespace
 
 TEST(ReferenceExperiment, MeetsTheProtocolCriteriaAndLosesStrengthUnderVibration) {
   const vt::Config config = vt::load_config(std::string(VT_SOURCE_DIR) + "/configs/paper.toml");
@@ -39,4 +61,41 @@ TEST(ReferenceExperiment, MeetsTheProtocolCriteriaAndLosesStrengthUnderVibration
   // The sample dilates in shear (eps_v > 0: volume increase, strains are
   // compression negative).
   EXPECT_GT(s.eps_v_a, 0.0);
+
+  // The energy ledger closes below 1 % in every stage.
+  ASSERT_EQ(s.energy.size(), 3u);
+  for (const auto& e : s.energy) {
+    SCOPED_TRACE(e.stage);
+    EXPECT_GT(e.work_boundary, 0.0);  // the walls compress the sample, and vibrate it
+    EXPECT_LT(std::abs(e.closure_error()), 0.01);
+    EXPECT_GE(e.dissipated_viscous, 0.0);
+    EXPECT_GE(e.dissipated_friction, 0.0);
+    EXPECT_GE(e.dissipated_damping, 0.0);
+  }
+  EXPECT_EQ(s.energy[0].dissipated_friction, 0.0);  // compaction is frictionless
+  EXPECT_LT(s.energy_closure_error_max, 0.01);
+  // Left out, each of these terms breaks the 1 % in some stage (the kinetic
+  // energy, which a quasi-static run hardly changes, is the impact test's).
+  for (const Term t : {&vt::RunSummary::StageEnergy::energy_elastic,
+                       &vt::RunSummary::StageEnergy::dissipated_viscous,
+                       &vt::RunSummary::StageEnergy::dissipated_friction,
+                       &vt::RunSummary::StageEnergy::dissipated_damping}) {
+    double worst = 0.0;
+    for (const auto& e : s.energy) worst = std::max(worst, std::abs(closure_without(e, t)));
+    EXPECT_GT(worst, 0.01);
+  }
+  // The network at A: a sheared, frictional packing (Z_m above 4 and below
+  // the frictionless 6), anisotropic along z, with sliding contacts; and the
+  // vibration relaxes its anisotropy.
+  const auto value = [](const auto& named, const std::string& name) {
+    for (const auto& [key, v] : named)
+      if (key == name) return v;
+    ADD_FAILURE() << "no " << name;
+    return 0.0;
+  };
+  EXPECT_GT(value(s.network_a, "mechanical_coordination_number"), 4.0);
+  EXPECT_LT(value(s.network_a, "mechanical_coordination_number"), 6.0);
+  EXPECT_GT(value(s.network_a, "fabric_zz"), 1.0 / 3.0);
+  EXPECT_GT(value(s.network_a, "sliding_fraction"), 0.0);
+  EXPECT_LT(value(s.network_b, "fabric_anisotropy"), value(s.network_a, "fabric_anisotropy"));
 }

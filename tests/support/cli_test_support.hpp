@@ -469,18 +469,19 @@ inline std::optional<std::string> read_string_attribute(hid_t object, const char
   return value;
 }
 
-// Every dataset of the `series` group as doubles (HDF5 converts the int64
-// columns), with its `unit` attribute. Throws when the file cannot be read.
-inline SeriesData read_series(const std::string& path) {
+// Every dataset of the `series` group (or of `group`: `periods`) as doubles
+// (HDF5 converts the int64 columns), with its `unit` attribute. Throws when
+// the file cannot be read.
+inline SeriesData read_series(const std::string& path, const std::string& group_name = "series") {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (file < 0) throw std::runtime_error("cannot open " + path + " with HDF5");
   SeriesData data;
   data.config = read_string_attribute(file, "config");
-  const hid_t group = H5Gopen2(file, "series", H5P_DEFAULT);
+  const hid_t group = H5Gopen2(file, group_name.c_str(), H5P_DEFAULT);
   if (group < 0) {
     H5Fclose(file);
-    throw std::runtime_error(path + " has no group 'series'");
+    throw std::runtime_error(path + " has no group '" + group_name + "'");
   }
   H5G_info_t info;
   H5Gget_info(group, &info);
@@ -489,14 +490,14 @@ inline SeriesData read_series(const std::string& path) {
     H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, name, sizeof name,
                        H5P_DEFAULT);
     const hid_t dataset = H5Dopen2(group, name, H5P_DEFAULT);
-    if (dataset < 0) throw std::runtime_error(std::string("cannot open series/") + name);
+    if (dataset < 0) throw std::runtime_error("cannot open " + group_name + "/" + name);
     const hid_t space = H5Dget_space(dataset);
     const int rank = H5Sget_simple_extent_ndims(space);
     const hssize_t count = H5Sget_simple_extent_npoints(space);
     std::vector<double> values(static_cast<std::size_t>(std::max<hssize_t>(count, 0)));
     if (!values.empty() &&
         H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
-      throw std::runtime_error(std::string("cannot read series/") + name);
+      throw std::runtime_error("cannot read " + group_name + "/" + name);
     data.columns[name] = std::move(values);
     data.one_dimensional[name] = rank == 1;
     if (const auto unit = read_string_attribute(dataset, "unit")) data.units[name] = *unit;
