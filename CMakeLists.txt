@@ -139,6 +139,11 @@ if(VIBROTRIAX_TESTS)
                                       LABELS ${kind}-slow)
     endforeach()
   endforeach()
+  # The figures' scripts on synthetic directories of every kind (Python).
+  find_program(VT_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  add_test(NAME PlotScripts.SyntheticRunsSweepsAndStudies
+           COMMAND ${VT_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/cli/test_plot_synthetic.py)
+  set_tests_properties(PlotScripts.SyntheticRunsSweepsAndStudies PROPERTIES LABELS cli TIMEOUT 600)
 endif()
 
 # ---- Performance harness (perf/README.md) ---------------------------------

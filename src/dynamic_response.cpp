@@ -81,9 +81,10 @@ std::optional<PeriodResponse> add_period_sample(PeriodSamples& samples, double f
                                                 double eps_z, double eps_v, double sliding,
                                                 double fabric) {
   // The period a sample falls in, from its time: [t0 + k T, t0 + (k+1) T),
-  // with a margin of rounding so that a sample at k T starts period k.
+  // where a sample within a thousandth of a period of k T (the step count
+  // of the stage rounds its length) starts period k.
   const double phase = (t - t0) * frequency;
-  const auto period = static_cast<std::int64_t>(std::floor(phase + 1e-9));
+  const auto period = static_cast<std::int64_t>(std::floor(phase + 1e-3));
   std::optional<PeriodResponse> done;
   if (period != samples.period) {
     if (samples.size() >= 4) done = respond(samples, frequency, t0);

@@ -32,7 +32,8 @@ void expect_figure(const std::string& figures, const std::string& name) {
 }
 
 TEST(PlotRun, StressStrainDilatancyAndVibrationWithTheCurveWithoutVibration) {
-  if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib is needed";
+  ASSERT_TRUE(python_with_matplotlib())
+      << "/usr/bin/python3 with matplotlib, h5py and numpy is needed (scripts/install-deps.sh)";
   const ScratchDir dir;
   const std::string run = dir.file("vib"), novib = dir.file("novib");
   ASSERT_EQ(run_cli(dir, {"run", kSmallConfig, "--out", run, "--quiet", "--threads", "1"}).code, 0);
@@ -42,13 +43,15 @@ TEST(PlotRun, StressStrainDilatancyAndVibrationWithTheCurveWithoutVibration) {
             0);
   const CliResult r = run_cli(dir, {"plot", run, "--novib", novib});
   ASSERT_EQ(r.code, 0) << r;
-  for (const char* name : {"stress_strain", "dilatancy", "vibration_time"})
+  for (const char* name : {"stress_strain", "dilatancy", "vibration_time", "micromechanics_time",
+                           "energy_stages", "dynamic_response"})
     expect_figure(run + "/figures", name);
   EXPECT_TRUE(contains(r.out, run + "/figures/stress_strain.svg")) << r;
 }
 
 TEST(PlotSweep, DeltaPhiAgainstTheAmplitudeFromSweepH5) {
-  if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib is needed";
+  ASSERT_TRUE(python_with_matplotlib())
+      << "/usr/bin/python3 with matplotlib, h5py and numpy is needed (scripts/install-deps.sh)";
   const ScratchDir dir;
   const std::string sweep = dir.file("sweep.toml");
   write_text(sweep, "[sweep]\nbase = \"" + kSmallConfig +
@@ -64,7 +67,8 @@ TEST(PlotSweep, DeltaPhiAgainstTheAmplitudeFromSweepH5) {
 }
 
 TEST(PlotRun, ADirectoryWithoutResultsIsAnError) {
-  if (!python_with_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 with matplotlib is needed";
+  ASSERT_TRUE(python_with_matplotlib())
+      << "/usr/bin/python3 with matplotlib, h5py and numpy is needed (scripts/install-deps.sh)";
   const ScratchDir dir;
   const CliResult r = run_cli(dir, {"plot", dir.file("")});
   EXPECT_NE(r.code, 0) << r;

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """scripts/plot.py and scripts/study_report.py on synthetic directories with
-known values, and plot.py on real runs of the frozen baseline binary.
+known values (real runs: tests/cli/test_plot.cpp).
 
-    /usr/bin/python3 tests/support/test_plot_synthetic.py [-v]
+    /usr/bin/python3 tests/cli/test_plot_synthetic.py [-v]
 
 Builds, with h5py, run directories (with and without the micromechanics,
 the energy ledger and the period table), sweep directories (one key, a 2-D
@@ -43,8 +43,6 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 SCRIPTS = os.path.join(ROOT, "scripts")
 PLOT = os.path.join(SCRIPTS, "plot.py")
 STUDY_REPORT = os.path.join(SCRIPTS, "study_report.py")
-BASELINE = os.environ.get("VIBROTRIAX_BASELINE", "/work/baseline/vibrotriax-12")
-SMALL_CONFIG = os.path.join(ROOT, "configs", "small.toml")
 
 OLD_RUN_FIGURES = {"stress_strain", "dilatancy", "vibration_time"}
 NEW_RUN_FIGURES = OLD_RUN_FIGURES | {"micromechanics_time", "energy_stages", "dynamic_response"}
@@ -545,32 +543,6 @@ class StudyReport(FigureChecks):
             report = f.read()
         self.assertIn("`amplitude/case-5` has no results yet", report)
         self.assertIn("No case has finished yet.", report)
-
-
-@unittest.skipUnless(os.access(BASELINE, os.X_OK), f"no baseline binary at {BASELINE}")
-class RealBaselineRuns(FigureChecks):
-    """The frozen binary's files (no micromechanics, ledger or periods yet)
-    still give exactly the old figures."""
-
-    def baseline(self, *args):
-        result = subprocess.run([BASELINE, *args, "--quiet", "--threads", "1"],
-                                capture_output=True, text=True)
-        self.assertEqual(result.returncode, 0, result.stdout + result.stderr)
-
-    def test_a_real_small_run_with_its_novib(self):
-        self.baseline("run", SMALL_CONFIG, "--out", self.path("vib"))
-        self.baseline("run", SMALL_CONFIG, "--out", self.path("novib"), "--set", "vibration.enabled=false")
-        self.assertPlots(self.path("vib"), OLD_RUN_FIGURES, "--novib", self.path("novib"), quiet=True)
-
-    def test_a_real_small_sweep(self):
-        sweep = self.path("sweep.toml")
-        with open(sweep, "w") as f:
-            f.write(f'[sweep]\nbase = "{SMALL_CONFIG}"\nvary = "amplitude"\namplitudes = [0.3, 1.2]\n'
-                    "frequency = 125.0\n")
-        result = subprocess.run([BASELINE, "sweep", sweep, "--out", self.path("s"), "--jobs", "1",
-                                 "--threads", "1"], capture_output=True, text=True)
-        self.assertEqual(result.returncode, 0, result.stdout + result.stderr)
-        self.assertPlots(self.path("s"), OLD_RUN_FIGURES | {"delta_phi_vs_amplitude"}, quiet=True)
 
 
 if __name__ == "__main__":
