@@ -239,7 +239,11 @@ Checkpoint read_verified(const std::string& path, CheckpointInfo* info) {
   } catch (const ConfigError& e) {
     r.corrupt(fmt::format("its config is invalid: {}", e.what()));
   }
-  if (config_hash(c.config) != labels.config_hash) r.corrupt("the config does not match its hash");
+  // The hash of the text as stored: a config written by an older version
+  // lacks keys added since, which to_toml would now write.
+  Checksum stored;
+  stored.add(labels.config.data(), labels.config.size());
+  if (stored.hex() != labels.config_hash) r.corrupt("the config does not match its hash");
   c.sim.neighbors.restore(neighbors.skin, neighbors.reorder_every, std::move(neighbors.last));
   c.sim.particles.density = c.config.particles.density;
   check_consistency(c, masses, path);

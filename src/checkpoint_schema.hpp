@@ -180,8 +180,8 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
   ar.value("run/stage_wall_seconds", record.stage_wall_seconds);
   ar.value("run/wall_seconds", record.wall_seconds);
   ar.value("run/series_rows", record.series_rows);
-  // Format 3: the energy ledger, the statistics of A and B, the vibration
-  // period in progress. A format-2 state has none of them: its run keeps
+  // Format 3: the energy ledger, the statistics of A and B (with the window
+  // of the permanent strains), the vibration period in progress. A format-2 state has none of them: its run keeps
   // them from the state it continues at.
   ar.since(3, [&] {
     ar.template array_as<double>("pairs/dashpot", sim.pairs.dashpot);
@@ -190,6 +190,8 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
     ar.value("energy/dissipated_viscous", sim.energy.dissipated_viscous);
     ar.value("energy/dissipated_friction", sim.energy.dissipated_friction);
     ar.value("energy/dissipated_damping", sim.energy.dissipated_damping);
+    ar.value("protocol/window_eps_z_sum", protocol.window_eps_z_sum);
+    ar.value("protocol/window_eps_v_sum", protocol.window_eps_v_sum);
     ar.value("run/initial_energy", record.initial_energy);
     visit_stage_energies(ar, record);
     ar.value("run/period_rows", record.period_rows);

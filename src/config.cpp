@@ -16,109 +16,16 @@
 #include <string_view>
 #include <type_traits>
 
+#include "config_registry.hpp"
 #include "vibrotriax/limits.hpp"
 
 namespace vt {
+
+using namespace config_keys;
+
 namespace {
 
 namespace fs = std::filesystem;
-
-constexpr double kInfinity = std::numeric_limits<double>::infinity();
-
-// The values a number key accepts: an interval whose ends may be open, closed
-// or absent.
-struct Range {
-  double low = -kInfinity;
-  bool low_open = false;
-  double high = kInfinity;
-  bool high_open = false;
-};
-
-constexpr Range kAnyValue{};
-constexpr Range kPositive{0.0, true};
-constexpr Range kNonNegative{0.0, false};
-// Bounded above by memory and the 32-bit slot indices (vibrotriax/limits.hpp).
-constexpr Range kParticleCount{1.0, false, static_cast<double>(kMaxParticles), false};
-constexpr Range kFraction{0.0, false, 1.0, true};      // [0, 1)
-constexpr Range kOpenFraction{0.0, true, 1.0, true};   // (0, 1)
-
-// A random cloud of non-overlapping spheres cannot be generated denser than
-// this solid fraction (random insertion jams well below dense packing).
-constexpr double kMaxRandomCloudFraction = 0.30;
-
-struct KeyInfo {
-  std::string_view name;         // "section.field"
-  std::string_view unit;         // "1": dimensionless; "path": a file name; "": a flag
-  Range range;
-  std::string_view description;
-};
-
-// The registry: every key of Config, once, in the order to_toml writes them.
-// Reading, overrides, to_toml, describe and validate all walk this list; the
-// macro builds the name from the field itself so the two cannot drift apart.
-// `visit(key, field)` gets the field as a (const) reference of its own type.
-template <class AnyConfig, class Visitor>
-void for_each_key(AnyConfig& config, Visitor&& visit) {
-#define VT_KEY(section, field, unit, range, description) \
-  visit(KeyInfo{#section "." #field, unit, range, description}, config.section.field)
-
-  VT_KEY(particles, count, "1", kParticleCount, "number of spheres N");
-  VT_KEY(particles, radius, "m", kPositive, "sphere radius r");
-  VT_KEY(particles, density, "kg/m^3", kPositive, "sphere density rho");
-  VT_KEY(particles, young, "Pa", kPositive, "normal Young modulus E_N of the spheres");
-  VT_KEY(particles, tangential_ratio, "1", kNonNegative, "E_T / E_N");
-  VT_KEY(particles, damping_ratio, "1", kNonNegative, "normal damping ratio beta_n");
-  VT_KEY(particles, friction, "1", kNonNegative, "friction coefficient mu in shear and vibration");
-  VT_KEY(particles, compaction_friction, "1", kNonNegative,
-         "friction coefficient mu_0 during isotropic compression");
-  VT_KEY(particles, initial_file, "path", kAnyValue,
-         "CSV packing of x,y,z,r rows; empty: random cloud");
-  VT_KEY(cell, size, "m", kPositive, "initial cube side L0");
-  VT_KEY(cell, wall_friction, "1", kNonNegative, "wall friction coefficient");
-  VT_KEY(cell, wall_young, "Pa", kPositive, "Young modulus of the walls");
-  VT_KEY(compaction, pressure, "Pa", kPositive, "confining stress P, all phases");
-  VT_KEY(compaction, stress_tolerance, "1", kPositive,
-         "compaction ends when |sigma_i - P| / P is below this on every axis");
-  VT_KEY(compaction, unbalanced_tolerance, "1", kPositive,
-         "... and the unbalanced force ratio is below this");
-  VT_KEY(compaction, max_time, "s", kPositive, "simulated time before compaction gives up");
-  // Both filter weights below 1: stress_damping = 1 would freeze the walls,
-  // memory >= 1 makes the filter T = (1 - s) delta + m T_prev diverge.
-  VT_KEY(servo, stress_damping, "1", kFraction, "T = (1 - stress_damping) delta + memory T_prev");
-  VT_KEY(servo, memory, "1", kFraction, "weight of the previous wall translation T_prev");
-  VT_KEY(servo, max_velocity, "m/s", kPositive, "limit on the filtered wall velocity");
-  VT_KEY(servo, count_dashpots, "", kAnyValue, "wall stiffness K_w + C_w / dt counts the dashpots");
-  VT_KEY(integrator, dt_fraction, "1", kOpenFraction, "time step as a fraction of dt_cr");
-  VT_KEY(integrator, local_damping, "1", kFraction, "Cundall local damping d; 0 disables it");
-  VT_KEY(integrator, skin, "1", kPositive, "Verlet skin, in units of the smallest radius");
-  VT_KEY(integrator, reorder_every, "builds", kNonNegative,
-         "neighbour-list builds between renumberings of the particles in cell order; 0: never");
-  VT_KEY(shear, inertial_number, "1", kPositive, "I = eps_dot (2 r) / sqrt(P / rho) of the shear");
-  VT_KEY(shear, axial_strain, "1", kOpenFraction, "|eps_z| at point A, where vibration starts");
-  VT_KEY(vibration, enabled, "", kAnyValue, "vibrate after point A");
-  VT_KEY(vibration, amplitude, "1/s", kNonNegative, "axial strain-rate amplitude A_v");
-  VT_KEY(vibration, frequency, "Hz", kPositive, "vibration frequency f_v");
-  VT_KEY(vibration, duration, "s", kPositive, "length of the vibration phase");
-  VT_KEY(vibration, window_periods, "periods", kPositive, "moving window for the mean at point B");
-  VT_KEY(vibration, strain_damping, "1", kFraction, "Yade's lag on the wall velocity; 0: exact");
-  VT_KEY(output, sample_every, "steps", kNonNegative, "steps between samples; 0: ~20 per period");
-  VT_KEY(output, log_interval, "s", kPositive, "wall-clock time between plain log lines");
-  VT_KEY(output, snapshot_every, "steps", kNonNegative,
-         "steps between particle snapshots in snapshots.h5/.xdmf; 0: none");
-  VT_KEY(output, snapshot_stage_ends, "", kAnyValue,
-         "also a snapshot at the start and at each stage end");
-  VT_KEY(output, snapshot_contacts, "", kAnyValue, "snapshots include the contact network");
-  VT_KEY(random, seed, "1", kNonNegative, "seed of the random cloud");
-
-#undef VT_KEY
-}
-
-std::string_view section_of(std::string_view name) { return name.substr(0, name.find('.')); }
-
-std::string_view leaf_of(std::string_view name) {
-  const auto dot = name.rfind('.');
-  return dot == std::string_view::npos ? name : name.substr(dot + 1);
-}
 
 bool is_section(std::string_view name) {
   bool found = false;
@@ -189,6 +96,7 @@ std::string_view expected_type(double) { return "a number (float)"; }
 std::string_view expected_type(std::int64_t) { return "an integer"; }
 std::string_view expected_type(bool) { return "a boolean (true or false)"; }
 std::string_view expected_type(const std::string&) { return "a string"; }
+std::string_view expected_type(const LengthOrAuto&) { return "a number or \"auto\""; }
 
 // Each assign stores the node in the field if its TOML type fits.
 bool assign(double& field, const toml::node& node) {
@@ -223,6 +131,19 @@ bool assign(std::string& field, const toml::node& node) {
   return value != nullptr;
 }
 
+// A number, or the string "auto".
+bool assign(LengthOrAuto& field, const toml::node& node) {
+  if (const auto* text = node.as_string()) {
+    if (text->get() != "auto") return false;
+    field.automatic = true;
+    return true;
+  }
+  double value = 0.0;
+  if (!assign(value, node)) return false;
+  field = value;
+  return true;
+}
+
 // Stores `node` in the key called `name`; false when there is no such key.
 bool set_key(Config& config, std::string_view name, const toml::node& node,
              const std::string& where) {
@@ -236,40 +157,6 @@ bool set_key(Config& config, std::string_view name, const toml::node& node,
     }
   });
   return found;
-}
-
-// TOML text of one value. Doubles use the shortest form that reads back to the
-// same bits, and always look like a float: fmt writes 1e8 as "100000000",
-// which TOML would read as an integer.
-std::string toml_value(double value) {
-  std::string text = fmt::format("{}", value);
-  if (text.find_first_of(".en") == std::string::npos) text += ".0";  // 'n': nan, inf
-  return text;
-}
-
-std::string toml_value(std::int64_t value) { return fmt::format("{}", value); }
-
-std::string toml_value(bool value) { return value ? "true" : "false"; }
-
-std::string toml_value(const std::string& value) {
-  std::string text = "\"";
-  for (const char c : value) {
-    switch (c) {
-      case '"': text += "\\\""; break;
-      case '\\': text += "\\\\"; break;
-      case '\n': text += "\\n"; break;
-      case '\t': text += "\\t"; break;
-      case '\r': text += "\\r"; break;
-      default:
-        // Other control characters are not allowed raw in a basic string.
-        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
-          text += fmt::format("\\u{:04X}", static_cast<unsigned char>(c));
-        } else {
-          text += c;
-        }
-    }
-  }
-  return text + "\"";
 }
 
 std::string range_text(const Range& range) {
@@ -299,6 +186,9 @@ std::optional<std::string> range_problem(const KeyInfo& key, Number value) {
 
 std::optional<std::string> range_problem(const KeyInfo&, bool) { return std::nullopt; }
 std::optional<std::string> range_problem(const KeyInfo&, const std::string&) { return std::nullopt; }
+std::optional<std::string> range_problem(const KeyInfo& key, const LengthOrAuto& value) {
+  return value.automatic ? std::nullopt : range_problem(key, value.value);
+}
 
 // Where each key's value came from ("file.toml:12", "--set key=value"), so a
 // range error can point at the line that set it.
@@ -399,101 +289,9 @@ Config read_config(const std::string& toml_text, const std::string& source_name,
   return config;
 }
 
-bool is_readable_file(const std::string& path) {
-  std::error_code error;
-  if (!fs::is_regular_file(path, error)) return false;
-  return std::ifstream(path, std::ios::binary).good();
-}
-
-// The random cloud's neighbour cells (NeighborList::bin): the particles'
-// bounding box, at most cell.size wide, in cells of 2 r + skin r.
-void check_cell_count(const Config& config, const std::string& where) {
-  const double radius = config.particles.radius;
-  const double width = radius * (2.0 + config.integrator.skin);
-  const double per_axis = std::max(1.0, std::floor(config.cell.size / width));
-  const double cells = per_axis * per_axis * per_axis;
-  if (!(cells <= static_cast<double>(kMaxCells)))
-    throw ConfigError(fmt::format(
-        "{}cell.size = {} in neighbour cells of (2 + integrator.skin) * particles.radius = {:.3g} m "
-        "needs {:.3g} cells, more than the limit of {} (memory): raise particles.radius or "
-        "lower cell.size",
-        where, toml_value(config.cell.size), width, cells, kMaxCells));
-}
-
-// An upper bound on the steps of the whole protocol: compaction up to its
-// time limit, shear to point A, then vibration.duration (vibration, or the
-// shear continued past A without it). A run that would need more than
-// kMaxSteps is refused rather than left to run for ever.
-void check_step_count(const Config& config, const std::string& where) {
-  const auto& particles = config.particles;
-  // dt = f dt_cr with dt_cr = r sqrt(rho / E) (SPEC 3; equal spheres).
-  const double dt = config.integrator.dt_fraction * particles.radius *
-                    std::sqrt(particles.density / particles.young);
-  // I = eps_dot (2 r) / sqrt(P / rho) (SPEC 5), as Protocol computes it.
-  const double shear_rate = config.shear.inertial_number *
-                            std::sqrt(config.compaction.pressure / particles.density) /
-                            (2.0 * particles.radius);
-  const double shear_time = config.shear.axial_strain / shear_rate;
-  const double total_time = config.compaction.max_time + shear_time + config.vibration.duration;
-  const double steps = total_time / dt;
-  if (!(steps <= kMaxSteps))
-    throw ConfigError(fmt::format(
-        "{}the run could take {:.3g} time steps, more than the limit of {:.0e}: dt = {:.3g} s "
-        "(integrator.dt_fraction * particles.radius * sqrt(particles.density / particles.young)) "
-        "over compaction.max_time = {} s + {:.3g} s of shear to shear.axial_strain (at "
-        "shear.inertial_number = {}) + vibration.duration = {} s",
-        where, steps, kMaxSteps, dt, toml_value(config.compaction.max_time), shear_time,
-        toml_value(config.shear.inertial_number), toml_value(config.vibration.duration)));
-}
-
-// Cross-field checks; `source` (the file or text name, may be empty) starts
-// every message, as it does for the single-key errors.
-void validate_config(const Config& config, bool sample_still_to_build, const std::string& source) {
-  check_ranges(config, {});
-  const std::string where = source.empty() ? "" : source + ": ";
-
-  const auto& particles = config.particles;
-  const auto& cell = config.cell;
-  if (particles.initial_file.empty()) {
-    const double diameter = 2.0 * particles.radius;
-    if (cell.size <= diameter) {
-      throw ConfigError(fmt::format(
-          "{}cell.size = {} must be larger than one particle diameter (2 * particles.radius = {})",
-          where, toml_value(cell.size), toml_value(diameter)));
-    }
-    const double sphere_volume = 4.0 / 3.0 * std::numbers::pi * std::pow(particles.radius, 3);
-    const double fraction =
-        static_cast<double>(particles.count) * sphere_volume / std::pow(cell.size, 3);
-    if (fraction > kMaxRandomCloudFraction) {
-      throw ConfigError(fmt::format(
-          "{}particles.count = {} spheres of particles.radius = {} fill {:.3f} of the cell "
-          "(cell.size = {}); "
-          "a random cloud can be generated only up to {}: lower particles.count or raise "
-          "cell.size",
-          where, particles.count, toml_value(particles.radius), fraction, toml_value(cell.size),
-          kMaxRandomCloudFraction));
-    }
-    // Only here: with an initial_file the radii (hence the cells and dt)
-    // come from the file, which the cell list and the step loop then bound.
-    check_cell_count(config, where);
-    check_step_count(config, where);
-  } else if (sample_still_to_build && !is_readable_file(particles.initial_file)) {
-    throw ConfigError(fmt::format("{}particles.initial_file: cannot read '{}'", where,
-                                  particles.initial_file));
-  }
-
-  const auto& vibration = config.vibration;
-  const double window = vibration.window_periods / vibration.frequency;
-  if (vibration.enabled && window > vibration.duration) {
-    throw ConfigError(fmt::format(
-        "{}vibration.window_periods = {} at vibration.frequency = {} Hz spans {} s, longer than "
-        "vibration.duration = {} s",
-        where, toml_value(vibration.window_periods), toml_value(vibration.frequency), window,
-        toml_value(vibration.duration)));
-  }
-}
-
 }  // namespace
+
+void config_keys::check_key_ranges(const Config& config) { check_ranges(config, {}); }
 
 void validate(const Config& config) { validate_config(config, true, ""); }
 

@@ -67,6 +67,7 @@ PeriodResponse respond(const PeriodSamples& s, double frequency, double t0) {
   r.phase_lag_deg = lag == -180.0 ? 180.0 : lag;
   r.dynamic_modulus = strain.amplitude > 0.0 ? stress.amplitude / strain.amplitude : 0.0;
   r.loss_factor = std::tan(r.phase_lag_deg * std::numbers::pi / 180.0);
+  r.eps_z_mean = mean(s.eps_z);
   r.eps_v_mean = mean(s.eps_v);
   r.sliding_fraction_mean = mean(s.sliding_fraction);
   r.fabric_anisotropy_mean = mean(s.fabric_anisotropy);
@@ -102,7 +103,7 @@ std::optional<PeriodResponse> add_period_sample(PeriodSamples& samples, double f
 
 std::vector<double> period_row(const PeriodResponse& r) {
   return {static_cast<double>(r.period), r.t_start, r.sigma_z_mean, r.sigma_z_amplitude,
-          r.eps_z_amplitude, r.phase_lag_deg, r.dynamic_modulus, r.loss_factor, r.eps_v_mean,
+          r.eps_z_amplitude, r.phase_lag_deg, r.dynamic_modulus, r.loss_factor, r.eps_z_mean, r.eps_v_mean,
           r.sliding_fraction_mean, r.fabric_anisotropy_mean, static_cast<double>(r.samples)};
 }
 

@@ -17,20 +17,33 @@ namespace vt {
 
 std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
                                  std::uint64_t seed) {
-  if (!(size >= 2.0 * radius))
-    throw std::runtime_error(fmt::format(
-        "a sphere of radius {} m does not fit in a cube of side {} m (cell.size)", radius, size));
   if (count < 0 || count > kMaxParticles)
     throw std::runtime_error(fmt::format(
         "cannot place {} spheres: at most {} (particles.count, vibrotriax/limits.hpp)", count,
         kMaxParticles));
+  return random_cloud(std::vector<double>(static_cast<std::size_t>(count), radius), size, seed);
+}
+
+std::vector<Sphere> random_cloud(const std::vector<double>& radii, double size,
+                                 std::uint64_t seed) {
+  const auto count = static_cast<std::int64_t>(radii.size());
+  if (count > kMaxParticles)
+    throw std::runtime_error(fmt::format(
+        "cannot place {} spheres: at most {} (particles.count, vibrotriax/limits.hpp)", count,
+        kMaxParticles));
+  if (radii.empty()) return {};
+  const double r_max = *std::max_element(radii.begin(), radii.end());
+  const bool alike = *std::min_element(radii.begin(), radii.end()) == r_max;
+  if (!(size >= 2.0 * r_max))
+    throw std::runtime_error(fmt::format(
+        "a sphere of radius {} m does not fit in a cube of side {} m (cell.size)", r_max, size));
   std::mt19937_64 rng(seed);
   auto uniform = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
-  // A hash grid of cells at least one diameter wide: a new sphere only needs
-  // to be checked against the 27 cells around it. At most 2^20 cells a side,
-  // so that the cell numbers and their 64-bit keys cannot overflow (larger
-  // cells only mean more candidates, never a missed overlap).
-  const double width = 2.0 * radius;
+  // A hash grid of cells at least the largest diameter wide: a new sphere
+  // only needs to be checked against the 27 cells around it. At most 2^20
+  // cells a side, so that the cell numbers and their 64-bit keys cannot
+  // overflow (larger cells only mean more candidates, never a missed overlap).
+  const double width = 2.0 * r_max;
   constexpr int kMaxCellsPerSide = 1 << 20;
   const double per_side = std::floor(size / width);
   const int cells = per_side >= kMaxCellsPerSide ? kMaxCellsPerSide
@@ -49,15 +62,20 @@ std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
   };
   std::unordered_map<std::int64_t, std::vector<std::size_t>> grid;
   std::vector<Sphere> spheres;
-  spheres.reserve(static_cast<std::size_t>(count));
+  spheres.reserve(radii.size());
   // count <= kMaxParticles, so this cannot overflow.
   const std::int64_t max_attempts = 1000 * count + 100000;
   for (std::int64_t attempt = 0; static_cast<std::int64_t>(spheres.size()) < count; ++attempt) {
     if (attempt >= max_attempts)
       throw std::runtime_error(fmt::format(
-          "could not place {} non-overlapping spheres of radius {} m in a cube of side {} m "
+          "could not place {} non-overlapping spheres of radius {} in a cube of side {} m "
           "(placed {}): lower particles.count or raise cell.size",
-          count, radius, size, spheres.size()));
+          count,
+          alike ? fmt::format("{} m", r_max)
+                : fmt::format("{} to {} m",
+                              *std::min_element(radii.begin(), radii.end()), r_max),
+          size, spheres.size()));
+    const double radius = radii[spheres.size()];
     const Eigen::Vector3d x(radius + (size - 2 * radius) * uniform(),
                             radius + (size - 2 * radius) * uniform(),
                             radius + (size - 2 * radius) * uniform());
@@ -70,11 +88,13 @@ std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
           if ((n.array() < 0).any() || (n.array() >= cells).any()) continue;
           auto it = grid.find(key(n));
           if (it == grid.end()) continue;
-          for (const std::size_t j : it->second)
-            if ((spheres[j].position - x).squaredNorm() < width * width) {
+          for (const std::size_t j : it->second) {
+            const double contact = radius + spheres[j].radius;
+            if ((spheres[j].position - x).squaredNorm() < contact * contact) {
               free = false;
               break;
             }
+          }
         }
     if (!free) continue;
     grid[key(c)].push_back(spheres.size());

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "vibrotriax/diagnostics.hpp"
+#include "vibrotriax/sample.hpp"
 
 namespace vt {
 
@@ -22,23 +23,26 @@ const char* phase_name(Phase phase) {
 
 namespace {
 
-// I = eps_dot (2 r) / sqrt(P / rho).
-double shear_rate(const Config& c) {
-  return c.shear.inertial_number * std::sqrt(c.compaction.pressure / c.particles.density) /
-         (2.0 * c.particles.radius);
-}
+int axis_index(const std::string& axis) { return axis == "x" ? 0 : axis == "y" ? 1 : 2; }
 
 }  // namespace
 
 Protocol::Protocol(const Config& config, Simulation& sim)
-    : config_(config), sim_(sim), axial_rate_(shear_rate(config)) {
+    : config_(config),
+      sim_(sim),
+      axial_rate_(shear_strain_rate(config, inertial_radius(config, sim.particles))),
+      vibration_axis_(axis_index(config.vibration.axis)) {
   for (int axis = 0; axis < 3; ++axis)
     state.reference_length[static_cast<std::size_t>(axis)] = sim.cell.length(axis);
   begin_compaction();
 }
 
 Protocol::Protocol(const Config& config, Simulation& sim, const ProtocolState& saved)
-    : state(saved), config_(config), sim_(sim), axial_rate_(shear_rate(config)) {}
+    : state(saved),
+      config_(config),
+      sim_(sim),
+      axial_rate_(shear_strain_rate(config, inertial_radius(config, sim.particles))),
+      vibration_axis_(axis_index(config.vibration.axis)) {}
 
 void Protocol::begin_compaction() {
   state.phase = Phase::Compaction;
@@ -68,6 +72,8 @@ void Protocol::begin_final_stage() {
   state.phase_start_step = sim_.step;
   state.window_sum = 0.0;
   state.window_steps = 0;
+  state.window_eps_z_sum = 0.0;
+  state.window_eps_v_sum = 0.0;
   state.lateral_mean_shear =
       state.lateral_steps > 0 ? state.lateral_sum / static_cast<double>(state.lateral_steps) : 0.0;
   state.lateral_sum = 0.0;
@@ -75,8 +81,30 @@ void Protocol::begin_final_stage() {
   if (config_.vibration.enabled) {
     state.phase = Phase::Vibration;
     sim_.strain_lag = config_.vibration.strain_damping;
+    begin_vibration();
   } else {
     state.past_point_a = true;
+  }
+}
+
+// The walls of the vibration. The z walls leave the shear's strain rate:
+// they are stress-controlled about sigma_z at A (axial_stress), or hold
+// their point-A position while another pair vibrates; the other lateral
+// pair keeps P.
+void Protocol::begin_vibration() {
+  sim_.strain_increment[2] = 0.0;
+  auto set_pair = [&](int axis, WallMode mode) {
+    for (const std::size_t w : {Cell::low_wall(axis), Cell::high_wall(axis)}) {
+      sim_.cell.walls[w].mode = mode;
+      sim_.cell.walls[w].translation = 0.0;  // a fresh servo memory
+    }
+  };
+  if (config_.vibration.mode == "axial_stress") {
+    set_pair(2, WallMode::Stress);
+    sim_.target_stress[2] = state.sigma_z_a;
+  } else if (vibration_axis_ != 2) {
+    set_pair(2, WallMode::Fixed);
+    set_pair(vibration_axis_, WallMode::StrainRate);
   }
 }
 
@@ -128,8 +156,15 @@ void Protocol::set_strain_increment() {
   } else if (state.phase == Phase::Vibration) {
     const double omega = 2.0 * std::numbers::pi * config_.vibration.frequency;
     const double t0 = stage_time();
-    sim_.strain_increment[2] = config_.vibration.amplitude / omega *
-                               (std::cos(omega * t0) - std::cos(omega * (t0 + dt)));
+    if (config_.vibration.mode == "axial_stress") {
+      // The target at the step's start, where its forces are measured.
+      sim_.target_stress[2] =
+          state.sigma_z_a + config_.vibration.stress_amplitude * std::sin(omega * t0);
+    } else {
+      sim_.strain_increment[static_cast<std::size_t>(vibration_axis_)] =
+          config_.vibration.amplitude / omega *
+          (std::cos(omega * t0) - std::cos(omega * (t0 + dt)));
+    }
   }
 }
 
@@ -169,6 +204,14 @@ bool Protocol::final_stage_ended() {
   if (in_point_b_window()) {
     state.window_sum += sim_.cell.stress(2);
     ++state.window_steps;
+    double eps_v = 0.0;
+    for (int axis = 0; axis < 3; ++axis) {
+      const double eps = std::log(sim_.cell.length(axis) /
+                                  state.reference_length[static_cast<std::size_t>(axis)]);
+      if (axis == 2) state.window_eps_z_sum += eps;
+      eps_v += eps;
+    }
+    state.window_eps_v_sum += eps_v;
   }
   // Compare step counts, not accumulated times, so the end is exact.
   if (sim_.step - state.phase_start_step >=

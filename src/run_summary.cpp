@@ -49,6 +49,7 @@ RunSummary summarize_progress(const Config& config, const Simulation& sim,
     summary.energy_closure_error_max =
         std::max(summary.energy_closure_error_max, std::abs(e.closure_error()));
   summary.particles = static_cast<std::int64_t>(sim.particles.size());
+  summary.grains = grain_statistics(sim.particles.radius);
   summary.dt = sim.dt;
   summary.threads = omp_get_max_threads();
   summary.vibration = config.vibration.enabled;
@@ -74,6 +75,9 @@ RunSummary summarize_completed(const Config& config, const Simulation& sim,
   summary.sigma_z_b =
       st.window_sum / static_cast<double>(std::max<std::int64_t>(1, st.window_steps));
   summary.eps_v_b = measure(sim, st.reference_length, pressure).volumetric_strain;
+  const double window_steps = static_cast<double>(std::max<std::int64_t>(1, st.window_steps));
+  summary.permanent_axial_strain = st.window_eps_z_sum / window_steps - st.eps_z_a;
+  summary.permanent_volumetric_strain = st.window_eps_v_sum / window_steps - st.eps_v_a;
   summary.phi_a_deg = degrees(friction_angle(summary.sigma_z_a, pressure));
   summary.phi_b_deg = degrees(friction_angle(summary.sigma_z_b, pressure));
   summary.delta_phi_deg = summary.phi_b_deg - summary.phi_a_deg;
@@ -130,6 +134,12 @@ Json RunSummary::to_json() const {
   j["eps_v_A"] = eps_v_a;
   j["eps_v_B"] = eps_v_b;
   j["delta_eps_v"] = eps_v_b - eps_v_a;
+  j["permanent_axial_strain"] = permanent_axial_strain;
+  j["permanent_volumetric_strain"] = permanent_volumetric_strain;
+  j["d10_m"] = grains.d10;
+  j["d50_m"] = grains.d50;
+  j["d60_m"] = grains.d60;
+  j["uniformity_coefficient"] = grains.uniformity;
   j["compaction_stress_error"] = compaction_stress_error;
   j["compaction_unbalanced_force"] = compaction_unbalanced;
   j["lateral_stress_mean_shear"] = lateral_stress_shear;
@@ -193,6 +203,8 @@ std::string RunSummary::to_text() const {
                    vibration ? "windowed mean after vibration" : "windowed mean, no vibration");
   s += fmt::format("  delta_phi = {:+.3f} deg   delta eps_v = {:+.5f}\n", delta_phi_deg,
                    eps_v_b - eps_v_a);
+  s += fmt::format("  permanent strain (window mean at B - A): axial {:+.5f}, volumetric {:+.5f}\n",
+                   permanent_axial_strain, permanent_volumetric_strain);
   s += fmt::format("  lateral stress (time mean): shear {:.1f} Pa, final stage {:.1f} Pa\n",
                    lateral_stress_shear, lateral_stress_final);
   s += fmt::format("  {} steps in {:.2f} s: {:.3g} particle-steps/s\n", total_steps, wall_seconds,

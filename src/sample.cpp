@@ -2,15 +2,46 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <numbers>
 #include <stdexcept>
 #include <vector>
 
 #include <fmt/format.h>
 
+#include "vibrotriax/grain_sizes.hpp"
 #include "vibrotriax/integrator.hpp"
 #include "vibrotriax/packing.hpp"
 
 namespace vt {
+
+double auto_cell_size(double solid_volume) {
+  return std::cbrt(solid_volume / kReferenceCloudFraction);
+}
+
+double shear_strain_rate(const Config& c, double radius) {
+  return c.shear.inertial_number * std::sqrt(c.compaction.pressure / c.particles.density) /
+         (2.0 * radius);
+}
+
+double inertial_radius(const Config& c, const Particles& particles) {
+  if (c.particles.size_distribution == "mono") return c.particles.radius;
+  return 0.5 * grain_statistics(particles.radius).d50;
+}
+
+std::vector<double> cloud_radii(const Config& c) {
+  const auto& p = c.particles;
+  if (p.size_distribution == "mono")
+    return std::vector<double>(static_cast<std::size_t>(std::max<std::int64_t>(p.count, 0)),
+                               p.radius);
+  // Another stream than the positions' (random_cloud takes random.seed), so
+  // that the sizes do not shift the positions' sequence.
+  constexpr std::uint64_t kSizeStream = 0x9e3779b97f4a7c15ULL;
+  std::vector<double> radii =
+      draw_radii(gradation_of(p), p.count, static_cast<std::uint64_t>(c.random.seed) ^ kSizeStream);
+  std::sort(radii.begin(), radii.end(), std::greater<>());
+  return radii;
+}
 
 Material material_of(const Config& c) {
   return {c.particles.young, c.particles.tangential_ratio, c.particles.damping_ratio,
@@ -32,11 +63,19 @@ void apply_config(const Config& c, Simulation& sim) {
 
 Simulation build_simulation(const Config& c) {
   std::vector<Sphere> spheres;
+  double size = c.cell.size;
   try {
-    spheres = c.particles.initial_file.empty()
-                  ? random_cloud(c.particles.count, c.particles.radius, c.cell.size,
-                                 static_cast<std::uint64_t>(c.random.seed))
-                  : read_packing_csv(c.particles.initial_file, c.cell.size);
+    if (c.particles.initial_file.empty()) {
+      const std::vector<double> radii = cloud_radii(c);
+      if (c.cell.size.automatic) {
+        double volume = 0.0;
+        for (const double r : radii) volume += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+        size = auto_cell_size(volume);
+      }
+      spheres = random_cloud(radii, size, static_cast<std::uint64_t>(c.random.seed));
+    } else {
+      spheres = read_packing_csv(c.particles.initial_file, size);
+    }
   } catch (const std::runtime_error& e) {
     throw ConfigError(fmt::format("{}: {}",
                                   c.particles.initial_file.empty() ? "particles.count"
@@ -50,7 +89,7 @@ Simulation build_simulation(const Config& c) {
     sim.particles.set_sphere(i, spheres[i].position, spheres[i].radius);
     sim.particles.id[i] = static_cast<std::int32_t>(i);
   }
-  sim.cell = Cell::cube(c.cell.size, WallMode::Stress);
+  sim.cell = Cell::cube(size, WallMode::Stress);
   apply_config(c, sim);
   return sim;
 }

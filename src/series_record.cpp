@@ -101,6 +101,7 @@ std::vector<SeriesColumn> period_columns() {
       {"phase_lag_deg", "deg", "loss angle: the strain's lag behind the stress", false},
       {"dynamic_modulus", "Pa", "stress amplitude / strain amplitude", false},
       {"loss_factor", "1", "tan of the loss angle", false},
+      {"eps_z_mean", "1", "mean axial strain over the period (its drift: the permanent strain)", false},
       {"eps_v_mean", "1", "mean volumetric strain over the period", false},
       {"sliding_fraction_mean", "1", "mean sliding fraction over the period", false},
       {"fabric_anisotropy_mean", "1", "mean fabric anisotropy over the period", false},

@@ -118,8 +118,12 @@ void Simulation::move_walls() {
   sum_wall_forces(wall_contacts, cell);
   // Where the walls stood a step ago (they have moved at `velocity` since).
   std::array<double, 6> before{};
-  for (int w = 0; w < 6; ++w)
+  for (int w = 0; w < 6; ++w) {
     before[static_cast<std::size_t>(w)] = cell.wall(w).position - cell.wall(w).velocity * dt;
+    // A wall that has just stopped (the z walls while x vibrates) moved
+    // last step, which `before` has counted; from now on it does not.
+    if (cell.wall(w).mode == WallMode::Fixed) cell.wall(w).velocity = 0.0;
+  }
   // Targets from the faces as they are now, before any wall moves.
   const std::array<double, 3> area{cell.area(0), cell.area(1), cell.area(2)};
   for (int w = 0; w < 6; ++w) {

@@ -10,10 +10,32 @@
 
 namespace vt {
 
+// A length a config may leave to the sample: "auto" in TOML. Reads as its
+// value where a number is expected (then meaningless when automatic).
+struct LengthOrAuto {
+  double value = 0.0;
+  bool automatic = false;
+  LengthOrAuto(double v = 0.0) : value(v) {}  // NOLINT: a number is a length
+  LengthOrAuto& operator=(double v) {
+    value = v;
+    automatic = false;
+    return *this;
+  }
+  operator double() const { return value; }  // NOLINT: so is a length
+  bool operator==(const LengthOrAuto&) const = default;
+  bool operator==(double v) const { return !automatic && value == v; }
+};
+
 struct Config {
   struct Particles {
     std::int64_t count = 1200;
-    double radius = 0.01;               // m
+    double radius = 0.01;               // m, of every sphere with size_distribution "mono"
+    // "mono" (radius), "uniform" (diameters uniform by mass between 2
+    // radius_min and 2 radius_max) or "gradation" (gradation_file: percent
+    // passing by mass against diameter, as a sieve analysis gives it).
+    std::string size_distribution = "mono";
+    double radius_min = 0.0, radius_max = 0.0;  // m
+    std::string gradation_file;
     double density = 1000.0;            // kg/m^3
     double young = 1e8;                 // Pa, normal modulus E_N
     double tangential_ratio = 0.3;      // E_T / E_N
@@ -25,7 +47,9 @@ struct Config {
   } particles;
 
   struct Cell {
-    double size = 0.3;                  // m, initial cube side L0
+    // m, initial cube side L0; "auto": the one that holds the cloud at the
+    // reference's initial solid fraction (SPEC 7).
+    LengthOrAuto size = 0.3;
     double wall_friction = 0.0;
     double wall_young = 1e8;            // Pa
     bool operator==(const Cell&) const = default;
@@ -73,6 +97,11 @@ struct Config {
     double duration = 0.4;              // s
     double window_periods = 10.0;       // moving-window length for point B
     double strain_damping = 0.0;        // Yade's first-order lag; 0 = exact
+    std::string axis = "z";             // the wall pair that vibrates: "x", "y" or "z"
+    // "strain_rate": eps_dot = A_v sin(2 pi f_v t) on `axis` (SPEC 5);
+    // "axial_stress": sigma_z = sigma_z,A + stress_amplitude sin(2 pi f_v t).
+    std::string mode = "strain_rate";
+    double stress_amplitude = 0.0;      // Pa
     bool operator==(const Vibration&) const = default;
   } vibration;
 

@@ -33,6 +33,7 @@ struct PeriodResponse {
   double phase_lag_deg = 0.0;       // by which the strain lags the stress
   double dynamic_modulus = 0.0;     // Pa, stress over strain amplitude
   double loss_factor = 0.0;         // tan(phase lag)
+  double eps_z_mean = 0.0;          // 1, mean axial strain: what a cyclic test accumulates
   double eps_v_mean = 0.0, sliding_fraction_mean = 0.0, fabric_anisotropy_mean = 0.0;
   std::int64_t samples = 0;
 };

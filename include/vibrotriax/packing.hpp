@@ -15,10 +15,15 @@ struct Sphere {
   double radius;
 };
 
-// Random sequential addition of `count` equal spheres in [0, size]^3,
-// reproducible from `seed` (own uniform mapping, not the library's
-// distributions, so the cloud is the same with any standard library).
+// Random sequential addition of spheres of the given radii, in their order,
+// in [0, size]^3, reproducible from `seed` (own uniform mapping, not the
+// library's distributions, so the cloud is the same with any standard
+// library). Give the largest first: late large spheres find no room.
 // Throws std::runtime_error when the spheres cannot be placed.
+std::vector<Sphere> random_cloud(const std::vector<double>& radii, double size,
+                                 std::uint64_t seed);
+
+// The same with `count` equal spheres.
 std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
                                  std::uint64_t seed);
 

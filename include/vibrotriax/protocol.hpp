@@ -32,9 +32,11 @@ struct ProtocolState {
   double compaction_unbalanced = 0.0;
   // Point A.
   double sigma_z_a = 0.0, eps_v_a = 0.0, eps_z_a = 0.0;
-  // Moving window of sigma_z at the end of the last stage (point B).
+  // Moving window of sigma_z at the end of the last stage (point B), and of
+  // eps_z and eps_v (the permanent strains).
   double window_sum = 0.0;
   std::int64_t window_steps = 0;
+  double window_eps_z_sum = 0.0, window_eps_v_sum = 0.0;
   // Time averages of the lateral stresses, per stage after compaction.
   double lateral_sum = 0.0;
   std::int64_t lateral_steps = 0;
@@ -59,6 +61,8 @@ class Protocol {
   double stage_time() const;
   double axial_strain_rate() const { return axial_rate_; }
   double vibration_period() const { return 1.0 / config_.vibration.frequency; }
+  // The axis whose walls vibration.axis names: 0, 1 or 2.
+  int vibration_axis() const { return vibration_axis_; }
   // Stress error and unbalanced force of the compaction, as last checked.
   double last_stress_error() const { return last_stress_error_; }
   // Whether the state is in the final stage's last window (point B's).
@@ -70,6 +74,7 @@ class Protocol {
   void begin_compaction();
   void begin_shear();
   void begin_final_stage();   // vibration, or shear past point A
+  void begin_vibration();
   void set_strain_increment();
   // After a step of each stage: whether the stage ended with it.
   bool compaction_ended();
@@ -80,6 +85,7 @@ class Protocol {
   const Config& config_;
   Simulation& sim_;
   double axial_rate_ = 0.0;   // compression-positive eps_dot_z of the shear, 1/s
+  int vibration_axis_ = 2;
   double last_stress_error_ = 1.0;
 };
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "vibrotriax/config.hpp"
+#include "vibrotriax/grain_sizes.hpp"
 #include "vibrotriax/json.hpp"
 #include "vibrotriax/protocol.hpp"
 #include "vibrotriax/run_record.hpp"
@@ -27,6 +28,9 @@ struct RunSummary {
   double eps_z_a = 0, eps_v_a = 0, eps_v_b = 0;
   double compaction_stress_error = 0, compaction_unbalanced = 0;
   double lateral_stress_shear = 0, lateral_stress_final = 0;  // time averages, Pa
+  // Window means at B less the values at A: what a cyclic test accumulates.
+  double permanent_axial_strain = 0, permanent_volumetric_strain = 0;
+  GrainStatistics grains;               // of the spheres made
   std::vector<StageRecord> stages;
   // The contact network at A and as window means at B (network_values).
   std::vector<std::pair<std::string, double>> network_a, network_b;

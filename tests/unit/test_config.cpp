@@ -175,7 +175,9 @@ std::vector<std::string> written_keys(const Config& c) {
 
 TEST(ConfigRoundTrip, ToTomlWritesEveryKeyOnceInStructOrder) {
   const std::vector<std::string> expected = {
-      "particles.count", "particles.radius", "particles.density", "particles.young",
+      "particles.count", "particles.radius", "particles.size_distribution",
+      "particles.radius_min", "particles.radius_max", "particles.gradation_file",
+      "particles.density", "particles.young",
       "particles.tangential_ratio", "particles.damping_ratio", "particles.friction",
       "particles.compaction_friction", "particles.initial_file", "cell.size",
       "cell.wall_friction", "cell.wall_young", "compaction.pressure",
@@ -185,7 +187,8 @@ TEST(ConfigRoundTrip, ToTomlWritesEveryKeyOnceInStructOrder) {
       "integrator.reorder_every",
       "shear.inertial_number", "shear.axial_strain", "vibration.enabled", "vibration.amplitude",
       "vibration.frequency", "vibration.duration", "vibration.window_periods",
-      "vibration.strain_damping", "output.sample_every", "output.log_interval",
+      "vibration.strain_damping", "vibration.axis", "vibration.mode",
+      "vibration.stress_amplitude", "output.sample_every", "output.log_interval",
       "output.snapshot_every", "output.snapshot_stage_ends", "output.snapshot_contacts",
       "random.seed"};
   EXPECT_EQ(written_keys(Config{}), expected);
@@ -260,7 +263,7 @@ TEST(ConfigErrors, EachBadInputIsReportedWithItsKey) {
       {"--set with a wrong type", "", {"particles.count=1.5"},
        {"--set particles.count=1.5: key 'particles.count' must be an integer, got float"}},
       {"--set a bare word for a number", "", {"cell.size=big"},
-       {"--set cell.size=big: key 'cell.size' must be a number (float), got string"}},
+       {"--set cell.size=big: key 'cell.size' must be a number or \"auto\", got string"}},
       {"--set out of range", "[particles]\nradius = 0.02\n", {"particles.radius=-1"},
        {"--set particles.radius=-1: particles.radius = -1.0 must be > 0"}},
   };
