@@ -181,7 +181,9 @@ def reference_section(study, vibrated, novib, spreads, out):
                                     ("without vibration", "novib", novib, spreads[1])):
         path = reference.get(role, "")
         if run is None:
-            lines.append(f"The {name} reference run `{path}` has no results yet.")
+            lines.append(f"The {name} reference run `{path}` has no results yet." if path else
+                         f"No case of the reference sweep is the {name} reference run "
+                         "(none has the base config's vibration).")
             continue
         status = run.summary.get("status", "completed")
         note = "" if status == "completed" else f" ({status})"

@@ -225,6 +225,12 @@ toml::table override_value(const std::string& text) {
   return bare;
 }
 
+void apply_setting(Config& config, const Setting& s, Origins& origins) {
+  const toml::table value = override_value(s.value);
+  if (!set_key(config, s.key, *value.get("v"), s.where)) throw unknown_key(s.where, s.key);
+  origins[s.key] = s.where;
+}
+
 // Relative paths in a config file mean "next to the file", not "next to
 // wherever the program was started".
 void resolve_paths(Config& config, const fs::path& base_dir) {
@@ -280,9 +286,8 @@ Config read_config(const std::string& toml_text, const std::string& source_name,
     if (equals == std::string::npos || name.empty()) {
       throw ConfigError(fmt::format("{}: expected key=value, e.g. particles.count=500", where));
     }
-    const toml::table value = override_value(trim(std::string_view(assignment).substr(equals + 1)));
-    if (!set_key(config, name, *value.get("v"), where)) throw unknown_key(where, name);
-    origins[name] = where;
+    apply_setting(config, {name, trim(std::string_view(assignment).substr(equals + 1)), where},
+                  origins);
   }
 
   check_ranges(config, origins);
@@ -294,6 +299,15 @@ Config read_config(const std::string& toml_text, const std::string& source_name,
 void config_keys::check_key_ranges(const Config& config) { check_ranges(config, {}); }
 
 void validate(const Config& config) { validate_config(config, true, ""); }
+
+Config apply_settings(const Config& base, const std::vector<Setting>& settings) {
+  Config config = base;
+  Origins origins;
+  for (const Setting& s : settings) apply_setting(config, s, origins);
+  check_ranges(config, origins);
+  validate_config(config, true, "");
+  return config;
+}
 
 Config parse_saved_config(const std::string& toml_text, const std::string& source_name,
                           const std::vector<std::string>& overrides) {

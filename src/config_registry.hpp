@@ -7,6 +7,7 @@
 #include <limits>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 #include <fmt/format.h>
 
@@ -111,6 +112,23 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
   VT_KEY(random, seed, "1", kNonNegative, "seed of the random cloud");
 
 #undef VT_KEY
+}
+
+// What a key holds, by the type of its field.
+enum class KeyKind { Unknown, Number, Integer, Flag, Text };
+
+inline KeyKind key_kind(std::string_view name) {
+  KeyKind kind = KeyKind::Unknown;
+  Config config;
+  for_each_key(config, [&](const KeyInfo& key, auto& field) {
+    using Field = std::decay_t<decltype(field)>;
+    if (key.name != name) return;
+    if constexpr (std::is_same_v<Field, std::int64_t>) kind = KeyKind::Integer;
+    else if constexpr (std::is_same_v<Field, bool>) kind = KeyKind::Flag;
+    else if constexpr (std::is_same_v<Field, std::string>) kind = KeyKind::Text;
+    else kind = KeyKind::Number;  // double, or a length that may be "auto"
+  });
+  return kind;
 }
 
 inline std::string_view section_of(std::string_view name) { return name.substr(0, name.find('.')); }

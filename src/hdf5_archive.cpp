@@ -154,6 +154,29 @@ void Group::write(const std::string& name, std::span<const T> values, std::vecto
   }
 }
 
+void Group::write_strings(const std::string& name, const std::vector<std::string>& values,
+                          const Meta* meta) const {
+  const std::string operation = "cannot write '" + name + "'";
+  const hsize_t size = values.size();
+  Handle space(check(H5Screate_simple(1, &size, nullptr), path_, operation), H5Sclose);
+  const Handle type = utf8_string_type();
+  const Handle link = parents_created(path_);
+  Handle dataset(check(H5Dcreate2(id_, name.c_str(), type.get(), space.get(), link.get(),
+                                  H5P_DEFAULT, H5P_DEFAULT),
+                       path_, operation),
+                 H5Dclose);
+  std::vector<const char*> text;
+  for (const std::string& v : values) text.push_back(v.c_str());
+  if (!text.empty())
+    check(H5Dwrite(dataset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), path_,
+          operation);
+  if (meta != nullptr) {
+    const Group written(dataset.get(), path_);
+    written.set_attribute("unit", meta->unit);
+    written.set_attribute("description", meta->description);
+  }
+}
+
 void Group::write_filled(const std::string& name, std::size_t n, double value) const {
   const std::string operation = "cannot write '" + name + "'";
   const hsize_t size = n;

@@ -117,6 +117,9 @@ class Group {
   void write(const std::string& name, const std::vector<T>& values, const Meta* meta = nullptr) const {
     write(name, std::span<const T>(values), {}, meta);
   }
+  // A 1-D dataset of variable-length UTF-8 strings (h5py reads it as str).
+  void write_strings(const std::string& name, const std::vector<std::string>& values,
+                     const Meta* meta = nullptr) const;
   // n copies of `value` as the dataset's fill value, written by HDF5 as it
   // allocates the dataset: no copy of the n values in memory.
   void write_filled(const std::string& name, std::size_t n, double value) const;

@@ -67,7 +67,12 @@ RunSummary RunLoop::run() {
   if (options_.progress) options_.progress->begin(stage_label());
   try {
     start();
-    while (!protocol_.finished()) step();
+    while (!protocol_.finished()) {
+      if (options_.stop_at != ProtocolPoint::Never &&
+          state_point(protocol_.state) == options_.stop_at)
+        return stop_early();
+      step();
+    }
   } catch (const Interrupted&) {
     outputs_.flush();
     throw;
@@ -187,6 +192,20 @@ RunSummary RunLoop::finish() {
                           record_.wall_seconds + session_seconds(), sim_.step - first_step_);
   outputs_.flush();
   outputs_.write_summary(summary);
+  return summary;
+}
+
+// Stopped where options.stop_at asked: the state's checkpoint is written
+// (the stage end's), the summary says how far the run went.
+RunSummary RunLoop::stop_early() {
+  RunSummary summary = summarize_progress(config_, sim_, record_,
+                                          record_.wall_seconds + session_seconds(),
+                                          sim_.step - first_step_);
+  summary.status = "stopped";
+  summary.stopped_at = point_name(options_.stop_at);
+  outputs_.flush();
+  outputs_.write_summary(summary);
+  if (options_.progress) options_.progress->end(fmt::format("stopped at {}", summary.stopped_at));
   return summary;
 }
 

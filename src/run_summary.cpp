@@ -120,6 +120,7 @@ Json RunSummary::to_json() const {
   Json j;
   j["status"] = status;
   if (!error.empty()) j["error"] = error;
+  if (!stopped_at.empty()) j["stopped_at"] = stopped_at;
   j["code_version"] = VIBROTRIAX_VERSION;
   j["particles"] = particles;
   j["dt"] = dt;

@@ -3,11 +3,18 @@
 #include <numbers>
 
 #include <fmt/format.h>
+#include <toml++/toml.h>
 
 namespace vt {
 
-const char* sweep_variable_name(SweepVariable variable) {
-  return variable == SweepVariable::Amplitude ? "amplitude" : "frequency";
+std::string value_text(const std::string& toml_value) {
+  try {
+    const toml::table parsed = toml::parse("v = " + toml_value);
+    if (const auto* text = parsed.get("v")->as_string()) return text->get();
+  } catch (const toml::parse_error&) {
+    // a bare word: the string itself
+  }
+  return toml_value;
 }
 
 double SweepCase::strain_amplitude() const {
@@ -19,44 +26,29 @@ double SweepCase::acceleration_amplitude() const {
 }
 
 std::string SweepCase::name() const {
-  return fmt::format("case {} (seed {}, A_v = {:.4g} 1/s, f_v = {:.4g} Hz)", index, seed,
-                     amplitude, frequency);
+  std::string text = fmt::format("case {} (seed {}", index, seed);
+  for (const Setting& v : values) text += fmt::format(", {} = {}", v.key, value_text(v.value));
+  return text + ")";
 }
 
-std::vector<SweepCase> Sweep::cases() const {
-  std::vector<SweepCase> list;
-  for (const std::int64_t seed : seeds)
-    for (std::size_t v = 0; v < values.size(); ++v) {
-      SweepCase c;
-      c.index = static_cast<int>(list.size());
-      c.seed = seed;
-      c.value_index = static_cast<int>(v);
-      if (vary == SweepVariable::Amplitude) {
-        c.amplitude = values[v];
-        c.frequency = frequency;
-      } else {
-        c.frequency = values[v];
-        c.amplitude = 2.0 * std::numbers::pi * values[v] * strain_amplitude;
-      }
-      list.push_back(c);
-    }
-  return list;
+std::vector<std::string> Sweep::key_names() const {
+  std::vector<std::string> names;
+  for (const SweepKey& key : keys) names.push_back(key.name);
+  return names;
 }
 
 Config Sweep::base_config(std::int64_t seed) const {
   Config c = base;
   c.random.seed = seed;
-  c.vibration.enabled = false;
+  if (fork_point == ProtocolPoint::PointA) c.vibration.enabled = false;
   return c;
 }
 
 Config Sweep::case_config(const SweepCase& sc) const {
-  Config c = base;
-  c.random.seed = sc.seed;
-  c.vibration.enabled = true;
-  c.vibration.amplitude = sc.amplitude;
-  c.vibration.frequency = sc.frequency;
-  return c;
+  std::vector<Setting> settings = fixed;
+  settings.push_back({"random.seed", std::to_string(sc.seed), path + ": sweep.seeds"});
+  settings.insert(settings.end(), sc.values.begin(), sc.values.end());
+  return apply_settings(base, settings);
 }
 
 }  // namespace vt

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "config_registry.hpp"
 #include "hdf5_archive.hpp"
 #include "vibrotriax/atomic_file.hpp"
 #include "vibrotriax/json.hpp"
@@ -18,10 +19,20 @@ namespace fs = std::filesystem;
 
 namespace {
 
+double number_or_nan(const Json& summary, const char* key) {
+  try {
+    return number_at(summary, {key});
+  } catch (const JsonError&) {
+    return NAN;
+  }
+}
+
 struct TableColumn {
   std::string name, unit, description;
   std::vector<double> values;
   bool integer = false;
+  bool is_text = false;           // a column of strings (a varied key's) in `text`
+  std::vector<std::string> text;
 };
 
 // The same columns as a CSV table and as a group of 1-D datasets.
@@ -30,11 +41,16 @@ std::string to_csv(const std::vector<TableColumn>& columns) {
   for (std::size_t k = 0; k < columns.size(); ++k)
     text += (k == 0 ? "" : ",") + columns[k].name;
   text += "\n";
-  const std::size_t rows = columns.empty() ? 0 : columns[0].values.size();
+  const std::size_t rows =
+      columns.empty() ? 0 : std::max(columns[0].values.size(), columns[0].text.size());
   for (std::size_t r = 0; r < rows; ++r) {
     for (std::size_t k = 0; k < columns.size(); ++k) {
-      const double x = columns[k].values[r];
       text += k == 0 ? "" : ",";
+      if (columns[k].is_text) {
+        text += csv_field(columns[k].text[r]);
+        continue;
+      }
+      const double x = columns[k].values[r];
       text += columns[k].integer ? fmt::format("{}", std::llround(x)) : fmt::format("{}", x);
     }
     text += "\n";
@@ -47,7 +63,9 @@ void write_group(const h5::Group& file, const std::string& name,
   const auto group = file.create_group(name);
   for (const TableColumn& column : columns) {
     const h5::Meta meta{column.unit, column.description};
-    if (column.integer) {
+    if (column.is_text) {
+      group.write_strings(column.name, column.text, &meta);
+    } else if (column.integer) {
       const std::vector<std::int64_t> values(column.values.begin(), column.values.end());
       group.write(column.name, values, &meta);
     } else {
@@ -72,28 +90,61 @@ const std::vector<Quantity>& quantities() {
       {"eps_v_A", "1", "volumetric strain at point A", &SweepRow::eps_v_a},
       {"eps_v_B", "1", "volumetric strain at point B", &SweepRow::eps_v_b},
       {"delta_eps_v", "1", "eps_v_B - eps_v_A", &SweepRow::delta_eps_v},
+      {"permanent_axial_strain", "1", "window mean of eps_z at B minus eps_z at A",
+       &SweepRow::permanent_axial_strain},
+      {"permanent_volumetric_strain", "1", "window mean of eps_v at B minus eps_v at A",
+       &SweepRow::permanent_volumetric_strain},
   };
   return list;
 }
 
-// The vibration parameters of a list of cases.
-std::vector<TableColumn> parameter_columns(const std::vector<SweepCase>& cases) {
-  std::vector<TableColumn> columns = {
+// A varied key's column: numbers for a number key, else its values' text.
+TableColumn key_column(const std::string& key, std::size_t k, const std::vector<SweepCase>& cases) {
+  using config_keys::KeyKind;
+  const KeyKind kind = config_keys::key_kind(key);
+  const bool number = kind == KeyKind::Number || kind == KeyKind::Integer;
+  TableColumn column{key, "", "", {}, kind == KeyKind::Integer, !number, {}};
+  Config config;
+  config_keys::for_each_key(config, [&](const config_keys::KeyInfo& info, auto&) {
+    if (info.name == key) {
+      column.unit = info.unit == "path" ? "" : std::string(info.unit);
+      column.description = std::string(info.description);
+    }
+  });
+  for (const SweepCase& c : cases) {
+    const std::string text = k < c.values.size() ? value_text(c.values[k].value) : "";
+    if (number)
+      column.values.push_back(std::strtod(text.c_str(), nullptr));
+    else
+      column.text.push_back(text);
+  }
+  return column;
+}
+
+// The varied keys and the vibration parameters of a list of cases.
+std::vector<TableColumn> parameter_columns(const std::vector<std::string>& keys,
+                                           const std::vector<SweepCase>& cases) {
+  std::vector<TableColumn> columns;
+  for (std::size_t k = 0; k < keys.size(); ++k) columns.push_back(key_column(keys[k], k, cases));
+  const std::vector<TableColumn> vibration = {
       {"A_v", "1/s", "axial strain-rate amplitude", {}, false},
       {"f_v", "Hz", "vibration frequency", {}, false},
       {"A_d", "1", "strain amplitude A_v / (2 pi f_v)", {}, false},
       {"A_a", "1/s^2", "acceleration amplitude A_v 2 pi f_v", {}, false},
   };
+  const std::size_t first = columns.size();
+  columns.insert(columns.end(), vibration.begin(), vibration.end());
   for (const SweepCase& c : cases) {
-    columns[0].values.push_back(c.amplitude);
-    columns[1].values.push_back(c.frequency);
-    columns[2].values.push_back(c.strain_amplitude());
-    columns[3].values.push_back(c.acceleration_amplitude());
+    columns[first + 0].values.push_back(c.amplitude);
+    columns[first + 1].values.push_back(c.frequency);
+    columns[first + 2].values.push_back(c.strain_amplitude());
+    columns[first + 3].values.push_back(c.acceleration_amplitude());
   }
   return columns;
 }
 
-std::vector<TableColumn> case_table(const std::vector<SweepRow>& rows) {
+std::vector<TableColumn> case_table(const std::vector<std::string>& keys,
+                                    const std::vector<SweepRow>& rows) {
   std::vector<SweepCase> cases;
   TableColumn index{"case", "1", "case index (DIR/case-<k>)", {}, true};
   TableColumn seed{"seed", "1", "random.seed of the packing", {}, true};
@@ -103,7 +154,7 @@ std::vector<TableColumn> case_table(const std::vector<SweepRow>& rows) {
     seed.values.push_back(static_cast<double>(row.c.seed));
   }
   std::vector<TableColumn> columns = {index, seed};
-  for (TableColumn& column : parameter_columns(cases)) columns.push_back(std::move(column));
+  for (TableColumn& column : parameter_columns(keys, cases)) columns.push_back(std::move(column));
   for (const Quantity& q : quantities()) {
     TableColumn column{q.name, q.unit, q.description, {}, false};
     for (const SweepRow& row : rows) column.values.push_back(row.*q.field);
@@ -115,14 +166,15 @@ std::vector<TableColumn> case_table(const std::vector<SweepRow>& rows) {
   return columns;
 }
 
-// Mean and sample standard deviation over the seeds, per parameter value.
-std::vector<TableColumn> stats_table(const std::vector<SweepRow>& rows) {
+// Mean and sample standard deviation over the seeds, per parameter point.
+std::vector<TableColumn> stats_table(const std::vector<std::string>& keys,
+                                     const std::vector<SweepRow>& rows) {
   std::vector<std::vector<const SweepRow*>> groups;
   std::vector<int> value_of_group;
   for (const SweepRow& row : rows) {
-    auto it = std::find(value_of_group.begin(), value_of_group.end(), row.c.value_index);
+    auto it = std::find(value_of_group.begin(), value_of_group.end(), row.c.point);
     if (it == value_of_group.end()) {
-      value_of_group.push_back(row.c.value_index);
+      value_of_group.push_back(row.c.point);
       groups.emplace_back();
       it = value_of_group.end() - 1;
     }
@@ -134,7 +186,7 @@ std::vector<TableColumn> stats_table(const std::vector<SweepRow>& rows) {
     first_of_group.push_back(group.front()->c);
     seeds.values.push_back(static_cast<double>(group.size()));
   }
-  std::vector<TableColumn> columns = parameter_columns(first_of_group);
+  std::vector<TableColumn> columns = parameter_columns(keys, first_of_group);
   columns.push_back(seeds);
   for (const Quantity& q : quantities()) {
     TableColumn mean{std::string(q.name) + "_mean", q.unit,
@@ -160,13 +212,22 @@ std::vector<TableColumn> stats_table(const std::vector<SweepRow>& rows) {
   return columns;
 }
 
-void write_sweep_h5(const std::string& path, SweepVariable vary,
+void write_sweep_h5(const std::string& path, const CaseList& list,
                     const std::vector<TableColumn>& cases, const std::vector<TableColumn>* stats) {
   // Written beside and renamed, so a reader never sees a half-written file.
   const std::string temporary = path + ".tmp";
   {
     h5::File file = h5::File::create(temporary, {.unsieved = false});
-    file.set_attribute("vary", std::string(sweep_variable_name(vary)));
+    file.set_attribute("vary", list.vary);
+    // What the figures and the report need to know (a list of an older
+    // version names no keys: its sweep varies A_v or f_v, as `vary` says).
+    if (!list.keys.empty()) {
+      std::string keys;
+      for (const std::string& key : list.keys) keys += key + "\n";
+      file.set_attribute("varied_keys", keys);
+      file.set_attribute("layout", std::string(list.vary == "grid" ? "grid" : "zip"));
+      file.set_attribute("fork_point", list.fork_point);
+    }
     write_group(file, "cases", cases);
     if (stats != nullptr) write_group(file, "stats", *stats);
     file.close();
@@ -206,21 +267,30 @@ SweepCollection collect_sweep(const std::string& out) {
       row.eps_v_a = number_at(summary, {"eps_v_A"});
       row.eps_v_b = number_at(summary, {"eps_v_B"});
       row.delta_eps_v = number_at(summary, {"delta_eps_v"});
-      row.wall_seconds = number_at(summary, {"stages", "vibration", "wall_seconds"});
+      // Absent from summaries of an older version: NaN, not a made-up 0.
+      row.permanent_axial_strain = number_or_nan(summary, "permanent_axial_strain");
+      row.permanent_volumetric_strain = number_or_nan(summary, "permanent_volumetric_strain");
+      // The case's own stage (a case forks before it); a case without
+      // vibration continues the shear past A instead.
+      try {
+        row.wall_seconds = number_at(summary, {"stages", "vibration", "wall_seconds"});
+      } catch (const JsonError&) {
+        row.wall_seconds = number_at(summary, {"stages", "shear past A", "wall_seconds"});
+      }
       collection.rows.push_back(row);
     } catch (const JsonError& e) {
       collection.missing.push_back(fmt::format("{}: unreadable summary: {}", c.name(),
                                                e.what()));
     }
   }
-  const std::vector<TableColumn> cases = case_table(collection.rows);
+  const std::vector<TableColumn> cases = case_table(list.keys, collection.rows);
   write_file_atomically((fs::path(out) / "sweep.csv").string(), to_csv(cases));
   if (seeds.size() > 1) {
-    const std::vector<TableColumn> stats = stats_table(collection.rows);
+    const std::vector<TableColumn> stats = stats_table(list.keys, collection.rows);
     write_file_atomically((fs::path(out) / "sweep_stats.csv").string(), to_csv(stats));
-    write_sweep_h5((fs::path(out) / "sweep.h5").string(), list.vary, cases, &stats);
+    write_sweep_h5((fs::path(out) / "sweep.h5").string(), list, cases, &stats);
   } else {
-    write_sweep_h5((fs::path(out) / "sweep.h5").string(), list.vary, cases, nullptr);
+    write_sweep_h5((fs::path(out) / "sweep.h5").string(), list, cases, nullptr);
   }
   return collection;
 }

@@ -39,49 +39,59 @@ RunSummary resume_or_start(const std::string& dir, const Config& config, RunOpti
   return start(options);
 }
 
+// Whether the base of a seed has done what its cases need: the state at
+// the end of compaction, or the whole run to point A and past it.
+bool base_done(const Sweep& sweep, const std::string& base_dir, const std::string& state) {
+  return sweep.fork_point == ProtocolPoint::PointA ? run_completed(base_dir) : fs::exists(state);
+}
+
 }  // namespace
 
-std::string ensure_point_a(const Sweep& sweep, const std::string& out, std::int64_t seed,
-                           const RunOptions& options, double timeout, std::FILE* log) {
+std::string ensure_fork_state(const Sweep& sweep, const std::string& out, std::int64_t seed,
+                              const RunOptions& options, double timeout, std::FILE* log) {
   const std::string base_dir = sweep_base_dir(out, seed);
-  std::string point_a = sweep_point_a(out, seed);
+  const std::string state = sweep_fork_state(out, seed, sweep.fork_point);
   const Config config = sweep.base_config(seed);
+  RunOptions base_options = options;
+  if (sweep.fork_point == ProtocolPoint::EndOfCompaction) base_options.stop_at = sweep.fork_point;
+  const char* what = sweep.fork_point == ProtocolPoint::PointA ? "phases 1-2, then shear past A"
+                                                               : "the compaction";
   fs::create_directories(base_dir);
   const std::string lock_path = (fs::path(base_dir).parent_path() / "base.lock").string();
   const auto start = std::chrono::steady_clock::now();
   bool said_waiting = false;
   while (true) {
-    if (run_completed(base_dir)) {
+    if (base_done(sweep, base_dir, state)) {
       check_same_config(base_dir, config);
-      return point_a;
+      return state;
     }
-    const bool have_point_a = fs::exists(point_a);
+    const bool have_state = fs::exists(state);
     const FileLock lock(lock_path);
     if (lock.held()) {
       // Ours to make (or, after a crash, to resume or finish: the shear
       // past A is the reference curve without vibration).
       check_same_config(base_dir, config);
       if (log != nullptr)
-        fmt::print(log, "seed {}: {} the base run in {} (phases 1-2, then shear past A)\n", seed,
-                   have_point_a ? "finishing" : "making", base_dir);
-      resume_or_start(base_dir, config, options,
+        fmt::print(log, "seed {}: {} the base run in {} ({})\n", seed,
+                   have_state ? "finishing" : "making", base_dir, what);
+      resume_or_start(base_dir, config, base_options,
                       [&](const RunOptions& o) { return run_experiment(config, o); });
-      return point_a;
+      return state;
     }
     // Another task holds the lock and is making the base, or finishing its
     // tail after point A, which this case does not need.
-    if (have_point_a) return point_a;
+    if (have_state) return state;
     if (const int sig = stop_signal(); sig != 0)
-      throw std::runtime_error(fmt::format("stopped by signal {} while waiting for {}", sig, point_a));
+      throw std::runtime_error(fmt::format("stopped by signal {} while waiting for {}", sig, state));
     const double waited =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (waited > timeout)
       throw std::runtime_error(fmt::format(
           "waited {:.0f} s for {}, which another task is making (it holds {}); raise "
           "--base-timeout",
-          waited, point_a, lock_path));
+          waited, state, lock_path));
     if (!said_waiting && log != nullptr)
-      fmt::print(log, "seed {}: waiting for another task to make {}\n", seed, point_a);
+      fmt::print(log, "seed {}: waiting for another task to make {}\n", seed, state);
     said_waiting = true;
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
@@ -99,9 +109,12 @@ RunSummary run_case(const Sweep& sweep, const std::string& out, const SweepCase&
   const Config config = sweep.case_config(c);
   const std::string dir = sweep_case_dir(out, c.index);
   check_same_config(dir, config);
-  const std::string point_a = ensure_point_a(sweep, out, c.seed, options, base_timeout, log);
+  if (sweep.fork_point == ProtocolPoint::Start)
+    return resume_or_start(dir, config, options,
+                           [&](const RunOptions& o) { return run_experiment(config, o); });
+  const std::string state = ensure_fork_state(sweep, out, c.seed, options, base_timeout, log);
   return resume_or_start(dir, config, options, [&](const RunOptions& o) {
-    return fork_experiment(read_checkpoint(point_a), config, o);
+    return fork_experiment(read_checkpoint(state), config, o);
   });
 }
 

@@ -148,6 +148,17 @@ Config parse_saved_config(const std::string& toml_text, const std::string& sourc
 // Cross-field checks (particle count fits the cell, dt fraction < 1, ...).
 void validate(const Config& config);
 
+// One key set to a value in TOML syntax (a bare word is a string), as
+// `--set key=value` does; `where` begins its error messages ("--set ...",
+// "sweep.toml:4: sweep.grid").
+struct Setting {
+  std::string key, value, where;
+};
+
+// `config` with the settings applied in order, checked and validated as a
+// config with those `--set` overrides would be: the same messages.
+Config apply_settings(const Config& config, const std::vector<Setting>& settings);
+
 // The resolved config as TOML, every key present, with units as comments.
 std::string to_toml(const Config& config);
 

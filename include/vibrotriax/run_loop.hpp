@@ -13,6 +13,7 @@
 #include "vibrotriax/checkpoint_schedule.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/fault_injection.hpp"
+#include "vibrotriax/fork_stage.hpp"
 #include "vibrotriax/progress.hpp"
 #include "vibrotriax/protocol.hpp"
 #include "vibrotriax/run_outputs.hpp"
@@ -28,6 +29,9 @@ struct RunOptions {
   CheckpointSchedule checkpoints;
   int keep_checkpoints = 3;
   FaultInjection fault;         // tests only
+  // Where to stop before the protocol's end (a sweep's shared compaction):
+  // EndOfCompaction or PointA, after that state's checkpoint; Never: at the end.
+  ProtocolPoint stop_at = ProtocolPoint::Never;
 };
 
 // Stopped by SIGINT or SIGTERM after writing a checkpoint.
@@ -44,8 +48,8 @@ class RunLoop {
   RunLoop(const Config& config, Simulation& sim, Protocol& protocol, RunRecord record,
           RunOutputs::Start start, const RunOptions& options);
 
-  // Runs to the protocol's end and returns the summary (also in
-  // summary.json). A failure (blow-up, no convergence, I/O) flushes what was
+  // Runs to the protocol's end (or options.stop_at) and returns the summary
+  // (also in summary.json). A failure (blow-up, no convergence, I/O) flushes what was
   // recorded, writes summary.json with status "failed" and is rethrown;
   // a stop signal ends with a checkpoint and Interrupted.
   RunSummary run();
@@ -60,6 +64,7 @@ class RunLoop {
   std::string checkpoint(const std::string& name);
   void record_failure(const std::exception& error);
   RunSummary finish();
+  RunSummary stop_early();
   RunRecord record_now() const;
   double session_seconds() const;
   std::string stage_label() const;

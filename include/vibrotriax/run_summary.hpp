@@ -17,8 +17,9 @@
 namespace vt {
 
 struct RunSummary {
-  std::string status = "completed";     // or "failed"
+  std::string status = "completed";     // or "failed", or "stopped" (at stopped_at)
   std::string error;
+  std::string stopped_at;
   std::int64_t particles = 0;
   double dt = 0.0;
   int threads = 1;

@@ -2,7 +2,9 @@
 // (a job array, `sweep --jobs`):
 //
 //   DIR/sweep-cases.csv      the case list, so that sweep-collect needs only DIR
-//   DIR/seed-<s>/base/       phases 1-2 of seed s, then the shear past A
+//   DIR/seed-<s>/base/       the run the cases of seed s fork from: phases 1-2,
+//                            then the shear past A (cases fork at point A), or
+//                            the compaction alone (they fork at its end)
 //   DIR/seed-<s>/base.lock   held (flock) by the task making that base
 //   DIR/case-<k>/            a normal run directory
 #pragma once
@@ -12,20 +14,28 @@
 #include <vector>
 
 #include "vibrotriax/config.hpp"
+#include "vibrotriax/fork_stage.hpp"
 #include "vibrotriax/sweep.hpp"
 
 namespace vt {
 
 std::string sweep_base_dir(const std::string& out, std::int64_t seed);   // DIR/seed-<s>/base
-std::string sweep_point_a(const std::string& out, std::int64_t seed);    // .../checkpoints/point-A.h5
 std::string sweep_case_dir(const std::string& out, int index);           // DIR/case-<k>
+// The checkpoint of the base the cases fork from: .../checkpoints/point-A.h5
+// or end-compaction.h5; empty when they fork from nothing (ProtocolPoint::Start).
+std::string sweep_fork_state(const std::string& out, std::int64_t seed, ProtocolPoint point);
+
+// A CSV field, quoted (RFC 4180) when it holds a comma, a quote or a line break.
+std::string csv_field(const std::string& text);
 
 // DIR/sweep-cases.csv, written atomically by any number of tasks at once.
 void write_case_list(const Sweep& sweep, const std::string& out);
 
 struct CaseList {
-  SweepVariable vary = SweepVariable::Amplitude;
-  std::vector<SweepCase> cases;
+  std::string vary = "amplitude";   // as Sweep::vary
+  std::vector<std::string> keys;    // the varied keys; none in a list of an older version
+  std::string fork_point;           // point_name of the sweep's fork point
+  std::vector<SweepCase> cases;     // their values as the table shows them
 };
 // Throws std::runtime_error when DIR is not a sweep directory.
 CaseList read_case_list(const std::string& out);

@@ -1,8 +1,10 @@
-// Running the cases of a sweep. Phases 1 and 2 do not depend on
-// vibration.*, so they run once per seed (DIR/seed-<s>/base, which continues
-// the shear past A without vibration: the reference curve), and every case
-// forks from that seed's point-A checkpoint into DIR/case-<k>. A case gives
-// bitwise the summary of a standalone run of its config.
+// Running the cases of a sweep. The cases of a seed share every stage
+// before the first their varied keys touch (Sweep::fork_point): a base run
+// per seed (DIR/seed-<s>/base) makes that state once, to point A (and
+// then continues the shear past A without vibration: the reference
+// curve) or to the end of compaction, and every case forks from it into
+// DIR/case-<k>; cases that share nothing run whole. A case gives bitwise
+// the summary of a standalone run of its config.
 #pragma once
 
 #include <cstdint>
@@ -18,18 +20,19 @@ namespace vt {
 // the directory holds a run of another config (a changed sweep file).
 bool case_completed(const Sweep& sweep, const std::string& out, const SweepCase& c);
 
-// Runs one case: makes or waits for its seed's point-A checkpoint (see
-// ensure_point_a), then forks from it (or, after a SIGINT/SIGTERM, resumes
-// the case from its own newest checkpoint). `log` gets a line when the case
-// has to wait or make the base (nullptr: silent).
+// Runs one case: makes or waits for its seed's shared state (see
+// ensure_fork_state), then forks from it (or, after a SIGINT/SIGTERM,
+// resumes the case from its own newest checkpoint). `log` gets a line when
+// the case has to wait or make the base (nullptr: silent).
 RunSummary run_case(const Sweep& sweep, const std::string& out, const SweepCase& c,
                     const RunOptions& options, double base_timeout, std::FILE* log);
 
-// The point-A checkpoint of `seed`, made if needed. Concurrent tasks (a job
-// array, --jobs) agree through DIR/seed-<s>/base.lock (flock, released when
-// its holder dies): whoever holds it makes, resumes or finishes the base;
-// the others poll until point-A.h5 exists, at most `timeout` seconds.
-std::string ensure_point_a(const Sweep& sweep, const std::string& out, std::int64_t seed,
-                           const RunOptions& options, double timeout, std::FILE* log);
+// The state the cases of `seed` fork from, made if needed. Concurrent tasks
+// (a job array, --jobs) agree through DIR/seed-<s>/base.lock (flock,
+// released when its holder dies): whoever holds it makes, resumes or
+// finishes the base; the others poll until the state exists, at most
+// `timeout` seconds.
+std::string ensure_fork_state(const Sweep& sweep, const std::string& out, std::int64_t seed,
+                              const RunOptions& options, double timeout, std::FILE* log);
 
 }  // namespace vt

@@ -26,5 +26,6 @@ Command add_bench_command(CLI::App& app);
 Command add_sweep_command(CLI::App& app);
 Command add_sweep_collect_command(CLI::App& app);
 Command add_plot_command(CLI::App& app);
+Command add_study_command(CLI::App& app);
 
 }  // namespace vt::cli

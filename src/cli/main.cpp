@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
       vt::cli::add_sweep_command(app),
       vt::cli::add_sweep_collect_command(app),
       vt::cli::add_plot_command(app),
+      vt::cli::add_study_command(app),
   };
   try {
     app.parse(argc, argv);

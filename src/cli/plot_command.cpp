@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
+#include "cli/python_scripts.hpp"
 
 namespace vt::cli {
 
@@ -26,33 +27,9 @@ struct PlotArgs {
   std::string novib;
 };
 
-// Next to the binary in a build or install tree, or in the source tree this
-// file was compiled from; VIBROTRIAX_PLOT_SCRIPT overrides.
-std::string find_script() {
-  if (const char* path = std::getenv("VIBROTRIAX_PLOT_SCRIPT")) return path;
-  std::error_code ec;
-  const fs::path exe_dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
-  const fs::path source_dir = fs::path(__FILE__).parent_path().parent_path().parent_path();
-  for (const fs::path& candidate :
-       {exe_dir / ".." / "scripts" / "plot.py", exe_dir / ".." / "share" / "vibrotriax" / "plot.py",
-        source_dir / "scripts" / "plot.py"})
-    if (fs::is_regular_file(candidate, ec)) return candidate.lexically_normal().string();
-  return "";
-}
-
-// The system's python3 first (where Debian's python3-matplotlib and
-// python3-h5py live), then whichever python3 is first on PATH.
-std::string find_python() {
-  for (const char* python : {"/usr/bin/python3", "python3"}) {
-    const std::string probe =
-        fmt::format("{} -c 'import matplotlib, h5py, numpy' >/dev/null 2>&1", python);
-    if (std::system(probe.c_str()) == 0) return python;
-  }
-  return "";
-}
-
 int plot(const PlotArgs& args) {
-  const std::string script = find_script();
+  const char* override_path = std::getenv("VIBROTRIAX_PLOT_SCRIPT");
+  const std::string script = override_path != nullptr ? override_path : find_script("plot.py");
   if (script.empty()) {
     fmt::print(stderr,
                "error: cannot find scripts/plot.py next to this binary or in its source tree; "
@@ -61,11 +38,7 @@ int plot(const PlotArgs& args) {
   }
   const std::string python = find_python();
   if (python.empty()) {
-    fmt::print(stderr,
-               "error: no python3 with matplotlib, h5py and numpy (tried /usr/bin/python3 and "
-               "python3 on PATH). Install them: on Debian/Ubuntu `apt-get install python3 "
-               "python3-matplotlib python3-h5py python3-numpy` (or scripts/install-deps.sh), "
-               "elsewhere `python3 -m pip install matplotlib h5py numpy`\n");
+    fmt::print(stderr, "error: {}\n", python_missing_message());
     return 2;
   }
   std::vector<std::string> argv_text = {python, script, args.dir};

@@ -2,34 +2,25 @@
 // or run them all on this machine, --jobs at a time. Each case runs in a
 // child process (this binary, `sweep --case K`), so a crash or a blow-up
 // stays in its case, and the parent only schedules and reports.
-#include <algorithm>
-#include <chrono>
 #include <csignal>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <memory>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
-#include "cli/process_pool.hpp"
 #include "cli/run_session.hpp"
-#include "vibrotriax/json.hpp"
+#include "cli/sweep_scheduler.hpp"
 #include "vibrotriax/progress.hpp"
-#include "vibrotriax/stop_signal.hpp"
 #include "vibrotriax/sweep.hpp"
 #include "vibrotriax/sweep_collect.hpp"
 #include "vibrotriax/sweep_layout.hpp"
 #include "vibrotriax/sweep_run.hpp"
 
 namespace vt::cli {
-
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -43,35 +34,36 @@ struct SweepArgs {
   SessionArgs session;
 };
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
 int list_cases(const Sweep& sweep) {
-  const auto cases = sweep.cases();
-  fmt::print("# {}: vary = {}, {} value{} x {} seed{} = {} cases\n", sweep.path,
-             sweep_variable_name(sweep.vary), sweep.values.size(),
-             sweep.values.size() == 1 ? "" : "s", sweep.seeds.size(),
-             sweep.seeds.size() == 1 ? "" : "s", cases.size());
+  fmt::print("# {}: {} {} point{} x {} seed{} = {} cases, forked from {}\n", sweep.path, sweep.vary,
+             sweep.points(), sweep.points() == 1 ? "" : "s", sweep.seeds.size(),
+             sweep.seeds.size() == 1 ? "" : "s", sweep.cases.size(), point_name(sweep.fork_point));
   fmt::print("# A_v [1/s], f_v [Hz], A_d = A_v / (2 pi f_v) [1], A_a = A_v 2 pi f_v [1/s^2]\n");
-  fmt::print("{:<5} {:<6} {:<22} {:<22} {:<22} {}\n", "case", "seed", "A_v", "f_v", "A_d", "A_a");
-  for (const SweepCase& c : cases)
-    fmt::print("{:<5} {:<6} {:<22} {:<22} {:<22} {}\n", c.index, c.seed, c.amplitude, c.frequency,
-               c.strain_amplitude(), c.acceleration_amplitude());
+  // The varied keys, but A_v and f_v once, in their own columns.
+  std::vector<std::size_t> shown;
+  for (std::size_t k = 0; k < sweep.keys.size(); ++k)
+    if (sweep.keys[k].name != "vibration.amplitude" && sweep.keys[k].name != "vibration.frequency")
+      shown.push_back(k);
+  std::string header = fmt::format("{:<5} {:<6}", "case", "seed");
+  for (const std::size_t k : shown) header += fmt::format(" {:<22}", sweep.keys[k].name);
+  fmt::print("{} {:<22} {:<22} {:<22} {}\n", header, "A_v", "f_v", "A_d", "A_a");
+  for (const SweepCase& c : sweep.cases) {
+    std::string row = fmt::format("{:<5} {:<6}", c.index, c.seed);
+    for (const std::size_t k : shown) row += fmt::format(" {:<22}", value_text(c.values[k].value));
+    fmt::print("{} {:<22} {:<22} {:<22} {}\n", row, c.amplitude, c.frequency, c.strain_amplitude(),
+               c.acceleration_amplitude());
+  }
   return 0;
 }
 
 // One case in this process: what a job-array task runs.
 int run_one(const SweepArgs& args, const Sweep& sweep) {
-  const auto cases = sweep.cases();
-  if (args.case_index >= static_cast<int>(cases.size())) {
+  if (args.case_index >= static_cast<int>(sweep.cases.size())) {
     fmt::print(stderr, "error: --case {} is out of range: {} has cases 0 to {}\n", args.case_index,
-               args.file, cases.size() - 1);
+               args.file, sweep.cases.size() - 1);
     return 2;
   }
-  const SweepCase& c = cases[static_cast<std::size_t>(args.case_index)];
+  const SweepCase& c = sweep.cases[static_cast<std::size_t>(args.case_index)];
   // Line by line: stdout and stderr may share one log file (--jobs).
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   try {
@@ -93,181 +85,44 @@ int run_one(const SweepArgs& args, const Sweep& sweep) {
                      });
 }
 
-// The command line of the child process that runs case K.
-std::vector<std::string> case_command(const SweepArgs& args, const SweepCase& c, int threads) {
-  return {fs::read_symlink("/proc/self/exe").string(), "sweep", args.file, "--out", args.out,
-          "--case", std::to_string(c.index), "--threads", std::to_string(threads),
-          "--checkpoint-every", args.session.checkpoint_every, "--keep",
-          std::to_string(args.session.keep), "--base-timeout",
-          fmt::format("{}", args.base_timeout), "--quiet"};
-}
-
-std::string case_log(const SweepArgs& args, const SweepCase& c) {
-  return (fs::path(args.out) / "logs" / fmt::format("case-{}.log", c.index)).string();
-}
-
-std::string last_line(const std::string& path) {
-  std::ifstream in(path);
-  std::string line, last;
-  while (std::getline(in, line))
-    if (!line.empty()) last = line;
-  return last;
-}
-
-// The cases still to run, the first case of each seed first: it makes that
-// seed's base, so that the bases of all seeds run side by side.
-std::vector<SweepCase> cases_to_run(const Sweep& sweep, const std::string& out, int& done) {
-  std::vector<SweepCase> pending;
-  for (const bool first_of_seed : {true, false})
-    for (const SweepCase& c : sweep.cases())
-      if ((c.value_index == 0) == first_of_seed) {
-        if (case_completed(sweep, out, c))
-          ++done;
-        else
-          pending.push_back(c);
-      }
-  return pending;
-}
-
-// The ETA of a sweep: the mean time of the cases whose base was ready when
-// they started (their time is the case's alone), else the mean so far of
-// everything.
-class SweepClock {
- public:
-  SweepClock(int jobs, std::size_t cases) : jobs_(jobs), cases_(cases) {}
-  void ended(double seconds, bool base_was_ready) {
-    ++finished_;
-    if (base_was_ready) case_seconds_.push_back(seconds);
-  }
-  int finished() const { return finished_; }
-  double eta(std::size_t left) const {
-    double mean = seconds_since(start_) / finished_ * std::min(static_cast<double>(jobs_), static_cast<double>(cases_));
-    if (!case_seconds_.empty()) {
-      mean = 0.0;
-      for (const double s : case_seconds_) mean += s;
-      mean /= static_cast<double>(case_seconds_.size());
-    }
-    return mean * static_cast<double>(left) / jobs_;
-  }
-  double elapsed() const { return seconds_since(start_); }
-
- private:
-  Clock::time_point start_ = Clock::now();
-  int jobs_;
-  std::size_t cases_;
-  int finished_ = 0;
-  std::vector<double> case_seconds_;
-};
-
-// What became of a case's process, for its progress line.
-std::string outcome(const SweepArgs& args, const SweepCase& c, int code, int stopped_by) {
-  if (code == 0) {
-    try {
-      const Json summary =
-          read_json_file((fs::path(sweep_case_dir(args.out, c.index)) / "summary.json").string());
-      return fmt::format("delta_phi = {:+.3f} deg", number_at(summary, {"delta_phi_deg"}));
-    } catch (const JsonError& e) {
-      return e.what();
-    }
-  }
-  if (stopped_by != 0 && code == 128 + stopped_by) return "stopped after a checkpoint";
-  return fmt::format("FAILED (exit {}): {}  [log: {}]", code, last_line(case_log(args, c)),
-                     case_log(args, c));
-}
-
 // The final report; the exit code of the sweep.
-int report(const SweepArgs& args, const Sweep& sweep, const SweepClock& clock, int failed,
-           int stopped_by) {
+int report(const SweepArgs& args, const Sweep& sweep, const ScheduleOutcome& outcome) {
   const SweepCollection collection = collect_sweep(args.out);
-  if (stopped_by != 0) {
+  if (outcome.stopped_by != 0) {
     fmt::print(stderr,
                "stopped by {} with {} of {} cases done: run the same command again to continue "
                "(finished cases are kept, stopped ones resume from their checkpoints)\n",
-               stopped_by == SIGINT ? "SIGINT" : "SIGTERM", collection.rows.size(),
+               outcome.stopped_by == SIGINT ? "SIGINT" : "SIGTERM", collection.rows.size(),
                collection.cases);
-    return 128 + stopped_by;
+    return 128 + outcome.stopped_by;
   }
   fmt::print("sweep done in {}: {} of {} cases in {}/sweep.csv, {}/sweep.h5{}\n",
-             format_duration(clock.elapsed()), collection.rows.size(), collection.cases, args.out,
+             format_duration(outcome.seconds), collection.rows.size(), collection.cases, args.out,
              args.out,
              sweep.seeds.size() > 1 ? fmt::format(", {}/sweep_stats.csv", args.out) : "");
   std::fflush(stdout);
   for (const std::string& missing : collection.missing) fmt::print(stderr, "missing: {}\n", missing);
-  return failed == 0 && collection.missing.empty() ? 0 : 1;
-}
-
-// Starts cases while the pool has room: those whose base is ready, or of a
-// seed no running case is making. Remembers which started with their base
-// ready: their time is the case's alone.
-void launch_ready(const SweepArgs& args, const std::vector<SweepCase>& cases,
-                  std::vector<SweepCase>& pending, ProcessPool& pool,
-                  std::vector<bool>& base_ready, int threads) {
-  while (!pool.full()) {
-    const std::vector<int> running = pool.tags();
-    const auto next = std::find_if(pending.begin(), pending.end(), [&](const SweepCase& c) {
-      return fs::exists(sweep_point_a(args.out, c.seed)) ||
-             std::none_of(running.begin(), running.end(), [&](int k) {
-               return cases[static_cast<std::size_t>(k)].seed == c.seed;
-             });
-    });
-    if (next == pending.end()) return;
-    const auto k = static_cast<std::size_t>(next->index);
-    base_ready[k] = fs::exists(sweep_point_a(args.out, next->seed));
-    pool.launch(case_command(args, *next, threads), case_log(args, *next), next->index);
-    if (!base_ready[k])
-      fmt::print("seed {}: case {} makes or finds the base run in {}\n", next->seed, next->index,
-                 sweep_base_dir(args.out, next->seed));
-    pending.erase(next);
-  }
+  return outcome.failed == 0 && collection.missing.empty() ? 0 : 1;
 }
 
 // All cases on this machine, `jobs` child processes of `threads` threads.
 int run_all(const SweepArgs& args, const Sweep& sweep) {
-  const int threads = args.session.threads > 0 ? args.session.threads : 1;
-  const int jobs = args.jobs > 0 ? args.jobs
-                                 : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) /
-                                                   threads);
+  CaseSchedule schedule;
+  schedule.threads = args.session.threads > 0 ? args.session.threads : 1;
+  schedule.jobs = args.jobs > 0 ? args.jobs : default_jobs(schedule.threads);
+  schedule.checkpoint_every = args.session.checkpoint_every;
+  schedule.keep = args.session.keep;
+  schedule.base_timeout = args.base_timeout;
   int done_before = 0;
-  std::vector<SweepCase> pending;
-  try {
-    write_case_list(sweep, args.out);
-    pending = cases_to_run(sweep, args.out, done_before);
-  } catch (const ConfigError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return 2;
-  }
-  fs::create_directories(fs::path(args.out) / "logs");
-  fmt::print("sweep {}: {} cases ({} values x {} seeds), {} already completed; {} job{} x {} "
-             "thread{}\n",
-             args.file, sweep.cases().size(), sweep.values.size(), sweep.seeds.size(),
-             done_before, jobs, jobs == 1 ? "" : "s", threads, threads == 1 ? "" : "s");
+  for (const SweepCase& c : sweep.cases) done_before += case_completed(sweep, args.out, c);
+  fmt::print("sweep {}: {} cases ({} points x {} seeds, forked from {}), {} already completed; "
+             "{} job{} x {} thread{}\n",
+             args.file, sweep.cases.size(), sweep.points(), sweep.seeds.size(),
+             point_name(sweep.fork_point), done_before, schedule.jobs,
+             schedule.jobs == 1 ? "" : "s", schedule.threads, schedule.threads == 1 ? "" : "s");
   std::fflush(stdout);
-
-  install_stop_handlers();
-  const std::vector<SweepCase> cases = sweep.cases();
-  const std::size_t to_run = pending.size();
-  std::vector<bool> base_ready(cases.size());
-  ProcessPool pool(jobs);
-  SweepClock clock(jobs, to_run);
-  int failed = 0, stopped_by = 0;
-  while (!pending.empty() || !pool.empty()) {
-    if (const int sig = stop_signal(); sig != 0 && stopped_by == 0) {
-      stopped_by = sig;
-      pending.clear();
-      pool.signal_all(sig);  // each writes a checkpoint and exits
-    }
-    launch_ready(args, cases, pending, pool, base_ready, threads);
-    const auto ended = pool.reap(std::chrono::milliseconds(50));
-    if (!ended) continue;
-    const SweepCase& c = cases[static_cast<std::size_t>(ended->tag)];
-    clock.ended(ended->seconds, base_ready[static_cast<std::size_t>(c.index)]);
-    if (ended->code != 0 && !(stopped_by != 0 && ended->code == 128 + stopped_by)) ++failed;
-    fmt::print("[{}/{}] {}: {} in {}; ETA {}\n", clock.finished(), to_run, c.name(),
-               outcome(args, c, ended->code, stopped_by), format_duration(ended->seconds),
-               format_duration(clock.eta(pending.size() + pool.tags().size())));
-    std::fflush(stdout);
-  }
-  return report(args, sweep, clock, failed, stopped_by);
+  const ScheduleOutcome outcome = run_cases({{&sweep, args.file, args.out}}, schedule);
+  return report(args, sweep, outcome);
 }
 
 int sweep_command(const SweepArgs& args) {
@@ -285,6 +140,9 @@ int sweep_command(const SweepArgs& args) {
   }
   try {
     return args.case_index >= 0 ? run_one(args, sweep) : run_all(args, sweep);
+  } catch (const ConfigError& e) {  // a directory that holds another sweep
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 1;
@@ -296,14 +154,16 @@ int sweep_command(const SweepArgs& args) {
 Command add_sweep_command(CLI::App& app) {
   auto args = std::make_shared<SweepArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "sweep", "Run a sweep of vibration amplitudes or frequencies (and seeds) from point A");
+      "sweep", "Run a sweep of any config keys (and seeds), each case forked from the deepest "
+               "state it shares");
   cmd->add_option("sweep", args->file, "Sweep file (e.g. configs/sweep-amplitude.toml)")
       ->required();
   cmd->add_option("--out", args->out, "Sweep directory (created if missing)");
-  cmd->add_flag("--list", args->list, "Print the cases (index, seed, A_v, f_v, A_d, A_a); run nothing");
+  cmd->add_flag("--list", args->list,
+                "Print the cases (index, seed, varied keys, A_v, f_v, A_d, A_a); run nothing");
   cmd->add_option("--case", args->case_index,
                   "Run only case K in this process (a job-array task); makes or waits for the "
-                  "point-A state of its seed")
+                  "shared state of its seed")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--jobs", args->jobs,
                   "Cases run at once on this machine (default: cores / threads)")

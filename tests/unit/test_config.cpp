@@ -266,6 +266,33 @@ TEST(ConfigErrors, EachBadInputIsReportedWithItsKey) {
        {"--set cell.size=big: key 'cell.size' must be a number or \"auto\", got string"}},
       {"--set out of range", "[particles]\nradius = 0.02\n", {"particles.radius=-1"},
        {"--set particles.radius=-1: particles.radius = -1.0 must be > 0"}},
+      {"unknown size distribution", "[particles]\nsize_distribution = \"normal\"\n", {},
+       {"particles.size_distribution = \"normal\" must be \"mono\", \"uniform\" or \"gradation\""}},
+      {"inverted radius range",
+       "[particles]\nsize_distribution = \"uniform\"\nradius_min = 0.02\nradius_max = 0.01\n", {},
+       {"particles.radius_min = 0.02 and particles.radius_max = 0.01", "radius_min <= radius_max"}},
+      {"gradation without a file", "[particles]\nsize_distribution = \"gradation\"\n", {},
+       {"particles.gradation_file is needed"}},
+      {"unreadable gradation file",
+       "[particles]\nsize_distribution = \"gradation\"\ngradation_file = \"/nonexistent/g.csv\"\n",
+       {}, {"particles.gradation_file: cannot read '/nonexistent/g.csv'"}},
+      {"unknown axis", "[vibration]\naxis = \"w\"\n", {},
+       {"vibration.axis = \"w\" must be \"x\", \"y\" or \"z\""}},
+      {"unknown mode", "[vibration]\nmode = \"stress\"\n", {},
+       {"vibration.mode = \"stress\" must be \"strain_rate\" or \"axial_stress\""}},
+      {"stress amplitude pulling sigma_z below zero",
+       "[vibration]\nmode = \"axial_stress\"\nstress_amplitude = 5e4\n", {},
+       {"vibration.stress_amplitude = 50000.0 Pa must be below compaction.pressure = 40000.0 Pa"}},
+      {"axial stress on another axis", "[vibration]\nmode = \"axial_stress\"\naxis = \"x\"\n"
+       "stress_amplitude = 1e4\n", {}, {"vibration.axis = \"x\" must be \"z\""}},
+      {"automatic cell for a packing file",
+       "[particles]\ninitial_file = \"" VT_SOURCE_DIR "/configs/small.toml\"\n[cell]\nsize = \"auto\"\n",
+       {}, {"cell.size = \"auto\" sizes the cell of a random cloud"}},
+      {"a word for the cell size", "[cell]\nsize = \"big\"\n", {},
+       {"test.toml:2: key 'cell.size' must be a number or \"auto\", got string"}},
+      {"polydisperse sample too large for its cell",
+       "[particles]\nsize_distribution = \"uniform\"\nradius_min = 0.005\nradius_max = 0.02\n"
+       "count = 5000\n", {}, {"the particles.size_distribution fill", "cell.size = 0.3"}},
   };
   for (const BadInput& bad : cases) {
     SCOPED_TRACE(bad.label);

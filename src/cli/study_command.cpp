@@ -1,0 +1,174 @@
+// `vibrotriax study [STUDY.toml] --out DIR`: every sweep of a study at once
+// (one pool of cases, the bases shared where the sweeps make the same), each
+// collected, then DIR/study.json and, by scripts/study_report.py, every
+// figure into DIR/figures and DIR/report.md. Run again to continue.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "cli/python_scripts.hpp"
+#include "cli/run_session.hpp"
+#include "cli/sweep_scheduler.hpp"
+#include "vibrotriax/atomic_file.hpp"
+#include "vibrotriax/json.hpp"
+#include "vibrotriax/progress.hpp"
+#include "vibrotriax/study.hpp"
+#include "vibrotriax/sweep_collect.hpp"
+#include "vibrotriax/sweep_run.hpp"
+
+namespace vt::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct StudyArgs {
+  std::string file;
+  std::string out;
+  int jobs = 0;
+  SessionArgs session;
+};
+
+void write_study_json(const Study& study, const std::string& out, const ScheduleOutcome& outcome,
+                      int jobs) {
+  Json sweeps = Json::array();
+  for (const StudySweep& s : study.sweeps)
+    sweeps.push_back({{"name", s.name}, {"dir", s.name}, {"title", s.title}, {"file", s.source}});
+  const ReferencePair reference = reference_pair(study);
+  Json pair = Json::object();
+  if (!reference.vibrated.empty()) pair["vibrated"] = reference.vibrated;
+  if (!reference.novib.empty()) pair["novib"] = reference.novib;
+  // The wall time of every session that ran cases of this study.
+  const std::string path = (fs::path(out) / "study.json").string();
+  double wall_seconds = outcome.seconds;
+  try {
+    if (fs::exists(path)) wall_seconds += number_at(read_json_file(path), {"wall_seconds"});
+  } catch (const JsonError&) {
+    // a torn or foreign file: this session's time alone
+  }
+  const Json study_json = {{"title", study.title},   {"config", study.path},
+                           {"sweeps", sweeps},       {"reference", pair},
+                           {"seeds", study.sweeps.front().sweep.seeds},
+                           {"wall_seconds", wall_seconds},
+                           {"jobs", jobs}};
+  write_file_atomically(path, study_json.dump(2) + "\n");
+}
+
+// scripts/study_report.py DIR, its output on ours; its exit code.
+int draw_report(const std::string& out) {
+  const std::string script = find_script("study_report.py");
+  const std::string python = find_python();
+  if (script.empty() || python.empty()) {
+    fmt::print(stderr, "error: the figures and report.md were not made: {}; then run `{} {}`\n",
+               script.empty() ? "cannot find scripts/study_report.py next to this binary or in its "
+                                "source tree (set VIBROTRIAX_SCRIPTS_DIR)"
+                              : python_missing_message(),
+               script.empty() ? "scripts/study_report.py" : script, out);
+    return 1;
+  }
+  std::fflush(stdout);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::vector<std::string> text = {python, script, out};
+    std::vector<char*> argv;
+    for (std::string& a : text) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execvp(argv[0], argv.data());
+    std::_Exit(127);
+  }
+  int status = 0;
+  if (pid < 0 || ::waitpid(pid, &status, 0) != pid) {
+    fmt::print(stderr, "error: cannot run {}: {}\n", script, std::strerror(errno));
+    return 1;
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+int study_command(const StudyArgs& args) {
+  Study study;
+  std::vector<SweepTask> tasks;
+  try {
+    study = load_study(args.file);
+    prepare_study(study, args.out);
+    for (const StudySweep& s : study.sweeps)
+      tasks.push_back({&s.sweep, (fs::path(args.out) / s.name / "sweep.toml").string(),
+                       (fs::path(args.out) / s.name).string()});
+  } catch (const ConfigError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 2;
+  }
+  CaseSchedule schedule;
+  schedule.threads = args.session.threads > 0 ? args.session.threads : 1;
+  schedule.jobs = args.jobs > 0 ? args.jobs : default_jobs(schedule.threads);
+  schedule.checkpoint_every = args.session.checkpoint_every;
+  schedule.keep = args.session.keep;
+  std::size_t cases = 0;
+  for (const StudySweep& s : study.sweeps) cases += s.sweep.cases.size();
+  fmt::print("study {} ({}): {} sweeps, {} cases; {} job{} x {} thread{}\n", study.title,
+             args.file, study.sweeps.size(), cases, schedule.jobs, schedule.jobs == 1 ? "" : "s",
+             schedule.threads, schedule.threads == 1 ? "" : "s");
+  for (const StudySweep& s : study.sweeps)
+    fmt::print("  {:<12} {} cases ({} points x {} seeds), forked from {}\n", s.name,
+               s.sweep.cases.size(), s.sweep.points(), s.sweep.seeds.size(),
+               point_name(s.sweep.fork_point));
+  std::fflush(stdout);
+
+  ScheduleOutcome outcome;
+  std::size_t missing = 0;
+  try {
+    outcome = run_cases(tasks, schedule);
+    for (const SweepTask& task : tasks) {
+      const SweepCollection collection = collect_sweep(task.out);
+      for (const std::string& m : collection.missing)
+        fmt::print(stderr, "missing: {}: {}\n", fs::path(task.out).filename().string(), m);
+      missing += collection.missing.size();
+    }
+    write_study_json(study, args.out, outcome, schedule.jobs);
+  } catch (const ConfigError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  }
+  if (outcome.stopped_by != 0) {
+    fmt::print(stderr, "stopped by {}: run the same command again to continue\n",
+               outcome.stopped_by == SIGINT ? "SIGINT" : "SIGTERM");
+    return 128 + outcome.stopped_by;
+  }
+  fmt::print("cases done in {} ({} run, {} already completed)\n", format_duration(outcome.seconds),
+             outcome.to_run, outcome.done_before);
+  const int report = draw_report(args.out);
+  if (report == 0)
+    fmt::print("study done: {}/report.md, figures in {}/figures\n", args.out, args.out);
+  return outcome.failed == 0 && missing == 0 && report == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+Command add_study_command(CLI::App& app) {
+  auto args = std::make_shared<StudyArgs>();
+  args->file = find_project_file("configs/study.toml");
+  CLI::App* cmd = app.add_subcommand(
+      "study", "Run a study's sweeps as one (bases shared), then its figures and report.md");
+  cmd->add_option("study", args->file, "Study file (default: configs/study.toml)")
+      ->capture_default_str();
+  cmd->add_option("--out", args->out, "Study directory (created if missing)")->required();
+  cmd->add_option("--jobs", args->jobs, "Cases run at once (default: cores / threads)")
+      ->check(CLI::PositiveNumber);
+  add_session_options(*cmd, args->session);
+  return {cmd, [args] { return study_command(*args); }};
+}
+
+}  // namespace vt::cli
