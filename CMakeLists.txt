@@ -18,6 +18,8 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+# The sandboxed checkpoint reader's system-call filter (src/checkpoint_reader_child.cpp).
+pkg_check_modules(SECCOMP REQUIRED IMPORTED_TARGET libseccomp)
 find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
 
 set(VT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
@@ -68,6 +70,7 @@ target_include_directories(vibrotriax_core PUBLIC include ${CLI11_INCLUDE_DIR})
 target_include_directories(vibrotriax_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(vibrotriax_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
                       ${HDF5_C_LIBRARIES} fmt::fmt nlohmann_json::nlohmann_json PkgConfig::TOMLPP)
+target_link_libraries(vibrotriax_core PRIVATE PkgConfig::SECCOMP)
 target_compile_options(vibrotriax_core PUBLIC ${VT_WARNINGS} ${VT_MATH} ${VT_ARCH})
 if(VT_SANITIZE_FLAGS)
   # Hardening (see above): PUBLIC, so the CLI and the tests get them too.

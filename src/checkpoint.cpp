@@ -10,6 +10,8 @@
 #include <fmt/format.h>
 
 #include "checkpoint_checks.hpp"
+#include "checkpoint_read.hpp"
+#include "checkpoint_sandbox.hpp"
 #include "checkpoint_schema.hpp"
 #include "checkpoint_seal.hpp"
 #include "hdf5_archive.hpp"
@@ -63,21 +65,7 @@ class Writer {
   // Writes every field of every format.
   template <class Fields> void since(std::int64_t, Fields&& fields) { fields(); }
   void require(bool, const char*) const {}
-  void stages(const std::vector<StageRecord>& stages) {
-    std::string names;
-    std::vector<std::int64_t> steps;
-    std::vector<double> sim_seconds, wall_seconds;
-    for (const StageRecord& s : stages) {
-      names += s.name + "\n";
-      steps.push_back(s.steps);
-      sim_seconds.push_back(s.sim_seconds);
-      wall_seconds.push_back(s.wall_seconds);
-    }
-    text("run.stage_names", names);
-    array("run/stages/steps", steps);
-    array("run/stages/sim_seconds", sim_seconds);
-    array("run/stages/wall_seconds", wall_seconds);
-  }
+  void stages(const std::vector<StageRecord>& stages) { write_stages(*this, stages); }
 
  private:
   const h5::File& file_;
@@ -108,11 +96,7 @@ class Reader {
   void array_as(const std::string& name, std::vector<T, A>& v) {
     std::vector<Stored> stored;
     array(name, stored);
-    // (Doubles read into floats round, as the floats were made.)
-    if constexpr (std::is_integral_v<T>)
-      for (const Stored value : stored)
-        if (!std::in_range<T>(value)) corrupt(fmt::format("'{}' holds {}, out of range", name, value));
-    v.assign(stored.begin(), stored.end());
+    assign_stored(*this, name, stored, v);
   }
   void value(const std::string& name, double& v) { scalar(name, v); }
   void value(const std::string& name, std::int64_t& v) { scalar(name, v); }
@@ -142,26 +126,7 @@ class Reader {
   void require(bool condition, const char* why) const {
     if (!condition) corrupt(why);
   }
-  void stages(std::vector<StageRecord>& stages) {
-    std::string names;
-    std::vector<std::int64_t> steps;
-    std::vector<double> sim_seconds, wall_seconds;
-    text("run.stage_names", names);
-    array("run/stages/steps", steps);
-    array("run/stages/sim_seconds", sim_seconds);
-    array("run/stages/wall_seconds", wall_seconds);
-    stages.clear();
-    std::size_t start = 0;
-    for (std::size_t k = 0; k < steps.size(); ++k) {
-      const std::size_t end = names.find('\n', start);
-      if (end == std::string::npos || sim_seconds.size() != steps.size() ||
-          wall_seconds.size() != steps.size())
-        corrupt("the stage records are inconsistent");
-      stages.push_back({names.substr(start, end - start), steps[k], sim_seconds[k],
-                        wall_seconds[k], {}});
-      start = end + 1;
-    }
-  }
+  void stages(std::vector<StageRecord>& stages) { read_stages(*this, stages); }
   [[noreturn]] void corrupt(const std::string& why) const { vt::corrupt(file_.path(), why); }
 
  private:
@@ -200,65 +165,6 @@ class Reader {
   std::int64_t format_;
 };
 
-// What a checkpoint says about itself, besides the state.
-struct Labels {
-  std::string kind, code_version, units, config, config_hash, phase;
-};
-
-template <class Archive, class L> void visit_labels(Archive& ar, L& labels) {
-  // For people opening the file with h5py; the reader trusts the header.
-  ar.text("format", labels.kind);
-  ar.text("code_version", labels.code_version);
-  ar.text("units", labels.units);
-  ar.text("config", labels.config);
-  ar.text("config_hash", labels.config_hash);
-  ar.text("phase", labels.phase);
-}
-
-Checkpoint read_verified(const std::string& path, CheckpointInfo* info) {
-  const SealedHeader header = verify_sealed(path);
-  const auto bytes = static_cast<std::int64_t>(fs::file_size(path));
-  const h5::File file = [&] {
-    try {
-      return h5::File::open(path, false);
-    } catch (const std::exception&) {
-      throw CheckpointError(fmt::format("{}: cannot open the checkpoint as HDF5", path));
-    }
-  }();
-  Reader r(file, bytes, header.format);
-  Labels labels;
-  visit_labels(r, labels);
-
-  Checkpoint c;
-  SphereMasses masses;
-  visit_state(r, c.sim, c.protocol, c.record, masses);
-  NeighborState neighbors;
-  visit_neighbors(r, neighbors);
-  try {
-    c.config = parse_saved_config(labels.config, path + ":config");
-  } catch (const ConfigError& e) {
-    r.corrupt(fmt::format("its config is invalid: {}", e.what()));
-  }
-  if (config_hash(c.config) != labels.config_hash) r.corrupt("the config does not match its hash");
-  c.sim.neighbors.restore(neighbors.skin, neighbors.reorder_every, std::move(neighbors.last));
-  c.sim.particles.density = c.config.particles.density;
-  check_consistency(c, masses, path);
-  share_alike_constants(c, path);
-  // Sized as the engine keeps them (a format-2 file has no dashpot forces:
-  // they start at zero).
-  c.sim.pairs.resize(c.sim.pairs.size());
-  c.sim.wall_contacts.resize(c.sim.wall_contacts.size());
-  if (info != nullptr) {
-    info->format_version = header.format;
-    info->checksum = header.checksum;
-    info->code_version = labels.code_version;
-    info->config_hash = labels.config_hash;
-    info->phase = labels.phase;
-    info->file_bytes = bytes;
-  }
-  return c;
-}
-
 }  // namespace
 
 std::string config_hash(const Config& config) {
@@ -292,11 +198,38 @@ void write_checkpoint(const std::string& path, const Config& config, const Simul
   });
 }
 
-Checkpoint read_checkpoint(const std::string& path) { return read_verified(path, nullptr); }
+h5::File open_checkpoint_file(const std::string& path) {
+  try {
+    return h5::File::open(path, false);
+  } catch (const std::exception&) {
+    throw CheckpointError(fmt::format("{}: cannot open the checkpoint as HDF5", path));
+  }
+}
 
-CheckpointInfo inspect_checkpoint(const std::string& path) {
+VerifiedCheckpoint read_opened(const h5::File& file, const SealedHeader& header,
+                               std::int64_t file_bytes) {
+  Reader r(file, file_bytes, header.format);
+  CheckpointParts parts = read_parts(r);
+  VerifiedCheckpoint v{checked_checkpoint(parts, file.path()), std::move(parts.labels), header,
+                       file_bytes};
+  return v;
+}
+
+VerifiedCheckpoint read_verified(const std::string& path) {
+  const SealedHeader header = verify_sealed(path);
+  const auto bytes = static_cast<std::int64_t>(fs::file_size(path));
+  return read_opened(open_checkpoint_file(path), header, bytes);
+}
+
+CheckpointInfo describe(const VerifiedCheckpoint& v) {
+  const Checkpoint& c = v.checkpoint;
   CheckpointInfo info;
-  const Checkpoint c = read_verified(path, &info);
+  info.format_version = v.header.format;
+  info.checksum = v.header.checksum;
+  info.code_version = v.labels.code_version;
+  info.config_hash = v.labels.config_hash;
+  info.phase = v.labels.phase;
+  info.file_bytes = v.file_bytes;
   info.step = c.sim.step;
   info.time = static_cast<double>(c.sim.step) * c.sim.dt;
   info.particles = static_cast<std::int64_t>(c.sim.particles.size());
@@ -304,6 +237,31 @@ CheckpointInfo inspect_checkpoint(const std::string& path) {
   info.wall_slots = static_cast<std::int64_t>(c.sim.wall_contacts.size());
   for (double u : c.sim.pairs.overlap) info.contacts += u > 0.0;
   return info;
+}
+
+namespace {
+
+// The executable of the sandboxed reader; empty: read in this process.
+std::string& reader_executable() {
+  static std::string executable;
+  return executable;
+}
+
+VerifiedCheckpoint read_through_reader(const std::string& path) {
+  const std::string& executable = reader_executable();
+  return executable.empty() ? read_verified(path) : read_sandboxed(executable, path);
+}
+
+}  // namespace
+
+void use_checkpoint_reader(std::string executable) { reader_executable() = std::move(executable); }
+
+Checkpoint read_checkpoint(const std::string& path) {
+  return read_through_reader(path).checkpoint;
+}
+
+CheckpointInfo inspect_checkpoint(const std::string& path) {
+  return describe(read_through_reader(path));
 }
 
 }  // namespace vt

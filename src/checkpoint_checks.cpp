@@ -1,5 +1,7 @@
 #include "checkpoint_checks.hpp"
 
+#include <utility>
+
 #include <fmt/format.h>
 
 namespace vt {
@@ -114,6 +116,27 @@ void share_alike_constants(Checkpoint& c, const std::string& path) {
   };
   share(c.sim.pairs, alike_pair_constants(c.sim.particles, c.sim.material), "pair");
   share(c.sim.wall_contacts, alike_wall_constants(c.sim.particles, c.sim.material), "wall");
+}
+
+Checkpoint checked_checkpoint(CheckpointParts& parts, const std::string& path) {
+  Checkpoint c = std::move(parts.checkpoint);
+  try {
+    c.config = parse_saved_config(parts.labels.config, path + ":config");
+  } catch (const ConfigError& e) {
+    corrupt(path, fmt::format("its config is invalid: {}", e.what()));
+  }
+  if (config_hash(c.config) != parts.labels.config_hash)
+    corrupt(path, "the config does not match its hash");
+  NeighborState& n = parts.neighbors;
+  c.sim.neighbors.restore(n.skin, n.reorder_every, std::move(n.last));
+  c.sim.particles.density = c.config.particles.density;
+  check_consistency(c, parts.masses, path);
+  share_alike_constants(c, path);
+  // Sized as the engine keeps them (a format-2 file has no dashpot forces:
+  // they start at zero).
+  c.sim.pairs.resize(c.sim.pairs.size());
+  c.sim.wall_contacts.resize(c.sim.wall_contacts.size());
+  return c;
 }
 
 }  // namespace vt

@@ -21,4 +21,11 @@ void check_consistency(const Checkpoint& c, const SphereMasses& masses, const st
 // are then freed.
 void share_alike_constants(Checkpoint& c, const std::string& path);
 
+// What every reader does with the parts it read, from the HDF5 file or from
+// the sandboxed reader's stream (which it does not trust either): the stored
+// config parsed and matched with its hash, the neighbour list restored, the
+// checks above, the constants shared. Takes the state and the neighbour
+// list out of `parts`; the labels stay.
+Checkpoint checked_checkpoint(CheckpointParts& parts, const std::string& path);
+
 }  // namespace vt

@@ -4,11 +4,12 @@
 // that none of them can disagree with another about a field. Internal.
 #pragma once
 
-#include <cstdint>
 #include <array>
+#include <cstdint>
 #include <string>
-#include <vector>
 #include <type_traits>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -33,6 +34,72 @@ struct SphereMasses {
     return m;
   }
 };
+
+// What a checkpoint says about itself, besides the state.
+struct Labels {
+  std::string kind, code_version, units, config, config_hash, phase;
+};
+
+template <class Archive, class L> void visit_labels(Archive& ar, L& labels) {
+  // For people opening the file with h5py; the reader trusts the header.
+  ar.text("format", labels.kind);
+  ar.text("code_version", labels.code_version);
+  ar.text("units", labels.units);
+  ar.text("config", labels.config);
+  ar.text("config_hash", labels.config_hash);
+  ar.text("phase", labels.phase);
+}
+
+// The stage records as four fields: the names as one text, a line each, and
+// three arrays. Archives call these from their stages().
+template <class Archive> void write_stages(Archive& ar, const std::vector<StageRecord>& stages) {
+  std::string names;
+  std::vector<std::int64_t> steps;
+  std::vector<double> sim_seconds, wall_seconds;
+  for (const StageRecord& s : stages) {
+    names += s.name + "\n";
+    steps.push_back(s.steps);
+    sim_seconds.push_back(s.sim_seconds);
+    wall_seconds.push_back(s.wall_seconds);
+  }
+  ar.text("run.stage_names", names);
+  ar.array("run/stages/steps", steps);
+  ar.array("run/stages/sim_seconds", sim_seconds);
+  ar.array("run/stages/wall_seconds", wall_seconds);
+}
+
+template <class Archive> void read_stages(Archive& ar, std::vector<StageRecord>& stages) {
+  std::string names;
+  std::vector<std::int64_t> steps;
+  std::vector<double> sim_seconds, wall_seconds;
+  ar.text("run.stage_names", names);
+  ar.array("run/stages/steps", steps);
+  ar.array("run/stages/sim_seconds", sim_seconds);
+  ar.array("run/stages/wall_seconds", wall_seconds);
+  stages.clear();
+  std::size_t start = 0;
+  for (std::size_t k = 0; k < steps.size(); ++k) {
+    const std::size_t end = names.find('\n', start);
+    if (end == std::string::npos || sim_seconds.size() != steps.size() ||
+        wall_seconds.size() != steps.size())
+      return ar.require(false, "the stage records are inconsistent");
+    stages.push_back({names.substr(start, end - start), steps[k], sim_seconds[k],
+                      wall_seconds[k], {}});
+    start = end + 1;
+  }
+}
+
+// An array read as stored into the type held in memory: integers must fit
+// (doubles read into floats round, as the floats were made).
+template <class Archive, class Stored, class V>
+void assign_stored(Archive& ar, const std::string& name, const std::vector<Stored>& stored, V& v) {
+  using T = typename V::value_type;
+  if constexpr (std::is_integral_v<T>)
+    for (const Stored value : stored)
+      if (!std::in_range<T>(value))
+        ar.corrupt(fmt::format("'{}' holds {}, out of range", name, value));
+  v.assign(stored.begin(), stored.end());
+}
 
 // The ledger at each finished stage's end: one array per term, a value per
 // stage (R is RunRecord or const RunRecord).
@@ -221,6 +288,24 @@ template <class Archive, class N> void visit_neighbors(Archive& ar, N& n) {
   ar.template array_as<double>("neighbors/z", n.last.z);
   ar.array("neighbors/walls", n.last.walls);
   ar.value("neighbors/builds", n.last.builds);
+}
+
+// Everything a reader takes from an archive, in the schema's one order,
+// before the checks (checkpoint_checks.hpp) make it a Checkpoint.
+struct CheckpointParts {
+  Labels labels;
+  Checkpoint checkpoint;
+  SphereMasses masses;
+  NeighborState neighbors;
+};
+
+template <class Archive> CheckpointParts read_parts(Archive& ar) {
+  CheckpointParts parts;
+  visit_labels(ar, parts.labels);
+  Checkpoint& c = parts.checkpoint;
+  visit_state(ar, c.sim, c.protocol, c.record, parts.masses);
+  visit_neighbors(ar, parts.neighbors);
+  return parts;
 }
 
 }  // namespace vt

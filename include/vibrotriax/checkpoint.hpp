@@ -56,10 +56,21 @@ void write_checkpoint(const std::string& path, const Config& config, const Simul
                       const ProtocolState& protocol, const RunRecord& record);
 
 // Reads and verifies (format version and checksum first, then array sizes
-// and indices).
+// and indices). Throws CheckpointError naming the file.
 Checkpoint read_checkpoint(const std::string& path);
 
 CheckpointInfo inspect_checkpoint(const std::string& path);
+
+// Where read_checkpoint and inspect_checkpoint parse a file. A checkpoint
+// may come from anyone, and a forged file can crash or hang HDF5's parser:
+// with an executable set (the CLI sets its own, /proc/self/exe), they run
+// `EXECUTABLE __read-checkpoint FILE` in a child process that can do
+// nothing but read that file (seccomp, limits on memory and CPU time) and
+// take its validated state from a pipe; a crash, a hang or an absurd
+// allocation there is a CheckpointError naming the file. Empty (the
+// default): they parse in this process, for callers that read their own
+// files (the tests). Set it once, before any reading.
+void use_checkpoint_reader(std::string executable);
 
 // The Checksum (vibrotriax/checksum.hpp) of the resolved config's TOML text,
 // as 16 hex digits.

@@ -26,5 +26,7 @@ Command add_bench_command(CLI::App& app);
 Command add_sweep_command(CLI::App& app);
 Command add_sweep_collect_command(CLI::App& app);
 Command add_plot_command(CLI::App& app);
+// Hidden: the sandboxed checkpoint reader's child.
+Command add_read_checkpoint_command(CLI::App& app);
 
 }  // namespace vt::cli

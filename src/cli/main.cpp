@@ -6,6 +6,7 @@
 #include <hdf5.h>
 
 #include "cli/commands.hpp"
+#include "vibrotriax/checkpoint.hpp"
 
 int main(int argc, char** argv) {
   // Before any other HDF5 call. Every file is closed explicitly before main
@@ -13,6 +14,10 @@ int main(int argc, char** argv) {
   // failed (a full disk), and HDF5 1.10 crashes doing that (SIGSEGV in
   // H5F__close_cb from H5_term_library).
   H5dont_atexit();
+  // Every checkpoint this process reads is parsed by a sandboxed child of
+  // its own binary (vibrotriax/checkpoint.hpp): a forged file cannot take
+  // it down.
+  vt::use_checkpoint_reader("/proc/self/exe");
   CLI::App app{"vibrotriax: DEM triaxial test of a granular sample, sheared then vibrated"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(VIBROTRIAX_VERSION));
@@ -26,6 +31,7 @@ int main(int argc, char** argv) {
       vt::cli::add_sweep_command(app),
       vt::cli::add_sweep_collect_command(app),
       vt::cli::add_plot_command(app),
+      vt::cli::add_read_checkpoint_command(app),
   };
   try {
     app.parse(argc, argv);

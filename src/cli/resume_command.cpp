@@ -23,14 +23,18 @@ struct ResumeArgs {
 int resume(const ResumeArgs& args) {
   Checkpoint checkpoint;
   std::string path = args.from;
+  // Said also when none is left: the reasons are the news then.
+  std::vector<std::string> skipped;
+  const auto say_skipped = [&] {
+    for (const std::string& why : skipped) fmt::print(stderr, "skipping {}\n", why);
+    skipped.clear();
+  };
   try {
-    if (path.empty()) {
-      std::vector<std::string> skipped;
-      path = CheckpointStore::newest_valid(args.dir, skipped);
-      for (const std::string& why : skipped) fmt::print(stderr, "skipping {}\n", why);
-    }
+    if (path.empty()) path = CheckpointStore::newest_valid(args.dir, skipped);
+    say_skipped();
     checkpoint = read_checkpoint(path);
   } catch (const std::exception& e) {
+    say_skipped();
     fmt::print(stderr, "error: {}\n", e.what());
     return 2;
   }
