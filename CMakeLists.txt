@@ -167,6 +167,9 @@ if(VIBROTRIAX_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_executable(vibrotriax_micro perf/micro_benchmarks.cpp)
   target_link_libraries(vibrotriax_micro PRIVATE vibrotriax_core benchmark::benchmark)
+  # What reading a checkpoint costs, in-process and sandboxed (perf/README.md).
+  add_executable(vibrotriax_read_cost perf/checkpoint_read_cost.cpp)
+  target_link_libraries(vibrotriax_read_cost PRIVATE vibrotriax_core)
 endif()
 # ---- end of the performance harness ---------------------------------------
 
