@@ -170,14 +170,22 @@ void enter_sandbox() {
   std::_Exit(0);
 }
 
+const char* self_test() { return std::getenv("VT_READER_SELF_TEST"); }
+
+// Before the filter: the hook's crash is to be a plain one, also under a
+// sanitizer, whose own handler would report it as a finding.
+void prepare_self_test() {
+  if (self_test() != nullptr && std::string_view(self_test()) == "segv")
+    std::signal(SIGSEGV, SIG_DFL);
+}
+
 // A test hook (tests/robustness/test_checkpoint_sandbox.cpp), honoured by
 // the child only, after the filter: VT_READER_SELF_TEST=segv crashes,
 // hang loops, alloc allocates past any memory limit, open tries to open a
 // file, garbage answers with an absurd size. Each must end in a CheckpointError of the parent naming the file.
 void run_self_test() {
-  const char* test = std::getenv("VT_READER_SELF_TEST");
-  if (test == nullptr) return;
-  const std::string_view what = test;
+  if (self_test() == nullptr) return;
+  const std::string_view what = self_test();
   if (what == "segv") {
     void* page = ::mmap(nullptr, 4096, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
     *static_cast<volatile char*>(page) = 1;
@@ -208,6 +216,7 @@ int serve_checkpoint_read(const std::string& path, const ReaderLimits& limits) {
     const auto bytes = static_cast<std::int64_t>(std::filesystem::file_size(path));
     apply_limits(limits);
     const h5::File file = open_checkpoint_file(path);
+    prepare_self_test();
     enter_sandbox();
     run_self_test();
     VerifiedCheckpoint v = read_opened(file, header, bytes);
