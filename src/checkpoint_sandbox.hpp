@@ -30,15 +30,15 @@ struct ReaderLimits {
 // What reading a checkpoint of `file_bytes` bytes may take. The time:
 // 10 s + 1 s per 10 MiB (a genuine read takes about 3 ms per MiB: checksum,
 // HDF5, checks, stream), or VT_CHECKPOINT_READER_SECONDS if set (for tests
-// and very slow disks). The memory: 256 MiB for the binary, its libraries,
-// HDF5's caches and the stack, plus 2 bytes per byte of the file: the state
-// in memory never takes more than the file does (every array is held as
-// narrow as or narrower than it is stored, but the wall indices, int8 on
-// disk, a handful per particle), shared contact constants are expanded
-// while reading (two of the >= 12 per-slot arrays) and one array at a time
-// is converted from its stored type; so a genuine read stays below 1.3
-// bytes per byte of file, and a file whose datasets claim more (overlapping
-// or inflated extents) is refused.
+// and very slow disks). The memory: 256 MiB for the binary and its
+// libraries (30 MiB of address space), HDF5's caches and the stack, plus 2
+// bytes per byte of the file: the state in memory never takes more than the
+// file does (every array is held as narrow as or narrower than it is
+// stored, but the wall indices, int8 on disk, a few per particle), shared
+// contact constants are expanded while reading (two of the >= 12 per-slot
+// arrays) and one array at a time is converted from its stored type; the
+// 10^6-sphere checkpoint (540 MB) reads within 256 MiB + 1.1x. A file whose
+// datasets claim more (overlapping or inflated extents) is refused.
 ReaderLimits reader_limits(std::int64_t file_bytes);
 
 // The parent's side: runs `executable` as the reader of `path` and returns
