@@ -100,6 +100,15 @@ void allow(scmp_filter_ctx filter, int call) {
     throw std::runtime_error("cannot build the seccomp filter");
 }
 
+// Conditions on a call's arguments (libseccomp's SCMP_A* macros are C
+// compound literals).
+scmp_arg_cmp argument_is(unsigned argument, scmp_datum_t value) {
+  return {argument, SCMP_CMP_EQ, value, 0};
+}
+scmp_arg_cmp argument_lacks(unsigned argument, scmp_datum_t bits) {
+  return {argument, SCMP_CMP_MASKED_EQ, bits, 0};
+}
+
 template <class... Conditions>
 void allow_if(scmp_filter_ctx filter, int call, Conditions... conditions) {
   if (seccomp_rule_add(filter, SCMP_ACT_ALLOW, call, sizeof...(Conditions), conditions...) != 0)
@@ -118,26 +127,26 @@ void add_allowed_calls(scmp_filter_ctx f) {
   // an executable page.
   for (const int call : {SCMP_SYS(brk), SCMP_SYS(munmap), SCMP_SYS(mremap), SCMP_SYS(madvise)})
     allow(f, call);
-  allow_if(f, SCMP_SYS(mmap), SCMP_A2(SCMP_CMP_MASKED_EQ, PROT_EXEC, 0));
-  allow_if(f, SCMP_SYS(mprotect), SCMP_A2(SCMP_CMP_MASKED_EQ, PROT_EXEC, 0));
+  allow_if(f, SCMP_SYS(mmap), argument_lacks(2, PROT_EXEC));
+  allow_if(f, SCMP_SYS(mprotect), argument_lacks(2, PROT_EXEC));
   // The answer on stdout; glibc's and libstdc++'s last words (a corrupted
   // heap, an uncaught exception) on stderr, which is /dev/null.
   for (const int fd : {STDOUT_FILENO, STDERR_FILENO}) {
-    allow_if(f, SCMP_SYS(write), SCMP_A0(SCMP_CMP_EQ, static_cast<scmp_datum_t>(fd)));
-    allow_if(f, SCMP_SYS(writev), SCMP_A0(SCMP_CMP_EQ, static_cast<scmp_datum_t>(fd)));
+    allow_if(f, SCMP_SYS(write), argument_is(0, static_cast<scmp_datum_t>(fd)));
+    allow_if(f, SCMP_SYS(writev), argument_is(0, static_cast<scmp_datum_t>(fd)));
   }
   // The first exception thrown completes a pthread_once in the unwinder,
   // which wakes its waiters; waiting is not allowed (nothing else runs).
   allow_if(f, SCMP_SYS(futex),
-           SCMP_A1(SCMP_CMP_EQ, static_cast<scmp_datum_t>(FUTEX_WAKE | FUTEX_PRIVATE_FLAG)));
+           argument_is(1, static_cast<scmp_datum_t>(FUTEX_WAKE | FUTEX_PRIVATE_FLAG)));
   // The end: exit, and abort() raising SIGABRT on itself (so that a crash
   // is reported as one, not as a forbidden call).
   for (const int call : {SCMP_SYS(exit_group), SCMP_SYS(exit), SCMP_SYS(rt_sigreturn),
                          SCMP_SYS(rt_sigprocmask), SCMP_SYS(getpid)})
     allow(f, call);
   const auto self = static_cast<scmp_datum_t>(::getpid());
-  allow_if(f, SCMP_SYS(tgkill), SCMP_A0(SCMP_CMP_EQ, self),
-           SCMP_A2(SCMP_CMP_EQ, static_cast<scmp_datum_t>(SIGABRT)));
+  allow_if(f, SCMP_SYS(tgkill), argument_is(0, self),
+           argument_is(2, static_cast<scmp_datum_t>(SIGABRT)));
 }
 
 // From here on the process can only read what it has open.
