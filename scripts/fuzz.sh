@@ -26,7 +26,8 @@ fi
 
 cmake -S . -B "$build" -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVIBROTRIAX_FUZZ=ON -DVIBROTRIAX_TESTS=OFF >/dev/null
-cmake --build "$build" -j"$jobs" --target "${targets[@]}" fuzz_make_checkpoints
+# vibrotriax: the sandboxed checkpoint reader of fuzz_checkpoint's forged mode.
+cmake --build "$build" -j"$jobs" --target "${targets[@]}" fuzz_make_checkpoints vibrotriax
 [[ -d fuzz/corpus/checkpoint ]] || ./fuzz/make_corpus.sh "$build"
 
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
