@@ -51,19 +51,21 @@ const std::string& path() {
   return p;
 }
 
+// Both are never destroyed: print_outcomes runs at exit, after the
+// destructors of statics made later than its atexit registration.
 const std::string& reader() {
-  static const std::string r = [] {
+  static const auto* r = new std::string([] {
     const char* given = std::getenv("VT_FUZZ_READER");
     if (given != nullptr && *given != '\0') return std::string(given);
     return (std::filesystem::read_symlink("/proc/self/exe").parent_path() / "vibrotriax").string();
-  }();
-  return r;
+  }());
+  return *r;
 }
 
 // What became of the forged inputs, printed at exit.
 std::map<std::string, long>& outcomes() {
-  static std::map<std::string, long> counts;
-  return counts;
+  static auto* counts = new std::map<std::string, long>;
+  return *counts;
 }
 
 std::string outcome_of(const char* message) {
