@@ -1,6 +1,10 @@
 #include "checkpoint_checks.hpp"
 
+#include <utility>
+
 #include <fmt/format.h>
+
+#include "vibrotriax/checksum.hpp"
 
 namespace vt {
 
@@ -114,6 +118,30 @@ void share_alike_constants(Checkpoint& c, const std::string& path) {
   };
   share(c.sim.pairs, alike_pair_constants(c.sim.particles, c.sim.material), "pair");
   share(c.sim.wall_contacts, alike_wall_constants(c.sim.particles, c.sim.material), "wall");
+}
+
+Checkpoint checked_checkpoint(CheckpointParts& parts, const std::string& path) {
+  Checkpoint c = std::move(parts.checkpoint);
+  try {
+    c.config = parse_saved_config(parts.labels.config, path + ":config");
+  } catch (const ConfigError& e) {
+    corrupt(path, fmt::format("its config is invalid: {}", e.what()));
+  }
+  // The hash of the text as stored: a config written by an older version
+  // lacks keys added since, which to_toml would now write.
+  Checksum stored;
+  stored.add(parts.labels.config.data(), parts.labels.config.size());
+  if (stored.hex() != parts.labels.config_hash) corrupt(path, "the config does not match its hash");
+  NeighborState& n = parts.neighbors;
+  c.sim.neighbors.restore(n.skin, n.reorder_every, std::move(n.last));
+  c.sim.particles.density = c.config.particles.density;
+  check_consistency(c, parts.masses, path);
+  share_alike_constants(c, path);
+  // Sized as the engine keeps them (a format-2 file has no dashpot forces:
+  // they start at zero).
+  c.sim.pairs.resize(c.sim.pairs.size());
+  c.sim.wall_contacts.resize(c.sim.wall_contacts.size());
+  return c;
 }
 
 }  // namespace vt
