@@ -219,8 +219,15 @@ void read_keys(const SweepReader& reader, Sweep& sweep) {
   if (table == nullptr || table->empty())
     reader.fail(sweep.vary, "must be a table of keys and their values, e.g. { \"particles.friction\" "
                             "= [0.1, 0.3] }");
-  for (auto&& [name, node] : *table)
-    sweep.keys.push_back(reader.key_values(sweep.vary, std::string(name.str()), node));
+  // In the file's order (a TOML table iterates in key order).
+  std::vector<std::pair<toml::source_position, std::string>> names;
+  for (auto&& [name, node] : *table) names.emplace_back(name.source().begin, std::string(name.str()));
+  std::sort(names.begin(), names.end(), [](const auto& a, const auto& b) {
+    return a.first.line != b.first.line ? a.first.line < b.first.line
+                                        : a.first.column < b.first.column;
+  });
+  for (const auto& [position, name] : names)
+    sweep.keys.push_back(reader.key_values(sweep.vary, name, *table->get(name)));
   if (sweep.vary == "zip")
     for (const SweepKey& key : sweep.keys)
       if (key.values.size() != sweep.keys.front().values.size())

@@ -10,7 +10,8 @@
 # The first task of each seed to start makes that seed's phases 1-2 (it holds
 # OUT/seed-<s>/base.lock, an flock: the shared file system must support
 # locks, as NFS and Lustre mounted with -o flock do); the other tasks of the
-# seed wait for its point-A checkpoint, at most --base-timeout seconds, so
+# seed wait for the state they fork from (point A, or the end of compaction
+# for a sweep of shear keys), at most --base-timeout seconds, so
 # give the array enough --time for the base run plus one case. A failed,
 # killed or timed-out task is re-run by submitting the same index again
 # (--array=K): finished cases are skipped, stopped ones resume from their

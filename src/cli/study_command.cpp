@@ -36,6 +36,7 @@ namespace {
 struct StudyArgs {
   std::string file;
   std::string out;
+  bool list = false;
   int jobs = 0;
   SessionArgs session;
 };
@@ -100,6 +101,18 @@ int study_command(const StudyArgs& args) {
   std::vector<SweepTask> tasks;
   try {
     study = load_study(args.file);
+    if (args.list) {
+      for (const StudySweep& s : study.sweeps)
+        fmt::print("{:<12} {:<40} {} cases, forked from {}\n", s.name, s.source,
+                   s.sweep.points() *
+                       (study.seeds.empty() ? s.sweep.seeds.size() : study.seeds.size()),
+                   point_name(s.sweep.fork_point));
+      return 0;
+    }
+    if (args.out.empty()) {
+      fmt::print(stderr, "error: study needs --out DIR (or --list)\n");
+      return 2;
+    }
     prepare_study(study, args.out);
     for (const StudySweep& s : study.sweeps)
       tasks.push_back({&s.sweep, (fs::path(args.out) / s.name / "sweep.toml").string(),
@@ -164,7 +177,8 @@ Command add_study_command(CLI::App& app) {
       "study", "Run a study's sweeps as one (bases shared), then its figures and report.md");
   cmd->add_option("study", args->file, "Study file (default: configs/study.toml)")
       ->capture_default_str();
-  cmd->add_option("--out", args->out, "Study directory (created if missing)")->required();
+  cmd->add_option("--out", args->out, "Study directory (created if missing)");
+  cmd->add_flag("--list", args->list, "Print the sweeps and their cases; run nothing");
   cmd->add_option("--jobs", args->jobs, "Cases run at once (default: cores / threads)")
       ->check(CLI::PositiveNumber);
   add_session_options(*cmd, args->session);

@@ -12,6 +12,8 @@
 
 #include "cli_test_support.hpp"
 #include "vibrotriax/fork_stage.hpp"
+#include "vibrotriax/grain_sizes.hpp"
+#include "vibrotriax/sample.hpp"
 #include "vibrotriax/sweep.hpp"
 
 namespace {
@@ -138,15 +140,17 @@ TEST(SweepFile, TheFirstFormGivesTheCasesOfItsGridEquivalent) {
 
 TEST(SweepFile, AGridIsEveryCombinationTheLastKeyFastest) {
   const ScratchDir dir;
+  // The keys in the file's order, not TOML's (alphabetical) one.
   const vt::Sweep sweep = vt::load_sweep(write_sweep(
-      dir, "grid = { \"particles.friction\" = [0.1, 0.3], \"vibration.amplitude\" = {from = 0.2, "
-           "to = 1.8, count = 3, spacing = \"log\"} }\nseeds = [4]\n"));
+      dir, "grid = { \"vibration.amplitude\" = {from = 0.2, to = 1.8, count = 3, spacing = "
+           "\"log\"}, \"particles.friction\" = [0.1, 0.3] }\nseeds = [4]\n"));
   ASSERT_EQ(sweep.cases.size(), 6u);
+  EXPECT_EQ(sweep.key_names(), (std::vector<std::string>{"vibration.amplitude", "particles.friction"}));
   const double amplitudes[] = {0.2, 0.6, 1.8};  // a geometric series
   for (std::size_t k = 0; k < 6; ++k) {
     const vt::Config c = sweep.case_config(sweep.cases[k]);
-    EXPECT_EQ(c.particles.friction, k < 3 ? 0.1 : 0.3);
-    EXPECT_NEAR(c.vibration.amplitude, amplitudes[k % 3], 1e-12);
+    EXPECT_EQ(c.particles.friction, k % 2 == 0 ? 0.1 : 0.3);
+    EXPECT_NEAR(c.vibration.amplitude, amplitudes[k / 2], 1e-12);
     EXPECT_EQ(c.random.seed, 4);
   }
   EXPECT_EQ(sweep.fork_point, vt::ProtocolPoint::EndOfCompaction);
@@ -193,6 +197,46 @@ TEST(SweepErrors, ABadGridOrZipExitsTwoNamingTheKeyAndLine) {
     EXPECT_TRUE(contains(r.err, c.expected)) << r;
     EXPECT_EQ(lines_of(r.err).size(), 1u) << r;
   }
+}
+
+}  // namespace
+
+namespace {
+
+// Every sweep file we ship lists its cases, forked where its keys say.
+TEST(ShippedSweeps, EachListsItsCasesForkedAtItsKeysStage) {
+  const ScratchDir dir;
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"sweep-amplitude.toml", "27 cases, forked from point A"},
+      {"sweep-frequency.toml", "24 cases, forked from point A"},
+      {"sweep-axis.toml", "9 cases, forked from point A"},
+      {"sweep-friction.toml", "15 cases, forked from the end of compaction"},
+      {"sweep-inertial.toml", "15 cases, forked from the end of compaction"},
+      {"sweep-pressure.toml", "15 cases, forked from the start"},
+      {"sweep-stiffness.toml", "15 cases, forked from the start"},
+      {"sweep-size.toml", "15 cases, forked from the start"},
+  };
+  for (const auto& [file, header] : files) {
+    SCOPED_TRACE(file);
+    const CliResult r =
+        run_cli(dir, {"sweep", std::string(VT_SOURCE_DIR) + "/configs/" + file, "--list"});
+    ASSERT_EQ(r.code, 0) << r;
+    EXPECT_TRUE(contains(lines_of(r.out).front(), header)) << r;
+  }
+  const CliResult study = run_cli(dir, {"study", "--list"});  // configs/study.toml by default
+  ASSERT_EQ(study.code, 0) << study;
+  EXPECT_TRUE(contains(study.out, "27 cases, forked from point A")) << study;
+  EXPECT_TRUE(contains(study.out, "24 cases, forked from point A")) << study;
+}
+
+// The graded sample we ship is the curve of its file, within the sampling.
+TEST(ShippedSamples, TheGradedConfigMakesItsCurve) {
+  const vt::Config c = vt::load_config(std::string(VT_SOURCE_DIR) + "/configs/graded.toml");
+  const vt::Simulation sim = vt::build_simulation(c);
+  const vt::GrainStatistics s = vt::grain_statistics(sim.particles.radius);
+  EXPECT_NEAR(s.d10, 0.012, 0.0006);
+  EXPECT_NEAR(s.d60, 0.016 + 25.0 / 27.0 * 0.004, 0.0006);
+  EXPECT_NEAR(s.uniformity, s.d60 / s.d10, 1e-15);
 }
 
 }  // namespace
