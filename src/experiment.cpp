@@ -22,19 +22,18 @@ RunSummary run_experiment(const Config& config, const RunOptions& options) {
 RunSummary resume_experiment(Checkpoint checkpoint, const RunOptions& options) {
   // The series to continue must be this checkpoint's run, not another's.
   if (!options.out_dir.empty()) {
-    const std::string results = (fs::path(options.out_dir) / "results.h5").string();
     std::string stored;
     try {
-      stored = config_hash(parse_saved_config(read_root_attribute(results, "config"), results));
+      stored = config_hash(parse_saved_config(stored_run_config(options.out_dir), options.out_dir));
     } catch (const std::exception& e) {
-      throw CheckpointError(fmt::format("cannot continue {}: {}", results, e.what()));
+      throw CheckpointError(fmt::format("cannot continue {}: {}", options.out_dir, e.what()));
     }
     if (stored != config_hash(checkpoint.config))
       throw CheckpointError(fmt::format(
           "the checkpoint belongs to another run: its config (hash {}) differs from the one "
           "{} was written with (hash {}); to start a new run from it use "
           "`vibrotriax run --from-checkpoint FILE --out NEWDIR`",
-          config_hash(checkpoint.config), results, stored));
+          config_hash(checkpoint.config), options.out_dir, stored));
   }
   Protocol protocol(checkpoint.config, checkpoint.sim, checkpoint.protocol);
   return RunLoop(checkpoint.config, checkpoint.sim, protocol, checkpoint.record,

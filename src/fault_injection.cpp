@@ -1,6 +1,9 @@
 #include "vibrotriax/fault_injection.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <thread>
 #include <limits>
 
 #include <fmt/format.h>
@@ -8,6 +11,14 @@
 #include "vibrotriax/config.hpp"
 
 namespace vt {
+
+void delay_write_for_tests() {
+  static const long delay_ms = [] {
+    const char* text = std::getenv("VIBROTRIAX_TEST_WRITE_DELAY_MS");
+    return text != nullptr ? std::strtol(text, nullptr, 10) : 0L;
+  }();
+  if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+}
 
 void FaultInjection::check(const Simulation& sim) const {
   if (nan_step < 0) return;

@@ -371,6 +371,9 @@ Column Column::create(const Group& group, const std::string& name, bool integer,
   // chunk beyond the extent is never read (and a continued run's rows
   // overwrite it), so it needs no fill.
   check(H5Pset_fill_time(create.get(), H5D_FILL_TIME_NEVER), path, operation);
+  // A checksum per chunk: HDF5 keeps none of raw data otherwise, and a torn
+  // or damaged chunk would read back as numbers. With it, reading fails.
+  check(H5Pset_fletcher32(create.get()), path, operation);
   const Handle access = column_access(path);
   Handle dataset(check(H5Dcreate2(group.id(), name.c_str(),
                                   integer ? H5T_STD_I64LE : H5T_IEEE_F64LE, space.get(),

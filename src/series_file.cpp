@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "hdf5_archive.hpp"
+#include "vibrotriax/fault_injection.hpp"
 
 namespace vt {
 
@@ -135,6 +136,7 @@ void SeriesFile::write_pending(std::size_t table) {
   // The buffer is row-major; each dataset wants one contiguous column.
   std::vector<double> column(static_cast<std::size_t>(rows));
   for (std::size_t c = 0; c < width; ++c) {
+    delay_write_for_tests();
     for (std::size_t r = 0; r < column.size(); ++r) column[r] = t.pending[r * width + c];
     storage_->columns[table][c].write(t.rows_on_disk, column);
   }

@@ -9,6 +9,11 @@
 
 namespace vt {
 
+// Tests only: VIBROTRIAX_TEST_WRITE_DELAY_MS=N makes every write of results
+// rows (each column of results.h5, each half of a journal record) sleep N
+// ms first, so that a kill lands in the middle of one. 0 when unset.
+void delay_write_for_tests();
+
 struct FaultInjection {
   std::int64_t nan_step = -1;  // -1: off
   std::int64_t nan_particle = 0;

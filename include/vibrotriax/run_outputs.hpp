@@ -1,9 +1,11 @@
-// What a run writes into its directory: the time series (results.h5), the
-// ParaView snapshots (snapshots.h5 + .xdmf), the checkpoints and
-// summary.json. The rules that keep them consistent with one another are
-// here, once: a checkpoint is written only after the samples it counts are
-// on disk, and a continued run first cuts every file back to the state it
-// continues from.
+// What a run writes into its directory: the time series (results.h5, and
+// its journal results.journal), the ParaView snapshots (snapshots.h5 +
+// .xdmf), the checkpoints and summary.json. The rules that keep them
+// consistent with one another are here, once: a checkpoint is written only
+// after the samples it counts are durable in the journal, and a continued
+// run rebuilds results.h5 from the journal's rows up to its checkpoint (so
+// nothing a crash did to results.h5 is carried on) and cuts the snapshots
+// back to it.
 #pragma once
 
 #include <cstdint>
@@ -13,6 +15,7 @@
 #include "vibrotriax/checkpoint_store.hpp"
 #include "vibrotriax/config.hpp"
 #include "vibrotriax/protocol.hpp"
+#include "vibrotriax/row_journal.hpp"
 #include "vibrotriax/run_record.hpp"
 #include "vibrotriax/run_summary.hpp"
 #include "vibrotriax/series_file.hpp"
@@ -24,6 +27,11 @@ namespace vt {
 
 // Steps between samples: output.sample_every, or about 20 per vibration period.
 std::int64_t sample_interval(const Config& config, double dt);
+
+// The config (TOML) the run in `dir` was started with: from its journal, or
+// from results.h5 for a run of a version before the journal. Throws
+// std::runtime_error naming the file when neither can be read.
+std::string stored_run_config(const std::string& dir);
 
 class RunOutputs {
  public:
@@ -65,6 +73,7 @@ class RunOutputs {
   const Config& config_;
   std::int64_t every_;
   std::unique_ptr<SeriesFile> series_;
+  std::unique_ptr<RowJournal> journal_;
   std::unique_ptr<SnapshotFile> snapshots_;
   std::unique_ptr<CheckpointStore> checkpoints_;
 };

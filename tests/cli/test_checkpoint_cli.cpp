@@ -26,6 +26,10 @@
 #include <regex>
 #include <set>
 #include <string>
+#include <random>
+#include <thread>
+#include <chrono>
+#include <cstdlib>
 #include <utility>
 #include <vector>
 
@@ -655,6 +659,121 @@ TEST(CheckpointCliKill, KillNineDuringVibrationThenResumeEqualsTheUninterruptedR
   const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every), kRunSeconds);
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, ", vibration)")) << r;
+  expect_same_outputs(ref, dir, {"final.h5"});
+}
+
+// ===========================================================================
+// 2b. Nothing lost: results.h5 damaged as a crash or a torn write leaves it
+// (truncated, zeroed, flipped, gone), and kill -9 at random moments, some in
+// the middle of a series or journal write; resume rebuilds results.h5 from
+// the journal (results.journal) and the finished run equals the
+// uninterrupted one.
+
+enum class Damage { TruncatedHalf, TruncatedToZero, ZeroedPage, FlippedBytes, Deleted };
+
+std::ostream& operator<<(std::ostream& os, Damage d) {
+  const char* names[] = {"truncated to half", "truncated to zero", "4 KiB zeroed",
+                         "bytes flipped", "deleted"};
+  return os << names[static_cast<int>(d)];
+}
+
+void damage_results(const std::string& path, Damage d) {
+  std::vector<char> bytes = read_bytes(path);
+  switch (d) {
+    case Damage::TruncatedHalf: bytes.resize(bytes.size() / 2); break;
+    case Damage::TruncatedToZero: bytes.clear(); break;
+    case Damage::ZeroedPage:  // a torn 4 KiB page in the middle, the eps_y case
+      std::fill(bytes.begin() + static_cast<long>(bytes.size() / 2),
+                bytes.begin() + static_cast<long>(std::min(bytes.size(), bytes.size() / 2 + 4096)), 0);
+      break;
+    case Damage::FlippedBytes:
+      for (std::size_t k = bytes.size() / 3; k < bytes.size(); k += bytes.size() / 7)
+        bytes[k] = static_cast<char>(~static_cast<unsigned char>(bytes[k]));
+      break;
+    case Damage::Deleted: fs::remove(path); return;
+  }
+  write_bytes(path, bytes);
+}
+
+class CheckpointCliDamagedResults : public ::testing::TestWithParam<Damage> {};
+
+TEST_P(CheckpointCliDamagedResults, ResumeRebuildsResultsFromTheJournal) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const auto chosen = ref.mid_stage_checkpoint(Stage::Shear);
+  ASSERT_TRUE(chosen.has_value());
+  const ScratchDir scratch;
+  const std::string dir = scratch.file("run");
+  copy_run_as_of(ref, chosen->first, dir);
+  fs::remove(dir + "/summary.json");
+  damage_results(dir + "/results.h5", GetParam());
+  const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every), kRunSeconds);
+  ASSERT_EQ(r.code, 0) << r;
+  expect_same_outputs(ref, dir, {"point-A.h5", "final.h5"});
+}
+
+INSTANTIATE_TEST_SUITE_P(EachDamage, CheckpointCliDamagedResults,
+                         ::testing::Values(Damage::TruncatedHalf, Damage::TruncatedToZero,
+                                           Damage::ZeroedPage, Damage::FlippedBytes,
+                                           Damage::Deleted));
+
+// A damaged finished results.h5 is not read as numbers: Fletcher32 on every
+// chunk makes the read fail, naming the dataset.
+TEST(CheckpointCliDamagedResults, AZeroedChunkOfAFinishedFileFailsToRead) {
+  const ReferenceRun& ref = small_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const ScratchDir scratch;
+  const std::string path = scratch.file("results.h5");
+  fs::copy_file(ref.out + "/results.h5", path);
+  // Zero the first chunk of series/eps_y (its address from HDF5 itself).
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  const hid_t dataset = H5Dopen2(file, "series/eps_y", H5P_DEFAULT);
+  ASSERT_GE(dataset, 0);
+  haddr_t address = HADDR_UNDEF;
+  hsize_t chunk_bytes = 0;
+  const hsize_t origin = 0;
+  unsigned filter_mask = 0;
+  ASSERT_GE(H5Dget_chunk_info_by_coord(dataset, &origin, &filter_mask, &address, &chunk_bytes), 0);
+  H5Dclose(dataset);
+  H5Fclose(file);
+  std::vector<char> bytes = read_bytes(path);
+  std::fill_n(bytes.begin() + static_cast<long>(address), std::min<hsize_t>(chunk_bytes, 4096), 0);
+  write_bytes(path, bytes);
+  EXPECT_THROW(read_series(path), std::exception) << "damaged data read back as numbers";
+}
+
+TEST(CheckpointCliKill, KillNineAtRandomMomentsThenResumeEqualsTheUninterruptedRun) {
+  const ReferenceRun& ref = long_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const ScratchDir scratch;
+  const std::string dir = scratch.file("run");
+  // Slow row writes (every results.h5 column and each half of a journal
+  // record sleeps), so that some kills land inside one.
+  setenv("VIBROTRIAX_TEST_WRITE_DELAY_MS", "5", 1);
+  std::mt19937 rng(2026);
+  std::uniform_int_distribution<int> delay_ms(50, 1500);
+  int kills = 0;
+  for (int attempt = 0; attempt < 6; ++attempt) {
+    const bool fresh = !fs::exists(dir + "/checkpoints") || checkpoint_names(dir).empty();
+    CliProcess run(scratch, fresh ? ref.run_args(dir, {"--checkpoint-every", ref.every})
+                                  : resume_args(dir, ref.every));
+    // Kill only once a checkpoint is there to resume from.
+    wait_until([&] { return !checkpoint_names(dir).empty() || !run.running(); }, kReachSeconds);
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(rng)));
+    if (!run.running()) break;
+    run.send(SIGKILL);
+    const CliResult killed = run.wait(30);
+    if (killed.signal == SIGKILL) ++kills;
+  }
+  unsetenv("VIBROTRIAX_TEST_WRITE_DELAY_MS");
+  EXPECT_GE(kills, 4) << "the run ended before the kills";
+  if (!fs::exists(dir + "/summary.json") ||
+      read_json(dir + "/summary.json").at("status").text != "completed") {
+    const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every), kRunSeconds);
+    ASSERT_EQ(r.code, 0) << r;
+  }
   expect_same_outputs(ref, dir, {"final.h5"});
 }
 

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "cli_test_support.hpp"
+#include "h5_contents.hpp"
 
 namespace {
 
@@ -375,13 +376,15 @@ TEST(FaultsCliDiskFull, ResultsFileOverTheLimitKeepsTheEarlierCheckpointsUsable)
   ASSERT_FALSE(r.timed_out) << r;
   ASSERT_EQ(r.signal, 0) << r;
   ASSERT_EQ(r.code, 1) << r;
-  const std::string results = (out / "results.h5").string();
+  // Whichever of the two results files (results.h5 and its journal, which
+  // both grow with the samples) meets the limit first is named.
+  const std::string results = (out / "results.").string();
   EXPECT_TRUE(contains(r.err, "error: " + results)) << r;
   EXPECT_TRUE(contains(r.err, "File too large")) << r;
   // Said once: not again by the series' destructor when it retries.
   EXPECT_EQ(occurrences(r.err, "File too large"), 1u) << r;
   expect_no_temporaries(out);
-  expect_summary_failed_if_present(out, "results.h5");
+  expect_summary_failed_if_present(out, "results.");
   // Two periodic checkpoints (--keep 2) from before the fault, both valid.
   const int checkpoints = expect_checkpoints_valid(scratch, out);
   EXPECT_EQ(checkpoints, 2);
@@ -398,6 +401,23 @@ TEST(FaultsCliDiskFull, ResultsFileOverTheLimitKeepsTheEarlierCheckpointsUsable)
       kRunSeconds);
   EXPECT_EQ(resumed.code, 0) << resumed;
   EXPECT_EQ(read_json((fork / "summary.json").string()).at("status").text, "completed");
+  // The full disk lost nothing: `resume` of the same directory, with room
+  // again, finishes a results.h5 equal to an uninterrupted run's, dataset
+  // by dataset (results.h5 may hold anything past the checkpoint: it is
+  // rebuilt from the journal).
+  const CliResult again = run_cli_bounded(
+      scratch, {"resume", out.string(), "--quiet", "--threads", "1", "--checkpoint-every", "1000steps"},
+      kRunSeconds);
+  ASSERT_EQ(again.code, 0) << again;
+  const fs::path whole = scratch.path() / "whole";
+  const CliResult uninterrupted = run_program(
+      scratch, small_run(whole.string(), {"--set", "output.sample_every=1", "--checkpoint-every",
+                                          "1000steps", "--keep", "2"}));
+  ASSERT_EQ(uninterrupted.code, 0) << uninterrupted;
+  const H5Contents a = read_h5_contents((out / "results.h5").string());
+  const H5Contents b = read_h5_contents((whole / "results.h5").string());
+  EXPECT_EQ(a.shapes, b.shapes);
+  for (const auto& [name, bytes] : b.bytes) EXPECT_TRUE(a.bytes.at(name) == bytes) << name;
 }
 
 // A small tmpfs fills up (ENOSPC: the whole file system, not one file).
