@@ -147,6 +147,19 @@ if(VIBROTRIAX_TESTS)
   add_test(NAME PlotScripts.SyntheticRunsSweepsAndStudies
            COMMAND ${VT_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/cli/test_plot_synthetic.py)
   set_tests_properties(PlotScripts.SyntheticRunsSweepsAndStudies PROPERTIES LABELS cli TIMEOUT 600)
+  # The real programs our users run, each under a label of its own, so that
+  # scripts/test.sh can say which one is missing (CI installs them all
+  # first: .ci/run). Each test fails, never skips, without its program.
+  add_test(NAME External.ParaViewOpensEverySnapshotAsTheHdf5Says
+           COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/paraview_test.sh)
+  add_test(NAME External.SlurmArraySweepCancelAndResume
+           COMMAND bash -c "${CMAKE_SOURCE_DIR}/scripts/slurm/local-cluster.sh && ${CMAKE_SOURCE_DIR}/tests/cli/slurm_sweep_test.sh")
+  set_tests_properties(External.ParaViewOpensEverySnapshotAsTheHdf5Says PROPERTIES LABELS paraview TIMEOUT 600)
+  set_tests_properties(External.SlurmArraySweepCancelAndResume PROPERTIES LABELS slurm TIMEOUT 900
+                       RUN_SERIAL TRUE)
+  foreach(t External.ParaViewOpensEverySnapshotAsTheHdf5Says External.SlurmArraySweepCancelAndResume)
+    set_tests_properties(${t} PROPERTIES ENVIRONMENT "VIBROTRIAX=$<TARGET_FILE:vibrotriax>;OMP_WAIT_POLICY=PASSIVE")
+  endforeach()
 endif()
 
 # ---- Performance harness (perf/README.md) ---------------------------------

@@ -278,7 +278,7 @@ wait "$REF_PID" || {
     tail -n 30 "$SCRATCH/reference.log" >&2
     fail "the uninterrupted reference run of case $K failed"
 }
-python3 - "$CASE3/summary.json" "$OUT4/case-$K/summary.json" <<'EOF' || fail "the resumed case differs from the uninterrupted one"
+/usr/bin/python3 - "$CASE3/summary.json" "$OUT4/case-$K/summary.json" <<'EOF' || fail "the resumed case differs from the uninterrupted one"
 import json, sys
 a_path, b_path = sys.argv[1:3]
 a, b = (json.load(open(p)) for p in (a_path, b_path))
@@ -290,6 +290,20 @@ for key in ("phi_A_deg", "phi_B_deg", "delta_phi_deg", "eps_v_A", "eps_v_B"):
     same = isinstance(x, float) and isinstance(y, float) and x.hex() == y.hex()
     print(f"  {key:14s} resumed {x!r:24} uninterrupted {y!r:24} {'same bits' if same else 'DIFFERENT'}")
     bad += not same
+# ... and every dataset of results.h5, bit for bit.
+import h5py, numpy as np
+def datasets(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        f.visititems(lambda name, obj: out.__setitem__(name, obj[()]) if isinstance(obj, h5py.Dataset) else None)
+    return out
+ra, rb = (datasets(p.replace("summary.json", "results.h5")) for p in (a_path, b_path))
+if ra.keys() != rb.keys():
+    print(f"  results.h5 datasets differ: {sorted(ra.keys() ^ rb.keys())}")
+    bad += 1
+differ = [k for k in ra.keys() & rb.keys() if ra[k].tobytes() != rb[k].tobytes() or ra[k].shape != rb[k].shape]
+print(f"  results.h5: {len(ra)} datasets, {len(differ)} differ {sorted(differ)[:5]}")
+bad += len(differ)
 sys.exit(1 if bad else 0)
 EOF
 note "part 3 (cancel + resume + reference): $(elapsed "$t") s"

@@ -149,65 +149,8 @@ TEST(SnapshotXdmf, OffByDefault) {
   EXPECT_FALSE(fs::exists(out + "/snapshots.xdmf"));
 }
 
-// What ParaView itself makes of the file (when it is installed): the legacy
-// "XDMF Reader" gives the blocks particles, walls and contacts over every
-// frame, and the Glyph recipe of the README draws every particle at its size.
-const char* kParaViewCheck = R"PY(
-import sys
-from paraview.simple import XDMFReader, ExtractBlock, Glyph
-from paraview import servermanager
-from vtkmodules.vtkCommonDataModel import vtkCompositeDataSet
-reader = XDMFReader(FileNames=[sys.argv[1]])
-reader.UpdatePipelineInformation()
-times = list(reader.TimestepValues)
-reader.UpdatePipeline(times[-1])
-data = servermanager.Fetch(reader)
-names = [data.GetMetaData(i).Get(vtkCompositeDataSet.NAME()) for i in range(data.GetNumberOfBlocks())]
-particles = data.GetBlock(0)
-n = particles.GetNumberOfPoints()
-assert particles.GetNumberOfCells() == n, "one vertex cell per particle"
-radius = particles.GetPointData().GetArray("radius")
-x = [particles.GetPoint(i)[0] for i in range(n)]
-low = min(x[i] - radius.GetValue(i) for i in range(n))
-high = max(x[i] + radius.GetValue(i) for i in range(n))
-block = ExtractBlock(Input=reader, Selectors=["/Root/particles"])
-glyph = Glyph(Input=block, GlyphType="Sphere")
-glyph.ScaleArray = ["POINTS", "radius"]
-glyph.ScaleFactor = 2.0
-glyph.GlyphMode = "All Points"
-glyph.GlyphType.ThetaResolution = 64
-glyph.GlyphType.PhiResolution = 64
-glyph.UpdatePipeline(times[-1])
-spheres = servermanager.Fetch(glyph)
-it = spheres.NewIterator()
-it.InitTraversal()
-bounds = it.GetCurrentDataObject().GetBounds()
-# A fine sphere reaches its radius to within 0.2 %.
-assert abs(bounds[0] - low) < 0.002 * 0.01 and abs(bounds[1] - high) < 0.002 * 0.01, (bounds, low, high)
-print("frames=%d blocks=%s points=%d" % (len(times), ",".join(names), n))
-)PY";
-
-TEST(SnapshotParaView, XdmfReaderGivesNamedBlocksOverTimeAndGlyphsAtTheParticleSize) {
-  if (std::system("command -v pvbatch >/dev/null 2>&1") != 0)
-    GTEST_SKIP() << "ParaView's pvbatch is not installed";
-  const ScratchDir dir;
-  const std::string out = dir.file("out");
-  const CliResult r = run_cli(
-      dir, {"run", kSmallConfig, "--out", out, "--quiet", "--threads", "1", "--set",
-            "output.snapshot_every=10000", "--set", "output.snapshot_contacts=true"});
-  ASSERT_EQ(r.code, 0) << r;
-  const std::string script = dir.file("paraview_check.py");
-  write_text(script, kParaViewCheck);
-  const std::string output = dir.file("paraview.txt");
-  const std::string command = "pvbatch --force-offscreen-rendering " + shell_quote(script) + " " +
-                              shell_quote(out + "/snapshots.xdmf") + " >" + shell_quote(output) +
-                              " 2>&1";
-  const int status = std::system(command.c_str());
-  const std::string printed = read_text(output);
-  EXPECT_EQ(status, 0) << printed;
-  // Steps 0, 10000, 20000: three frames of 200 particles.
-  EXPECT_TRUE(contains(printed, "frames=3 blocks=particles,walls,contacts points=200")) << printed;
-}
+// What ParaView itself makes of the files: tests/cli/paraview_test.sh
+// (pvbatch and tests/support/paraview_check.py; ctest label paraview).
 
 // The particle positions of one frame, bit for bit.
 std::vector<double> frame_positions(const std::string& path, long step) {
