@@ -123,7 +123,7 @@ if(VIBROTRIAX_TESTS)
   list(JOIN vt_slow_filters ":" vt_slow_filter)
   # For running a test executable by hand without them (scripts/sanitize.sh).
   file(WRITE ${CMAKE_BINARY_DIR}/slow-suites.gtest-filter "${vt_slow_filter}\n")
-  foreach(kind unit physics cli robustness)
+  foreach(kind unit physics cli robustness yade)
     file(GLOB vt_kind_sources CONFIGURE_DEPENDS tests/${kind}/*.cpp)
     set(target vibrotriax_${kind}_tests)
     add_executable(${target} ${vt_kind_sources})
@@ -190,7 +190,7 @@ endif()
 if(VIBROTRIAX_SANITIZE AND VIBROTRIAX_TESTS AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC 12 with -fsanitize=address warns "may be used uninitialized" inside
   # libstdc++'s <regex> (std::function in _StateT), a known false positive.
-  foreach(kind unit physics cli robustness)
+  foreach(kind unit physics cli robustness yade)
     target_compile_options(vibrotriax_${kind}_tests PRIVATE -Wno-maybe-uninitialized)
   endforeach()
 endif()

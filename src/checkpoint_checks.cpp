@@ -134,7 +134,12 @@ Checkpoint checked_checkpoint(CheckpointParts& parts, const std::string& path) {
   if (stored.hex() != parts.labels.config_hash) corrupt(path, "the config does not match its hash");
   NeighborState& n = parts.neighbors;
   c.sim.neighbors.restore(n.skin, n.reorder_every, std::move(n.last));
+  // Set by the config, and not stored (a state of a version before them
+  // has neither): Yade's servo limit and dashpot.
   c.sim.particles.density = c.config.particles.density;
+  c.sim.servo.limit_before_filter = c.config.servo.limit == "before_filter";
+  c.sim.material.yade_dashpot = c.config.particles.dashpot == "yade";
+  c.sim.pairs.yade_dashpot = c.sim.wall_contacts.yade_dashpot = c.sim.material.yade_dashpot;
   check_consistency(c, parts.masses, path);
   share_alike_constants(c, path);
   // Sized as the engine keeps them (a format-2 file has no dashpot forces:

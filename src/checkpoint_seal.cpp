@@ -99,6 +99,13 @@ SealedHeader verify_sealed(const std::string& path) {
       std::sscanf(header.c_str() + kMagic.size(), "format %ld\nchecksum %16s", &h.format, sum) != 2)
     throw CheckpointError(fmt::format("{}: not a vibrotriax checkpoint (no header)", path));
   h.checksum = sum;
+  // The header's three lines, then zeros only: any other byte there is
+  // damage (the checksum covers only what follows the header).
+  const std::size_t lines_end = header.find('\n', header.find("checksum "));
+  if (lines_end == std::string::npos ||
+      header.find_first_not_of('\0', lines_end + 1) != std::string::npos)
+    throw CheckpointError(fmt::format(
+        "{}: corrupt checkpoint: its header has bytes after its checksum line", path));
   if (h.format < 1)
     throw CheckpointError(fmt::format("{}: not a vibrotriax checkpoint (format {})", path, h.format));
   if (h.format < kOldestCheckpointFormat)

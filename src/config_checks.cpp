@@ -139,6 +139,16 @@ void check_random_cloud(const Config& config, const std::string& where) {
   check_step_count(config, s, where);
 }
 
+// The keys that name one of a few choices.
+void check_choices(const Config& config, const std::string& where) {
+  if (config.servo.limit != "after_filter" && config.servo.limit != "before_filter")
+    throw ConfigError(fmt::format("{}servo.limit = {} must be \"after_filter\" or \"before_filter\"",
+                                  where, toml_value(config.servo.limit)));
+  if (config.particles.dashpot != "linear" && config.particles.dashpot != "yade")
+    throw ConfigError(fmt::format("{}particles.dashpot = {} must be \"linear\" or \"yade\"", where,
+                                  toml_value(config.particles.dashpot)));
+}
+
 void check_vibration(const Config& config, const std::string& where) {
   const auto& vibration = config.vibration;
   const double window = vibration.window_periods / vibration.frequency;
@@ -194,6 +204,7 @@ void validate_config(const Config& config, bool sample_still_to_build, const std
                                   particles.initial_file));
   }
   check_vibration(config, where);
+  check_choices(config, where);
 }
 
 }  // namespace vt::config_keys

@@ -68,6 +68,8 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
          "friction coefficient mu_0 during isotropic compression");
   VT_KEY(particles, initial_file, "path", kAnyValue,
          "CSV packing of x,y,z,r rows; empty: random cloud");
+  VT_KEY(particles, dashpot, "", kAnyValue,
+         "\"linear\": c_n v_n; \"yade\": c_n v_n (R_a + R_b) / (R_a + R_b - u_n), Yade's default");
   VT_KEY(cell, size, "m", kPositive,
          "initial cube side L0, or \"auto\": the reference's initial solid fraction 0.1862");
   VT_KEY(cell, wall_friction, "1", kNonNegative, "wall friction coefficient");
@@ -78,12 +80,16 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
   VT_KEY(compaction, unbalanced_tolerance, "1", kPositive,
          "... and the unbalanced force ratio is below this");
   VT_KEY(compaction, max_time, "s", kPositive, "simulated time before compaction gives up");
+  VT_KEY(compaction, max_velocity, "m/s", kNonNegative,
+         "the servo's velocity limit in compaction; 0: servo.max_velocity");
   // Both filter weights below 1: stress_damping = 1 would freeze the walls,
   // memory >= 1 makes the filter T = (1 - s) delta + m T_prev diverge.
   VT_KEY(servo, stress_damping, "1", kFraction, "T = (1 - stress_damping) delta + memory T_prev");
   VT_KEY(servo, memory, "1", kFraction, "weight of the previous wall translation T_prev");
-  VT_KEY(servo, max_velocity, "m/s", kPositive, "limit on the filtered wall velocity");
+  VT_KEY(servo, max_velocity, "m/s", kPositive, "the wall velocity limit of every stage");
   VT_KEY(servo, count_dashpots, "", kAnyValue, "wall stiffness K_w + C_w / dt counts the dashpots");
+  VT_KEY(servo, limit, "", kAnyValue,
+         "\"after_filter\" (the filtered motion) or \"before_filter\" (the raw correction, Yade's)");
   VT_KEY(integrator, dt_fraction, "1", kOpenFraction, "time step as a fraction of dt_cr");
   VT_KEY(integrator, local_damping, "1", kFraction, "Cundall local damping d; 0 disables it");
   VT_KEY(integrator, skin, "1", kPositive, "Verlet skin, in units of the smallest radius");
@@ -91,6 +97,8 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
          "neighbour-list builds between renumberings of the particles in cell order; 0: never");
   VT_KEY(shear, inertial_number, "1", kPositive, "I = eps_dot (2 r) / sqrt(P / rho) of the shear");
   VT_KEY(shear, axial_strain, "1", kOpenFraction, "|eps_z| at point A, where vibration starts");
+  VT_KEY(shear, max_velocity, "m/s", kNonNegative,
+         "the lateral servo's velocity limit in shear; 0: servo.max_velocity");
   VT_KEY(vibration, enabled, "", kAnyValue, "vibrate after point A");
   VT_KEY(vibration, amplitude, "1/s", kNonNegative, "axial strain-rate amplitude A_v");
   VT_KEY(vibration, frequency, "Hz", kPositive, "vibration frequency f_v");
@@ -102,6 +110,8 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
          "\"strain_rate\" (A_v) or \"axial_stress\" (stress_amplitude about sigma_z at A)");
   VT_KEY(vibration, stress_amplitude, "Pa", kNonNegative,
          "amplitude S of sigma_z(t) = sigma_z,A + S sin(2 pi f_v t), mode \"axial_stress\"");
+  VT_KEY(vibration, max_velocity, "m/s", kNonNegative,
+         "the servo's velocity limit in vibration; 0: servo.max_velocity");
   VT_KEY(output, sample_every, "steps", kNonNegative, "steps between samples; 0: ~20 per period");
   VT_KEY(output, log_interval, "s", kPositive, "wall-clock time between plain log lines");
   VT_KEY(output, snapshot_every, "steps", kNonNegative,

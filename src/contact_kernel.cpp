@@ -71,7 +71,12 @@ inline double inverse(double k) { return k > 0.0 ? 1.0 / k : 0.0; }
 
 // AllAlike: the spheres share one radius and the slots one set of
 // constants (contacts.hpp), read as scalars instead of per slot.
-template <bool AllAlike>
+// YadeDashpot: the dashpot acts on Yade's incident velocity, v_n scaled by
+// (R_a + R_b) / (R_a + R_b - u_n) (ScGeom::getIncidentVel with
+// avoidGranularRatcheting, Yade's default). The ledger still reads the
+// stored force over c_n as v_n: a bias of that factor minus 1 (below 2 %
+// in a fast compaction) on the dashpot's work, in that mode only.
+template <bool AllAlike, bool YadeDashpot>
 void pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
                  double* viscous_blocks, double* friction_blocks) {
   const Index* __restrict a = pc.a.data();
@@ -122,8 +127,9 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
       const double spin_n = (wx[i] + wx[j]) * nx + (wy[i] + wy[j]) * ny + (wz[i] + wz[j]) * nz;
 
       const double kt_c = kt_per_kn * kn_c;
+      const double cn_v = YadeDashpot ? cn_c * ((ra + rb) / (ra + rb - overlap)) : cn_c;
       const ContactForce f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c,
-                                           kt_c, cn_c, friction, dt, ftx[c], fty[c], ftz[c]);
+                                           kt_c, cn_v, friction, dt, ftx[c], fty[c], ftz[c]);
       ftx[c] = f.ftx;
       fty[c] = f.fty;
       ftz[c] = f.ftz;
@@ -151,7 +157,7 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
   }
 }
 
-template <bool AllAlike>
+template <bool AllAlike, bool YadeDashpot>
 void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double friction,
                  double dt, double* viscous_blocks, double* friction_blocks) {
   // The six walls as scalars: the loop picks its wall's with two-way
@@ -221,8 +227,10 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
       const double spin_n = wx[i] * nx + wy[i] * ny + wz[i] * nz;
 
       const double kt_c = kt_per_kn * kn_c;
+      // Yade's wall contact has both radii r.
+      const double cn_v = YadeDashpot ? cn_c * ((r + r) / (r + r - overlap)) : cn_c;
       const ContactForce f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c,
-                                           kt_c, cn_c, friction, dt, ftx[c], fty[c], ftz[c]);
+                                           kt_c, cn_v, friction, dt, ftx[c], fty[c], ftz[c]);
       ftx[c] = f.ftx;
       fty[c] = f.fty;
       ftz[c] = f.ftz;
@@ -254,20 +262,25 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
                          StepDissipation& dissipation) {
   double* viscous = dissipation.pair_viscous.data();
   double* lost = dissipation.pair_friction.data();
-  if (pc.alike)
-    pair_forces<true>(pc, p, friction, dt, viscous, lost);
+  if (pc.yade_dashpot)
+    (pc.alike ? pair_forces<true, true> : pair_forces<false, true>)(pc, p, friction, dt, viscous, lost);
+  else if (pc.alike)
+    pair_forces<true, false>(pc, p, friction, dt, viscous, lost);
   else
-    pair_forces<false>(pc, p, friction, dt, viscous, lost);
+    pair_forces<false, false>(pc, p, friction, dt, viscous, lost);
 }
 
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
                          double friction, double dt, StepDissipation& dissipation) {
   double* viscous = dissipation.wall_viscous.data();
   double* lost = dissipation.wall_friction.data();
-  if (wc.alike)
-    wall_forces<true>(wc, p, cell, friction, dt, viscous, lost);
+  if (wc.yade_dashpot)
+    (wc.alike ? wall_forces<true, true> : wall_forces<false, true>)(wc, p, cell, friction, dt,
+                                                                     viscous, lost);
+  else if (wc.alike)
+    wall_forces<true, false>(wc, p, cell, friction, dt, viscous, lost);
   else
-    wall_forces<false>(wc, p, cell, friction, dt, viscous, lost);
+    wall_forces<false, false>(wc, p, cell, friction, dt, viscous, lost);
 }
 
 void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt) {

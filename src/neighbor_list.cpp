@@ -167,6 +167,7 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     std::swap(pairs.fz, next_pairs_.ftz);
     pairs.resize(pairs.a.size());
     pairs.tangential_ratio = next_walls_.tangential_ratio = material.tangential_ratio;
+    pairs.yade_dashpot = next_walls_.yade_dashpot = material.yade_dashpot;
     std::swap(walls, next_walls_);
     // Converted to float: rounded to nearest, as LastBuild::rounding assumes.
     last_.x.assign(p.x.begin(), p.x.end());

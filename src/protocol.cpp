@@ -140,12 +140,20 @@ bool Protocol::advance() {
       begin_final_stage();
   }
   set_strain_increment();
+  sim_.servo.max_velocity = stage_max_velocity();
   sim_.advance_one_step();
   if (state.phase == Phase::Compaction) return compaction_ended();
   state.lateral_sum += 0.5 * (sim_.cell.stress(0) + sim_.cell.stress(1));
   ++state.lateral_steps;
   return state.phase == Phase::Vibration || state.past_point_a ? final_stage_ended()
                                                                : point_a_reached();
+}
+
+double Protocol::stage_max_velocity() const {
+  double stage = config_.compaction.max_velocity;
+  if (state.phase == Phase::Shear) stage = config_.shear.max_velocity;
+  if (state.phase == Phase::Vibration) stage = config_.vibration.max_velocity;
+  return stage > 0.0 ? stage : config_.servo.max_velocity;
 }
 
 // The axial strain of this step, integrated exactly over [t, t + dt].

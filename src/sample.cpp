@@ -45,14 +45,14 @@ std::vector<double> cloud_radii(const Config& c) {
 
 Material material_of(const Config& c) {
   return {c.particles.young, c.particles.tangential_ratio, c.particles.damping_ratio,
-          c.cell.wall_young};
+          c.cell.wall_young, c.particles.dashpot == "yade"};
 }
 
 void apply_config(const Config& c, Simulation& sim) {
   sim.particles.density = c.particles.density;
   sim.material = material_of(c);
   sim.servo = {c.servo.stress_damping, c.servo.memory, c.servo.max_velocity,
-               c.servo.count_dashpots};
+               c.servo.count_dashpots, c.servo.limit == "before_filter"};
   sim.dt = c.integrator.dt_fraction * critical_time_step(sim.particles, c.particles.young);
   sim.local_damping = c.integrator.local_damping;
   sim.wall_friction = c.cell.wall_friction;

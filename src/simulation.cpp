@@ -126,10 +126,14 @@ void Simulation::move_walls() {
   }
   // Targets from the faces as they are now, before any wall moves.
   const std::array<double, 3> area{cell.area(0), cell.area(1), cell.area(2)};
+  std::array<double, 3> limit{servo.max_velocity, servo.max_velocity, servo.max_velocity};
+  if (servo.limit_before_filter)
+    for (int axis = 0; axis < 3; ++axis)
+      limit[static_cast<std::size_t>(axis)] = yade_axis_limit(cell, axis, servo.max_velocity);
   for (int w = 0; w < 6; ++w) {
     const auto axis = static_cast<std::size_t>(Cell::axis_of(w));
     if (cell.wall(w).mode == WallMode::Stress)
-      servo_step(cell.wall(w), w, target_stress[axis] * area[axis], servo, dt);
+      servo_step(cell.wall(w), w, target_stress[axis] * area[axis], limit[axis], servo, dt);
   }
   for (int axis = 0; axis < 3; ++axis)
     if (cell.walls[Cell::low_wall(axis)].mode == WallMode::StrainRate)

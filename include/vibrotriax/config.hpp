@@ -43,6 +43,10 @@ struct Config {
     double friction = 0.3;              // mu in phases 2 and 3
     double compaction_friction = 0.0;   // mu_0 in phase 1
     std::string initial_file;           // CSV of x,y,z,r rows; empty: random cloud
+    // "linear": the normal dashpot acts on v_n (SPEC 2); "yade": on
+    // v_n (R_a + R_b) / (R_a + R_b - u_n), as Yade's ScGeom::getIncidentVel
+    // does by default (avoidGranularRatcheting; 2r / (2r - u_n) at a wall).
+    std::string dashpot = "linear";
     bool operator==(const Particles&) const = default;
   } particles;
 
@@ -60,6 +64,7 @@ struct Config {
     double stress_tolerance = 1e-3;     // |sigma_i - P| / P on every axis
     double unbalanced_tolerance = 0.01;
     double max_time = 5.0;              // s of simulated time before giving up
+    double max_velocity = 0.0;          // m/s, the servo's limit here; 0: servo.max_velocity
     bool operator==(const Compaction&) const = default;
   } compaction;
 
@@ -68,8 +73,13 @@ struct Config {
   struct Servo {
     double stress_damping = 0.25;       // T = (1 - stress_damping) delta + memory T_prev
     double memory = 0.8;
-    double max_velocity = 1.0;          // m/s, limit on the filtered wall motion
+    double max_velocity = 1.0;          // m/s, the velocity limit (each stage may set its own)
     bool count_dashpots = true;         // K_eff = K_w + C_w / dt
+    // "after_filter": the limit applies to the filtered translation (ours);
+    // "before_filter": to the raw correction, per axis 3 l_k / (l_x + l_y +
+    // l_z) times the limit, the filtered motion unlimited (Yade's
+    // TriaxialStressController: up to 3.75 times the limit in steady motion).
+    std::string limit = "after_filter";
     bool operator==(const Servo&) const = default;
   } servo;
 
@@ -87,6 +97,7 @@ struct Config {
   struct Shear {
     double inertial_number = 3.16e-5;   // I = eps_dot (2 r) / sqrt(P / rho)
     double axial_strain = 0.02;         // |eps_z| at point A
+    double max_velocity = 0.0;          // m/s, the lateral servo's limit; 0: servo.max_velocity
     bool operator==(const Shear&) const = default;
   } shear;
 
@@ -102,6 +113,7 @@ struct Config {
     // "axial_stress": sigma_z = sigma_z,A + stress_amplitude sin(2 pi f_v t).
     std::string mode = "strain_rate";
     double stress_amplitude = 0.0;      // Pa
+    double max_velocity = 0.0;          // m/s, the servo's limit here; 0: servo.max_velocity
     bool operator==(const Vibration&) const = default;
   } vibration;
 

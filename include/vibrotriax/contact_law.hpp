@@ -14,6 +14,9 @@ struct Material {
   double tangential_ratio = 0.3;  // E_T / E_N, particles and walls alike
   double damping_ratio = 0.3;     // beta_n
   double wall_young = 1e8;        // E_N of the walls, Pa
+  // The dashpot on v_n (R_a + R_b) / (R_a + R_b - u_n), Yade's incident
+  // velocity (particles.dashpot = "yade"); false: on v_n (SPEC 2).
+  bool yade_dashpot = false;
 };
 
 struct ContactConstants {

@@ -37,6 +37,7 @@ struct PairContacts {
   std::optional<AlikeConstants> alike;
   // k_t / k_n, the same for every slot (E_T / E_N of SPEC 2).
   double tangential_ratio = 0.0;
+  bool yade_dashpot = false;                     // Material::yade_dashpot
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on b, N
   // The dashpot's force c_n v_n of the last step, N (0 where open): the
   // energy ledger counts its work a step late, against the velocity centred
@@ -76,6 +77,7 @@ struct WallContacts {
   AlignedVector<double> kn, cn;                  // as for pairs: per slot, or `alike`
   std::optional<AlikeConstants> alike;
   double tangential_ratio = 0.0;                 // k_t / k_n, as for pairs
+  bool yade_dashpot = false;                     // as for pairs
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on the particle
   AlignedVector<float> dashpot;                  // as for pairs
   AlignedVector<double> overlap, normal_force;

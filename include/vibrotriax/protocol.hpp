@@ -76,6 +76,9 @@ class Protocol {
   void begin_final_stage();   // vibration, or shear past point A
   void begin_vibration();
   void set_strain_increment();
+  // The servo's velocity limit in the current stage (compaction.,
+  // shear. or vibration.max_velocity; 0 there: servo.max_velocity).
+  double stage_max_velocity() const;
   // After a step of each stage: whether the stage ended with it.
   bool compaction_ended();
   bool point_a_reached();

@@ -319,6 +319,44 @@ TEST(ContactLaw, WallDashpotUsesTheRelativeNormalVelocity) {
   }
 }
 
+TEST(ContactLaw, YadeDashpotActsOnTheIncidentVelocity) {
+  // particles.dashpot = "yade": F_n = k_n u_n - c_n v_n (R_a + R_b) / (R_a +
+  // R_b - u_n), Yade's ScGeom::getIncidentVel with avoidGranularRatcheting
+  // (2r / (2r - u_n) at a wall); "linear" keeps c_n v_n. A large overlap
+  // (a tenth of a radius) makes the factor 1.05 / 1.0526.
+  for (const bool yade : {false, true}) {
+    vt::Simulation sim = empty_simulation(2, 0.3, 1e-3);
+    sim.material.yade_dashpot = yade;
+    const double ra = 0.01, rb = 0.012, un = 1e-3, approach = 0.2;
+    const Vec3 n = Vec3(2.0, 1.0, 2.0) / 3.0;
+    sim.particles.set_sphere(0, Vec3(0.5, 0.5, 0.5), ra);
+    sim.particles.set_sphere(1, Vec3(0.5, 0.5, 0.5) + (ra + rb - un) * n, rb);
+    sim.particles.set_velocity(1, -approach * n);
+    // ... and sphere 0 pressed into the x-low wall at the same speed.
+    rebuild(sim);
+    vt::PairContacts& pc = sim.pairs;
+    ASSERT_EQ(pc.size(), 1u);
+    ASSERT_EQ(pc.yade_dashpot, yade);
+    vt::compute_pair_forces(pc, sim.particles, 0.0, 1e-6);
+    const double factor = yade ? (ra + rb) / (ra + rb - un) : 1.0;
+    const double fn = pc.normal_stiffness(0) * pc.overlap[0] + pc.normal_damping(0) * approach * factor;
+    const Vec3 f(pc.fx[0], pc.fy[0], pc.fz[0]);
+    EXPECT_NEAR(f.dot(n), fn, 1e-12 * fn) << (yade ? "yade" : "linear");
+
+    vt::Simulation one = empty_simulation(1, 0.3, 1e-3);
+    one.material.yade_dashpot = yade;
+    one.particles.set_sphere(0, Vec3(ra - un, 0.5, 0.5), ra);
+    one.particles.set_velocity(0, Vec3(-approach, 0.0, 0.0));
+    rebuild(one);
+    vt::WallContacts& wc = one.wall_contacts;
+    ASSERT_EQ(wc.size(), 1u);
+    vt::compute_wall_forces(wc, one.particles, one.cell, 0.0, 1e-6);
+    const double wall_factor = yade ? 2.0 * ra / (2.0 * ra - un) : 1.0;
+    const double wall_fn = wc.normal_stiffness(0) * wc.overlap[0] + wc.normal_damping(0) * approach * wall_factor;
+    EXPECT_NEAR(wc.normal_force[0], wall_fn, 1e-12 * wall_fn) << (yade ? "yade" : "linear");
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Tangential law between two spheres, with spins and torques.
 // ---------------------------------------------------------------------------

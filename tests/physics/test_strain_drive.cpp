@@ -205,7 +205,7 @@ ServoRun run_servo(const vt::ServoParams& params, int steps, int tail) {
     }
     if (k >= steps - tail) out.mean_force_tail += wall.normal_force / tail;
     const double previous_velocity = wall.velocity;
-    vt::servo_step(wall, 1, kTargetForce, params, kDt);
+    vt::servo_step(wall, 1, kTargetForce, params.max_velocity, params, kDt);
     if (k >= steps - tail && wall.velocity * previous_velocity < 0.0) ++out.reversals_tail;
     out.max_speed = std::max(out.max_speed, std::abs(wall.velocity));
     if (k >= steps - tail && std::abs(wall.velocity) >= params.max_velocity * (1 - 1e-9))
@@ -271,7 +271,7 @@ TEST(Servo, FilteredMotionNeverExceedsTheVelocityLimit) {
         wall.damping = 0.0;
         wall.normal_force = kTargetForce * (1.0 + sign);   // 2x target, or zero force
         const double before = wall.position;
-        vt::servo_step(wall, w, kTargetForce, params, kDt);
+        vt::servo_step(wall, w, kTargetForce, params.max_velocity, params, kDt);
         const double moved = wall.position - before;
         // The engine's filtered translation is capped exactly; the position
         // difference carries the rounding of a 0.1 m coordinate (~1e-12 limit).
@@ -298,7 +298,7 @@ TEST(Servo, WallWithoutContactsAdvancesInwardAtTheLimit) {
       vt::Wall& wall = cell.walls[w];
       wall.normal_force = wall.stiffness = wall.damping = 0.0;
       const double before = wall.position;
-      vt::servo_step(wall, w, kTargetForce, params, kDt);
+      vt::servo_step(wall, w, kTargetForce, params.max_velocity, params, kDt);
       const double inward = (wall.position - before) * vt::Cell::inward_sign(w);
       if (k == 0)
         EXPECT_NEAR(inward, (1.0 - params.stress_damping) * limit, 1e-9 * limit);
@@ -312,8 +312,78 @@ TEST(Servo, WallWithoutContactsAdvancesInwardAtTheLimit) {
   // A wall with no contacts and no target (zero force wanted) stays put.
   vt::Wall idle;
   idle.position = 0.3;
-  vt::servo_step(idle, 1, 0.0, params, kDt);
+  vt::servo_step(idle, 1, 0.0, params.max_velocity, params, kDt);
   EXPECT_EQ(idle.position, 0.3);
+}
+
+TEST(Servo, YadeLimitBeforeTheFilterBuildsUpTo375TimesTheLimit) {
+  // servo.limit = "before_filter" (Yade's TriaxialStressController): the raw
+  // correction is capped at v dt, the filter T = 0.75 delta + 0.8 T_prev is
+  // not, so a persistent error drives T to 0.75 / 0.2 = 3.75 v dt; the wall
+  // moves by its velocity T / dt times dt, as Yade's NewtonIntegrator does.
+  vt::ServoParams params;
+  params.limit_before_filter = true;
+  params.count_dashpots = false;
+  const double v = 0.5, limit = v * kDt;
+  for (const int w : {0, 1, 2, 3, 4, 5}) {
+    for (const double sign : {+1.0, -1.0}) {
+      vt::Wall wall;
+      wall.mode = vt::WallMode::Stress;
+      wall.position = 0.1;
+      double expected = 0.0;   // Yade's recursion, in Yade's order
+      for (int k = 0; k < 300; ++k) {
+        wall.stiffness = 1e3;
+        wall.normal_force = kTargetForce * (1.0 + sign);
+        const double before = wall.position;
+        vt::servo_step(wall, w, kTargetForce, v, params, kDt);
+        expected = (1.0 - 0.25) * (sign * limit) + 0.8 * expected;
+        ASSERT_EQ(wall.translation, expected) << "wall " << w << " step " << k;
+        const double outward = -vt::Cell::inward_sign(w);
+        ASSERT_EQ(wall.velocity, outward * expected / kDt);
+        ASSERT_EQ(wall.position, before + wall.velocity * kDt);
+      }
+      EXPECT_NEAR(std::abs(wall.translation), 3.75 * limit, 1e-12 * limit) << "wall " << w;
+    }
+  }
+}
+
+TEST(Servo, YadeWallWithoutContactsIsFilteredTowardsItsTarget) {
+  // No contact (K = 0): Yade takes the raw correction as v dt towards the
+  // target, and filters it like any other: 0.75, 1.35, 1.83 ... v, up to
+  // 3.75 v (not v, as the after-filter rule keeps it).
+  vt::ServoParams params;
+  params.limit_before_filter = true;
+  const double v = 1.0, limit = v * kDt;
+  vt::Cell cell = vt::Cell::cube(0.3, vt::WallMode::Stress);
+  double expected = 0.0;
+  for (int k = 0; k < 60; ++k) {
+    expected = 0.75 * limit + 0.8 * expected;
+    for (int w = 0; w < 6; ++w) {
+      vt::Wall& wall = cell.walls[w];
+      wall.normal_force = wall.stiffness = wall.damping = 0.0;
+      vt::servo_step(wall, w, kTargetForce, v, params, kDt);
+      ASSERT_EQ(wall.translation, -expected) << "wall " << w << " step " << k;   // inward
+      ASSERT_EQ(wall.velocity * vt::Cell::inward_sign(w), expected / kDt);
+    }
+  }
+  EXPECT_GT(expected, 3.7 * limit);
+  // No force wanted and none felt: Yade's t = 0, the wall coasts on its memory only.
+  vt::Wall idle;
+  idle.position = 0.3;
+  vt::servo_step(idle, 1, 0.0, v, params, kDt);
+  EXPECT_EQ(idle.position, 0.3);
+  EXPECT_EQ(idle.translation, 0.0);
+}
+
+TEST(Servo, YadeAxisLimitIsTheAxisShareOfTheCell) {
+  // 3 l_k / (l_x + l_y + l_z) v: exactly v in a cube, more on the long axis.
+  vt::Cell cube = vt::Cell::cube(0.17, vt::WallMode::Stress);
+  for (int axis = 0; axis < 3; ++axis) EXPECT_EQ(vt::yade_axis_limit(cube, axis, 0.7), 0.7);
+  vt::Cell box = vt::Cell::cube(0.1, vt::WallMode::Stress);
+  box.wall(5).position = 0.2;   // 0.1 x 0.1 x 0.2
+  EXPECT_DOUBLE_EQ(vt::yade_axis_limit(box, 0, 1.0), 0.75);
+  EXPECT_DOUBLE_EQ(vt::yade_axis_limit(box, 1, 1.0), 0.75);
+  EXPECT_DOUBLE_EQ(vt::yade_axis_limit(box, 2, 1.0), 1.5);
 }
 
 }  // namespace

@@ -1,0 +1,263 @@
+// Step for step with Yade itself (issue 17): Debian's yade runs
+// tests/yade/triaxial_compaction.py (200 spheres from makeCloud, six box
+// walls, TriaxialStressController on all three axes at 40 kPa, no damping),
+// and vibrotriax compacts the packing the script wrote with the
+// Yade-compatible keys (servo.limit = "before_filter", count_dashpots =
+// false, particles.dashpot = "yade") and Yade's dt. Every 25 steps the six
+// walls, the three stresses and the contact counts are compared, over the
+// windows in which the two codes can agree (see kWindows). Never skips:
+// no yade is a failure (scripts/install-yade.sh installs it).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "one_thread.hpp"
+#include "vibrotriax/config.hpp"
+#include "vibrotriax/protocol.hpp"
+#include "vibrotriax/sample.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kScript = std::string(VT_SOURCE_DIR) + "/tests/yade/triaxial_compaction.py";
+constexpr int kSteps = 3000, kInterval = 25;
+constexpr double kSize = 0.17, kPressure = 40e3;
+
+// One logged row of either code.
+struct Row {
+  long step = 0;
+  std::array<double, 6> wall{}, force{};
+  std::array<double, 3> sigma{};
+  long pairs = 0, wall_contacts = 0;
+};
+
+struct YadeRun {
+  std::string packing;
+  double dt = 0.0;
+  std::vector<Row> rows;
+  std::string log;
+};
+
+std::vector<std::map<std::string, double>> read_csv(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  for (std::stringstream header(line); std::getline(header, line, ',');) names.push_back(line);
+  std::vector<std::map<std::string, double>> rows;
+  while (std::getline(in, line)) {
+    std::map<std::string, double> row;
+    std::stringstream fields(line);
+    std::string field;
+    for (std::size_t k = 0; k < names.size() && std::getline(fields, field, ','); ++k)
+      row[names[k]] = std::strtod(field.c_str(), nullptr);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// Runs the Yade script once for the whole test program.
+const YadeRun& yade_run() {
+  static const YadeRun run = [] {
+    YadeRun r;
+    const fs::path dir = fs::temp_directory_path() / ("vt-yade-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const std::string log = (dir.string() + ".log");
+    const std::string command = "env -u DISPLAY yade -n -x '" + kScript + "' --out '" + dir.string() +
+                                "' --steps " + std::to_string(kSteps) + " --interval " +
+                                std::to_string(kInterval) + " --gap 0.005 </dev/null >'" + log +
+                                "' 2>&1";
+    const int status = std::system(command.c_str());
+    std::ifstream in(log);
+    r.log.assign(std::istreambuf_iterator<char>(in), {});
+    if (status != 0) return r;
+    r.packing = (dir / "packing.csv").string();
+    std::ifstream params(dir / "params.json");
+    const std::string text(std::istreambuf_iterator<char>(params), {});
+    std::smatch m;
+    if (std::regex_search(text, m, std::regex("\"dt\": *([0-9.eE+-]+)"))) r.dt = std::stod(m[1]);
+    const char* sides[] = {"x_low", "x_high", "y_low", "y_high", "z_low", "z_high"};
+    for (const auto& y : read_csv((dir / "series.csv").string())) {
+      Row row;
+      row.step = std::lround(y.at("step"));
+      for (int w = 0; w < 6; ++w) {
+        row.wall[w] = y.at(std::string("wall_") + sides[w]);
+        row.force[w] = y.at(std::string("force_") + sides[w]);
+      }
+      for (int k = 0; k < 3; ++k) row.sigma[k] = y.at(std::string("sigma_") + "xyz"[k]);
+      row.pairs = std::lround(y.at("contacts_pair"));
+      row.wall_contacts = std::lround(y.at("contacts_wall"));
+      r.rows.push_back(row);
+    }
+    return r;
+  }();
+  return run;
+}
+
+// The same compaction in vibrotriax, logged at Yade's steps: the
+// Yade-compatible keys, and `overrides` (--set syntax) on top.
+std::vector<Row> vibrotriax_run(const YadeRun& yade, const std::vector<std::string>& overrides = {}) {
+  const vt_test::OneThread one_thread;
+  const fs::path config_file = fs::path(yade.packing).parent_path() / "yade-compatible.toml";
+  std::ofstream(config_file) << "[particles]\ncount = 200\nradius = 0.01\ninitial_file = \""
+                             << yade.packing << "\"\ndashpot = \"yade\"\n"
+                             << "[cell]\nsize = " << kSize << "\n"
+                             << "[compaction]\npressure = " << kPressure << "\n"
+                             << "[servo]\ncount_dashpots = false\nlimit = \"before_filter\"\n"
+                             << "max_velocity = 1.0\n"
+                             << "[integrator]\nlocal_damping = 0.0\n";
+  const vt::Config config = vt::load_config(config_file.string(), overrides);
+  vt::Simulation sim = vt::build_simulation(config);
+  sim.dt = yade.dt;  // Yade's r / sqrt(E / rho) is an ulp from r sqrt(rho / E)
+  vt::Protocol protocol(config, sim);
+  std::vector<Row> rows;
+  auto log = [&](const std::array<double, 3>& area) {
+    Row row;
+    row.step = sim.step;
+    for (int w = 0; w < 6; ++w) {
+      row.wall[w] = sim.cell.wall(w).position;
+      row.force[w] = sim.cell.wall(w).normal_force;
+    }
+    // On the faces at the start of the step, as Yade's controller measures.
+    for (int k = 0; k < 3; ++k)
+      row.sigma[k] = 0.5 * (row.force[2 * k] + row.force[2 * k + 1]) / area[k];
+    for (std::size_t c = 0; c < sim.pairs.size(); ++c) row.pairs += sim.pairs.overlap[c] > 0.0;
+    for (std::size_t c = 0; c < sim.wall_contacts.size(); ++c)
+      row.wall_contacts += sim.wall_contacts.overlap[c] > 0.0;
+    rows.push_back(row);
+  };
+  log({0.0, 0.0, 0.0});
+  while (sim.step < kSteps) {
+    const std::array<double, 3> area{sim.cell.area(0), sim.cell.area(1), sim.cell.area(2)};
+    protocol.advance();
+    if (sim.step % kInterval == 0) log(area);
+  }
+  return rows;
+}
+
+// The largest gaps between the two codes over rows [first, last] (steps):
+// walls relative to L0, stresses relative to P, contact counts.
+struct Gaps {
+  double walls = 0.0, sigma = 0.0;
+  long contacts = 0;
+  bool forces_zero = true;
+};
+
+Gaps gaps(const std::vector<Row>& ours, const std::vector<Row>& yade, long first, long last) {
+  Gaps g;
+  for (std::size_t k = 0; k < ours.size(); ++k) {
+    const Row &a = ours[k], &b = yade[k];
+    if (a.step < first || a.step > last) continue;
+    for (int w = 0; w < 6; ++w) {
+      g.walls = std::max(g.walls, std::abs(a.wall[w] - b.wall[w]) / kSize);
+      g.forces_zero = g.forces_zero && a.force[w] == 0.0 && b.force[w] == 0.0;
+    }
+    for (int i = 0; i < 3; ++i) g.sigma = std::max(g.sigma, std::abs(a.sigma[i] - b.sigma[i]) / kPressure);
+    g.contacts = std::max({g.contacts, std::abs(a.pairs - b.pairs), std::abs(a.wall_contacts - b.wall_contacts)});
+  }
+  return g;
+}
+
+// Means over the rows of steps [first, last): sigma_x, y, z, their mean,
+// pair and wall contacts.
+std::array<double, 6> window_means(const std::vector<Row>& rows, long first, long last) {
+  std::array<double, 6> mean{};
+  int n = 0;
+  for (const Row& r : rows) {
+    if (r.step < first || r.step >= last) continue;
+    for (int i = 0; i < 3; ++i) mean[i] += r.sigma[i];
+    mean[3] += (r.sigma[0] + r.sigma[1] + r.sigma[2]) / 3.0;
+    mean[4] += static_cast<double>(r.pairs);
+    mean[5] += static_cast<double>(r.wall_contacts);
+    ++n;
+  }
+  for (double& m : mean) m /= n;
+  return mean;
+}
+
+const YadeRun& checked_yade_run() {
+  const YadeRun& yade = yade_run();
+  EXPECT_FALSE(yade.rows.empty()) << "yade did not run (scripts/install-yade.sh installs it):\n"
+                                  << yade.log;
+  EXPECT_GT(yade.dt, 0.0);
+  return yade;
+}
+
+// The windows, from the first contacts on (measured on this script, seed 1,
+// gap 0.005, and checked against Yade against itself with a 1-ulp
+// perturbation, which parts at the same steps: the servo leaves its cap
+// around steps 170-300, rounding then grows tenfold every ~15 steps, and
+// the walls start to chatter with period 2 near step 440).
+TEST(Yade, CompactionStepForStep) {
+  const YadeRun& yade = checked_yade_run();
+  ASSERT_FALSE(yade.rows.empty());
+  const std::vector<Row> ours = vibrotriax_run(yade);
+  ASSERT_EQ(ours.size(), yade.rows.size());
+  for (std::size_t k = 0; k < ours.size(); ++k) ASSERT_EQ(ours[k].step, yade.rows[k].step);
+  // Before any contact (the first after step 75 in both): only the servo's
+  // cap and filter move the walls, to rounding (measured 5e-18 L0).
+  const Gaps free = gaps(ours, yade.rows, 0, 75);
+  EXPECT_LE(free.walls, 1e-15);
+  EXPECT_TRUE(free.forces_zero);
+  EXPECT_EQ(free.contacts, 0);
+  // Through step 350: 30 to 110 pair contacts, the walls to 1e-13 L0 and
+  // the stresses to 1e-10 P (measured 7e-15 and 4e-12), the same contacts.
+  const Gaps close = gaps(ours, yade.rows, 0, 350);
+  EXPECT_LE(close.walls, 1e-13);
+  EXPECT_LE(close.sigma, 1e-10);
+  EXPECT_EQ(close.contacts, 0);
+  // Through step 400 rounding has grown to 5e-9 L0 and 3e-6 P; the
+  // contact network is still the same through step 425.
+  const Gaps parting = gaps(ours, yade.rows, 0, 400);
+  EXPECT_LE(parting.walls, 1e-7);
+  EXPECT_LE(parting.sigma, 1e-4);
+  EXPECT_EQ(gaps(ours, yade.rows, 0, 425).contacts, 0);
+  // Past the chatter's onset only statistics agree: the walls within 1 %
+  // of L0 (measured 0.35 %), and over each 1000-step window the stresses'
+  // means within 0.15 P per axis and 0.08 P overall, the contact counts'
+  // means within 15 %.
+  EXPECT_LE(gaps(ours, yade.rows, 450, kSteps).walls, 1e-2);
+  for (const long first : {1000L, 2000L}) {
+    const std::array<double, 6> a = window_means(ours, first, first + 1000);
+    const std::array<double, 6> b = window_means(yade.rows, first, first + 1000);
+    std::printf("[ measured ] steps %ld-%ld: sigma %.0f %.0f %.0f (Yade %.0f %.0f %.0f) Pa, mean %.0f "
+                "(%.0f), pairs %.1f (%.1f), wall contacts %.1f (%.1f)\n",
+                first, first + 1000, a[0], a[1], a[2], b[0], b[1], b[2], a[3], b[3], a[4], b[4], a[5], b[5]);
+    for (int i = 0; i < 3; ++i) EXPECT_LE(std::abs(a[i] - b[i]), 0.15 * kPressure) << "axis " << i;
+    EXPECT_LE(std::abs(a[3] - b[3]), 0.08 * kPressure);
+    EXPECT_LE(std::abs(a[4] - b[4]), 0.15 * b[4]);
+    EXPECT_LE(std::abs(a[5] - b[5]), 0.15 * b[5]);
+  }
+}
+
+// The agreement is the Yade-compatible keys' doing: without them the codes
+// part where the tiers above hold them together.
+TEST(Yade, OurDefaultsPartFromYadeWhereTheKeysAgree) {
+  const YadeRun& yade = checked_yade_run();
+  ASSERT_FALSE(yade.rows.empty());
+  // Our servo rule (the limit after the filter): the walls close in at
+  // max_vel instead of up to 3.75 max_vel, apart before any contact.
+  const Gaps servo = gaps(vibrotriax_run(yade, {"servo.limit = \"after_filter\""}), yade.rows, 0, 75);
+  EXPECT_GT(servo.walls, 1e-3);
+  // The plain dashpot c_n v_n: the stresses part from the first contacts.
+  const std::vector<Row> plain = vibrotriax_run(yade, {"particles.dashpot = \"linear\""});
+  EXPECT_LE(gaps(plain, yade.rows, 0, 75).walls, 1e-15);  // the same before any contact
+  const Gaps dashpot = gaps(plain, yade.rows, 0, 350);
+  EXPECT_GT(dashpot.sigma, 1e-6);
+  std::printf("[ measured ] through step 75 with the limit after the filter: walls %.3e L0; through "
+              "step 350 with the plain dashpot: stresses %.3e P\n", servo.walls, dashpot.sigma);
+}
+
+}  // namespace
