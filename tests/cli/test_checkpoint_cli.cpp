@@ -768,6 +768,7 @@ TEST(CheckpointCliKill, KillNineAtRandomMomentsThenResumeEqualsTheUninterruptedR
     if (killed.signal == SIGKILL) ++kills;
   }
   unsetenv("VIBROTRIAX_TEST_WRITE_DELAY_MS");
+  std::printf("[ measured ] %d kill -9 at random moments survived\n", kills);
   EXPECT_GE(kills, 4) << "the run ended before the kills";
   if (!fs::exists(dir + "/summary.json") ||
       read_json(dir + "/summary.json").at("status").text != "completed") {
