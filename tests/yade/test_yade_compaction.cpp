@@ -8,6 +8,7 @@
 // windows in which the two codes can agree (see kWindows). Never skips:
 // no yade is a failure (scripts/install-yade.sh installs it).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -44,6 +45,7 @@ struct Row {
 };
 
 struct YadeRun {
+  fs::path dir;  // Yade's outputs, removed at exit
   std::string packing;
   double dt = 0.0;
   std::vector<Row> rows;
@@ -74,6 +76,7 @@ const YadeRun& yade_run() {
     YadeRun r;
     const fs::path dir = fs::temp_directory_path() / ("vt-yade-" + std::to_string(::getpid()));
     fs::remove_all(dir);
+    r.dir = dir;
     const std::string log = (dir.string() + ".log");
     const std::string command = "env -u DISPLAY yade -n -x '" + kScript + "' --out '" + dir.string() +
                                 "' --steps " + std::to_string(kSteps) + " --interval " +
@@ -82,6 +85,7 @@ const YadeRun& yade_run() {
     const int status = std::system(command.c_str());
     std::ifstream in(log);
     r.log.assign(std::istreambuf_iterator<char>(in), {});
+    fs::remove(log);
     if (status != 0) return r;
     r.packing = (dir / "packing.csv").string();
     std::ifstream params(dir / "params.json");
@@ -103,6 +107,10 @@ const YadeRun& yade_run() {
     }
     return r;
   }();
+  static const struct Cleanup {
+    const fs::path& dir;
+    ~Cleanup() { fs::remove_all(dir); }
+  } cleanup{run.dir};
   return run;
 }
 
