@@ -6,15 +6,28 @@
 #   perf/run.sh           lattice 10^3..10^6 and reference, 1 and 2 threads
 #   perf/run.sh --quick   lattice 10^3, 10^4 and reference, 1 thread (~2 min;
 #                         less once the reference's point A is cached)
+#   perf/run.sh --threads-list 1,2,4,8,16   these thread counts (with either
+#                         form): table.md then adds the speedup and parallel
+#                         efficiency over 1 thread per workload and N, with
+#                         the serial fraction and barriers per step. Only as
+#                         many as the machine has cores measure scaling.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-quick=0
-case "${1:-}" in
-  --quick) quick=1 ;;
-  "") ;;
-  *) echo "usage: perf/run.sh [--quick]" >&2; exit 2 ;;
-esac
+usage="usage: perf/run.sh [--quick] [--threads-list 1,2,4,...]"
+quick=0 threads_list=""
+while (($#)); do
+  case $1 in
+    --quick) quick=1 ;;
+    --threads-list)
+      threads_list=${2:?$usage}
+      [[ $threads_list =~ ^[1-9][0-9]*(,[1-9][0-9]*)*$ ]] ||
+        { echo "perf/run.sh: --threads-list wants counts like 1,2,4, got '$threads_list'" >&2; exit 2; }
+      shift ;;
+    *) echo "$usage" >&2; exit 2 ;;
+  esac
+  shift
+done
 
 # The code measured, named before this script writes its results (which are
 # tracked files, and would make every run "dirty").
@@ -75,6 +88,7 @@ else
          "reference 1200 3000")
   thread_counts=(1 2)
 fi
+[[ -n $threads_list ]] && IFS=, read -r -a thread_counts <<<"$threads_list"
 
 # The two builds back to back on each case, so that both see the same load.
 for threads in "${thread_counts[@]}"; do
@@ -169,6 +183,25 @@ for workload, n, threads in order:
             + " | ".join(f"{s:.1f}" for s in shares)
             + f" | {r['barriers_per_step']:.2f} | {100.0 * r['serial_fraction']:.2f}"
             + f" | {r['cpu_per_wall']:.2f} | {cpu_ns:.1f} | {cpu_ratio} |")
+counts = sorted({r["threads"] for r in runs})
+if len(counts) > 1 and 1 in counts:
+    lines += ["", "## Thread scaling", "",
+              "SIMD build, fastest run per thread count: speedup = particle-steps/s over the "
+              "1-thread rate, parallel efficiency = speedup / threads; the serial fraction is "
+              "the share of the step in single-thread sections (Amdahl's s), with the barriers "
+              "per step.", "",
+              "| workload | N | threads | particle-steps/s | speedup | efficiency | serial % | barriers/step |",
+              "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for workload, n in sorted({k[:2] for k in by_key}, key=lambda k: (k[0] != "lattice", k[1])):
+        one = by_key.get((workload, n, 1, "simd"))
+        for t in counts:
+            r = by_key.get((workload, n, t, "simd"))
+            if one is None or r is None:
+                continue
+            speedup = r["particle_steps_per_second"] / one["particle_steps_per_second"]
+            lines.append(f"| {workload} | {n} | {t} | {r['particle_steps_per_second']:.3g} | "
+                         f"{speedup:.2f} | {speedup / t:.2f} | {100.0 * r['serial_fraction']:.2f} | "
+                         f"{r['barriers_per_step']:.2f} |")
 if int(cpus) <= max(r["threads"] for r in runs):
     lines += ["", f"Only {cpus} CPUs: the multi-thread rows share them with everything else on "
               "the machine and are not a measurement of thread scaling."]
