@@ -33,7 +33,7 @@ missing() {
   exclude+=("$label")
 }
 missing paraview pvbatch scripts/install-paraview.sh
-missing slurm slurmctld scripts/slurm/local-cluster.sh
+missing slurm sinfo scripts/slurm/local-cluster.sh
 missing yade yade scripts/install-yade.sh
 excluded=()
 ((${#exclude[@]})) && excluded=(-LE "^($(IFS='|'; echo "${exclude[*]}"))\$")

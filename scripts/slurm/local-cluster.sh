@@ -31,6 +31,8 @@
 # the config and the state stay (remove /var/lib/slurm/slurmctld/* for a
 # fresh controller state).
 set -euo pipefail
+# The daemons live in sbin, which a CI runner's PATH may leave out.
+export PATH=$PATH:/usr/local/sbin:/usr/sbin:/sbin
 
 CONF_DIR=/etc/slurm
 CONF=$CONF_DIR/slurm.conf
