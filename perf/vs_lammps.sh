@@ -95,16 +95,7 @@ probe_lmp() {  # the styles the input needs are compiled in
   grep -qw 'gran/hooke/history' <<<"$help" && grep -qw GRANULAR <<<"$help"
 }
 if ! lmp=$(find_lmp) || ! probe_lmp "$lmp"; then
-  if [[ $(id -u) -ne 0 ]]; then
-    echo "perf/vs_lammps.sh: no LAMMPS with pair gran/hooke/history (lmp);" \
-         "run as root, or install Debian's lammps package" >&2
-    exit 1
-  fi
-  echo "perf/vs_lammps.sh: installing Debian's lammps (no recommends)"
-  export DEBIAN_FRONTEND=noninteractive
-  # Another apt run on this machine holds the lock for a while: wait for it.
-  apt-get -o DPkg::Lock::Timeout=900 update -qq
-  apt-get -o DPkg::Lock::Timeout=900 install -y -qq --no-install-recommends lammps >/dev/null
+  scripts/apt-install.sh perf/vs_lammps.sh lammps
   if ! lmp=$(find_lmp) || ! probe_lmp "$lmp"; then
     echo "perf/vs_lammps.sh: still no lmp with gran/hooke/history after the install" >&2
     exit 1

@@ -23,17 +23,7 @@ probe() {
 }
 
 if ! probe; then
-  if [[ $(id -u) -ne 0 ]]; then
-    echo "install-paraview: pvbatch is missing or cannot import paraview.simple/h5py;" \
-         "run as root, or install: ${packages[*]}" >&2
-    exit 1
-  fi
-  echo "install-paraview: installing ${packages[*]} (no recommends)"
-  export DEBIAN_FRONTEND=noninteractive
-  # Another apt run on this machine holds the lock for a while: wait for it.
-  apt-get -o DPkg::Lock::Timeout=900 update -qq
-  apt-get -o DPkg::Lock::Timeout=900 install -y -qq --no-install-recommends \
-    "${packages[@]}" >/dev/null
+  "$(dirname "$0")/apt-install.sh" install-paraview "${packages[@]}"
   if ! probe; then
     echo "install-paraview: pvbatch still fails after the install:" >&2
     env -u DISPLAY pvbatch --dr -c 'import paraview.simple, numpy, h5py' </dev/null >&2 || true

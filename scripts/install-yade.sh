@@ -14,15 +14,7 @@ probe() {
     env -u DISPLAY timeout 300 yade -n -x "$script" </dev/null 2>/dev/null | grep -q 'yade ok'
 }
 if ! probe; then
-  if [[ $(id -u) -ne 0 ]]; then
-    echo "install-yade: yade is missing; run as root, or install Debian's yade" >&2
-    exit 1
-  fi
-  echo "install-yade: installing yade (no recommends)"
-  export DEBIAN_FRONTEND=noninteractive
-  # Another apt run on this machine may hold the lock for a while: wait.
-  apt-get -o DPkg::Lock::Timeout=900 update -qq
-  apt-get -o DPkg::Lock::Timeout=900 install -y -qq --no-install-recommends yade >/dev/null
+  "$(dirname "$0")/apt-install.sh" install-yade yade
   if ! probe; then
     echo "install-yade: yade still does not run a script after the install:" >&2
     env -u DISPLAY yade -n -x "$script" </dev/null >&2 || true
