@@ -67,24 +67,25 @@ std::string record_bytes(std::size_t table, std::span<const double> values, std:
   return record;
 }
 
-// Reads the file's bytes in order; `take` fails when too few are left.
+// Reads a file's bytes in order; `take` fails when too few are left.
 class Cursor {
  public:
-  explicit Cursor(std::string bytes) : bytes_(std::move(bytes)) {}
-  bool take(void* out, std::size_t n) {
-    if (bytes_.size() - at_ < n) return false;
-    std::memcpy(out, bytes_.data() + at_, n);
-    at_ += n;
-    return true;
+  explicit Cursor(const std::string& path) : in_(path, std::ios::binary) {
+    if (in_) size_ = static_cast<std::uint64_t>(fs::file_size(path));
   }
-  std::size_t at() const { return at_; }
-  std::size_t left() const { return bytes_.size() - at_; }
-  const char* here() const { return bytes_.data() + at_; }
-  const char* at_byte(std::size_t k) const { return bytes_.data() + k; }
+  bool is_open() const { return static_cast<bool>(in_); }
+  bool take(void* out, std::uint64_t n) {
+    if (left() < n) return false;
+    in_.read(static_cast<char*>(out), static_cast<std::streamsize>(n));
+    at_ += n;
+    return static_cast<bool>(in_);
+  }
+  std::uint64_t at() const { return at_; }
+  std::uint64_t left() const { return size_ - at_; }
 
  private:
-  std::string bytes_;
-  std::size_t at_ = 0;
+  std::ifstream in_;
+  std::uint64_t size_ = 0, at_ = 0;
 };
 
 }  // namespace
@@ -152,55 +153,48 @@ void RowJournal::sync() {
 }
 
 RowJournal::Contents RowJournal::read(const std::string& path,
-                                      const std::vector<std::size_t>& widths) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(fmt::format("{}: cannot open the row journal", path));
-  Cursor c(std::string(std::istreambuf_iterator<char>(in), {}));
+                                      const std::vector<std::size_t>& widths, bool with_rows) {
+  Cursor c(path);
+  if (!c.is_open()) throw std::runtime_error(fmt::format("{}: cannot open the row journal", path));
   char magic[kMagicBytes];
   if (!c.take(magic, kMagicBytes) || std::memcmp(magic, kMagic, kMagicBytes) != 0)
     throw std::runtime_error(fmt::format("{}: not a vibrotriax row journal", path));
-  const std::size_t header_start = c.at();
+  // The header, checked against the bytes it would be written as.
   std::uint32_t tables = 0;
-  std::uint64_t config_bytes = 0;
+  std::uint64_t config_bytes = 0, stored_sum = 0;
   bool ok = c.take(&tables, 4) && tables == widths.size();
   for (std::uint32_t k = 0; ok && k < tables; ++k) {
     std::uint32_t width = 0;
     ok = c.take(&width, 4) && width == widths[k];
   }
-  ok = ok && c.take(&config_bytes, 8) && config_bytes <= c.left();
   Contents contents;
+  ok = ok && c.take(&config_bytes, 8) && config_bytes <= c.left() &&
+       c.left() - config_bytes >= 8;
   if (ok) {
-    contents.config_toml.assign(c.here(), config_bytes);
-    std::string skip(config_bytes, '\0');
-    c.take(skip.data(), config_bytes);
+    contents.config_toml.resize(config_bytes);
+    ok = c.take(contents.config_toml.data(), config_bytes) && c.take(&stored_sum, 8);
   }
-  Checksum sum;
-  std::uint64_t stored_sum = 0;
-  const std::size_t header_end = c.at();
-  ok = ok && c.take(&stored_sum, 8);
-  if (ok) sum.add(c.at_byte(header_start), header_end - header_start);
-  if (!ok || sum.value() != stored_sum)
+  const std::string header = header_bytes(widths, contents.config_toml);
+  if (!ok || std::memcmp(header.data() + header.size() - 8, &stored_sum, 8) != 0)
     throw std::runtime_error(fmt::format(
         "{}: the row journal's header is damaged, or it belongs to tables of other widths", path));
+  if (!with_rows) return contents;
 
   contents.rows.resize(widths.size());
   while (c.left() > 0) {
-    const std::size_t start = c.at();
+    const std::uint64_t start = c.at();
     std::uint32_t table = 0;
-    std::uint64_t rows = 0;
+    std::uint64_t rows = 0, record_sum = 0;
     if (!c.take(&table, 4) || !c.take(&rows, 8) || table >= widths.size() || rows == 0 ||
         rows > kMaxRecordRows || rows * widths[table] * 8 + 8 > c.left()) {
       contents.damage = fmt::format("a torn or damaged record at byte {}", start);
       break;
     }
-    const char* payload = c.at_byte(start);
     std::vector<double> values(rows * widths[table]);
     c.take(values.data(), values.size() * 8);
-    std::uint64_t record_sum = 0;
     c.take(&record_sum, 8);
-    Checksum check;
-    check.add(payload, 12 + values.size() * 8);
-    if (check.value() != record_sum) {
+    const std::string record = record_bytes(table, values, widths[table]);
+    if (std::memcmp(record.data() + record.size() - 8, &record_sum, 8) != 0) {
       contents.damage = fmt::format("a record with a wrong checksum at byte {}", start);
       break;
     }

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <functional>
 
 #include <fmt/format.h>
 
@@ -56,7 +55,7 @@ std::vector<std::vector<double>> rows_of(const std::string& results,
 
 std::string stored_run_config(const std::string& dir) {
   const std::string journal = journal_path(dir);
-  if (fs::exists(journal)) return RowJournal::read(journal, widths_of(result_tables())).config_toml;
+  if (fs::exists(journal)) return RowJournal::read(journal, widths_of(result_tables()), false).config_toml;
   return read_root_attribute((fs::path(dir) / "results.h5").string(), "config");
 }
 
@@ -157,15 +156,16 @@ void RunOutputs::flush_after_failure() noexcept {
   if (!series_) return;
   // The failure being reported may be one of these writes: said once.
   bool said = series_->flush_failed() || journal_->failed();
-  for (const auto& write : {std::function<void()>([&] { journal_->sync(); }),
-                            std::function<void()>([&] { series_->flush(); })}) {
+  const auto attempt = [&](auto&& write) {
     try {
       write();
     } catch (const std::exception& error) {
       if (!said) fmt::print(stderr, "vibrotriax: {}\n", error.what());
       said = true;
     }
-  }
+  };
+  attempt([&] { journal_->sync(); });
+  attempt([&] { series_->flush(); });
 }
 
 void RunOutputs::write_summary(const RunSummary& summary) const {

@@ -45,8 +45,10 @@ class RowJournal {
     std::string damage;  // empty, or where and why reading stopped (a torn or damaged record)
   };
   // Throws std::runtime_error when the file is not a journal of tables of
-  // these widths, or its header is damaged.
-  static Contents read(const std::string& path, const std::vector<std::size_t>& widths);
+  // these widths, or its header is damaged. Without `with_rows`, only the
+  // header is read (the config).
+  static Contents read(const std::string& path, const std::vector<std::size_t>& widths,
+                       bool with_rows = true);
 
  private:
   void write_record(std::size_t table);
