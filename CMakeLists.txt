@@ -34,7 +34,9 @@ if(VIBROTRIAX_NATIVE)
   # No hardware gathers: the contact loop reads ~20 scattered values per
   # slot, and on the AMD EPYC (Zen 4) machines we run on, scalar loads
   # feeding vector arithmetic are faster than vgather (the whole step 7 %
-  # on the 10^4 lattice, measured again after the wall kernel vectorised).
+  # on the 10^4 lattice, measured again after the wall kernel vectorised)
+  # until the sample outgrows the caches: then the pair loop's second build
+  # has them (below).
   set(VT_ARCH -march=native "-mtune-ctrl=^use_gather_2parts,^use_gather_4parts,^use_gather")
 endif()
 
@@ -72,6 +74,13 @@ target_link_libraries(vibrotriax_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
                       ${HDF5_C_LIBRARIES} fmt::fmt nlohmann_json::nlohmann_json PkgConfig::TOMLPP)
 target_link_libraries(vibrotriax_core PRIVATE PkgConfig::SECCOMP)
 target_compile_options(vibrotriax_core PUBLIC ${VT_WARNINGS} ${VT_MATH} ${VT_ARCH})
+# The second build of the pair loop, with hardware gathers, for samples that
+# do not fit in cache (contact_kernel.hpp, PairLoads). Later on the command
+# line, so it overrides VT_ARCH's ^use_gather for this file.
+if(VT_ARCH)
+  set_source_files_properties(src/pair_loop_gathers.cpp PROPERTIES COMPILE_OPTIONS
+                              "-mtune-ctrl=use_gather_2parts,use_gather_4parts,use_gather")
+endif()
 if(VT_SANITIZE_FLAGS)
   # Hardening (see above): PUBLIC, so the CLI and the tests get them too.
   target_compile_options(vibrotriax_core PUBLIC ${VT_SANITIZE_FLAGS})

@@ -1,6 +1,8 @@
 // The force law applied every step (Yade's Law2) over the dense slot arrays.
 #pragma once
 
+#include <cstddef>
+
 #include "vibrotriax/contacts.hpp"
 #include "vibrotriax/energy_ledger.hpp"
 #include "vibrotriax/particles.hpp"
@@ -12,13 +14,23 @@ namespace vt {
 // each computes its static share of the slots (thread_share.hpp) and the
 // caller places the barrier; called outside one, they do all slots.
 
+// How the pair loop reads the ~18 scattered particle values of each slot:
+// by scalar loads, or by hardware gathers (one build of the loop each, the
+// same arithmetic, so the same bits: tested). Measured on Zen 4 over the
+// lattice, fastest of 5 alternating processes: gathers cost 7-9 % at 10^3
+// particles and the reference sample and 3 % at 10^4, and win 6 % at 10^5
+// and 8.5 % at 10^6, where the loads wait on memory rather than issue.
+// `by_size` takes gathers from kGatherSlots slots on.
+enum class PairLoads { by_size, scalar, gathers };
+constexpr std::size_t kGatherSlots = std::size_t{1} << 17;  // ~45,000 particles
+
 // Sphere-sphere slots: overlap, normal force k_n u_n - c_n v_n (unclipped),
 // tangential force rotated with the contact plane, incremented by -k_t v_t dt
 // and capped at mu |F_n|; open slots get zero force and drop their state.
 // The energy the slots dissipate goes into `dissipation`'s pair blocks
 // (energy_ledger.hpp), fitted to the slots before the call.
 void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
-                         StepDissipation& dissipation);
+                         StepDissipation& dissipation, PairLoads loads = PairLoads::by_size);
 
 // Sphere-wall slots, the same law against a moving plane.
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,

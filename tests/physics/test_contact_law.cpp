@@ -599,3 +599,55 @@ TEST(ContactLaw, SharedConstantsGiveTheSameBitsAsPerSlotConstants) {
                  &vt::WallContacts::mx, &vt::WallContacts::my, &vt::WallContacts::mz})
     EXPECT_TRUE(same(sim.wall_contacts.*m, walls_per_slot.*m));
 }
+
+// The pair loop's two builds (contact_kernel.hpp, PairLoads): scalar loads
+// and hardware gathers read the same values and do the same arithmetic, so
+// every result, the carried state and the dissipation sums must have the
+// same bits, in each of the loop's variants (shared or per-slot constants,
+// plain or Yade's dashpot). On a sheared sample, from the same state.
+TEST(ContactLaw, BothBuildsOfThePairLoopGiveTheSameBits) {
+  const vt_test::OneThread one_thread;
+  const vt::Config config = vt::load_config(std::string(VT_SOURCE_DIR) + "/configs/small.toml");
+  vt::Simulation sim = vt::build_simulation(config);
+  vt::Protocol protocol(config, sim);
+  while (sim.step < 12000) protocol.advance();  // mid-shear: friction on
+  ASSERT_TRUE(sim.pairs.alike.has_value());
+  ASSERT_LT(sim.pairs.size(), vt::kGatherSlots) << "the step itself would take the gathers";
+
+  vt::PairContacts per_slot = sim.pairs;
+  per_slot.alike.reset();
+  per_slot.resize(per_slot.size());
+  std::fill(per_slot.kn.begin(), per_slot.kn.end(), sim.pairs.alike->kn);
+  std::fill(per_slot.cn.begin(), per_slot.cn.end(), sim.pairs.alike->cn);
+  const auto same_bits = [](const auto& a, const auto& b) {
+    return a.size() == b.size() && !a.empty() &&
+           std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
+  };
+  for (const bool yade : {false, true})
+    for (const vt::PairContacts* start : {&sim.pairs, &per_slot}) {
+      SCOPED_TRACE(std::string(start->alike ? "shared" : "per-slot") + " constants, " +
+                   (yade ? "Yade's" : "plain") + " dashpot");
+      vt::PairContacts scalar = *start, gathers = *start;
+      scalar.yade_dashpot = gathers.yade_dashpot = yade;
+      vt::StepDissipation scalar_sums, gather_sums;
+      scalar_sums.fit(0, scalar.size(), 0);
+      gather_sums.fit(0, gathers.size(), 0);
+      // Two calls: the second reads the state and dashpot forces the first wrote.
+      for (int call = 0; call < 2; ++call) {
+        vt::compute_pair_forces(scalar, sim.particles, sim.friction, sim.dt, scalar_sums,
+                                vt::PairLoads::scalar);
+        vt::compute_pair_forces(gathers, sim.particles, sim.friction, sim.dt, gather_sums,
+                                vt::PairLoads::gathers);
+      }
+      for (auto m : {&vt::PairContacts::ftx, &vt::PairContacts::fty, &vt::PairContacts::ftz,
+                     &vt::PairContacts::overlap, &vt::PairContacts::fx, &vt::PairContacts::fy,
+                     &vt::PairContacts::fz, &vt::PairContacts::mx, &vt::PairContacts::my,
+                     &vt::PairContacts::mz})
+        EXPECT_TRUE(same_bits(scalar.*m, gathers.*m));
+      EXPECT_TRUE(same_bits(scalar.dashpot, gathers.dashpot));
+      EXPECT_TRUE(same_bits(scalar_sums.pair_viscous, gather_sums.pair_viscous));
+      EXPECT_TRUE(same_bits(scalar_sums.pair_friction, gather_sums.pair_friction));
+      // Not vacuous: the second call had dissipation to count.
+      EXPECT_GT(scalar_sums.pair_viscous[0] + scalar_sums.pair_friction[0], 0.0);
+    }
+}
