@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Which loops of the step's kernels GCC vectorised, and why the others not:
-# recompiles src/contact_kernel.cpp, src/force_sum.cpp and src/integrator.cpp
+# recompiles src/contact_kernel.cpp (the wall loop; the pair loop of
+# src/contact_loops.hpp), src/pair_loop_gathers.cpp (the pair loop's build
+# with gathers), src/force_sum.cpp and src/integrator.cpp
 # with the flags of a configured build plus -fopt-info-vec-optimized
 # -fopt-info-vec-missed, and prints a short summary per source line.
 #   perf/vectorization_report.sh [BUILD_DIR]     (default: build)
@@ -25,12 +27,26 @@ echo "flags:    $cxx_flags"
 # commas and carets): split it the way make's shell does.
 eval "compile=(${cxx:-c++} $defines $includes $cxx_flags)"
 
-for source in src/contact_kernel.cpp src/force_sum.cpp src/integrator.cpp; do
+# Each entry: the file compiled, the file whose loops are reported, and the
+# options CMake adds to that file alone. The pair loop lives in a header and
+# is built twice: with scalar loads (in contact_kernel.cpp) and with gathers.
+gathers="-mtune-ctrl=use_gather_2parts,use_gather_4parts,use_gather"
+[[ $cxx_flags == *use_gather* ]] || gathers=""   # as CMakeLists.txt: native builds only
+entries=(
+  "src/contact_kernel.cpp src/contact_kernel.cpp"
+  "src/contact_kernel.cpp src/contact_loops.hpp"
+  "src/pair_loop_gathers.cpp src/contact_loops.hpp $gathers"
+  "src/force_sum.cpp src/force_sum.cpp"
+  "src/integrator.cpp src/integrator.cpp"
+)
+for entry in "${entries[@]}"; do
+  read -r compiled source extra <<<"$entry"
   echo
-  echo "$source"
+  echo "$source${extra:+ (built in $compiled with $extra)}"
+  [[ $compiled != "$source" && -z $extra ]] && echo "(as included by $compiled)"
   # shellcheck disable=SC2154  # `compile` is assigned by the eval above
-  summary=$("${compile[@]}" -fopt-info-vec-optimized -fopt-info-vec-missed \
-    -c "$source" -o /dev/null 2>&1 |
+  summary=$("${compile[@]}" ${extra:+"$extra"} -fopt-info-vec-optimized -fopt-info-vec-missed \
+    -c "$compiled" -o /dev/null 2>&1 |
     awk -v src="$source" '
       # Only the messages about this file, not the inlined library headers.
       index($0, src ":") != 1 { next }
