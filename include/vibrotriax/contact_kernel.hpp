@@ -17,12 +17,13 @@ namespace vt {
 // How the pair loop reads the ~18 scattered particle values of each slot:
 // by scalar loads, or by hardware gathers (one build of the loop each, the
 // same arithmetic, so the same bits: tested). Measured on Zen 4 over the
-// lattice, fastest of 5 alternating processes: gathers cost 7-9 % at 10^3
-// particles and the reference sample and 3 % at 10^4, and win 6 % at 10^5
-// and 8.5 % at 10^6, where the loads wait on memory rather than issue.
-// `by_size` takes gathers from kGatherSlots slots on.
+// lattice, the whole step, fastest of 5 alternating processes: gathers cost
+// 7-9 % at 10^3 particles and on the reference sample, 3 % at 10^4 and
+// 1.5 % at 50,653 (148,000 slots), and win 10 % at 74,088 (218,000 slots),
+// 6 % at 97,336 and 8.5 % at 10^6, where the loads wait on memory rather
+// than on issue slots. `by_size` takes gathers from kGatherSlots on.
 enum class PairLoads { by_size, scalar, gathers };
-constexpr std::size_t kGatherSlots = std::size_t{1} << 17;  // ~45,000 particles
+constexpr std::size_t kGatherSlots = 196'608;  // 3 x 2^16: ~65,000 spheres
 
 // Sphere-sphere slots: overlap, normal force k_n u_n - c_n v_n (unclipped),
 // tangential force rotated with the contact plane, incremented by -k_t v_t dt
