@@ -543,6 +543,27 @@ TEST(ContactLaw, StoredTangentialForceIsProjectedOntoTheNewContactPlane) {
   EXPECT_NEAR(ft.dot(n_now), 0.0, 4 * kEps * ft0.norm());
 }
 
+// configs/small.toml mid-shear: friction on, sticking and sliding contacts,
+// open slots, walls.
+vt::Simulation sheared_small_sample() {
+  const vt::Config config = vt::load_config(std::string(VT_SOURCE_DIR) + "/configs/small.toml");
+  vt::Simulation sim = vt::build_simulation(config);
+  vt::Protocol protocol(config, sim);
+  while (sim.step < 12000) protocol.advance();
+  return sim;
+}
+
+// The same slots with their shared constants stored in every slot instead.
+template <class Slots>
+Slots with_per_slot_constants(const Slots& shared) {
+  Slots per_slot = shared;
+  per_slot.alike.reset();
+  per_slot.resize(per_slot.size());
+  std::fill(per_slot.kn.begin(), per_slot.kn.end(), shared.alike->kn);
+  std::fill(per_slot.cn.begin(), per_slot.cn.end(), shared.alike->cn);
+  return per_slot;
+}
+
 }  // namespace
 
 // The kernels' two paths: alike spheres read one radius and one set of
@@ -551,24 +572,13 @@ TEST(ContactLaw, StoredTangentialForceIsProjectedOntoTheNewContactPlane) {
 // open slots, walls), for one kernel call from the same state.
 TEST(ContactLaw, SharedConstantsGiveTheSameBitsAsPerSlotConstants) {
   const vt_test::OneThread one_thread;
-  const vt::Config config = vt::load_config(std::string(VT_SOURCE_DIR) + "/configs/small.toml");
-  vt::Simulation sim = vt::build_simulation(config);
-  vt::Protocol protocol(config, sim);
-  while (sim.step < 12000) protocol.advance();  // mid-shear: friction on
+  vt::Simulation sim = sheared_small_sample();
   ASSERT_TRUE(sim.pairs.alike.has_value());
   ASSERT_TRUE(sim.wall_contacts.alike.has_value());
   EXPECT_TRUE(sim.pairs.kn.empty());
 
-  vt::PairContacts per_slot = sim.pairs;
-  per_slot.alike.reset();
-  per_slot.resize(per_slot.size());
-  std::fill(per_slot.kn.begin(), per_slot.kn.end(), sim.pairs.alike->kn);
-  std::fill(per_slot.cn.begin(), per_slot.cn.end(), sim.pairs.alike->cn);
-  vt::WallContacts walls_per_slot = sim.wall_contacts;
-  walls_per_slot.alike.reset();
-  walls_per_slot.resize(walls_per_slot.size());
-  std::fill(walls_per_slot.kn.begin(), walls_per_slot.kn.end(), sim.wall_contacts.alike->kn);
-  std::fill(walls_per_slot.cn.begin(), walls_per_slot.cn.end(), sim.wall_contacts.alike->cn);
+  vt::PairContacts per_slot = with_per_slot_constants(sim.pairs);
+  vt::WallContacts walls_per_slot = with_per_slot_constants(sim.wall_contacts);
 
   vt::compute_pair_forces(sim.pairs, sim.particles, sim.friction, sim.dt);
   vt::compute_pair_forces(per_slot, sim.particles, sim.friction, sim.dt);
@@ -607,18 +617,11 @@ TEST(ContactLaw, SharedConstantsGiveTheSameBitsAsPerSlotConstants) {
 // plain or Yade's dashpot). On a sheared sample, from the same state.
 TEST(ContactLaw, BothBuildsOfThePairLoopGiveTheSameBits) {
   const vt_test::OneThread one_thread;
-  const vt::Config config = vt::load_config(std::string(VT_SOURCE_DIR) + "/configs/small.toml");
-  vt::Simulation sim = vt::build_simulation(config);
-  vt::Protocol protocol(config, sim);
-  while (sim.step < 12000) protocol.advance();  // mid-shear: friction on
+  vt::Simulation sim = sheared_small_sample();
   ASSERT_TRUE(sim.pairs.alike.has_value());
   ASSERT_LT(sim.pairs.size(), vt::kGatherSlots) << "the step itself would take the gathers";
 
-  vt::PairContacts per_slot = sim.pairs;
-  per_slot.alike.reset();
-  per_slot.resize(per_slot.size());
-  std::fill(per_slot.kn.begin(), per_slot.kn.end(), sim.pairs.alike->kn);
-  std::fill(per_slot.cn.begin(), per_slot.cn.end(), sim.pairs.alike->cn);
+  vt::PairContacts per_slot = with_per_slot_constants(sim.pairs);
   const auto same_bits = [](const auto& a, const auto& b) {
     return a.size() == b.size() && !a.empty() &&
            std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
