@@ -614,7 +614,8 @@ TEST(ContactLaw, SharedConstantsGiveTheSameBitsAsPerSlotConstants) {
 // and hardware gathers read the same values and do the same arithmetic, so
 // every result, the carried state and the dissipation sums must have the
 // same bits, in each of the loop's variants (shared or per-slot constants,
-// plain or Yade's dashpot). On a sheared sample, from the same state.
+// plain or Yade's dashpot), and for any thread count. On a sheared sample,
+// from the same state.
 TEST(ContactLaw, BothBuildsOfThePairLoopGiveTheSameBits) {
   const vt_test::OneThread one_thread;
   vt::Simulation sim = sheared_small_sample();
@@ -635,10 +636,12 @@ TEST(ContactLaw, BothBuildsOfThePairLoopGiveTheSameBits) {
       vt::StepDissipation scalar_sums, gather_sums;
       scalar_sums.fit(0, scalar.size(), 0);
       gather_sums.fit(0, gathers.size(), 0);
-      // Two calls: the second reads the state and dashpot forces the first wrote.
+      // Two calls: the second reads the state and dashpot forces the first
+      // wrote. The gathers' work-shared by 3 threads, as a step shares it.
       for (int call = 0; call < 2; ++call) {
         vt::compute_pair_forces(scalar, sim.particles, sim.friction, sim.dt, scalar_sums,
                                 vt::PairLoads::scalar);
+#pragma omp parallel num_threads(3)
         vt::compute_pair_forces(gathers, sim.particles, sim.friction, sim.dt, gather_sums,
                                 vt::PairLoads::gathers);
       }
