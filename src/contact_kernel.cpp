@@ -89,17 +89,13 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
       ftz[c] = f.ftz;
       overlap_out[c] = overlap;
       fn_out[c] = f.fn;
-      fx[c] = f.fn * nx + f.ftx;
-      fy[c] = f.fn * ny + f.fty;
-      fz[c] = f.fn * nz + f.ftz;
-      mx_out[c] = nz * f.fty - ny * f.ftz;
-      my_out[c] = nx * f.ftz - nz * f.ftx;
-      mz_out[c] = ny * f.ftx - nx * f.fty;
-      // The last step's dashpot against v_n centred on that step, the mean
-      // of its v_n (the stored force over c_n) and this step's: the
-      // dashpot's work in leapfrog's own terms (energy_ledger.hpp).
-      const double previous = dashpot[c];
-      viscous += previous * std::fma(previous, AllAlike ? inv_cn : inverse(cn_c), f.vn);
+      fx[c] = f.fx;
+      fy[c] = f.fy;
+      fz[c] = f.fz;
+      mx_out[c] = f.mx;
+      my_out[c] = f.my;
+      mz_out[c] = f.mz;
+      viscous += dashpot_work(dashpot[c], AllAlike ? inv_cn : inverse(cn_c), f.vn);
       dashpot[c] = static_cast<float>(f.dashpot);
       // Alike slots share k_t: divided once per block.
       friction_loss += AllAlike ? f.friction : f.friction * inverse(kt_c);

@@ -18,12 +18,15 @@ namespace vt {
 
 namespace {
 
-// The new tangential force and the normal force of a slot; its dashpot's
-// force c_n v_n (0 where open) and v_n, for the ledger; and mu |F_n| times
-// the excess of the trial force over it, |F_trial| - mu |F_n| (N^2), which is
-// k_t times the step's slip: what the slider dissipates over k_t.
+// The new tangential force and the normal force of a slot, the total force
+// F on "b" and its torque per lever arm -n x F_t (what the slot stores);
+// its dashpot's force c_n v_n (0 where open) and v_n, for the ledger; and
+// mu |F_n| times the excess of the trial force over it, |F_trial| - mu |F_n|
+// (N^2), which is k_t times the step's slip: what the slider dissipates
+// over k_t.
 struct ContactForce {
   double ftx, fty, ftz, fn;
+  double fx, fy, fz, mx, my, mz;
   double dashpot, vn, friction;
 };
 
@@ -70,8 +73,23 @@ inline ContactForce contact_force(double nx, double ny, double nz, double overla
   // resolves, and left out of the loop.
   const double friction_loss = sliding ? limit * (ft_norm - limit) : 0.0;
   // Multiplying by the mask (not branching) also drops the state of open slots.
-  return {ftx * scale * touching, fty * scale * touching, ftz * scale * touching, fn_touching,
+  const double gx = ftx * scale * touching, gy = fty * scale * touching,
+               gz = ftz * scale * touching;
+  // Torques from the branch vectors: only F_t has a moment; on a the force
+  // is -F at la n, on b it is F at -lb n, both giving -l (n x F_t). The
+  // per-particle sum multiplies by l.
+  return {gx, gy, gz, fn_touching,
+          fn_touching * nx + gx, fn_touching * ny + gy, fn_touching * nz + gz,
+          nz * gy - ny * gz, nx * gz - nz * gx, ny * gx - nx * gy,
           dashpot * touching, vn, friction_loss};
+}
+
+// The last step's dashpot force against v_n centred on that step, the mean
+// of its v_n (the stored force over c_n) and this step's, times 2: the
+// dashpot's work in leapfrog's own terms (energy_ledger.hpp), summed per
+// block and halved with dt there.
+inline double dashpot_work(double previous, double inv_cn, double vn) {
+  return previous * std::fma(previous, inv_cn, vn);
 }
 
 // 1 / k, or 0 without that spring or dashpot (then nothing slips, or no
@@ -142,20 +160,13 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
       fty[c] = f.fty;
       ftz[c] = f.ftz;
       overlap_out[c] = overlap;
-      fx[c] = f.fn * nx + f.ftx;
-      fy[c] = f.fn * ny + f.fty;
-      fz[c] = f.fn * nz + f.ftz;
-      // Torques from the branch vectors: only F_t has a moment; on a the force
-      // is -F at la n, on b it is F at -lb n, both giving -l (n x F_t). The
-      // per-particle sum multiplies by l.
-      mx_out[c] = nz * f.fty - ny * f.ftz;
-      my_out[c] = nx * f.ftz - nz * f.ftx;
-      mz_out[c] = ny * f.ftx - nx * f.fty;
-      // The last step's dashpot against v_n centred on that step, the mean
-      // of its v_n (the stored force over c_n) and this step's: the
-      // dashpot's work in leapfrog's own terms (energy_ledger.hpp).
-      const double previous = dashpot[c];
-      viscous += previous * std::fma(previous, AllAlike ? inv_cn : inverse(cn_c), f.vn);
+      fx[c] = f.fx;
+      fy[c] = f.fy;
+      fz[c] = f.fz;
+      mx_out[c] = f.mx;
+      my_out[c] = f.my;
+      mz_out[c] = f.mz;
+      viscous += dashpot_work(dashpot[c], AllAlike ? inv_cn : inverse(cn_c), f.vn);
       dashpot[c] = static_cast<float>(f.dashpot);
       // Alike slots share k_t: divided once per block.
       friction_loss += AllAlike ? f.friction : f.friction * inverse(kt_c);

@@ -153,7 +153,7 @@ void RowJournal::sync() {
 }
 
 RowJournal::Contents RowJournal::read(const std::string& path,
-                                      const std::vector<std::size_t>& widths, bool with_rows) {
+                                      const std::vector<std::size_t>& widths, Part part) {
   Cursor c(path);
   if (!c.is_open()) throw std::runtime_error(fmt::format("{}: cannot open the row journal", path));
   char magic[kMagicBytes];
@@ -178,7 +178,7 @@ RowJournal::Contents RowJournal::read(const std::string& path,
   if (!ok || std::memcmp(header.data() + header.size() - 8, &stored_sum, 8) != 0)
     throw std::runtime_error(fmt::format(
         "{}: the row journal's header is damaged, or it belongs to tables of other widths", path));
-  if (!with_rows) return contents;
+  if (part == Part::header) return contents;
 
   contents.rows.resize(widths.size());
   while (c.left() > 0) {

@@ -55,7 +55,9 @@ std::vector<std::vector<double>> rows_of(const std::string& results,
 
 std::string stored_run_config(const std::string& dir) {
   const std::string journal = journal_path(dir);
-  if (fs::exists(journal)) return RowJournal::read(journal, widths_of(result_tables()), false).config_toml;
+  if (fs::exists(journal))
+    return RowJournal::read(journal, widths_of(result_tables()), RowJournal::Part::header)
+        .config_toml;
   return read_root_attribute((fs::path(dir) / "results.h5").string(), "config");
 }
 

@@ -44,11 +44,13 @@ class RowJournal {
     std::vector<std::vector<double>> rows;  // row-major per table
     std::string damage;  // empty, or where and why reading stopped (a torn or damaged record)
   };
+  // How much of the file `read` takes: all of it, or the header alone (the
+  // config, without reading a single row).
+  enum class Part { everything, header };
   // Throws std::runtime_error when the file is not a journal of tables of
-  // these widths, or its header is damaged. Without `with_rows`, only the
-  // header is read (the config).
+  // these widths, or its header is damaged.
   static Contents read(const std::string& path, const std::vector<std::size_t>& widths,
-                       bool with_rows = true);
+                       Part part = Part::everything);
 
  private:
   void write_record(std::size_t table);

@@ -62,7 +62,7 @@ TEST(RowJournal, ReadsBackEveryRowBitForBit) {
   EXPECT_EQ(c.rows[1][8], 2000.0);
   // The header alone: the config, no rows.
   const vt::RowJournal::Contents header =
-      vt::RowJournal::read((s.dir / "j").string(), kWidths, false);
+      vt::RowJournal::read((s.dir / "j").string(), kWidths, vt::RowJournal::Part::header);
   EXPECT_EQ(header.config_toml, kConfig);
   EXPECT_TRUE(header.rows.empty());
 }
