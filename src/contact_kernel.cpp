@@ -110,11 +110,13 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
 void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
                          StepDissipation& dissipation, PairLoads loads) {
   const ItemRange mine = thread_share(pc.size(), StepDissipation::kBlock);
-  const bool gathers = loads == PairLoads::gathers ||
-                       (loads == PairLoads::by_size && pc.size() >= kGatherSlots);
-  (gathers ? pair_loop_with_gathers : pair_loop)(pc, p, friction, dt, mine,
-                                                 dissipation.pair_viscous.data(),
-                                                 dissipation.pair_friction.data());
+  if (loads == PairLoads::by_size)
+    loads = pc.size() >= kPrefetchSlots ? PairLoads::gathers_prefetching
+            : pc.size() >= kGatherSlots ? PairLoads::gathers
+                                        : PairLoads::scalar;
+  (loads == PairLoads::scalar ? pair_loop : pair_loop_with_gathers)(
+      pc, p, friction, dt, mine, loads == PairLoads::gathers_prefetching,
+      dissipation.pair_viscous.data(), dissipation.pair_friction.data());
 }
 
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,

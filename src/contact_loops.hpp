@@ -96,6 +96,31 @@ inline double dashpot_work(double previous, double inv_cn, double vn) {
 // dashpot force was stored).
 inline double inverse(double k) { return k > 0.0 ? 1.0 / k : 0.0; }
 
+// Into the cache ahead of the pair loop (PairLoads::gathers_prefetching):
+// the kinematics (and the radii, unless all alike) of the farthest partner
+// of particles [from, to), the "b" of each one's last slot (its slots are
+// sorted by b). In cell order that partner is a layer of cells ahead: in a
+// large sample a stream the hardware prefetchers lose among the loop's
+// thirty others, so each of its loads waited on memory.
+inline void prefetch_farthest_partners(const PairContacts& pc, const Particles& p,
+                                       std::size_t from, std::size_t to, bool radii) {
+  if (pc.a_begin.size() != p.size() + 1) return;  // no CSR (slots built by hand)
+  const Index *__restrict a_begin = pc.a_begin.data(), *__restrict b = pc.b.data();
+  to = std::min(to, p.size());
+  for (std::size_t i = from; i < to; ++i) {
+    if (a_begin[i + 1] == a_begin[i]) continue;
+    const std::size_t j = as_size(b[a_begin[i + 1] - 1]);
+    for (const double* v : {p.x.data(), p.y.data(), p.z.data(), p.vx.data(), p.vy.data(),
+                            p.vz.data(), p.wx.data(), p.wy.data(), p.wz.data()})
+      __builtin_prefetch(v + j, 0, 3);
+    if (radii) __builtin_prefetch(p.radius.data() + j, 0, 3);
+  }
+}
+
+// How far ahead of the loop prefetch_farthest_partners works: about 64
+// slots (10 to 40 particles measured the same at 10^6).
+constexpr std::size_t kPrefetchAhead = 21;
+
 // AllAlike: the spheres share one radius and the slots one set of
 // constants (contacts.hpp), read as scalars instead of per slot.
 // YadeDashpot: the dashpot acts on Yade's incident velocity, v_n scaled by
@@ -105,7 +130,8 @@ inline double inverse(double k) { return k > 0.0 ? 1.0 / k : 0.0; }
 // in a fast compaction) on the dashpot's work, in that mode only.
 template <bool AllAlike, bool YadeDashpot>
 void pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
-                 ItemRange slots, double* viscous_blocks, double* friction_blocks) {
+                 ItemRange slots, bool prefetch, double* viscous_blocks,
+                 double* friction_blocks) {
   const Index* __restrict a = pc.a.data();
   const Index* __restrict b = pc.b.data();
   const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
@@ -130,6 +156,9 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
   for (std::size_t first = slots.begin; first < slots.end; first += block) {
     const std::size_t last = std::min(slots.end, first + block);
     double viscous = 0.0, friction_loss = 0.0;
+    if (prefetch)
+      prefetch_farthest_partners(pc, p, as_size(a[first]) + kPrefetchAhead,
+                                 as_size(a[last - 1]) + 1 + kPrefetchAhead, !AllAlike);
 #pragma omp simd reduction(+ : viscous, friction_loss)
     for (std::size_t c = first; c < last; ++c) {
       const Index i = a[c], j = b[c];
@@ -178,20 +207,17 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
 
 // The pair loop for these slots, with the template arguments the slots ask for.
 void pair_loop(PairContacts& pc, const Particles& p, double friction, double dt, ItemRange slots,
-               double* viscous_blocks, double* friction_blocks) {
-  if (pc.yade_dashpot)
-    (pc.alike ? pair_forces<true, true> : pair_forces<false, true>)(pc, p, friction, dt, slots,
-                                                                     viscous_blocks, friction_blocks);
-  else if (pc.alike)
-    pair_forces<true, false>(pc, p, friction, dt, slots, viscous_blocks, friction_blocks);
-  else
-    pair_forces<false, false>(pc, p, friction, dt, slots, viscous_blocks, friction_blocks);
+               bool prefetch, double* viscous_blocks, double* friction_blocks) {
+  const auto loop = pc.yade_dashpot ? (pc.alike ? pair_forces<true, true> : pair_forces<false, true>)
+                                    : (pc.alike ? pair_forces<true, false> : pair_forces<false, false>);
+  loop(pc, p, friction, dt, slots, prefetch, viscous_blocks, friction_blocks);
 }
 
 }  // namespace
 
 // The same loop built with hardware gathers (pair_loop_gathers.cpp).
 void pair_loop_with_gathers(PairContacts& pc, const Particles& p, double friction, double dt,
-                            ItemRange slots, double* viscous_blocks, double* friction_blocks);
+                            ItemRange slots, bool prefetch, double* viscous_blocks,
+                            double* friction_blocks);
 
 }  // namespace vt

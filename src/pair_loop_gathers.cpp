@@ -6,8 +6,9 @@
 namespace vt {
 
 void pair_loop_with_gathers(PairContacts& pc, const Particles& p, double friction, double dt,
-                            ItemRange slots, double* viscous_blocks, double* friction_blocks) {
-  pair_loop(pc, p, friction, dt, slots, viscous_blocks, friction_blocks);
+                            ItemRange slots, bool prefetch, double* viscous_blocks,
+                            double* friction_blocks) {
+  pair_loop(pc, p, friction, dt, slots, prefetch, viscous_blocks, friction_blocks);
 }
 
 }  // namespace vt

@@ -16,14 +16,21 @@ namespace vt {
 
 // How the pair loop reads the ~18 scattered particle values of each slot:
 // by scalar loads, or by hardware gathers (one build of the loop each, the
-// same arithmetic, so the same bits: tested). Measured on Zen 4 over the
-// lattice, the whole step, fastest of 5 alternating processes: gathers cost
-// 7-9 % at 10^3 particles and on the reference sample, 3 % at 10^4 and
+// same arithmetic, so the same bits: tested), and in large samples with the
+// farthest partner of each particle prefetched (contact_loops.hpp), which
+// changes no arithmetic either. Measured over the lattice, the whole step,
+// fastest of 5 alternating processes, one thread. Gathers, on Zen 4: they
+// cost 7-9 % at 10^3 particles and on the reference sample, 3 % at 10^4 and
 // 1.5 % at 50,653 (148,000 slots), and win 10 % at 74,088 (218,000 slots),
 // 6 % at 97,336 and 8.5 % at 10^6, where the loads wait on memory rather
-// than on issue slots. `by_size` takes gathers from kGatherSlots on.
-enum class PairLoads { by_size, scalar, gathers };
-constexpr std::size_t kGatherSlots = 196'608;  // 3 x 2^16: ~65,000 spheres
+// than on issue slots (Zen 5: -8 %, -4 %, -1 % at 10^3, 10^4, 50,653).
+// Prefetching, on Zen 5: -4 % at 97,336 (286,000 slots), +2 % at 148,877
+// (438,000), +4 % at 216,000, +13 % at 274,625 and +9 to 12 % at 10^6.
+// `by_size` takes gathers from kGatherSlots on and prefetches from
+// kPrefetchSlots on.
+enum class PairLoads { by_size, scalar, gathers, gathers_prefetching };
+constexpr std::size_t kGatherSlots = 196'608;    // 3 x 2^16: ~65,000 spheres
+constexpr std::size_t kPrefetchSlots = 393'216;  // 6 x 2^16: ~130,000 spheres
 
 // Sphere-sphere slots: overlap, normal force k_n u_n - c_n v_n (unclipped),
 // tangential force rotated with the contact plane, incremented by -k_t v_t dt

@@ -611,11 +611,11 @@ TEST(ContactLaw, SharedConstantsGiveTheSameBitsAsPerSlotConstants) {
 }
 
 // The pair loop's two builds (contact_kernel.hpp, PairLoads): scalar loads
-// and hardware gathers read the same values and do the same arithmetic, so
-// every result, the carried state and the dissipation sums must have the
-// same bits, in each of the loop's variants (shared or per-slot constants,
-// plain or Yade's dashpot), and for any thread count. On a sheared sample,
-// from the same state.
+// and hardware gathers, the latter with and without prefetching, read the
+// same values and do the same arithmetic, so every result, the carried
+// state and the dissipation sums must have the same bits, in each of the
+// loop's variants (shared or per-slot constants, plain or Yade's dashpot),
+// and for any thread count. On a sheared sample, from the same state.
 TEST(ContactLaw, BothBuildsOfThePairLoopGiveTheSameBits) {
   const vt_test::OneThread one_thread;
   vt::Simulation sim = sheared_small_sample();
@@ -627,33 +627,35 @@ TEST(ContactLaw, BothBuildsOfThePairLoopGiveTheSameBits) {
     return a.size() == b.size() && !a.empty() &&
            std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
   };
-  for (const bool yade : {false, true})
-    for (const vt::PairContacts* start : {&sim.pairs, &per_slot}) {
-      SCOPED_TRACE(std::string(start->alike ? "shared" : "per-slot") + " constants, " +
-                   (yade ? "Yade's" : "plain") + " dashpot");
-      vt::PairContacts scalar = *start, gathers = *start;
-      scalar.yade_dashpot = gathers.yade_dashpot = yade;
-      vt::StepDissipation scalar_sums, gather_sums;
-      scalar_sums.fit(0, scalar.size(), 0);
-      gather_sums.fit(0, gathers.size(), 0);
-      // Two calls: the second reads the state and dashpot forces the first
-      // wrote. The gathers' work-shared by 3 threads, as a step shares it.
-      for (int call = 0; call < 2; ++call) {
-        vt::compute_pair_forces(scalar, sim.particles, sim.friction, sim.dt, scalar_sums,
-                                vt::PairLoads::scalar);
+  for (const vt::PairLoads loads : {vt::PairLoads::gathers, vt::PairLoads::gathers_prefetching})
+    for (const bool yade : {false, true})
+      for (const vt::PairContacts* start : {&sim.pairs, &per_slot}) {
+        SCOPED_TRACE(std::string(start->alike ? "shared" : "per-slot") + " constants, " +
+                     (yade ? "Yade's" : "plain") + " dashpot, " +
+                     (loads == vt::PairLoads::gathers ? "gathers" : "gathers and prefetch"));
+        vt::PairContacts scalar = *start, gathers = *start;
+        scalar.yade_dashpot = gathers.yade_dashpot = yade;
+        vt::StepDissipation scalar_sums, gather_sums;
+        scalar_sums.fit(0, scalar.size(), 0);
+        gather_sums.fit(0, gathers.size(), 0);
+        // Two calls: the second reads the state and dashpot forces the first
+        // wrote. The gathers' work-shared by 3 threads, as a step shares it.
+        for (int call = 0; call < 2; ++call) {
+          vt::compute_pair_forces(scalar, sim.particles, sim.friction, sim.dt, scalar_sums,
+                                  vt::PairLoads::scalar);
 #pragma omp parallel num_threads(3)
-        vt::compute_pair_forces(gathers, sim.particles, sim.friction, sim.dt, gather_sums,
-                                vt::PairLoads::gathers);
+          vt::compute_pair_forces(gathers, sim.particles, sim.friction, sim.dt, gather_sums,
+                                  loads);
+        }
+        for (auto m : {&vt::PairContacts::ftx, &vt::PairContacts::fty, &vt::PairContacts::ftz,
+                       &vt::PairContacts::overlap, &vt::PairContacts::fx, &vt::PairContacts::fy,
+                       &vt::PairContacts::fz, &vt::PairContacts::mx, &vt::PairContacts::my,
+                       &vt::PairContacts::mz})
+          EXPECT_TRUE(same_bits(scalar.*m, gathers.*m));
+        EXPECT_TRUE(same_bits(scalar.dashpot, gathers.dashpot));
+        EXPECT_TRUE(same_bits(scalar_sums.pair_viscous, gather_sums.pair_viscous));
+        EXPECT_TRUE(same_bits(scalar_sums.pair_friction, gather_sums.pair_friction));
+        // Not vacuous: the second call had dissipation to count.
+        EXPECT_GT(scalar_sums.pair_viscous[0] + scalar_sums.pair_friction[0], 0.0);
       }
-      for (auto m : {&vt::PairContacts::ftx, &vt::PairContacts::fty, &vt::PairContacts::ftz,
-                     &vt::PairContacts::overlap, &vt::PairContacts::fx, &vt::PairContacts::fy,
-                     &vt::PairContacts::fz, &vt::PairContacts::mx, &vt::PairContacts::my,
-                     &vt::PairContacts::mz})
-        EXPECT_TRUE(same_bits(scalar.*m, gathers.*m));
-      EXPECT_TRUE(same_bits(scalar.dashpot, gathers.dashpot));
-      EXPECT_TRUE(same_bits(scalar_sums.pair_viscous, gather_sums.pair_viscous));
-      EXPECT_TRUE(same_bits(scalar_sums.pair_friction, gather_sums.pair_friction));
-      // Not vacuous: the second call had dissipation to count.
-      EXPECT_GT(scalar_sums.pair_viscous[0] + scalar_sums.pair_friction[0], 0.0);
-    }
 }
