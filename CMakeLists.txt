@@ -151,6 +151,15 @@ if(VIBROTRIAX_TESTS)
                                       LABELS ${kind}-slow)
     endforeach()
   endforeach()
+  # The pair loop's prefetches (contact_loops.hpp) change no result, so no
+  # test of behaviour sees them; GCC once dropped them all without a word
+  # (it deletes calls to functions it finds pure). So the library's code is
+  # checked for them: two builds of the loop, ten prefetches each.
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+    add_test(NAME Build.PairLoopKeepsItsPrefetches
+             COMMAND bash -c "n=$(objdump -d \"$<TARGET_FILE:vibrotriax_core>\" | grep -c prefetcht0); echo \"$n prefetch instructions\"; ((n >= 20))")
+    set_tests_properties(Build.PairLoopKeepsItsPrefetches PROPERTIES LABELS unit)
+  endif()
   # The figures' scripts on synthetic directories of every kind (Python).
   find_program(VT_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
   add_test(NAME PlotScripts.SyntheticRunsSweepsAndStudies

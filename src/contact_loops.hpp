@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "plain_loops.hpp"
 #include "vibrotriax/contact_kernel.hpp"
 #include "vibrotriax/thread_share.hpp"
 
@@ -101,8 +102,11 @@ inline double inverse(double k) { return k > 0.0 ? 1.0 / k : 0.0; }
 // of particles [from, to), the "b" of each one's last slot (its slots are
 // sorted by b). In cell order that partner is a layer of cells ahead: in a
 // large sample a stream the hardware prefetchers lose among the loop's
-// thirty others, so each of its loads waited on memory.
-inline void prefetch_farthest_partners(const PairContacts& pc, const Particles& p,
+// thirty others, so each of its loads waited on memory. Not vectorised:
+// GCC's vectoriser drops prefetches, and its vector version of this loop
+// had none left. Not inlined, so that the attribute holds (one call per
+// block of slots).
+[[gnu::noipa]] VT_PLAIN_LOOPS void prefetch_farthest_partners(const PairContacts& pc, const Particles& p,
                                        std::size_t from, std::size_t to, bool radii) {
   if (pc.a_begin.size() != p.size() + 1) return;  // no CSR (slots built by hand)
   const Index *__restrict a_begin = pc.a_begin.data(), *__restrict b = pc.b.data();
