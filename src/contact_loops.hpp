@@ -11,7 +11,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "plain_loops.hpp"
 #include "vibrotriax/contact_kernel.hpp"
 #include "vibrotriax/thread_share.hpp"
 
@@ -97,17 +96,24 @@ inline double dashpot_work(double previous, double inv_cn, double vn) {
 // dashpot force was stored).
 inline double inverse(double k) { return k > 0.0 ? 1.0 / k : 0.0; }
 
+// GCC deletes calls to a function it finds pure, and to GCC a function of
+// prefetches is pure: noipa keeps it from looking (clang keeps the calls).
+#if defined(__GNUC__) && !defined(__clang__)
+#define VT_KEEP_CALLS __attribute__((noipa))
+#else
+#define VT_KEEP_CALLS __attribute__((noinline))
+#endif
+
 // Into the cache ahead of the pair loop (PairLoads::gathers_prefetching):
 // the kinematics (and the radii, unless all alike) of the farthest partner
 // of particles [from, to), the "b" of each one's last slot (its slots are
 // sorted by b). In cell order that partner is a layer of cells ahead: in a
 // large sample a stream the hardware prefetchers lose among the loop's
-// thirty others, so each of its loads waited on memory. Not vectorised:
-// GCC's vectoriser drops prefetches, and its vector version of this loop
-// had none left. Not inlined, so that the attribute holds (one call per
-// block of slots).
-[[gnu::noipa]] VT_PLAIN_LOOPS void prefetch_farthest_partners(const PairContacts& pc, const Particles& p,
-                                       std::size_t from, std::size_t to, bool radii) {
+// thirty others, so each of its loads waited on memory. One call per block
+// of slots; test Build.PairLoopKeepsItsPrefetches checks that the prefetch
+// instructions are in the library.
+VT_KEEP_CALLS void prefetch_farthest_partners(const PairContacts& pc, const Particles& p,
+                                              std::size_t from, std::size_t to, bool radii) {
   if (pc.a_begin.size() != p.size() + 1) return;  // no CSR (slots built by hand)
   const Index *__restrict a_begin = pc.a_begin.data(), *__restrict b = pc.b.data();
   to = std::min(to, p.size());

@@ -3,13 +3,16 @@
 #include <algorithm>
 #include <cmath>
 
-#include "plain_loops.hpp"
-
 namespace vt {
 
 // Not vectorised: the loops run over a particle's few slots (about 3 per
 // side), too few for GCC's vectorised versions with their trip-count
-// dispatch to pay.
+// dispatch to pay. (GCC's attribute; clang does not know it, and need not.)
+#if defined(__GNUC__) && !defined(__clang__)
+#define VT_PLAIN_LOOPS __attribute__((optimize("no-tree-vectorize")))
+#else
+#define VT_PLAIN_LOOPS
+#endif
 
 VT_PLAIN_LOOPS void sum_forces(
     const Particles& p, const PairContacts& pc, const WallContacts& wc, std::size_t begin,

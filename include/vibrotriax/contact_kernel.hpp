@@ -24,8 +24,8 @@ namespace vt {
 // 1.5 % at 50,653 (148,000 slots), and win 10 % at 74,088 (218,000 slots),
 // 6 % at 97,336 and 8.5 % at 10^6, where the loads wait on memory rather
 // than on issue slots (Zen 5: -8 %, -4 %, -1 % at 10^3, 10^4, 50,653).
-// Prefetching, on Zen 5: -4 % at 97,336 (286,000 slots), +2 % at 148,877
-// (438,000), +4 % at 216,000, +13 % at 274,625 and +9 to 12 % at 10^6.
+// Prefetching, on Zen 5: -3 % at 97,336 (286,000 slots), +4 % at 148,877
+// (438,000), +8 % at 216,000, +5 % at 421,875 and +10 % at 10^6.
 // `by_size` takes gathers from kGatherSlots on and prefetches from
 // kPrefetchSlots on.
 enum class PairLoads { by_size, scalar, gathers, gathers_prefetching };
