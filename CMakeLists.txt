@@ -154,7 +154,8 @@ if(VIBROTRIAX_TESTS)
   # The pair loop's prefetches (contact_loops.hpp) change no result, so no
   # test of behaviour sees them; GCC once dropped them all without a word
   # (it deletes calls to functions it finds pure). So the library's code is
-  # checked for them: two builds of the loop, ten prefetches each.
+  # checked for them: each build of the loop has at least ten, so at least
+  # 20 in all (38 with GCC 12, which makes two copies per build).
   if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
     add_test(NAME Build.PairLoopKeepsItsPrefetches
              COMMAND bash -c "n=$(objdump -d \"$<TARGET_FILE:vibrotriax_core>\" | grep -c prefetcht0); echo \"$n prefetch instructions\"; ((n >= 20))")
