@@ -10,8 +10,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "vibrotriax/contact_kernel.hpp"
+#include "vibrotriax/sorted_gather.hpp"
 #include "vibrotriax/thread_share.hpp"
 
 namespace vt {
@@ -150,6 +152,21 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
   const double *__restrict wx = p.wx.data(), *__restrict wy = p.wy.data(),
                *__restrict wz = p.wz.data();
   const double* __restrict radius = p.radius.data();
+  constexpr std::size_t block = StepDissipation::kBlock;
+  // The "a" ends' kinematics (and radii), read through the sorted index a
+  // block at a time (sorted_gather.hpp) where that is faster: then slot c's
+  // are at a_end[m][c - first], and the loop loads them as vectors.
+  alignas(64) double a_end[AllAlike ? 9 : 10][block];
+  const double* const a_values[10] = {x, y, z, vx, vy, vz, wx, wy, wz, radius};
+  const auto a_side = [&](std::size_t m) -> const double* {
+    return kSortedGatherPermutes ? a_end[m] : a_values[m];
+  };
+  const double *__restrict xa = a_side(0), *__restrict ya = a_side(1), *__restrict za = a_side(2);
+  const double *__restrict vxa = a_side(3), *__restrict vya = a_side(4), *__restrict vza = a_side(5);
+  const double *__restrict wxa = a_side(6), *__restrict wya = a_side(7), *__restrict wza = a_side(8);
+  const double* __restrict radius_a = AllAlike ? radius : a_side(9);
+  // Slot c's "a" end: its place in a_end, or its particle.
+  using AEnd = std::conditional_t<kSortedGatherPermutes, std::size_t, Index>;
   const double *__restrict kn = pc.kn.data(), *__restrict cn = pc.cn.data();
   const AlikeConstants alike = pc.alike.value_or(AlikeConstants{});
   const double kt_per_kn = pc.tangential_ratio;
@@ -162,19 +179,20 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
   double *__restrict fx = pc.fx.data(), *__restrict fy = pc.fy.data(), *__restrict fz = pc.fz.data();
   double *__restrict mx_out = pc.mx.data(), *__restrict my_out = pc.my.data(),
          *__restrict mz_out = pc.mz.data();
-  constexpr std::size_t block = StepDissipation::kBlock;
   for (std::size_t first = slots.begin; first < slots.end; first += block) {
     const std::size_t last = std::min(slots.end, first + block);
     double viscous = 0.0, friction_loss = 0.0;
     if (prefetch)
       prefetch_farthest_partners(pc, p, as_size(a[first]) + kPrefetchAhead,
                                  as_size(a[last - 1]) + 1 + kPrefetchAhead, !AllAlike);
+    if constexpr (kSortedGatherPermutes) gather_sorted(a, first, last, p.size(), a_values, a_end);
 #pragma omp simd reduction(+ : viscous, friction_loss)
     for (std::size_t c = first; c < last; ++c) {
-      const Index i = a[c], j = b[c];
-      const double ra = AllAlike ? alike.radius : radius[i], rb = AllAlike ? alike.radius : radius[j];
+      const AEnd i = kSortedGatherPermutes ? static_cast<AEnd>(c - first) : static_cast<AEnd>(a[c]);
+      const Index j = b[c];
+      const double ra = AllAlike ? alike.radius : radius_a[i], rb = AllAlike ? alike.radius : radius[j];
       const double kn_c = AllAlike ? alike.kn : kn[c], cn_c = AllAlike ? alike.cn : cn[c];
-      const double dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
+      const double dx = x[j] - xa[i], dy = y[j] - ya[i], dz = z[j] - za[i];
       const double distance = std::sqrt(dx * dx + dy * dy + dz * dz);
       const double inv = 1.0 / distance;
       const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
@@ -182,14 +200,14 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
       // Branch lengths from each centre to the contact point.
       const double la = ra - 0.5 * overlap, lb = rb - 0.5 * overlap;
       // Contact-point velocities: v_a + w_a x (la n) and v_b + w_b x (-lb n).
-      const double cax = wy[i] * nz - wz[i] * ny, cay = wz[i] * nx - wx[i] * nz,
-                   caz = wx[i] * ny - wy[i] * nx;
+      const double cax = wya[i] * nz - wza[i] * ny, cay = wza[i] * nx - wxa[i] * nz,
+                   caz = wxa[i] * ny - wya[i] * nx;
       const double cbx = wy[j] * nz - wz[j] * ny, cby = wz[j] * nx - wx[j] * nz,
                    cbz = wx[j] * ny - wy[j] * nx;
-      const double vrx = (vx[j] - lb * cbx) - (vx[i] + la * cax);
-      const double vry = (vy[j] - lb * cby) - (vy[i] + la * cay);
-      const double vrz = (vz[j] - lb * cbz) - (vz[i] + la * caz);
-      const double spin_n = (wx[i] + wx[j]) * nx + (wy[i] + wy[j]) * ny + (wz[i] + wz[j]) * nz;
+      const double vrx = (vx[j] - lb * cbx) - (vxa[i] + la * cax);
+      const double vry = (vy[j] - lb * cby) - (vya[i] + la * cay);
+      const double vrz = (vz[j] - lb * cbz) - (vza[i] + la * caz);
+      const double spin_n = (wxa[i] + wx[j]) * nx + (wya[i] + wy[j]) * ny + (wza[i] + wz[j]) * nz;
 
       const double kt_c = kt_per_kn * kn_c;
       const double cn_v = YadeDashpot ? cn_c * ((ra + rb) / (ra + rb - overlap)) : cn_c;
