@@ -31,12 +31,12 @@ set(VT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
 set(VT_MATH -fno-math-errno -ffp-contract=off)
 set(VT_ARCH "")
 if(VIBROTRIAX_NATIVE)
-  # No hardware gathers: the contact loop reads ~20 scattered values per
-  # slot, and on the AMD EPYC (Zen 4) machines we run on, scalar loads
-  # feeding vector arithmetic are faster than vgather (the whole step 7 %
-  # on the 10^4 lattice, measured again after the wall kernel vectorised)
-  # until the sample outgrows the caches: then the pair loop's second build
-  # has them (below).
+  # No hardware gathers: the contact loop reads ~10 scattered values per
+  # slot (~20 without AVX-512), and on the AMD EPYC (Zen 4, Zen 5) machines
+  # we run on, scalar loads feeding vector arithmetic are faster than
+  # vgather (the whole step 7 % on the 10^4 lattice, measured again after
+  # the wall kernel vectorised) until the sample outgrows the caches: then
+  # the pair loop's second build has them (below).
   set(VT_ARCH -march=native "-mtune-ctrl=^use_gather_2parts,^use_gather_4parts,^use_gather")
 endif()
 
