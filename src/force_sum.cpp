@@ -14,6 +14,15 @@ namespace vt {
 #define VT_PLAIN_LOOPS
 #endif
 
+// How many slots of each side the sum takes without a branch (selects): a
+// particle has about three as "a" and three as "b" (some six candidate
+// partners each), but how many varies from one particle to the next, and
+// a loop's exit then costs a mispredicted branch per particle and side. The
+// sum was 5 to 8 % slower without (10^3 lattice, Zen 5; 3 and 4 measured
+// the same on the reference sample). Few spheres touch a wall: that loop
+// stays a loop.
+constexpr Index kUnrolled = 3;
+
 VT_PLAIN_LOOPS void sum_forces(
     const Particles& p, const PairContacts& pc, const WallContacts& wc, std::size_t begin,
     std::size_t end, ForceBlock& out) {
@@ -25,11 +34,20 @@ VT_PLAIN_LOOPS void sum_forces(
   }
   // Raw restrict pointers, so the compiler keeps them in registers.
   const Index *__restrict a_begin = pc.a_begin.data(), *__restrict b_begin = pc.b_begin.data(),
-              *__restrict b_slot = pc.b_slot.data(), *__restrict w_begin = wc.particle_begin.data();
-  const double *__restrict cfx = pc.fx.data(), *__restrict cfy = pc.fy.data(),
-               *__restrict cfz = pc.fz.data();
-  const double *__restrict cmx = pc.mx.data(), *__restrict cmy = pc.my.data(),
-               *__restrict cmz = pc.mz.data(), *__restrict pair_overlap = pc.overlap.data();
+              *__restrict w_begin = wc.particle_begin.data();
+  const Index* __restrict b_slot = pc.b_slot.data();
+  // The first kUnrolled slots of each side go without a branch: absent ones
+  // read slot 0 and are not kept. Without any pair slot they read a zero of
+  // their own instead.
+  static constexpr double kNoSlot[1] = {0.0};
+  static constexpr Index kNoIndex[1] = {0};
+  const bool any = pc.size() > 0;
+  const auto slots = [any](const AlignedVector<double>& v) { return any ? v.data() : kNoSlot; };
+  const double *__restrict cfx = slots(pc.fx), *__restrict cfy = slots(pc.fy),
+               *__restrict cfz = slots(pc.fz);
+  const double *__restrict cmx = slots(pc.mx), *__restrict cmy = slots(pc.my),
+               *__restrict cmz = slots(pc.mz), *__restrict pair_overlap = slots(pc.overlap);
+  b_slot = any ? b_slot : kNoIndex;
   const double *__restrict wfx = wc.fx.data(), *__restrict wfy = wc.fy.data(),
                *__restrict wfz = wc.fz.data();
   const double *__restrict wmx = wc.mx.data(), *__restrict wmy = wc.my.data(),
@@ -46,7 +64,19 @@ VT_PLAIN_LOOPS void sum_forces(
     // rounded result from libm without) and for any thread count (the loops
     // are scalar: no vector body whose remainder could round otherwise, the
     // reason the kernels have none).
-    for (Index c = a_begin[i]; c < a_begin[i + 1]; ++c) {
+    const Index a_first = a_begin[i], a_end = a_begin[i + 1];
+    for (Index k = 0; k < kUnrolled; ++k) {
+      const bool present = a_first + k < a_end;
+      const Index c = present ? a_first + k : 0;
+      const double l = std::fma(-0.5, pair_overlap[c], r);
+      fx = present ? fx - cfx[c] : fx;
+      fy = present ? fy - cfy[c] : fy;
+      fz = present ? fz - cfz[c] : fz;
+      tx = present ? std::fma(l, cmx[c], tx) : tx;
+      ty = present ? std::fma(l, cmy[c], ty) : ty;
+      tz = present ? std::fma(l, cmz[c], tz) : tz;
+    }
+    for (Index c = a_first + kUnrolled; c < a_end; ++c) {
       const double l = std::fma(-0.5, pair_overlap[c], r);
       fx -= cfx[c];
       fy -= cfy[c];
@@ -55,7 +85,19 @@ VT_PLAIN_LOOPS void sum_forces(
       ty = std::fma(l, cmy[c], ty);
       tz = std::fma(l, cmz[c], tz);
     }
-    for (Index s = b_begin[i]; s < b_begin[i + 1]; ++s) {
+    const Index b_first = b_begin[i], b_end = b_begin[i + 1];
+    for (Index k = 0; k < kUnrolled; ++k) {
+      const bool present = b_first + k < b_end;
+      const Index c = b_slot[present ? b_first + k : 0];
+      const double l = std::fma(-0.5, pair_overlap[c], r);
+      fx = present ? fx + cfx[c] : fx;
+      fy = present ? fy + cfy[c] : fy;
+      fz = present ? fz + cfz[c] : fz;
+      tx = present ? std::fma(l, cmx[c], tx) : tx;
+      ty = present ? std::fma(l, cmy[c], ty) : ty;
+      tz = present ? std::fma(l, cmz[c], tz) : tz;
+    }
+    for (Index s = b_first + kUnrolled; s < b_end; ++s) {
       const Index c = b_slot[s];
       const double l = std::fma(-0.5, pair_overlap[c], r);
       fx += cfx[c];
