@@ -37,19 +37,18 @@ VT_PLAIN_LOOPS void sum_forces(
   // Raw restrict pointers, so the compiler keeps them in registers.
   const Index *__restrict a_begin = pc.a_begin.data(), *__restrict b_begin = pc.b_begin.data(),
               *__restrict w_begin = wc.particle_begin.data();
-  const Index* __restrict b_slot = pc.b_slot.data();
   // The first kUnrolled slots of each side go without a branch: absent ones
   // read slot 0 and are not kept. Without any pair slot they read a zero of
   // their own instead.
   static constexpr double kNoSlot[1] = {0.0};
   static constexpr Index kNoIndex[1] = {0};
   const bool any = pc.size() > 0;
+  const Index* __restrict b_slot = any ? pc.b_slot.data() : kNoIndex;
   const auto slots = [any](const AlignedVector<double>& v) { return any ? v.data() : kNoSlot; };
   const double *__restrict cfx = slots(pc.fx), *__restrict cfy = slots(pc.fy),
                *__restrict cfz = slots(pc.fz);
   const double *__restrict cmx = slots(pc.mx), *__restrict cmy = slots(pc.my),
                *__restrict cmz = slots(pc.mz), *__restrict pair_overlap = slots(pc.overlap);
-  b_slot = any ? b_slot : kNoIndex;
   const double *__restrict wfx = wc.fx.data(), *__restrict wfy = wc.fy.data(),
                *__restrict wfz = wc.fz.data();
   const double *__restrict wmx = wc.mx.data(), *__restrict wmy = wc.my.data(),

@@ -33,10 +33,12 @@ namespace {
 
 // out[m][c - first] = values[m][index[c]] for the slots c in [first, last)
 // (at most Capacity of them) and the first Members arrays of `values`,
-// each of `size` elements, which index[] stays below. `index` ascends. Returns how many
-// slots were read by permuted loads (the rest by scalar loads: where eight
-// slots span eight particles or more, at the end of the arrays, and in the
-// last incomplete vector), so that tests can see both ways taken.
+// each of `size` elements, which index[] stays below; `index` ascends, and
+// `out` is 64-byte aligned (its rows are stored as whole vectors). Returns
+// how many slots were read by permuted loads (the rest by scalar loads:
+// where eight slots span eight particles or more, at the end of the
+// arrays, and in the last incomplete vector), so that tests can see both
+// ways taken.
 template <std::size_t Members, std::size_t Capacity>
 std::size_t gather_sorted(const Index* __restrict index, std::size_t first, std::size_t last,
                           std::size_t size, const double* const* values,
