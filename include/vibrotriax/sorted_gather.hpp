@@ -13,7 +13,7 @@
 
 #include <cstddef>
 
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) && defined(__AVX512VL__)
 #include <immintrin.h>
 #endif
 
@@ -21,7 +21,7 @@
 
 namespace vt {
 
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) && defined(__AVX512VL__)
 constexpr bool kSortedGatherPermutes = true;
 #else
 constexpr bool kSortedGatherPermutes = false;
@@ -33,27 +33,30 @@ namespace {
 
 // out[m][c - first] = values[m][index[c]] for the slots c in [first, last)
 // (at most Capacity of them) and the first Members arrays of `values`,
-// each of `size` elements, which index[] stays below; `index` ascends, and
-// `out` is 64-byte aligned (its rows are stored as whole vectors). Returns
-// how many slots were read by permuted loads (the rest by scalar loads:
-// where eight slots span eight particles or more, at the end of the
-// arrays, and in the last incomplete vector), so that tests can see both
-// ways taken.
+// each of `size` elements, which index[] stays below; `out` is 64-byte
+// aligned (its rows are stored as whole vectors). Correct for any index,
+// fast for an ascending one: eight slots whose particles all lie in the
+// eight from the first one's are read by permuted loads, others by scalar
+// loads (where they span more, at the end of the arrays, in the last
+// incomplete vector, or where the index does not ascend, as in slots built
+// by hand). Returns how many slots took permuted loads, so that tests can
+// see both ways taken.
 template <std::size_t Members, std::size_t Capacity>
 std::size_t gather_sorted(const Index* __restrict index, std::size_t first, std::size_t last,
                           std::size_t size, const double* const* values,
                           double (&out)[Members][Capacity]) {
   std::size_t c = first, permuted = 0;
-#if defined(__AVX512F__)
+#if defined(__AVX512F__) && defined(__AVX512VL__)
   for (; c + 8 <= last; c += 8) {
     const std::size_t base = as_size(index[c]);
-    if (as_size(index[c + 7]) - base < 8 && base + 8 <= size) {
-      // Each slot's particle as a lane of the eight loaded from `base`.
+    // Each slot's particle as a lane of the eight loaded from `base`, if all
+    // are among them (an unsigned compare: below base wraps around).
+    const __m256i slots = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(index + c));
+    const __m256i offset = _mm256_sub_epi32(slots, _mm256_set1_epi32(index[c]));
+    if (_mm256_cmplt_epu32_mask(offset, _mm256_set1_epi32(8)) == 0xFF && base + 8 <= size) {
       // (The zero-masked forms with all lanes kept: GCC 12 warns of the
       // plain ones' undefined source, PR 105593.)
-      const __m256i slots = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(index + c));
-      const __m512i lane =
-          _mm512_maskz_cvtepi32_epi64(0xFF, _mm256_sub_epi32(slots, _mm256_set1_epi32(index[c])));
+      const __m512i lane = _mm512_maskz_cvtepi32_epi64(0xFF, offset);
       for (std::size_t m = 0; m < Members; ++m)
         _mm512_store_pd(out[m] + (c - first),
                          _mm512_maskz_permutexvar_pd(0xFF, lane, _mm512_loadu_pd(values[m] + base)));

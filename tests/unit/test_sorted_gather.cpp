@@ -3,8 +3,9 @@
 // particle, gaps of particles without any, slots up to the last particle),
 // over windows of every alignment and length up to a block, every value must
 // be the indexed one, bit for bit. With AVX-512 both of its ways must have
-// been taken: permuted loads and the scalar ones. The arrays end where an
-// unreadable page begins, so that a load past their end crashes the test.
+// been taken: permuted loads and the scalar ones. And for indices that do
+// not ascend, the same. The arrays end where an unreadable page begins, so
+// that a load past their end crashes the test.
 #include <gtest/gtest.h>
 
 #include <sys/mman.h>
@@ -62,8 +63,25 @@ class GuardedArray {
   double* data_ = nullptr;
 };
 
+// Indices that do not ascend: in each group of eight, particles from three
+// below the group's first to ten above it, so that some groups span fewer
+// than eight from their first and last but reach below the first.
+std::vector<vt::Index> unsorted_index(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<int> offset(-3, 9), first(3, static_cast<int>(kParticles) - 11);
+  std::vector<vt::Index> index;
+  while (index.size() < 3 * kCapacity) {
+    const int base = first(rng);
+    index.push_back(base);
+    for (int k = 1; k < 8; ++k) index.push_back(base + offset(rng));
+    if (index.size() % 16 == 0) index.back() = base + 1;  // first and last close
+  }
+  return index;
+}
+
 template <std::size_t Members>
-void expect_indexed_values(std::uint64_t seed, std::size_t& permuted, std::size_t& gathered) {
+void expect_indexed_values(const std::vector<vt::Index>& index, std::uint64_t seed,
+                           std::size_t& permuted, std::size_t& gathered) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> value(-1.0, 1.0);
   std::vector<std::unique_ptr<GuardedArray>> arrays;
@@ -73,7 +91,6 @@ void expect_indexed_values(std::uint64_t seed, std::size_t& permuted, std::size_
     std::generate_n(arrays.back()->data(), kParticles, [&] { return value(rng); });
     values[m] = arrays.back()->data();
   }
-  const std::vector<vt::Index> index = sorted_index(seed);
   ASSERT_GT(index.size(), 2 * kCapacity);
 
   alignas(64) double out[Members][kCapacity];
@@ -98,13 +115,26 @@ void expect_indexed_values(std::uint64_t seed, std::size_t& permuted, std::size_
 TEST(SortedGather, GivesTheIndexedValuesForEveryWindow) {
   std::size_t permuted = 0, gathered = 0;
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-    expect_indexed_values<9>(seed, permuted, gathered);   // alike spheres
-    expect_indexed_values<10>(seed, permuted, gathered);  // with the radii
+    const std::vector<vt::Index> index = sorted_index(seed);
+    expect_indexed_values<9>(index, seed, permuted, gathered);   // alike spheres
+    expect_indexed_values<10>(index, seed, permuted, gathered);  // with the radii
   }
   if (vt::kSortedGatherPermutes) {
     EXPECT_GT(permuted, gathered / 2) << "the permuted loads were hardly used";
     EXPECT_LT(permuted, gathered) << "the scalar way was never taken";
   } else {
     EXPECT_EQ(permuted, 0u);
+  }
+}
+
+// Correct for any index, not only an ascending one (slots built by hand).
+TEST(SortedGather, GivesTheIndexedValuesForAnIndexThatDoesNotAscend) {
+  std::size_t permuted = 0, gathered = 0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const std::vector<vt::Index> index = unsorted_index(seed);
+    expect_indexed_values<9>(index, seed, permuted, gathered);
+  }
+  if (vt::kSortedGatherPermutes) {
+    EXPECT_GT(permuted, 0u) << "no group within eight of its first";
   }
 }
