@@ -1,6 +1,7 @@
 #include "checkpoint_checks.hpp"
 
 #include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -69,6 +70,25 @@ void check_pairs(const PairContacts& pc, std::size_t n, bool built, const std::s
       if ((*offsets)[i] > (*offsets)[i + 1] || (*offsets)[0] != 0 ||
           static_cast<std::size_t>((*offsets)[n]) != m)
         corrupt(path, "the pair index is not ordered");
+  // The slots sorted by (a, b), as the CSR says, and b_slot listing each
+  // slot once, under its "b": the force sum credits particle i with exactly
+  // the slots these name (a wrong entry would move forces between spheres
+  // without a trace), and the pair loop reads the "a" ends of consecutive
+  // slots as neighbours (sorted_gather.hpp).
+  if (!built) return;
+  std::vector<bool> listed(m, false);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (auto s = as_size(pc.a_begin[i]); s < as_size(pc.a_begin[i + 1]); ++s)
+      if (as_size(pc.a[s]) != i || (s > as_size(pc.a_begin[i]) && pc.b[s - 1] >= pc.b[s]))
+        corrupt(path, fmt::format("pair slot {} is not where the pair index puts it", s));
+    for (auto t = as_size(pc.b_begin[i]); t < as_size(pc.b_begin[i + 1]); ++t) {
+      const auto s = as_size(pc.b_slot[t]);
+      if (as_size(pc.b[s]) != i || listed[s])
+        corrupt(path, fmt::format("pair slot {} is listed under a sphere it does not touch, "
+                                  "or twice", s));
+      listed[s] = true;
+    }
+  }
 }
 
 void check_walls(const WallContacts& wc, std::size_t n, bool built, const std::string& path) {
@@ -89,6 +109,11 @@ void check_walls(const WallContacts& wc, std::size_t n, bool built, const std::s
     if (wc.particle[s] < 0 || static_cast<std::size_t>(wc.particle[s]) >= n || wc.wall[s] < 0 ||
         wc.wall[s] > 5)
       corrupt(path, "a wall contact refers to a particle or wall that does not exist");
+  // Sorted by particle, as the CSR says (the force sum reads them by it).
+  for (std::size_t i = 0; i < n && built; ++i)
+    for (auto s = as_size(wc.particle_begin[i]); s < as_size(wc.particle_begin[i + 1]); ++s)
+      if (as_size(wc.particle[s]) != i)
+        corrupt(path, fmt::format("wall contact {} is not where the wall contact index puts it", s));
 }
 
 }  // namespace

@@ -770,6 +770,24 @@ std::string index_problem(const vt::Checkpoint& c) {
       if ((*offsets)[i] < 0 || (*offsets)[i] > (*offsets)[i + 1] ||
           static_cast<std::size_t>((*offsets)[i + 1]) > m)
         return "a pair offset out of range";
+  // Which slots the force sum credits to which sphere: (a, b) ascending, the
+  // CSR ranges holding exactly each sphere's slots, b_slot a permutation.
+  for (std::size_t s = 1; s < m; ++s)
+    if (std::pair(pc.a[s - 1], pc.b[s - 1]) >= std::pair(pc.a[s], pc.b[s]))
+      return "pair slots not sorted by (a, b)";
+  std::vector<vt::Index> listed(pc.b_slot.begin(), pc.b_slot.end());
+  std::sort(listed.begin(), listed.end());
+  for (std::size_t s = 0; s < m; ++s)
+    if (listed[s] != static_cast<vt::Index>(s)) return "b_slot is not a permutation";
+  for (std::size_t i = 0; i < n; ++i) {
+    for (vt::Index s = pc.a_begin[i]; s < pc.a_begin[i + 1]; ++s)
+      if (pc.a[static_cast<std::size_t>(s)] != static_cast<vt::Index>(i))
+        return "a pair slot outside its a's range";
+    for (vt::Index t = pc.b_begin[i]; t < pc.b_begin[i + 1]; ++t)
+      if (pc.b[static_cast<std::size_t>(pc.b_slot[static_cast<std::size_t>(t)])] !=
+          static_cast<vt::Index>(i))
+        return "a pair slot listed under another b";
+  }
   const auto& wc = c.sim.wall_contacts;
   const std::size_t k = wc.size();
   if (wc.wall.size() != k || wc.fx.size() != k || wc.mz.size() != k || wc.kn.size() != (wc.alike.has_value() ? 0 : k) ||
@@ -783,6 +801,10 @@ std::string index_problem(const vt::Checkpoint& c) {
     if (wc.particle_begin[i] < 0 || wc.particle_begin[i] > wc.particle_begin[i + 1] ||
         static_cast<std::size_t>(wc.particle_begin[i + 1]) > k)
       return "a wall contact offset out of range";
+  for (std::size_t i = 0; i < n; ++i)
+    for (vt::Index s = wc.particle_begin[i]; s < wc.particle_begin[i + 1]; ++s)
+      if (wc.particle[static_cast<std::size_t>(s)] != static_cast<vt::Index>(i))
+        return "a wall contact outside its particle's range";
   const auto& last = c.sim.neighbors.last_build();
   if (last.x.size() != n || last.y.size() != n || last.z.size() != n) return "neighbour positions";
   const int phase = static_cast<int>(c.protocol.phase);
