@@ -107,25 +107,25 @@ inline double inverse(double k) { return k > 0.0 ? 1.0 / k : 0.0; }
 #endif
 
 // Into the cache ahead of the pair loop (PairLoads::gathers_prefetching):
-// the kinematics (and the radii, unless all alike) of the farthest partner
+// the first Members of the arrays the loop reads per particle (`values`,
+// the kinematics and, unless all alike, the radii) for the farthest partner
 // of particles [from, to), the "b" of each one's last slot (its slots are
 // sorted by b). In cell order that partner is a layer of cells ahead: in a
 // large sample a stream the hardware prefetchers lose among the loop's
 // thirty others, so each of its loads waited on memory. One call per block
 // of slots; test Build.PairLoopKeepsItsPrefetches checks that the prefetch
 // instructions are in the library.
-VT_KEEP_CALLS void prefetch_farthest_partners(const PairContacts& pc, const Particles& p,
-                                              std::size_t from, std::size_t to, bool radii) {
-  if (pc.a_begin.size() != p.size() + 1) return;  // no CSR (slots built by hand)
+template <std::size_t Members>
+VT_KEEP_CALLS void prefetch_farthest_partners(const PairContacts& pc, std::size_t particles,
+                                              const double* const* values, std::size_t from,
+                                              std::size_t to) {
+  if (pc.a_begin.size() != particles + 1) return;  // no CSR (slots built by hand)
   const Index *__restrict a_begin = pc.a_begin.data(), *__restrict b = pc.b.data();
-  to = std::min(to, p.size());
+  to = std::min(to, particles);
   for (std::size_t i = from; i < to; ++i) {
     if (a_begin[i + 1] == a_begin[i]) continue;
     const std::size_t j = as_size(b[a_begin[i + 1] - 1]);
-    for (const double* v : {p.x.data(), p.y.data(), p.z.data(), p.vx.data(), p.vy.data(),
-                            p.vz.data(), p.wx.data(), p.wy.data(), p.wz.data()})
-      __builtin_prefetch(v + j, 0, 3);
-    if (radii) __builtin_prefetch(p.radius.data() + j, 0, 3);
+    for (std::size_t m = 0; m < Members; ++m) __builtin_prefetch(values[m] + j, 0, 3);
   }
 }
 
@@ -156,7 +156,8 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
   // The "a" ends' kinematics (and radii), read through the sorted index a
   // block at a time (sorted_gather.hpp) where that is faster: then slot c's
   // are at a_end[m][c - first], and the loop loads them as vectors.
-  alignas(64) double a_end[AllAlike ? 9 : 10][block];
+  constexpr std::size_t a_members = AllAlike ? 9 : 10;  // the radius last
+  alignas(64) double a_end[a_members][block];
   const double* const a_values[10] = {x, y, z, vx, vy, vz, wx, wy, wz, radius};
   const auto a_side = [&](std::size_t m) -> const double* {
     return kSortedGatherPermutes ? a_end[m] : a_values[m];
@@ -183,8 +184,9 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
     const std::size_t last = std::min(slots.end, first + block);
     double viscous = 0.0, friction_loss = 0.0;
     if (prefetch)
-      prefetch_farthest_partners(pc, p, as_size(a[first]) + kPrefetchAhead,
-                                 as_size(a[last - 1]) + 1 + kPrefetchAhead, !AllAlike);
+      prefetch_farthest_partners<a_members>(pc, p.size(), a_values,
+                                            as_size(a[first]) + kPrefetchAhead,
+                                            as_size(a[last - 1]) + 1 + kPrefetchAhead);
     if constexpr (kSortedGatherPermutes) gather_sorted(a, first, last, p.size(), a_values, a_end);
 #pragma omp simd reduction(+ : viscous, friction_loss)
     for (std::size_t c = first; c < last; ++c) {
