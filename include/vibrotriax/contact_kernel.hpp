@@ -20,19 +20,11 @@ namespace vt {
 // gathers (one build of the loop each, the same arithmetic, so the same
 // bits: tested), and in large samples with the farthest partner of each
 // particle prefetched (contact_loops.hpp), which changes no arithmetic
-// either. Measured over the lattice, the whole step,
-// fastest of 5 alternating processes, one thread. Gathers, on Zen 4: they
-// cost 7-9 % at 10^3 particles and on the reference sample, 3 % at 10^4 and
-// 1.5 % at 50,653 (148,000 slots), and win 10 % at 74,088 (218,000 slots),
-// 6 % at 97,336 and 8.5 % at 10^6, where the loads wait on memory rather
-// than on issue slots (Zen 5: -8 %, -4 %, -1 % at 10^3, 10^4, 50,653).
-// Prefetching, on Zen 5: -3 % at 97,336 (286,000 slots), +4 % at 148,877
-// (438,000), +8 % at 216,000, +5 % at 421,875 and +10 % at 10^6. Both
-// thresholds re-measured once the "a" ends were permuted loads (Zen 5):
-// gathers -3 % at 50,653, +2 % at 74,088, +4 % at 97,336; prefetching
-// -1.5 % at 97,336.
-// `by_size` takes gathers from kGatherSlots on and prefetches from
-// kPrefetchSlots on.
+// either. Gathers and the prefetch cost issue slots that small samples,
+// whose loads hit the cache, spend better on arithmetic; they win once the
+// loads wait on memory. `by_size` takes gathers from kGatherSlots on and
+// prefetches from kPrefetchSlots on: where each began to win, measured on
+// the lattice (perf/README.md, "Measured choices").
 enum class PairLoads { by_size, scalar, gathers, gathers_prefetching };
 constexpr std::size_t kGatherSlots = 196'608;    // 3 x 2^16: ~65,000 spheres
 constexpr std::size_t kPrefetchSlots = 393'216;  // 6 x 2^16: ~130,000 spheres
