@@ -166,6 +166,10 @@ if(VIBROTRIAX_TESTS)
   add_test(NAME PlotScripts.SyntheticRunsSweepsAndStudies
            COMMAND ${VT_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/cli/test_plot_synthetic.py)
   set_tests_properties(PlotScripts.SyntheticRunsSweepsAndStudies PROPERTIES LABELS cli TIMEOUT 600)
+  # The lane counts behind README's judgement of cluster pairs (perf/).
+  add_test(NAME PerfScripts.ClusterPairLanesCountedByHand
+           COMMAND ${VT_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/cli/test_cluster_pairs.py)
+  set_tests_properties(PerfScripts.ClusterPairLanesCountedByHand PROPERTIES LABELS cli)
   # The real programs our users run, each under a label of its own, so that
   # scripts/test.sh can say which one is missing (CI installs them all
   # first: .ci/run). Each test fails, never skips, without its program.
