@@ -90,4 +90,7 @@ if __name__ == "__main__":
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     for path in sys.argv[1:]:
-        report(path)
+        try:
+            report(path)
+        except (OSError, KeyError) as error:
+            sys.exit(f"cluster_pairs.py: {path}: not a vibrotriax checkpoint ({error})")

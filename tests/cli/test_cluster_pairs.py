@@ -7,7 +7,8 @@ Its lane counts back README's judgement of GROMACS's cluster-pair layout
 (issue 16), so they are checked here: a row of spheres whose clusters and
 cluster pairs are known, the orientation rule for 4x8 pairs, GROMACS-style
 column clusters on a simple-cubic lattice (compact: one column, a run
-along z), and the script run on a checkpoint-shaped HDF5 file.
+along z), the script run on a checkpoint-shaped HDF5 file, and its error
+for a file that is none.
 """
 
 import importlib.util
@@ -85,6 +86,15 @@ class Script(unittest.TestCase):
                                  check=True).stdout
         self.assertIn("8 particles, 7 candidate slots, 6 touching", out)
         self.assertRegex(out, r"storage\s+4x4:\s+48 lanes,\s+6\.9 per slot,\s+8\.0 per contact")
+
+    def test_names_a_file_that_is_no_checkpoint(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "empty.h5")
+            h5py.File(path, "w").close()
+            run = subprocess.run([sys.executable, SCRIPT, path], capture_output=True, text=True)
+        self.assertNotEqual(run.returncode, 0)
+        self.assertIn(f"{path}: not a vibrotriax checkpoint", run.stderr)
+        self.assertNotIn("Traceback", run.stderr)
 
 
 if __name__ == "__main__":
