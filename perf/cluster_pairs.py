@@ -55,9 +55,9 @@ def column_clusters(x, y, z, radius, size):
 def lanes(ci, cj, a, b, i_size, j_size):
     """SIMD lanes a cluster-pair kernel computes for the slots (a, b): the
     distinct cluster pairs holding them times the lanes of each. With i- and
-    j-clusters alike a pair is unordered; otherwise each slot is listed from
-    the end that gives the fewer cluster pairs over all slots (a, b) or
-    (b, a) (the list builder's choice, in its favour)."""
+    j-clusters alike a pair is unordered; otherwise the slots are listed all
+    from their "a" ends or all from their "b" ends, whichever gives fewer
+    cluster pairs (in the kernel's favour)."""
     def distinct(first, second):
         return len(np.unique(first * (second.max() + 1) + second))
     if i_size == j_size:
