@@ -37,8 +37,11 @@ def column_clusters(x, y, z, radius, size):
     # Clusters about cubic: columns of side (volume per particle * size)^(1/3),
     # each cut along z into runs of `size`.
     side = (extent_x * extent_y * extent_z / n * size) ** (1.0 / 3.0)
-    cx = np.minimum((x - x.min()) / side, max(1, int(extent_x / side)) - 1e-9).astype(int)
-    cy = np.minimum((y - y.min()) / side, max(1, int(extent_y / side)) - 1e-9).astype(int)
+    # Whole columns across each extent; the last takes the remainder.
+    def column_of(c, extent):
+        columns = max(1, int(extent / side))
+        return np.minimum(((c - c.min()) / side).astype(int), columns - 1)
+    cx, cy = column_of(x, extent_x), column_of(y, extent_y)
     column = cx * (cy.max() + 1) + cy
     order = np.lexsort((z, column))
     cluster = np.empty(n, dtype=np.int64)
@@ -54,13 +57,13 @@ def column_clusters(x, y, z, radius, size):
 
 def lanes(ci, cj, a, b, i_size, j_size):
     """SIMD lanes a cluster-pair kernel computes for the slots (a, b): the
-    distinct cluster pairs holding them times the lanes of each. With i- and
-    j-clusters alike a pair is unordered; otherwise the slots are listed all
-    from their "a" ends or all from their "b" ends, whichever gives fewer
-    cluster pairs (in the kernel's favour)."""
+    distinct cluster pairs holding them times the lanes of each. With one
+    clustering for both ends (cj is ci) a pair is unordered; otherwise the
+    slots are listed all from their "a" ends or all from their "b" ends,
+    whichever gives fewer cluster pairs (in the kernel's favour)."""
     def distinct(first, second):
         return len(np.unique(first * (second.max() + 1) + second))
-    if i_size == j_size:
+    if cj is ci:
         count = distinct(np.minimum(ci[a], ci[b]), np.maximum(ci[a], ci[b]))
     else:
         count = min(distinct(ci[a], cj[b]), distinct(ci[b], cj[a]))
