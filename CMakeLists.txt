@@ -18,7 +18,7 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
-# The sandboxed checkpoint reader's system-call filter (src/checkpoint_reader_child.cpp).
+# The sandboxed checkpoint reader's system-call filter (src/checkpoint/checkpoint_reader_child.cpp).
 pkg_check_modules(SECCOMP REQUIRED IMPORTED_TARGET libseccomp)
 find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
 
@@ -31,13 +31,16 @@ set(VT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow)
 set(VT_MATH -fno-math-errno -ffp-contract=off)
 set(VT_ARCH "")
 if(VIBROTRIAX_NATIVE)
+  set(VT_ARCH -march=native)
   # No hardware gathers: the contact loop reads ~10 scattered values per
   # slot (~20 without AVX-512), and on the AMD EPYC (Zen 4, Zen 5) machines
-  # we run on, scalar loads feeding vector arithmetic are faster than
-  # vgather (the whole step 7 % on the 10^4 lattice, measured again after
-  # the wall kernel vectorised) until the sample outgrows the caches: then
-  # the pair loop's second build has them (below).
-  set(VT_ARCH -march=native "-mtune-ctrl=^use_gather_2parts,^use_gather_4parts,^use_gather")
+  # of perf/README.md scalar loads feeding vector arithmetic are faster than
+  # vgather (perf/EXPERIMENTS.md) until the specimen outgrows the caches:
+  # then the pair loop's second build has them (src/engine/CMakeLists.txt).
+  # -mtune-ctrl is GCC's own; clang does not know it.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    list(APPEND VT_ARCH "-mtune-ctrl=^use_gather_2parts,^use_gather_4parts,^use_gather")
+  endif()
 endif()
 
 # ---- Hardening: sanitizers and fuzzing (fuzz/README.md, scripts/sanitize.sh) ----
@@ -66,54 +69,66 @@ if(VIBROTRIAX_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 endif()
 # ---- end of the hardening options (targets at the end of this file) -------
 
-file(GLOB VT_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
-add_library(vibrotriax_core STATIC ${VT_CORE_SOURCES})
-target_include_directories(vibrotriax_core PUBLIC include ${CLI11_INCLUDE_DIR})
-target_include_directories(vibrotriax_core SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-target_link_libraries(vibrotriax_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
-                      ${HDF5_C_LIBRARIES} fmt::fmt nlohmann_json::nlohmann_json PkgConfig::TOMLPP)
-target_link_libraries(vibrotriax_core PRIVATE PkgConfig::SECCOMP)
-target_compile_options(vibrotriax_core PUBLIC ${VT_WARNINGS} ${VT_MATH} ${VT_ARCH})
-# The second build of the pair loop, with hardware gathers, for samples that
-# do not fit in cache (contact_kernel.hpp, PairLoads). Later on the command
-# line, so it overrides VT_ARCH's ^use_gather for this file.
-if(VT_ARCH)
-  set_source_files_properties(src/pair_loop_gathers.cpp PROPERTIES COMPILE_OPTIONS
-                              "-mtune-ctrl=use_gather_2parts,use_gather_4parts,use_gather")
-endif()
-if(VT_SANITIZE_FLAGS)
-  # Hardening (see above): PUBLIC, so the CLI and the tests get them too.
-  target_compile_options(vibrotriax_core PUBLIC ${VT_SANITIZE_FLAGS})
-  target_link_options(vibrotriax_core PUBLIC ${VT_SANITIZE_FLAGS})
-  if(VIBROTRIAX_FUZZ)
-    target_compile_options(vibrotriax_core PRIVATE -fsanitize=fuzzer-no-link)
-  endif()
-endif()
-target_compile_definitions(vibrotriax_core PUBLIC
+# ---- The modules of src/ (docs/architecture.md) ----------------------------
+# What every module, the CLI and the tests are compiled with.
+add_library(vt_build_flags INTERFACE)
+target_compile_options(vt_build_flags INTERFACE ${VT_WARNINGS} ${VT_MATH} ${VT_ARCH})
+target_compile_definitions(vt_build_flags INTERFACE
   VIBROTRIAX_VERSION="${PROJECT_VERSION}"
   VIBROTRIAX_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+# Headers are included by their module's folder: "engine/simulation.hpp".
+target_include_directories(vt_build_flags INTERFACE ${CMAKE_SOURCE_DIR}/src)
+if(VT_SANITIZE_FLAGS)
+  # Hardening (see above): the CLI and the tests get them too.
+  target_compile_options(vt_build_flags INTERFACE ${VT_SANITIZE_FLAGS})
+  target_link_options(vt_build_flags INTERFACE ${VT_SANITIZE_FLAGS})
+endif()
+add_library(vt_hdf5 INTERFACE)
+target_include_directories(vt_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(vt_hdf5 INTERFACE ${HDF5_C_LIBRARIES})
+# Conversions that may change a value or its sign, on the modules and the
+# CLI (not on the tests, which reinterpret bits on purpose).
+set(VT_CONVERSION_WARNINGS -Wconversion -Wsign-conversion)
+
+# vt_module(NAME [PROGRAM EXECUTABLE] DEPENDS MODULE... LIBRARIES LIB... SOURCES FILE...):
+# module NAME of src/NAME/, a static library vt_NAME (or, with PROGRAM, that
+# executable) of its sources, linking the modules it may include. The
+# DEPENDS lists are the layer picture: scripts/layer-check.py reads them and
+# refuses an include that points up a layer.
+function(vt_module name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "PROGRAM" "DEPENDS;LIBRARIES;SOURCES")
+  list(TRANSFORM arg_DEPENDS PREPEND vt_ OUTPUT_VARIABLE modules)
+  if(arg_PROGRAM)
+    set(target ${arg_PROGRAM})
+    add_executable(${target} ${arg_SOURCES})
+    target_link_libraries(${target} PRIVATE vt_build_flags ${modules} ${arg_LIBRARIES})
+  else()
+    set(target vt_${name})
+    add_library(${target} STATIC ${arg_SOURCES})
+    target_link_libraries(${target} PUBLIC vt_build_flags ${modules} ${arg_LIBRARIES})
+    if(VIBROTRIAX_FUZZ)
+      target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+    endif()
+  endif()
+  target_compile_options(${target} PRIVATE ${VT_CONVERSION_WARNINGS})
+endfunction()
+
 # The source revision (git describe), regenerated at every build: the bench
 # cache is keyed by it, since a point A prepared by other code may be another
-# state (src/bench_cache.cpp).
+# state (src/bench/bench_cache.cpp).
 set(VT_REVISION_HEADER ${CMAKE_BINARY_DIR}/generated/vibrotriax/source_revision.hpp)
 add_custom_target(vt_source_revision
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${VT_REVISION_HEADER}
           -P ${CMAKE_SOURCE_DIR}/scripts/source_revision.cmake
   BYPRODUCTS ${VT_REVISION_HEADER}
   COMMENT "source revision")
-add_dependencies(vibrotriax_core vt_source_revision)
-target_include_directories(vibrotriax_core PRIVATE ${CMAKE_BINARY_DIR}/generated)
 
-file(GLOB VT_CLI_SOURCES CONFIGURE_DEPENDS src/cli/*.cpp)
-add_executable(vibrotriax ${VT_CLI_SOURCES})
-target_link_libraries(vibrotriax PRIVATE vibrotriax_core)
-target_include_directories(vibrotriax PRIVATE src)
-
-# Conversions that may change a value or its sign, on the library and the
-# CLI (not on the tests, which reinterpret bits on purpose).
-set(VT_CONVERSION_WARNINGS -Wconversion -Wsign-conversion)
-target_compile_options(vibrotriax_core PRIVATE ${VT_CONVERSION_WARNINGS})
-target_compile_options(vibrotriax PRIVATE ${VT_CONVERSION_WARNINGS})
+foreach(module base engine io config setup observe protocol checkpoint run study bench cli)
+  add_subdirectory(src/${module})
+endforeach()
+# Every module, for the tests, the fuzz targets and the benchmarks.
+add_library(vibrotriax_core INTERFACE)
+target_link_libraries(vibrotriax_core INTERFACE vt_study vt_bench)
 
 if(VIBROTRIAX_TESTS)
   enable_testing()
@@ -151,14 +166,14 @@ if(VIBROTRIAX_TESTS)
                                       LABELS ${kind}-slow)
     endforeach()
   endforeach()
-  # The pair loop's prefetches (contact_loops.hpp) change no result, so no
+  # The pair loop's prefetches (src/engine/detail/pair_loop.hpp) change no result, so no
   # test of behaviour sees them; GCC once dropped them all without a word
   # (it deletes calls to functions it finds pure). So the library's code is
   # checked for them: each build of the loop has at least ten, so at least
   # 20 in all (38 with GCC 12, which makes two copies per build).
   if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
     add_test(NAME Build.PairLoopKeepsItsPrefetches
-             COMMAND bash -c "n=$(objdump -d \"$<TARGET_FILE:vibrotriax_core>\" | grep -c prefetcht0); echo \"$n prefetch instructions\"; ((n >= 20))")
+             COMMAND bash -c "n=$(objdump -d \"$<TARGET_FILE:vt_engine>\" | grep -c prefetcht0); echo \"$n prefetch instructions\"; ((n >= 20))")
     set_tests_properties(Build.PairLoopKeepsItsPrefetches PROPERTIES LABELS unit)
   endif()
   # The figures' scripts on synthetic directories of every kind (Python).
@@ -191,13 +206,13 @@ option(VIBROTRIAX_SCALAR "Turn off all auto-vectorisation: the scalar baseline o
 if(VIBROTRIAX_SCALAR)
   # -fno-tree-vectorize alone is not enough: GCC still vectorises the
   # `omp simd` loops unless -fno-tree-loop-vectorize is given explicitly.
-  target_compile_options(vibrotriax_core PUBLIC -fno-tree-loop-vectorize -fno-tree-slp-vectorize)
+  target_compile_options(vt_build_flags INTERFACE -fno-tree-loop-vectorize -fno-tree-slp-vectorize)
   # Scalar FMA (the force sum's std::fma), so that the baseline does not pay
   # for a libm call where the SIMD build has one instruction.
   if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-    target_compile_options(vibrotriax_core PUBLIC -mfma)
+    target_compile_options(vt_build_flags INTERFACE -mfma)
   endif()
-  target_compile_definitions(vibrotriax_core PUBLIC VIBROTRIAX_SCALAR)
+  target_compile_definitions(vt_build_flags INTERFACE VIBROTRIAX_SCALAR)
 endif()
 if(VIBROTRIAX_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -11,7 +11,7 @@
 //         and the consistency checks see the mutated data. This models a
 //         deliberately forged file, not an accident: a checksum is no
 //         signature. Read as the CLI reads it, through the sandboxed reader
-//         (src/checkpoint_sandbox.hpp): the reader child may crash, loop or
+//         (src/checkpoint/checkpoint_sandbox.hpp): the reader child may crash, loop or
 //         be killed by its limits, which must end in a CheckpointError of
 //         this process, never in a crash or a hang of it. The child is the
 //         `vibrotriax` beside this binary, or VT_FUZZ_READER (e.g. the
@@ -27,8 +27,8 @@
 #include <map>
 #include <string>
 
-#include "vibrotriax/checkpoint.hpp"
-#include "vibrotriax/checksum.hpp"
+#include "checkpoint/checkpoint.hpp"
+#include "io/checksum.hpp"
 
 namespace {
 

@@ -1,7 +1,8 @@
-// libFuzzer target: vt::parse_config on arbitrary text must either return a
-// config that passes vt::validate() and reads back equal from its own TOML,
-// or throw vt::ConfigError naming the source. Anything else (another
-// exception, a crash, a sanitizer report, a hang) is a bug.
+// libFuzzer target: vt::parse_config and the specimen's checks on arbitrary
+// text must either return a config that passes vt::validate() and reads back
+// equal from its own TOML, or throw vt::ConfigError naming the source.
+// Anything else (another exception, a crash, a sanitizer report, a hang) is
+// a bug.
 //
 // The first byte, if it is '\x01', splits the rest at the first '\n' into an
 // override (`--set` text) and the TOML text, so that overrides are fuzzed too.
@@ -11,7 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "vibrotriax/config.hpp"
+#include "config/config.hpp"
+#include "setup/specimen_checks.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string text(reinterpret_cast<const char*>(data), size);
@@ -23,6 +25,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   try {
     const vt::Config config = vt::parse_config(text, "fuzz", overrides);
+    vt::check_specimen(config, vt::SpecimenFiles::to_read, "fuzz");  // as a run reads it
     vt::validate(config);  // a parsed config is a valid one
     const vt::Config again = vt::parse_config(vt::to_toml(config), "fuzz-roundtrip");
     if (!(again == config)) {

@@ -6,11 +6,11 @@
 #include <filesystem>
 #include <string>
 
-#include "vibrotriax/sample.hpp"
-#include "vibrotriax/checkpoint.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/experiment.hpp"
-#include "vibrotriax/protocol.hpp"
+#include "checkpoint/checkpoint.hpp"
+#include "config/config.hpp"
+#include "protocol/protocol.hpp"
+#include "run/experiment.hpp"
+#include "setup/specimen.hpp"
 
 int main(int argc, char** argv) {
   if (argc != 3) {

@@ -1,5 +1,5 @@
 // What reading a checkpoint costs, in this process and through the
-// sandboxed reader (src/checkpoint_sandbox.hpp); perf/README.md.
+// sandboxed reader (src/checkpoint/checkpoint_sandbox.hpp); perf/README.md.
 //   vibrotriax_read_cost write-lattice SIDE OUT.h5   a checkpoint of the SIDE^3 lattice
 //   vibrotriax_read_cost read FILE [READER] [REPS]   REPS reads (default 5), in this
 //       process or, with READER (build/vibrotriax), through its sandbox
@@ -15,10 +15,10 @@
 #include <string>
 #include <vector>
 
-#include "vibrotriax/checkpoint.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/lattice_pack.hpp"
-#include "vibrotriax/protocol.hpp"
+#include "checkpoint/checkpoint.hpp"
+#include "config/config.hpp"
+#include "protocol/protocol.hpp"
+#include "setup/lattice_pack.hpp"
 
 namespace {
 

@@ -6,10 +6,10 @@
 
 #include <benchmark/benchmark.h>
 
-#include "vibrotriax/contact_kernel.hpp"
-#include "vibrotriax/force_sum.hpp"
-#include "vibrotriax/lattice_pack.hpp"
-#include "vibrotriax/simulation.hpp"
+#include "engine/contact_kernel.hpp"
+#include "engine/force_sum.hpp"
+#include "engine/simulation.hpp"
+#include "setup/lattice_pack.hpp"
 
 namespace {
 

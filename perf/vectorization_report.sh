@@ -1,21 +1,21 @@
 #!/usr/bin/env bash
 # Which loops of the step's kernels GCC vectorised, and why the others not:
-# recompiles src/contact_kernel.cpp (the wall loop; the pair loop of
-# src/contact_loops.hpp), src/pair_loop_gathers.cpp (the pair loop's build
-# with gathers), src/force_sum.cpp and src/integrator.cpp
-# with the flags of a configured build plus -fopt-info-vec-optimized
+# recompiles src/engine/contact_kernel.cpp (the wall loop; the pair loop of
+# src/engine/detail/pair_loop.hpp), src/engine/pair_loop_gathers.cpp (the
+# pair loop's build with gathers), src/engine/force_sum.cpp and
+# src/engine/integrator.cpp with the flags of a configured build plus -fopt-info-vec-optimized
 # -fopt-info-vec-missed, and prints a short summary per source line.
 #   perf/vectorization_report.sh [BUILD_DIR]     (default: build)
 #   perf/vectorization_report.sh build-scalar    (should list no vectorised loop)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir=${1:-build}
-flags_file=$build_dir/CMakeFiles/vibrotriax_core.dir/flags.make
+flags_file=$build_dir/src/engine/CMakeFiles/vt_engine.dir/flags.make
 if [[ ! -f $flags_file ]]; then
   echo "no $flags_file: configure $build_dir first (scripts/build.sh, or perf/run.sh)" >&2
   exit 2
 fi
-# The Makefile generator writes the exact compile line of the library here.
+# The Makefile generator writes the exact compile line of the engine here.
 flag() { sed -n "s/^$1 = //p" "$flags_file"; }
 cxx=$(sed -n 's/^CMAKE_CXX_COMPILER:[A-Z]*=//p' "$build_dir/CMakeCache.txt")
 defines=$(flag CXX_DEFINES)
@@ -31,13 +31,13 @@ eval "compile=(${cxx:-c++} $defines $includes $cxx_flags)"
 # options CMake adds to that file alone. The pair loop lives in a header and
 # is built twice: with scalar loads (in contact_kernel.cpp) and with gathers.
 gathers="-mtune-ctrl=use_gather_2parts,use_gather_4parts,use_gather"
-[[ $cxx_flags == *use_gather* ]] || gathers=""   # as CMakeLists.txt: native builds only
+[[ $cxx_flags == *use_gather* ]] || gathers=""   # as src/engine/CMakeLists.txt: native GCC builds only
 entries=(
-  "src/contact_kernel.cpp src/contact_kernel.cpp"
-  "src/contact_kernel.cpp src/contact_loops.hpp"
-  "src/pair_loop_gathers.cpp src/contact_loops.hpp $gathers"
-  "src/force_sum.cpp src/force_sum.cpp"
-  "src/integrator.cpp src/integrator.cpp"
+  "src/engine/contact_kernel.cpp src/engine/contact_kernel.cpp"
+  "src/engine/contact_kernel.cpp src/engine/detail/pair_loop.hpp"
+  "src/engine/pair_loop_gathers.cpp src/engine/detail/pair_loop.hpp $gathers"
+  "src/engine/force_sum.cpp src/engine/force_sum.cpp"
+  "src/engine/integrator.cpp src/engine/integrator.cpp"
 )
 for entry in "${entries[@]}"; do
   read -r compiled source extra <<<"$entry"
@@ -46,7 +46,7 @@ for entry in "${entries[@]}"; do
   [[ $compiled != "$source" && -z $extra ]] && echo "(as included by $compiled)"
   # shellcheck disable=SC2154  # `compile` is assigned by the eval above
   summary=$("${compile[@]}" ${extra:+"$extra"} -fopt-info-vec-optimized -fopt-info-vec-missed \
-    -c "$compiled" -o /dev/null 2>&1 |
+    -c "$compiled" -o /dev/null 2>&1 | sed "s@^$PWD/@@" |
     awk -v src="$source" '
       # Only the messages about this file, not the inlined library headers.
       index($0, src ":") != 1 { next }

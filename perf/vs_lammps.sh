@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # vibrotriax against LAMMPS on the same confined simple-cubic lattice of
-# equal spheres (the `bench --workload lattice` of src/lattice_pack.cpp), in
+# equal spheres (the `bench --workload lattice` of src/setup/lattice_pack.cpp), in
 # one script, so that both see the same machine: for each N the two codes run
 # in alternating processes (vibrotriax LAMMPS vibrotriax LAMMPS ...), each
 # process keeping the fastest of 3 timed runs after a warm-up, and each code
@@ -147,7 +147,7 @@ EOF
 # parameters' name=value lines in P.
 write_input() {
   cat >"$1" <<EOF
-# vibrotriax's lattice workload (src/lattice_pack.cpp) in LAMMPS, written by
+# vibrotriax's lattice workload (src/setup/lattice_pack.cpp) in LAMMPS, written by
 # perf/vs_lammps.sh: ${n}^3 = $N spheres, what matches and what does not is
 # in the script's header.
 units           si

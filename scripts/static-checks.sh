@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# Static checks of the project's own code (src/, include/, fuzz/; not tests/,
-# not third-party headers): cppcheck and clang-tidy (.clang-tidy). Exits
-# non-zero on any finding that is not suppressed with a reason below.
+# Static checks of the project's own code (src/, fuzz/; not tests/, not
+# third-party headers): the layers of src/ (scripts/layer-check.py), cppcheck
+# and clang-tidy (.clang-tidy). Exits non-zero on any finding that is not
+# suppressed with a reason below.
 #
-#   scripts/static-checks.sh             # both
-#   scripts/static-checks.sh cppcheck    # one of them
+#   scripts/static-checks.sh             # all three
+#   scripts/static-checks.sh layers      # one of them (CI runs this one)
+#   scripts/static-checks.sh cppcheck
 #   scripts/static-checks.sh clang-tidy
 #   scripts/static-checks.sh conversion  # counts -Wconversion -Wsign-conversion
 #                                        # warnings (a report, never fails)
@@ -16,6 +18,14 @@ cd "$(dirname "$0")/.."
 what=${1:-all}
 build=${BUILD_DIR:-build-hard}
 jobs=${JOBS:-2}
+
+status=0
+if [[ $what == all || $what == layers ]]; then
+  # An include that points up a layer, or into another module's detail/.
+  echo "static-checks: layers"
+  scripts/layer-check.py || status=1
+  [[ $what == layers ]] && exit "$status"
+fi
 
 ./scripts/install-deps.sh
 need=()
@@ -30,8 +40,7 @@ cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_EXPORT_COMPILE_COMMAND
 # The one generated header (the source revision), which both tools include.
 cmake --build "$build" --target vt_source_revision >/dev/null
 
-status=0
-sources=(src/*.cpp src/cli/*.cpp)
+sources=(src/*/*.cpp)
 
 if [[ $what == all || $what == cppcheck ]]; then
   echo "static-checks: cppcheck"
@@ -45,7 +54,7 @@ if [[ $what == all || $what == cppcheck ]]; then
   # Inline `// cppcheck-suppress` comments are honoured (--inline-suppr).
   cppcheck --quiet --error-exitcode=1 --inline-suppr --std=c++20 --language=c++ \
     --enable=warning,performance,portability -j "$jobs" \
-    -I include -I src -I "$build/generated" -D__GNUC__ -DVIBROTRIAX_VERSION='"0"' -DVIBROTRIAX_BUILD_TYPE='"x"' \
+    -I src -I "$build/generated" -D__GNUC__ -DVIBROTRIAX_VERSION='"0"' -DVIBROTRIAX_BUILD_TYPE='"x"' \
     --suppress='*:/usr/*' --suppress=missingIncludeSystem --suppress=unmatchedSuppression \
     --suppress=useStlAlgorithm \
     --suppress=knownConditionTrueFalse:src/cli/main.cpp \

@@ -11,13 +11,13 @@
 #include <fmt/format.h>
 #include <omp.h>
 
-#include "cli/bench_args.hpp"
-#include "cli/bench_harness.hpp"
-#include "cli/bench_result.hpp"
-#include "cli/bench_workloads.hpp"
+#include "bench/bench_args.hpp"
+#include "bench/bench_harness.hpp"
+#include "bench/bench_result.hpp"
+#include "bench/bench_workloads.hpp"
 #include "cli/commands.hpp"
-#include "vibrotriax/atomic_file.hpp"
-#include "vibrotriax/json.hpp"
+#include "io/atomic_file.hpp"
+#include "io/json.hpp"
 
 namespace vt::cli {
 

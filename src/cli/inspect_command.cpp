@@ -4,8 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "checkpoint/checkpoint.hpp"
 #include "cli/commands.hpp"
-#include "vibrotriax/checkpoint.hpp"
 
 namespace vt::cli {
 

@@ -5,8 +5,8 @@
 #include <CLI/CLI.hpp>
 #include <hdf5.h>
 
+#include "checkpoint/checkpoint.hpp"
 #include "cli/commands.hpp"
-#include "vibrotriax/checkpoint.hpp"
 
 int main(int argc, char** argv) {
   // Before any other HDF5 call. Every file is closed explicitly before main
@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
   // H5F__close_cb from H5_term_library).
   H5dont_atexit();
   // Every checkpoint this process reads is parsed by a sandboxed child of
-  // its own binary (vibrotriax/checkpoint.hpp): a forged file cannot take
+  // its own binary (checkpoint/checkpoint.hpp): a forged file cannot take
   // it down.
   vt::use_checkpoint_reader("/proc/self/exe");
   CLI::App app{"vibrotriax: DEM triaxial test of a granular sample, sheared then vibrated"};

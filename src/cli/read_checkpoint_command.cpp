@@ -1,5 +1,5 @@
 // The hidden `__read-checkpoint` command: the sandboxed checkpoint reader's
-// child (src/checkpoint_sandbox.hpp), which the library starts as
+// child (src/checkpoint/checkpoint_sandbox.hpp), which the library starts as
 // /proc/self/exe. Not for people: it writes a binary stream to stdout.
 #include <cstdint>
 #include <cstdlib>
@@ -9,7 +9,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "checkpoint_sandbox.hpp"
+#include "checkpoint/checkpoint_sandbox.hpp"
 #include "cli/commands.hpp"
 
 namespace vt::cli {

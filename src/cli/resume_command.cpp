@@ -5,10 +5,10 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "checkpoint/checkpoint_store.hpp"
 #include "cli/commands.hpp"
 #include "cli/run_session.hpp"
-#include "vibrotriax/checkpoint_store.hpp"
-#include "vibrotriax/experiment.hpp"
+#include "run/experiment.hpp"
 
 namespace vt::cli {
 

@@ -6,12 +6,13 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "checkpoint/checkpoint.hpp"
 #include "cli/commands.hpp"
 #include "cli/run_session.hpp"
-#include "vibrotriax/checkpoint.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/experiment.hpp"
-#include "vibrotriax/fork_stage.hpp"
+#include "config/config.hpp"
+#include "protocol/fork_points.hpp"
+#include "run/experiment.hpp"
+#include "setup/specimen_checks.hpp"
 
 namespace vt::cli {
 
@@ -60,13 +61,13 @@ int run(const RunArgs& args) {
       config = args.config.empty()
                    ? parse_saved_config(to_toml(checkpoint.config), args.from_checkpoint,
                                         args.overrides)
-                   : load_config(args.config, args.overrides);
+                   : load_run_config(args.config, args.overrides);
       check_fork_config(checkpoint.config, config, checkpoint.protocol);
     } else if (args.config.empty()) {
       fmt::print(stderr, "error: run needs a config file, or --from-checkpoint FILE\n");
       return 2;
     } else {
-      config = load_config(args.config, args.overrides);
+      config = load_run_config(args.config, args.overrides);
     }
   } catch (const std::exception& e) {  // ConfigError, CheckpointError
     fmt::print(stderr, "error: {}\n", e.what());

@@ -13,7 +13,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
-#include "vibrotriax/stop_signal.hpp"
+#include "base/stop_signal.hpp"
 
 namespace vt::cli {
 

@@ -5,7 +5,7 @@
 #include <functional>
 #include <string>
 
-#include "vibrotriax/experiment.hpp"
+#include "run/experiment.hpp"
 
 namespace CLI {
 class App;

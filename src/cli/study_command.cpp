@@ -16,16 +16,16 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "base/progress.hpp"
 #include "cli/commands.hpp"
 #include "cli/python_scripts.hpp"
 #include "cli/run_session.hpp"
 #include "cli/sweep_scheduler.hpp"
-#include "vibrotriax/atomic_file.hpp"
-#include "vibrotriax/json.hpp"
-#include "vibrotriax/progress.hpp"
-#include "vibrotriax/study.hpp"
-#include "vibrotriax/sweep_collect.hpp"
-#include "vibrotriax/sweep_run.hpp"
+#include "io/atomic_file.hpp"
+#include "io/json.hpp"
+#include "study/study.hpp"
+#include "study/sweep_collect.hpp"
+#include "study/sweep_run.hpp"
 
 namespace vt::cli {
 

@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 
 #include "cli/commands.hpp"
-#include "vibrotriax/sweep_collect.hpp"
+#include "study/sweep_collect.hpp"
 
 namespace vt::cli {
 

@@ -11,14 +11,14 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "base/progress.hpp"
 #include "cli/commands.hpp"
 #include "cli/run_session.hpp"
 #include "cli/sweep_scheduler.hpp"
-#include "vibrotriax/progress.hpp"
-#include "vibrotriax/sweep.hpp"
-#include "vibrotriax/sweep_collect.hpp"
-#include "vibrotriax/sweep_layout.hpp"
-#include "vibrotriax/sweep_run.hpp"
+#include "study/sweep.hpp"
+#include "study/sweep_collect.hpp"
+#include "study/sweep_layout.hpp"
+#include "study/sweep_run.hpp"
 
 namespace vt::cli {
 

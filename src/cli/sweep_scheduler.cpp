@@ -10,12 +10,12 @@
 
 #include <fmt/format.h>
 
+#include "base/progress.hpp"
+#include "base/stop_signal.hpp"
 #include "cli/process_pool.hpp"
-#include "vibrotriax/json.hpp"
-#include "vibrotriax/progress.hpp"
-#include "vibrotriax/stop_signal.hpp"
-#include "vibrotriax/sweep_layout.hpp"
-#include "vibrotriax/sweep_run.hpp"
+#include "io/json.hpp"
+#include "study/sweep_layout.hpp"
+#include "study/sweep_run.hpp"
 
 namespace vt::cli {
 

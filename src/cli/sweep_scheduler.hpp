@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "cli/run_session.hpp"
-#include "vibrotriax/sweep.hpp"
+#include "study/sweep.hpp"
 
 namespace vt::cli {
 

@@ -10,11 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_cache.hpp"
+#include "checkpoint/checkpoint.hpp"
 #include "cli_test_support.hpp"
-#include "vibrotriax/bench_cache.hpp"
-#include "vibrotriax/checkpoint.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/neighbor_list.hpp"
+#include "config/config.hpp"
+#include "engine/neighbor_list.hpp"
 
 namespace {
 

@@ -483,7 +483,7 @@ void write_header(const std::string& path, const std::string& header) {
 }
 
 // The header's checksum of the bytes after it (format 2), written here from
-// the format's description rather than from src/checksum.cpp: every 8-byte
+// the format's description rather than from src/io/checksum.cpp: every 8-byte
 // little-endian word, the last one zero-padded, is xor-ed into the state,
 // which then goes through splitmix64's finalizer; the byte count is mixed in
 // the same way at the end. 16 hex digits.
@@ -1172,7 +1172,7 @@ TEST(CheckpointCliFork, FromPointARefusesKeysThatCannotChangeAnyMore) {
 
 // end-compaction.h5 is the state at the end of compaction, before the shear
 // begins (next_stage_pending): shear.* can still change there
-// (fork_stage.hpp), and the fork equals a run with that shear from the start.
+// (protocol/fork_points.hpp), and the fork equals a run with that shear from the start.
 TEST(CheckpointCliFork, FromEndOfCompactionAllowsShearKeys) {
   const ReferenceRun& ref = small_reference();
   ASSERT_REFERENCE_OK(ref);

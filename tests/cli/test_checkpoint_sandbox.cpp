@@ -1,4 +1,4 @@
-// The sandboxed checkpoint reader (src/checkpoint_sandbox.hpp) with the real
+// The sandboxed checkpoint reader (src/checkpoint/checkpoint_sandbox.hpp) with the real
 // binary as its child: the state it hands back is the in-process reader's,
 // bit for bit, and every command that reads a checkpoint reads it through
 // the sandbox (with the child made to crash by its test hook, each one
@@ -9,12 +9,12 @@
 #include <string>
 #include <vector>
 
+#include "checkpoint/checkpoint.hpp"
 #include "cli_test_support.hpp"
+#include "config/config.hpp"
 #include "h5_contents.hpp"
-#include "vibrotriax/checkpoint.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/protocol.hpp"
-#include "vibrotriax/sample.hpp"
+#include "protocol/protocol.hpp"
+#include "setup/specimen.hpp"
 
 namespace {
 

@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "cli_test_support.hpp"
-#include "vibrotriax/config.hpp"
+#include "config/config.hpp"
 
 namespace {
 
@@ -520,7 +520,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"count_cannot_be_placed", "", {"particles.count=400"},
                  {"particles.count", "cell.size"}, {}},
         // Valid-looking configs whose run would not fit in memory or never
-        // end (vibrotriax/limits.hpp): refused up front, naming the keys and
+        // end (base/limits.hpp): refused up front, naming the keys and
         // the config file.
         BadInput{"count_above_the_memory_limit", "", {"particles.count=100000001"},
                  {"particles.count", "100000000"}, {}},

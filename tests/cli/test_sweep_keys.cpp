@@ -11,10 +11,10 @@
 #include <vector>
 
 #include "cli_test_support.hpp"
-#include "vibrotriax/fork_stage.hpp"
-#include "vibrotriax/grain_sizes.hpp"
-#include "vibrotriax/sample.hpp"
-#include "vibrotriax/sweep.hpp"
+#include "protocol/fork_points.hpp"
+#include "setup/grain_sizes.hpp"
+#include "setup/specimen.hpp"
+#include "study/sweep.hpp"
 
 namespace {
 

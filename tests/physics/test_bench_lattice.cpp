@@ -1,7 +1,7 @@
 // The lattice workload of `vibrotriax bench` (lattice_pack): its walls stand
 // where a wall contact carries the same force as a pair contact, so a static
 // lattice starts in equilibrium instead of its outer layers relaxing.
-#include "vibrotriax/lattice_pack.hpp"
+#include "setup/lattice_pack.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,9 +10,9 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/force_sum.hpp"
-#include "vibrotriax/simulation.hpp"
+#include "config/config.hpp"
+#include "engine/force_sum.hpp"
+#include "engine/simulation.hpp"
 
 namespace {
 

@@ -6,11 +6,11 @@
 
 #include <cmath>
 
-#include "vibrotriax/sample.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/diagnostics.hpp"
-#include "vibrotriax/experiment.hpp"
-#include "vibrotriax/protocol.hpp"
+#include "config/config.hpp"
+#include "observe/macroscopic.hpp"
+#include "protocol/protocol.hpp"
+#include "run/experiment.hpp"
+#include "setup/specimen.hpp"
 
 TEST(Compaction, ServoConvergesOnTheReferenceSample) {
   vt::Config config;

@@ -16,15 +16,15 @@
 
 #include <Eigen/Geometry>
 
+#include "config/config.hpp"
+#include "engine/contact_kernel.hpp"
+#include "engine/force_sum.hpp"
+#include "engine/integrator.hpp"
+#include "engine/simulation.hpp"
 #include "one_thread.hpp"
-#include "vibrotriax/sample.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/contact_kernel.hpp"
-#include "vibrotriax/experiment.hpp"
-#include "vibrotriax/force_sum.hpp"
-#include "vibrotriax/integrator.hpp"
-#include "vibrotriax/protocol.hpp"
-#include "vibrotriax/simulation.hpp"
+#include "protocol/protocol.hpp"
+#include "run/experiment.hpp"
+#include "setup/specimen.hpp"
 
 namespace {
 

@@ -6,11 +6,11 @@
 #include <cstring>
 #include <omp.h>
 
-#include "vibrotriax/sample.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/experiment.hpp"
-#include "vibrotriax/force_sum.hpp"
-#include "vibrotriax/protocol.hpp"
+#include "config/config.hpp"
+#include "engine/force_sum.hpp"
+#include "protocol/protocol.hpp"
+#include "run/experiment.hpp"
+#include "setup/specimen.hpp"
 
 namespace {
 

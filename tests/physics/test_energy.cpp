@@ -28,9 +28,9 @@
 #include <utility>
 #include <vector>
 
+#include "engine/integrator.hpp"
+#include "engine/simulation.hpp"
 #include "one_thread.hpp"
-#include "vibrotriax/integrator.hpp"
-#include "vibrotriax/simulation.hpp"
 
 namespace {
 

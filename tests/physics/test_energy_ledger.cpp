@@ -7,11 +7,12 @@
 #include <cmath>
 #include <numbers>
 
+#include "engine/energy_ledger.hpp"
+#include "engine/integrator.hpp"
+#include "engine/simulation.hpp"
+#include "observe/energy_balance.hpp"
+#include "observe/macroscopic.hpp"
 #include "one_thread.hpp"
-#include "vibrotriax/diagnostics.hpp"
-#include "vibrotriax/energy_ledger.hpp"
-#include "vibrotriax/integrator.hpp"
-#include "vibrotriax/simulation.hpp"
 
 namespace {
 

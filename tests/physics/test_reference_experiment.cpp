@@ -9,8 +9,8 @@
 #include <algorithm>
 #include <string>
 
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/experiment.hpp"
+#include "config/config.hpp"
+#include "run/experiment.hpp"
 
 namespace {
 

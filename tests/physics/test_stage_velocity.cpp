@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "config/config.hpp"
 #include "one_thread.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/protocol.hpp"
-#include "vibrotriax/sample.hpp"
+#include "protocol/protocol.hpp"
+#include "setup/specimen.hpp"
 
 namespace {
 

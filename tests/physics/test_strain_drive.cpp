@@ -8,11 +8,11 @@
 #include <cstdio>
 #include <numbers>
 
+#include "engine/contact_law.hpp"
+#include "engine/servo.hpp"
+#include "engine/simulation.hpp"
+#include "engine/walls.hpp"
 #include "one_thread.hpp"
-#include "vibrotriax/contact_law.hpp"
-#include "vibrotriax/servo.hpp"
-#include "vibrotriax/simulation.hpp"
-#include "vibrotriax/walls.hpp"
 
 namespace {
 

@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
+#include "config/config.hpp"
+#include "observe/dynamic_response.hpp"
 #include "one_thread.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/dynamic_response.hpp"
-#include "vibrotriax/protocol.hpp"
-#include "vibrotriax/run_summary.hpp"
-#include "vibrotriax/sample.hpp"
+#include "protocol/protocol.hpp"
+#include "run/run_summary.hpp"
+#include "setup/specimen.hpp"
 
 namespace {
 

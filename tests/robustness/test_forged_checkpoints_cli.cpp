@@ -2,7 +2,7 @@
 // checkpoint is mutated anywhere, its metadata above all (HDF5 1.10.8's
 // parser crashes on some such files, allocates absurdly or loops), and the
 // header resealed so that the checksum passes; then `vibrotriax inspect`.
-// The CLI parses checkpoints in its sandboxed reader (src/checkpoint_sandbox.hpp),
+// The CLI parses checkpoints in its sandboxed reader (src/checkpoint/checkpoint_sandbox.hpp),
 // so whatever a file does to HDF5, the CLI itself must end on its own: exit
 // 0 (a consistent state) or 2 with one error line naming the file; never a
 // signal, never a hang.

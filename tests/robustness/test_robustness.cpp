@@ -42,13 +42,14 @@
 #include <utility>
 #include <vector>
 
-#include "vibrotriax/sample.hpp"
-#include "vibrotriax/checkpoint.hpp"
-#include "vibrotriax/checksum.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/experiment.hpp"
-#include "vibrotriax/protocol.hpp"
+#include "checkpoint/checkpoint.hpp"
 #include "checkpoint_forgery.hpp"
+#include "config/config.hpp"
+#include "io/checksum.hpp"
+#include "protocol/protocol.hpp"
+#include "run/experiment.hpp"
+#include "setup/specimen.hpp"
+#include "setup/specimen_checks.hpp"
 
 namespace {
 
@@ -517,6 +518,7 @@ TEST(RobustnessConfig, MutatedConfigsEndInAConfigErrorOrAValidConfig) {
     const auto start = Clock::now();
     try {
       const vt::Config config = vt::parse_config(c.text, source, c.overrides);
+      vt::check_specimen(config, vt::SpecimenFiles::to_read, source);  // as a run reads it
       try {
         vt::validate(config);
       } catch (const vt::ConfigError& e) {

@@ -6,8 +6,8 @@
 #include <utility>
 #include <vector>
 
-#include "vibrotriax/contacts.hpp"
-#include "vibrotriax/particles.hpp"
+#include "engine/contacts.hpp"
+#include "engine/particles.hpp"
 
 namespace vt_test {
 

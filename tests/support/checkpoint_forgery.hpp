@@ -17,11 +17,11 @@
 #include <string>
 #include <vector>
 
-#include "vibrotriax/checkpoint.hpp"
-#include "vibrotriax/checksum.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/protocol.hpp"
-#include "vibrotriax/sample.hpp"
+#include "checkpoint/checkpoint.hpp"
+#include "config/config.hpp"
+#include "io/checksum.hpp"
+#include "protocol/protocol.hpp"
+#include "setup/specimen.hpp"
 
 namespace vt_forgery {
 

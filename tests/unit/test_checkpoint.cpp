@@ -9,12 +9,12 @@
 #include <fstream>
 #include <map>
 
-#include "vibrotriax/sample.hpp"
-#include "vibrotriax/checkpoint.hpp"
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/experiment.hpp"
-#include "vibrotriax/force_sum.hpp"
-#include "vibrotriax/protocol.hpp"
+#include "checkpoint/checkpoint.hpp"
+#include "config/config.hpp"
+#include "engine/force_sum.hpp"
+#include "protocol/protocol.hpp"
+#include "run/experiment.hpp"
+#include "setup/specimen.hpp"
 
 namespace fs = std::filesystem;
 

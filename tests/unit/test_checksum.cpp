@@ -1,4 +1,4 @@
-// The checkpoint checksum (vibrotriax/checksum.hpp): independent of how the
+// The checkpoint checksum (io/checksum.hpp): independent of how the
 // input is split into calls, and sensitive to the changes the format-1
 // checksum missed (flips confined to the top bits of 8-byte words).
 #include <gtest/gtest.h>
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "vibrotriax/checksum.hpp"
+#include "io/checksum.hpp"
 
 namespace {
 

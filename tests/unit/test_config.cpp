@@ -1,5 +1,7 @@
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/limits.hpp"
+#include "config/config.hpp"
+
+#include "base/limits.hpp"
+#include "setup/specimen_checks.hpp"
 
 #include <gtest/gtest.h>
 #include <toml++/toml.h>
@@ -51,10 +53,12 @@ std::string fmt_count(std::int64_t count) {
   return "[particles]\ncount = " + std::to_string(count) + "\n";
 }
 
-// The message of the ConfigError that `parse_config` throws, or "" if none.
+// The message of the ConfigError that a run's config from this text gets
+// (parse_config, then the specimen's checks), or "" if none.
 std::string parse_error(const std::string& text, const std::vector<std::string>& overrides = {}) {
   try {
-    vt::parse_config(text, "test.toml", overrides);
+    vt::check_specimen(vt::parse_config(text, "test.toml", overrides),
+                       vt::SpecimenFiles::to_read, "test.toml");
   } catch (const ConfigError& error) {
     return error.what();
   }
@@ -319,12 +323,13 @@ TEST(ConfigErrors, ValidateChecksConfigsBuiltInCode) {
   c.particles.radius = std::nan("");
   EXPECT_THROW(vt::validate(c), ConfigError);
   c = Config{};
-  c.particles.count = 50000;
-  EXPECT_THROW(vt::validate(c), ConfigError);
+  c.particles.count = 50000;  // a random cloud too dense for its cell: the specimen's check
+  EXPECT_NO_THROW(vt::validate(c));
+  EXPECT_THROW(vt::check_specimen(c, vt::SpecimenFiles::to_read), ConfigError);
 }
 
 // Configs that look valid but whose run would not fit in memory or would
-// never end (vibrotriax/limits.hpp) are refused, naming the keys involved
+// never end (base/limits.hpp) are refused, naming the keys involved
 // and the source.
 TEST(ConfigLimits, ParticleCountIsBoundedByMemory) {
   // At the limit (in a cell large enough to hold the cloud) it is accepted.
@@ -374,7 +379,7 @@ TEST(ConfigLimits, CrossFieldErrorsNameTheFile) {
   const ScratchDir dir;
   const fs::path file = dir.write("crowded.toml", "[particles]\ncount = 5000\n");
   try {
-    vt::load_config(file.string());
+    vt::load_run_config(file.string());
     ADD_FAILURE() << "accepted";
   } catch (const ConfigError& e) {
     const std::string message = e.what();
@@ -426,7 +431,7 @@ TEST(ConfigLoad, InitialFileIsRelativeToTheConfigFile) {
   const ScratchDir dir;
   const fs::path pack = dir.write("runs/pack.csv", "0,0,0,0.01\n");
   const fs::path config = dir.write("runs/run.toml", "[particles]\ninitial_file = \"pack.csv\"\n");
-  const Config c = vt::load_config(config.string());
+  const Config c = vt::load_run_config(config.string());
   EXPECT_TRUE(fs::path(c.particles.initial_file).is_absolute()) << c.particles.initial_file;
   EXPECT_TRUE(fs::equivalent(c.particles.initial_file, pack));
 }
@@ -435,7 +440,7 @@ TEST(ConfigLoad, RelativeInitialFileMissingNextToTheConfig) {
   const ScratchDir dir;
   const fs::path config = dir.write("run.toml", "[particles]\ninitial_file = \"nope.csv\"\n");
   try {
-    vt::load_config(config.string());
+    vt::load_run_config(config.string());
     FAIL() << "accepted a missing initial file";
   } catch (const ConfigError& error) {
     const std::string message = error.what();
@@ -448,14 +453,14 @@ TEST(ConfigLoad, ErrorsNameTheFile) {
   const ScratchDir dir;
   const std::string missing = (dir.path() / "missing.toml").string();
   try {
-    vt::load_config(missing);
+    vt::load_run_config(missing);
     FAIL() << "read a missing file";
   } catch (const ConfigError& error) {
     EXPECT_NE(std::string(error.what()).find(missing), std::string::npos) << error.what();
   }
   const std::string bad = dir.write("bad.toml", "[cell]\nsize = -1\n").string();
   try {
-    vt::load_config(bad);
+    vt::load_run_config(bad);
     FAIL() << "accepted a negative cell size";
   } catch (const ConfigError& error) {
     EXPECT_NE(std::string(error.what()).find(bad + ":2: cell.size = -1.0 must be > 0"),
@@ -467,8 +472,8 @@ TEST(ConfigLoad, ErrorsNameTheFile) {
 TEST(ConfigLoad, OverridesApplyToLoadedFiles) {
   const ScratchDir dir;
   const fs::path config = dir.write("run.toml", "[vibration]\namplitude = 0.5\n");
-  EXPECT_EQ(vt::load_config(config.string()).vibration.amplitude, 0.5);
-  EXPECT_EQ(vt::load_config(config.string(), {"vibration.amplitude=1.47"}).vibration.amplitude,
+  EXPECT_EQ(vt::load_run_config(config.string()).vibration.amplitude, 0.5);
+  EXPECT_EQ(vt::load_run_config(config.string(), {"vibration.amplitude=1.47"}).vibration.amplitude,
             1.47);
 }
 

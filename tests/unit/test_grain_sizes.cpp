@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "vibrotriax/config.hpp"
-#include "vibrotriax/grain_sizes.hpp"
-#include "vibrotriax/packing.hpp"
-#include "vibrotriax/sample.hpp"
+#include "config/config.hpp"
+#include "setup/grain_sizes.hpp"
+#include "setup/packing.hpp"
+#include "setup/specimen.hpp"
 
 namespace {
 

@@ -10,10 +10,10 @@
 #include <random>
 #include <vector>
 
-#include "vibrotriax/contact_kernel.hpp"
-#include "vibrotriax/dynamic_response.hpp"
-#include "vibrotriax/micromechanics.hpp"
-#include "vibrotriax/simulation.hpp"
+#include "engine/contact_kernel.hpp"
+#include "engine/simulation.hpp"
+#include "observe/dynamic_response.hpp"
+#include "observe/micromechanics.hpp"
 
 namespace {
 

@@ -9,11 +9,11 @@
 #include <map>
 #include <set>
 
+#include "base/limits.hpp"
 #include "brute_force_pairs.hpp"
-#include "vibrotriax/cell_list.hpp"
-#include "vibrotriax/limits.hpp"
-#include "vibrotriax/neighbor_list.hpp"
-#include "vibrotriax/packing.hpp"
+#include "engine/bins.hpp"
+#include "engine/neighbor_list.hpp"
+#include "setup/packing.hpp"
 
 namespace {
 

@@ -1,9 +1,9 @@
 // Output files: the HDF5 time series and the JSON summary. Both are read back
 // by independent readers (h5py, Python's json) as well as by our own code,
 // so that a bug shared by writer and reader cannot hide.
-#include "vibrotriax/atomic_file.hpp"
-#include "vibrotriax/json.hpp"
-#include "vibrotriax/series_file.hpp"
+#include "io/atomic_file.hpp"
+#include "io/json.hpp"
+#include "io/series_file.hpp"
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
@@ -300,7 +300,7 @@ TEST(SeriesFile, ErrorsNameThePathAndWhatFailed) {
 }
 
 // ---------------------------------------------------------------------------
-// JSON (nlohmann-json, as configured in vibrotriax/json.hpp)
+// JSON (nlohmann-json, as configured in io/json.hpp)
 
 TEST(Json, DoublesReadBackBitwiseInPython) {
   if (!python_has("json")) GTEST_SKIP() << "no /usr/bin/python3";

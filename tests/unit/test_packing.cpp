@@ -1,6 +1,6 @@
 // The initial packing: the random cloud and the CSV reader.
-#include "vibrotriax/packing.hpp"
-#include "vibrotriax/limits.hpp"
+#include "base/limits.hpp"
+#include "setup/packing.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "vibrotriax/row_journal.hpp"
+#include "io/row_journal.hpp"
 
 namespace {
 

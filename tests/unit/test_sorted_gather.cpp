@@ -18,7 +18,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "vibrotriax/sorted_gather.hpp"
+#include "engine/detail/sorted_gather.hpp"
 
 namespace {
 

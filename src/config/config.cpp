@@ -1,0 +1,383 @@
+#include "config/config.hpp"
+
+#include <fmt/format.h>
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <optional>
+#include <sstream>
+#include <string_view>
+#include <type_traits>
+
+#include "base/limits.hpp"
+#include "config/key_registry.hpp"
+
+namespace vt {
+
+using namespace config_keys;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+bool is_section(std::string_view name) {
+  bool found = false;
+  const Config config;
+  for_each_key(config, [&](const KeyInfo& key, const auto&) {
+    found = found || section_of(key.name) == name;
+  });
+  return found;
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t substitution = diagonal + (a[i - 1] == b[j - 1] ? 0 : 1);
+      diagonal = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, substitution});
+    }
+  }
+  return row[b.size()];
+}
+
+// "; did you mean 'particles.radius'?" for a typo (or a key in the wrong
+// section), "" when nothing is close.
+std::string suggestion(std::string_view unknown) {
+  std::string best;
+  std::size_t best_distance = 3;  // more than two edits away is a guess, not a typo
+  std::string same_leaf;
+  const Config config;
+  for_each_key(config, [&](const KeyInfo& key, const auto&) {
+    for (std::string_view candidate : {key.name, section_of(key.name)}) {
+      const std::size_t distance = edit_distance(unknown, candidate);
+      if (distance < best_distance) {
+        best_distance = distance;
+        best = candidate;
+      }
+    }
+    if (same_leaf.empty() && leaf_of(key.name) == leaf_of(unknown)) same_leaf = key.name;
+  });
+  if (best.empty()) best = same_leaf;
+  return best.empty() ? "" : fmt::format("; did you mean '{}'?", best);
+}
+
+ConfigError unknown_key(const std::string& where, std::string_view name) {
+  return ConfigError(fmt::format("{}: unknown key '{}'{}", where, name, suggestion(name)));
+}
+
+std::string_view type_name(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::table: return "table";
+    case toml::node_type::array: return "array";
+    case toml::node_type::string: return "string";
+    case toml::node_type::integer: return "integer";
+    case toml::node_type::floating_point: return "float";
+    case toml::node_type::boolean: return "boolean";
+    case toml::node_type::date: return "date";
+    case toml::node_type::time: return "time";
+    case toml::node_type::date_time: return "date-time";
+    case toml::node_type::none: break;
+  }
+  return "nothing";
+}
+
+std::string_view expected_type(double) { return "a number (float)"; }
+std::string_view expected_type(std::int64_t) { return "an integer"; }
+std::string_view expected_type(bool) { return "a boolean (true or false)"; }
+std::string_view expected_type(const std::string&) { return "a string"; }
+std::string_view expected_type(const LengthOrAuto&) { return "a number or \"auto\""; }
+
+// Each assign stores the node in the field if its TOML type fits.
+bool assign(double& field, const toml::node& node) {
+  if (const auto* value = node.as_floating_point()) {
+    field = value->get();
+    return true;
+  }
+  // `pressure = 40000` means 40000.0; the reverse is refused, since a
+  // fractional count or seed would be silently truncated.
+  if (const auto* value = node.as_integer()) {
+    field = static_cast<double>(value->get());
+    return true;
+  }
+  return false;
+}
+
+bool assign(std::int64_t& field, const toml::node& node) {
+  const auto* value = node.as_integer();
+  if (value) field = value->get();
+  return value != nullptr;
+}
+
+bool assign(bool& field, const toml::node& node) {
+  const auto* value = node.as_boolean();
+  if (value) field = value->get();
+  return value != nullptr;
+}
+
+bool assign(std::string& field, const toml::node& node) {
+  const auto* value = node.as_string();
+  if (value) field = value->get();
+  return value != nullptr;
+}
+
+// A number, or the string "auto".
+bool assign(LengthOrAuto& field, const toml::node& node) {
+  if (const auto* text = node.as_string()) {
+    if (text->get() != "auto") return false;
+    field.automatic = true;
+    return true;
+  }
+  double value = 0.0;
+  if (!assign(value, node)) return false;
+  field = value;
+  return true;
+}
+
+// Stores `node` in the key called `name`; false when there is no such key.
+bool set_key(Config& config, std::string_view name, const toml::node& node,
+             const std::string& where) {
+  bool found = false;
+  for_each_key(config, [&](const KeyInfo& key, auto& field) {
+    if (key.name != name) return;
+    found = true;
+    if (!assign(field, node)) {
+      throw ConfigError(fmt::format("{}: key '{}' must be {}, got {}", where, key.name,
+                                    expected_type(field), type_name(node)));
+    }
+  });
+  return found;
+}
+
+std::string range_text(const Range& range) {
+  const bool has_low = range.low > -kInfinity;
+  const bool has_high = range.high < kInfinity;
+  if (has_low && has_high) {
+    return fmt::format("in {}{}, {}{}", range.low_open ? '(' : '[', range.low, range.high,
+                       range.high_open ? ')' : ']');
+  }
+  if (has_low) return fmt::format("{} {}", range.low_open ? ">" : ">=", range.low);
+  return fmt::format("{} {}", range.high_open ? "<" : "<=", range.high);
+}
+
+template <class Number>
+  requires std::is_arithmetic_v<Number>
+std::optional<std::string> range_problem(const KeyInfo& key, Number value) {
+  const auto x = static_cast<double>(value);
+  if (!std::isfinite(x)) {
+    return fmt::format("{} = {} must be a finite number", key.name, toml_value(value));
+  }
+  const Range& r = key.range;
+  const bool above_low = r.low_open ? x > r.low : x >= r.low;
+  const bool below_high = r.high_open ? x < r.high : x <= r.high;
+  if (above_low && below_high) return std::nullopt;
+  return fmt::format("{} = {} must be {}", key.name, toml_value(value), range_text(r));
+}
+
+std::optional<std::string> range_problem(const KeyInfo&, bool) { return std::nullopt; }
+std::optional<std::string> range_problem(const KeyInfo&, const std::string&) { return std::nullopt; }
+std::optional<std::string> range_problem(const KeyInfo& key, const LengthOrAuto& value) {
+  return value.automatic ? std::nullopt : range_problem(key, value.value);
+}
+
+// Where each key's value came from ("file.toml:12", "--set key=value"), so a
+// range error can point at the line that set it.
+using Origins = std::map<std::string, std::string, std::less<>>;
+
+void check_ranges(const Config& config, const Origins& origins) {
+  for_each_key(config, [&](const KeyInfo& key, const auto& field) {
+    if (const auto problem = range_problem(key, field)) {
+      const auto origin = origins.find(key.name);
+      throw ConfigError(origin == origins.end() ? *problem
+                                                : fmt::format("{}: {}", origin->second, *problem));
+    }
+  });
+}
+
+std::string trim(std::string_view text) {
+  const auto first = text.find_first_not_of(" \t");
+  if (first == std::string_view::npos) return "";
+  const auto last = text.find_last_not_of(" \t");
+  return std::string(text.substr(first, last - first + 1));
+}
+
+// The value of `--set key=value` as a TOML node: TOML syntax if it parses as
+// exactly one value, else the text itself as a bare string.
+toml::table override_value(const std::string& text) {
+  try {
+    toml::table parsed = toml::parse("v = " + text);
+    if (parsed.size() == 1 && parsed.contains("v")) return parsed;
+  } catch (const toml::parse_error&) {
+    // not TOML: a bare string such as pack.csv
+  }
+  toml::table bare;
+  bare.insert("v", text);
+  return bare;
+}
+
+void apply_setting(Config& config, const Setting& s, Origins& origins) {
+  const toml::table value = override_value(s.value);
+  if (!set_key(config, s.key, *value.get("v"), s.where)) throw unknown_key(s.where, s.key);
+  origins[s.key] = s.where;
+}
+
+// Relative paths in a config file mean "next to the file", not "next to
+// wherever the program was started".
+void resolve_paths(Config& config, const fs::path& base_dir) {
+  for_each_key(config, [&](const KeyInfo& key, auto& field) {
+    if constexpr (std::is_same_v<std::decay_t<decltype(field)>, std::string>) {
+      if (key.unit == "path" && !field.empty() && fs::path(field).is_relative()) {
+        field = (base_dir / field).lexically_normal().string();
+      }
+    }
+  });
+}
+
+// Everything but the cross-field checks; `base_dir` (the config file's
+// directory) is null for text that did not come from a file.
+Config read_config(const std::string& toml_text, const std::string& source_name,
+                   const std::vector<std::string>& overrides, const fs::path* base_dir) {
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, std::string_view(source_name));
+  } catch (const toml::parse_error& error) {
+    throw ConfigError(fmt::format("{}:{}:{}: TOML syntax error: {}", source_name,
+                                  error.source().begin.line, error.source().begin.column,
+                                  error.description()));
+  }
+
+  Config config;
+  Origins origins;
+  for (auto&& [section_key, section_node] : root) {
+    const std::string section(section_key.str());
+    const std::string where = fmt::format("{}:{}", source_name, section_key.source().begin.line);
+    if (!is_section(section)) throw unknown_key(where, section);
+    const toml::table* table = section_node.as_table();
+    if (table == nullptr) {
+      throw ConfigError(fmt::format("{}: key '{}' must be a table ([{}]), got {}", where, section,
+                                    section, type_name(section_node)));
+    }
+    for (auto&& [field_key, node] : *table) {
+      const std::string name = section + "." + std::string(field_key.str());
+      const std::string field_where =
+          fmt::format("{}:{}", source_name, field_key.source().begin.line);
+      if (!set_key(config, name, node, field_where)) throw unknown_key(field_where, name);
+      origins[name] = field_where;
+    }
+  }
+  // Before the overrides: a path given with --set is relative to the working
+  // directory, as on any command line.
+  if (base_dir != nullptr) resolve_paths(config, *base_dir);
+
+  for (const std::string& assignment : overrides) {
+    const std::string where = "--set " + assignment;
+    const auto equals = assignment.find('=');
+    const std::string name = trim(std::string_view(assignment).substr(0, equals));
+    if (equals == std::string::npos || name.empty()) {
+      throw ConfigError(fmt::format("{}: expected key=value, e.g. particles.count=500", where));
+    }
+    apply_setting(config, {name, trim(std::string_view(assignment).substr(equals + 1)), where},
+                  origins);
+  }
+
+  check_ranges(config, origins);
+  return config;
+}
+
+}  // namespace
+
+void config_keys::check_key_ranges(const Config& config) { check_ranges(config, {}); }
+
+void validate(const Config& config) { validate_config(config, ""); }
+
+Config apply_settings(const Config& base, const std::vector<Setting>& settings) {
+  Config config = base;
+  Origins origins;
+  for (const Setting& s : settings) apply_setting(config, s, origins);
+  check_ranges(config, origins);
+  validate_config(config, "");
+  return config;
+}
+
+Config parse_config(const std::string& toml_text, const std::string& source_name,
+                    const std::vector<std::string>& overrides) {
+  Config config = read_config(toml_text, source_name, overrides, nullptr);
+  validate_config(config, source_name);
+  return config;
+}
+
+Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream file(path, std::ios::binary);
+  std::error_code error;
+  if (!fs::is_regular_file(path, error) || !file) {
+    throw ConfigError(fmt::format("cannot read config file '{}'", path));
+  }
+  std::ostringstream text;
+  text << file.rdbuf();
+  // Absolute, so the resolved path still holds when the config is saved with
+  // the results and read from another directory.
+  const fs::path base_dir = fs::absolute(path).parent_path();
+  Config config = read_config(text.str(), path, overrides, &base_dir);
+  validate_config(config, path);
+  return config;
+}
+
+std::string to_toml(const Config& config) {
+  // Align the unit comments: the widest `field = value` sets the column.
+  std::size_t width = 0;
+  for_each_key(config, [&](const KeyInfo& key, const auto& field) {
+    width = std::max(width, leaf_of(key.name).size() + 3 + toml_value(field).size());
+  });
+
+  std::string text = "# vibrotriax configuration: every key, SI units in brackets.\n";
+  std::string_view section;
+  for_each_key(config, [&](const KeyInfo& key, const auto& field) {
+    if (section_of(key.name) != section) {
+      section = section_of(key.name);
+      text += fmt::format("\n[{}]\n", section);
+    }
+    const std::string assignment = fmt::format("{} = {}", leaf_of(key.name), toml_value(field));
+    const std::string unit = key.unit.empty() ? "" : fmt::format("[{}] ", key.unit);
+    text += fmt::format("{:<{}}  # {}{}\n", assignment, width, unit, key.description);
+  });
+  return text;
+}
+
+std::vector<std::pair<std::string, std::string>> key_values(const Config& config) {
+  std::vector<std::pair<std::string, std::string>> result;
+  for_each_key(config, [&](const KeyInfo& key, const auto& field) {
+    result.emplace_back(std::string(key.name), toml_value(field));
+  });
+  return result;
+}
+
+std::string describe(const Config& config) {
+  std::size_t name_width = 0;
+  std::size_t value_width = 0;
+  std::size_t unit_width = 0;
+  for_each_key(config, [&](const KeyInfo& key, const auto& field) {
+    name_width = std::max(name_width, key.name.size());
+    value_width = std::max(value_width, toml_value(field).size());
+    unit_width = std::max(unit_width, key.unit.size() + 2);
+  });
+
+  std::string text;
+  for_each_key(config, [&](const KeyInfo& key, const auto& field) {
+    const std::string unit = key.unit.empty() ? "" : fmt::format("[{}]", key.unit);
+    text += fmt::format("{:<{}} = {:<{}} {:<{}}  {}\n", key.name, name_width, toml_value(field),
+                        value_width, unit, unit_width, key.description);
+  });
+  return text;
+}
+
+}  // namespace vt

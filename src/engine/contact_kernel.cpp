@@ -1,0 +1,164 @@
+#include "engine/contact_kernel.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "base/thread_share.hpp"
+#include "engine/detail/pair_loop.hpp"
+
+namespace vt {
+
+namespace {
+
+template <bool AllAlike, bool YadeDashpot>
+void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double friction,
+                 double dt, double* viscous_blocks, double* friction_blocks) {
+  // The six walls as scalars: the loop picks its wall's with two-way
+  // selects, which vectorise. Indexing a small array would be a gather, and
+  // without hardware gathers that stops the loop from vectorising at all.
+  const auto position = [&](int w) { return cell.wall(w).position; };
+  const auto velocity = [&](int w) { return cell.wall(w).velocity; };
+  const double x_low = position(0), x_high = position(1), y_low = position(2),
+               y_high = position(3), z_low = position(4), z_high = position(5);
+  const double vx_low = velocity(0), vx_high = velocity(1), vy_low = velocity(2),
+               vy_high = velocity(3), vz_low = velocity(4), vz_high = velocity(5);
+  const Index* __restrict particle = wc.particle.data();
+  const std::int32_t* __restrict wall = wc.wall.data();
+  const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
+  const double *__restrict vx = p.vx.data(), *__restrict vy = p.vy.data(),
+               *__restrict vz = p.vz.data();
+  const double *__restrict wx = p.wx.data(), *__restrict wy = p.wy.data(),
+               *__restrict wz = p.wz.data();
+  const double* __restrict radius = p.radius.data();
+  const double *__restrict kn = wc.kn.data(), *__restrict cn = wc.cn.data();
+  const AlikeConstants alike = wc.alike.value_or(AlikeConstants{});
+  const double kt_per_kn = wc.tangential_ratio;
+  const double inv_kt = inverse(kt_per_kn * alike.kn);
+  const double inv_cn = inverse(alike.cn);
+  // The slot arrays as restrict locals, and their stores written out below
+  // as in pair_forces: gathered into a struct with a store method (so both
+  // loops share it), the step was 2 % slower at 10^3 spheres and on the
+  // reference sample, since GCC does not apply restrict to struct members.
+  float* __restrict dashpot = wc.dashpot.data();
+  double *__restrict ftx = wc.ftx.data(), *__restrict fty = wc.fty.data(),
+         *__restrict ftz = wc.ftz.data();
+  double *__restrict overlap_out = wc.overlap.data(), *__restrict fn_out = wc.normal_force.data();
+  double *__restrict fx = wc.fx.data(), *__restrict fy = wc.fy.data(), *__restrict fz = wc.fz.data();
+  double *__restrict mx_out = wc.mx.data(), *__restrict my_out = wc.my.data(),
+         *__restrict mz_out = wc.mz.data();
+
+  // The sphere is "b", the wall "a"; n points from the wall into the cell,
+  // along the wall's axis, so two of its components are zero.
+  constexpr std::size_t block = StepDissipation::kBlock;
+  const ItemRange mine = thread_share(wc.size(), block);
+  for (std::size_t first = mine.begin; first < mine.end; first += block) {
+    const std::size_t last = std::min(mine.end, first + block);
+    double viscous = 0.0, friction_loss = 0.0;
+#pragma omp simd reduction(+ : viscous, friction_loss)
+    for (std::size_t c = first; c < last; ++c) {
+      const Index i = particle[c];
+      const double r = AllAlike ? alike.radius : radius[i];
+      const double kn_c = AllAlike ? alike.kn : kn[c], cn_c = AllAlike ? alike.cn : cn[c];
+      // The wall's axis and side in doubles: every mask below then has the
+      // doubles' lane count (masks from integer lanes need conversions that
+      // stop GCC from vectorising the loop).
+      const double w = wall[c];                       // 0..5, exactly
+      const bool on_x = w < 1.5, on_z = w > 3.5, on_y = !on_x && !on_z;
+      const double axis = (w > 1.5 ? 1.0 : 0.0) + (on_z ? 1.0 : 0.0);
+      const double sign = 1.0 - 2.0 * (w - 2.0 * axis);  // +1 low wall, -1 high wall
+      const bool high = sign < 0.0;
+      const double nx = on_x ? sign : 0.0, ny = on_y ? sign : 0.0, nz = on_z ? sign : 0.0;
+      // n . (x - a point of the wall's plane): two of the three terms are
+      // exactly zero, so this is sign * (coordinate - wall position) bit for bit.
+      const double distance = nx * (x[i] - (high ? x_high : x_low)) +
+                              ny * (y[i] - (high ? y_high : y_low)) +
+                              nz * (z[i] - (high ? z_high : z_low));
+      const double overlap = r - distance;
+      const double l = r - 0.5 * overlap;
+      // Sphere contact-point velocity v + w x (-l n), minus the wall's velocity.
+      const double cx = wy[i] * nz - wz[i] * ny, cy = wz[i] * nx - wx[i] * nz,
+                   cz = wx[i] * ny - wy[i] * nx;
+      const double vrx = vx[i] - l * cx - (on_x ? (high ? vx_high : vx_low) : 0.0);
+      const double vry = vy[i] - l * cy - (on_y ? (high ? vy_high : vy_low) : 0.0);
+      const double vrz = vz[i] - l * cz - (on_z ? (high ? vz_high : vz_low) : 0.0);
+      const double spin_n = wx[i] * nx + wy[i] * ny + wz[i] * nz;
+
+      const double kt_c = kt_per_kn * kn_c;
+      // Yade's wall contact has both radii r.
+      const double cn_v = YadeDashpot ? cn_c * ((r + r) / (r + r - overlap)) : cn_c;
+      const ContactForce f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c,
+                                           kt_c, cn_v, friction, dt, ftx[c], fty[c], ftz[c]);
+      ftx[c] = f.ftx;
+      fty[c] = f.fty;
+      ftz[c] = f.ftz;
+      overlap_out[c] = overlap;
+      fn_out[c] = f.fn;
+      fx[c] = f.fx;
+      fy[c] = f.fy;
+      fz[c] = f.fz;
+      mx_out[c] = f.mx;
+      my_out[c] = f.my;
+      mz_out[c] = f.mz;
+      viscous += dashpot_work(dashpot[c], AllAlike ? inv_cn : inverse(cn_c), f.vn);
+      dashpot[c] = static_cast<float>(f.dashpot);
+      // Alike slots share k_t: divided once per block.
+      friction_loss += AllAlike ? f.friction : f.friction * inverse(kt_c);
+    }
+    viscous_blocks[first / block] = 0.5 * dt * viscous;
+    friction_blocks[first / block] = AllAlike ? friction_loss * inv_kt : friction_loss;
+  }
+}
+
+}  // namespace
+
+void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
+                         StepDissipation& dissipation, PairLoads loads) {
+  const ItemRange mine = thread_share(pc.size(), StepDissipation::kBlock);
+  if (loads == PairLoads::by_size)
+    loads = pc.size() >= kPrefetchSlots ? PairLoads::gathers_prefetching
+            : pc.size() >= kGatherSlots ? PairLoads::gathers
+                                        : PairLoads::scalar;
+  (loads == PairLoads::scalar ? pair_loop : pair_loop_with_gathers)(
+      pc, p, friction, dt, mine, loads == PairLoads::gathers_prefetching,
+      dissipation.pair_viscous.data(), dissipation.pair_friction.data());
+}
+
+void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
+                         double friction, double dt, StepDissipation& dissipation) {
+  double* viscous = dissipation.wall_viscous.data();
+  double* lost = dissipation.wall_friction.data();
+  if (wc.yade_dashpot)
+    (wc.alike ? wall_forces<true, true> : wall_forces<false, true>)(wc, p, cell, friction, dt,
+                                                                     viscous, lost);
+  else if (wc.alike)
+    wall_forces<true, false>(wc, p, cell, friction, dt, viscous, lost);
+  else
+    wall_forces<false, false>(wc, p, cell, friction, dt, viscous, lost);
+}
+
+void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt) {
+  StepDissipation unused;
+  unused.fit(0, pc.size(), 0);
+  compute_pair_forces(pc, p, friction, dt, unused);
+}
+
+void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
+                         double friction, double dt) {
+  StepDissipation unused;
+  unused.fit(0, 0, wc.size());
+  compute_wall_forces(wc, p, cell, friction, dt, unused);
+}
+
+void sum_wall_forces(const WallContacts& wc, Cell& cell) {
+  // In slot order, so the sums do not depend on anything else.
+  for (Wall& w : cell.walls) w.normal_force = w.stiffness = w.damping = 0.0;
+  for (std::size_t c = 0; c < wc.size(); ++c)
+    if (wc.overlap[c] > 0.0) {
+      Wall& w = cell.wall(wc.wall[c]);
+      w.normal_force += wc.normal_force[c];
+      w.stiffness += wc.normal_stiffness(c);
+      w.damping += wc.normal_damping(c);
+    }
+}
+
+}  // namespace vt

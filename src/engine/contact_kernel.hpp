@@ -1,0 +1,53 @@
+// The force law applied every step (Yade's Law2) over the dense slot arrays.
+#pragma once
+
+#include <cstddef>
+
+#include "engine/contacts.hpp"
+#include "engine/energy_ledger.hpp"
+#include "engine/particles.hpp"
+#include "engine/walls.hpp"
+
+namespace vt {
+
+// Both kernels are work-shared: called by every thread of a parallel region,
+// each computes its static share of the slots (thread_share.hpp) and the
+// caller places the barrier; called outside one, they do all slots.
+
+// How the pair loop reads the ~18 scattered particle values of each slot
+// (the "a" end's 9 by permuted contiguous loads where the CPU has AVX-512,
+// sorted_gather.hpp, in every build): by scalar loads, or by hardware
+// gathers (one build of the loop each, the same arithmetic, so the same
+// bits: tested), and in large samples with the farthest partner of each
+// particle prefetched (detail/pair_loop.hpp), which changes no arithmetic
+// either. Gathers and the prefetch cost issue slots that small samples,
+// whose loads hit the cache, spend better on arithmetic; they win once the
+// loads wait on memory. `by_size` takes gathers from kGatherSlots on and
+// prefetches from kPrefetchSlots on: where each began to win, measured on
+// the lattice (perf/README.md, "Measured choices").
+enum class PairLoads { by_size, scalar, gathers, gathers_prefetching };
+constexpr std::size_t kGatherSlots = 196'608;    // 3 x 2^16: ~65,000 spheres
+constexpr std::size_t kPrefetchSlots = 393'216;  // 6 x 2^16: ~130,000 spheres
+
+// Sphere-sphere slots: overlap, normal force k_n u_n - c_n v_n (unclipped),
+// tangential force rotated with the contact plane, incremented by -k_t v_t dt
+// and capped at mu |F_n|; open slots get zero force and drop their state.
+// The energy the slots dissipate goes into `dissipation`'s pair blocks
+// (energy_ledger.hpp), fitted to the slots before the call.
+void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
+                         StepDissipation& dissipation, PairLoads loads = PairLoads::by_size);
+
+// Sphere-wall slots, the same law against a moving plane.
+void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
+                         double friction, double dt, StepDissipation& dissipation);
+
+// The same outside a parallel region, the dissipation discarded (tests).
+void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt);
+void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
+                         double friction, double dt);
+
+// Each wall's normal force, stiffness and damping sums over its touching
+// slots (what the servo reads); serial, after compute_wall_forces.
+void sum_wall_forces(const WallContacts& wc, Cell& cell);
+
+}  // namespace vt

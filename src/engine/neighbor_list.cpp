@@ -1,0 +1,370 @@
+#include "engine/neighbor_list.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <utility>
+
+#include <omp.h>
+
+#include "base/thread_share.hpp"
+
+namespace vt {
+
+namespace {
+
+// Adds the lifetime of a single-thread section to a total, for the serial
+// fraction that `bench` and `run --profile` report.
+struct SerialTimer {
+  explicit SerialTimer(double& total) : total_(total) {}
+  ~SerialTimer() {
+    total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+  SerialTimer(const SerialTimer&) = delete;
+  SerialTimer& operator=(const SerialTimer&) = delete;
+  double& total_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+// Counting sort of the slots by their "b" particle, stable in slot order.
+void build_b_index(PairContacts& pc, std::size_t n, AlignedVector<Index>& cursor) {
+  pc.b_begin.assign(n + 1, 0);
+  for (std::size_t c = 0; c < pc.size(); ++c) ++pc.b_begin[as_size(pc.b[c]) + 1];
+  for (std::size_t i = 0; i < n; ++i) pc.b_begin[i + 1] += pc.b_begin[i];
+  pc.b_slot.resize(pc.size());
+  cursor.assign(pc.b_begin.begin(), pc.b_begin.end() - 1);
+  for (std::size_t c = 0; c < pc.size(); ++c) pc.b_slot[as_size(cursor[as_size(pc.b[c])]++)] = static_cast<Index>(c);
+}
+
+}  // namespace
+
+double NeighborList::max_displacement(const Particles& p) const {
+  if (last_.builds == 0 || last_.x.size() != p.size()) return INFINITY;
+  double max_sq = 0.0, not_finite = 0.0;
+  const ItemRange mine = thread_share(p.size());
+  const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
+  const float *__restrict x0 = last_.x.data(), *__restrict y0 = last_.y.data(),
+              *__restrict z0 = last_.z.data();
+  // Both reductions in doubles: with a `bool &&` reduction GCC vectorised
+  // the loop but ran its scalar version.
+#pragma omp simd reduction(max : max_sq) reduction(+ : not_finite)
+  for (std::size_t i = mine.begin; i < mine.end; ++i) {
+    const double dx = x[i] - static_cast<double>(x0[i]), dy = y[i] - static_cast<double>(y0[i]),
+                 dz = z[i] - static_cast<double>(z0[i]);
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    // std::max would drop a NaN; count it separately.
+    not_finite += std::isfinite(d2) ? 0.0 : 1.0;
+    max_sq = std::max(max_sq, d2);
+  }
+  return not_finite == 0.0 ? std::sqrt(max_sq) + last_.rounding : NAN;
+}
+
+void NeighborList::LastBuild::set_rounding() {
+  float largest = 0.0f;
+  for (const auto* v : {&x, &y, &z})
+    for (const float c : *v) largest = std::max(largest, std::abs(c));
+  // Rounding to nearest errs by at most half the spacing at the result, and
+  // the spacing grows with the magnitude (a NaN leaves it to the check).
+  const double spacing = std::nextafter(largest, INFINITY) - largest;
+  rounding = 0.5 * std::sqrt(3.0) * spacing;
+}
+
+bool NeighborList::needs_rebuild(double max_particle, const Cell& cell) const {
+  if (!(max_particle <= skin_)) return true;  // also infinite (never built) and NaN
+  double max_wall = 0.0;
+  for (std::size_t w = 0; w < 6; ++w)
+    max_wall = std::max(max_wall, std::abs(cell.walls[w].position - last_.walls[w]));
+  return 2.0 * max_particle > skin_ || max_particle + max_wall > skin_;
+}
+
+void NeighborList::bin(const Particles& p) {
+  const std::size_t n = p.size();
+  double r_max = 0.0;
+  std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+  const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
+  for (std::size_t i = 0; i < n; ++i) {
+    r_max = std::max(r_max, p.radius[i]);
+    for (std::size_t k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], pos[k][i]);
+      hi[k] = std::max(hi[k], pos[k][i]);
+    }
+  }
+  if (n == 0) lo = hi = {0.0, 0.0, 0.0};
+  cells_.build(p, lo, hi, 2.0 * r_max + skin_);
+}
+
+void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& walls) {
+  // Cell order: the cell list's scatter already lists the particles cell by
+  // cell. New particle k is old particle cells_.sorted[k].
+  bin(p);
+  const std::size_t n = p.size();
+  AlignedVector<Index> new_index(n);
+  for (std::size_t k = 0; k < n; ++k) new_index[as_size(cells_.sorted[k])] = static_cast<Index>(k);
+  // Scratch for this renumbering only (every reorder_every builds): freed
+  // at once rather than kept for the whole run.
+  AlignedVector<double> scratch;
+  p.permute(cells_.sorted, scratch);
+
+  // Renumber the old slots, keeping a < b: when a pair's ends swap, the
+  // stored force on "b" becomes the force on the other sphere, so it flips.
+  // The old slots need not be sorted again: the merge looks each one up in
+  // the new lists by particle.
+  for (std::size_t c = 0; c < pairs.size(); ++c) {
+    Index a = new_index[as_size(pairs.a[c])], b = new_index[as_size(pairs.b[c])];
+    if (a > b) {
+      std::swap(a, b);
+      pairs.ftx[c] = -pairs.ftx[c];
+      pairs.fty[c] = -pairs.fty[c];
+      pairs.ftz[c] = -pairs.ftz[c];
+    }
+    pairs.a[c] = a;
+    pairs.b[c] = b;
+  }
+  for (std::size_t c = 0; c < walls.size(); ++c) walls.particle[c] = new_index[as_size(walls.particle[c])];
+}
+
+void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& material,
+                           PairContacts& pairs, WallContacts& walls) {
+  // Work-shared like the step: the pair search and the constants run on
+  // every thread, the rest (renumbering, prefix sums, merging, the wall
+  // list) on one; `single` ends with a barrier, so each part sees the
+  // previous one complete. kBarriersPerBuild counts them.
+#pragma omp single
+  {
+    const SerialTimer timer(serial_seconds_);
+    if (reorder_every_ > 0 && last_.builds % reorder_every_ == 0) reorder(p, pairs, walls);
+    // The new lists' tangential forces are built in the storage of the
+    // slots' forces F: those are results of the last step, dead until this
+    // step's kernel writes every slot's again. So the rebuild keeps no spare
+    // copy of F_t (24 bytes per slot).
+    std::swap(next_pairs_.ftx, pairs.fx);
+    std::swap(next_pairs_.fty, pairs.fy);
+    std::swap(next_pairs_.ftz, pairs.fz);
+  }
+  build_pairs(p, next_pairs_);
+#pragma omp single
+  {
+    const SerialTimer timer(serial_seconds_);
+    pairs.alike = alike_pair_constants(p, material);
+    next_walls_.alike = alike_wall_constants(p, material);
+    build_walls(p, cell, material, next_walls_);
+    merge_tangential_forces(pairs, walls);
+    // Only the lists were built aside (the carried state in dead storage,
+    // above); the constants and the per-step results are sized in place, so
+    // the spare costs 12 bytes per slot rather than a second set of arrays.
+    std::swap(pairs.a, next_pairs_.a);
+    std::swap(pairs.b, next_pairs_.b);
+    std::swap(pairs.a_begin, next_pairs_.a_begin);
+    std::swap(pairs.b_begin, next_pairs_.b_begin);
+    std::swap(pairs.b_slot, next_pairs_.b_slot);
+    std::swap(pairs.ftx, next_pairs_.ftx);
+    std::swap(pairs.fty, next_pairs_.fty);
+    std::swap(pairs.ftz, next_pairs_.ftz);
+    std::swap(pairs.dashpot, next_pairs_.dashpot);
+    // ... and the old F_t storage becomes the forces F of the new slots.
+    std::swap(pairs.fx, next_pairs_.ftx);
+    std::swap(pairs.fy, next_pairs_.fty);
+    std::swap(pairs.fz, next_pairs_.ftz);
+    pairs.resize(pairs.a.size());
+    pairs.tangential_ratio = next_walls_.tangential_ratio = material.tangential_ratio;
+    pairs.yade_dashpot = next_walls_.yade_dashpot = material.yade_dashpot;
+    std::swap(walls, next_walls_);
+    // Converted to float: rounded to nearest, as LastBuild::rounding assumes.
+    last_.x.assign(p.x.begin(), p.x.end());
+    last_.y.assign(p.y.begin(), p.y.end());
+    last_.z.assign(p.z.begin(), p.z.end());
+    last_.set_rounding();
+    for (std::size_t w = 0; w < 6; ++w) last_.walls[w] = cell.walls[w].position;
+    ++last_.builds;
+  }
+  const ItemRange mine = thread_share(pairs.alike ? 0 : pairs.size());
+  for (std::size_t s = mine.begin; s < mine.end; ++s) {
+    const std::size_t i = as_size(pairs.a[s]), j = as_size(pairs.b[s]);
+    const ContactConstants k =
+        pair_constants(p.radius[i], p.radius[j], p.mass(i), p.mass(j), material);
+    pairs.kn[s] = k.normal_stiffness;
+    pairs.cn[s] = k.normal_damping;
+  }
+#pragma omp barrier
+}
+
+void NeighborList::merge_tangential_forces(const PairContacts& pairs, const WallContacts& walls) {
+  // Every old slot that is still a candidate hands on its tangential force.
+  // The new slots of a particle are a short sorted range (its CSR row), so
+  // a scan finds the partner: no sort of the old slots, no key array.
+  PairContacts& next = next_pairs_;
+  for (std::size_t c = 0; c < pairs.size(); ++c) {
+    const Index b = pairs.b[c];
+    const std::size_t a = as_size(pairs.a[c]);
+    for (std::size_t s = as_size(next.a_begin[a]); s < as_size(next.a_begin[a + 1]) && next.b[s] <= b; ++s)
+      if (next.b[s] == b) {
+        next.ftx[s] = pairs.ftx[c];
+        next.fty[s] = pairs.fty[c];
+        next.ftz[s] = pairs.ftz[c];
+        next.dashpot[s] = pairs.dashpot[c];
+      }
+  }
+  WallContacts& next_walls = next_walls_;
+  for (std::size_t c = 0; c < walls.size(); ++c) {
+    const std::size_t i = as_size(walls.particle[c]);
+    for (std::size_t s = as_size(next_walls.particle_begin[i]);
+         s < as_size(next_walls.particle_begin[i + 1]); ++s)
+      if (next_walls.wall[s] == walls.wall[c]) {
+        next_walls.ftx[s] = walls.ftx[c];
+        next_walls.fty[s] = walls.fty[c];
+        next_walls.ftz[s] = walls.ftz[c];
+        next_walls.dashpot[s] = walls.dashpot[c];
+      }
+  }
+}
+
+void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
+  const std::size_t n = p.size();
+#pragma omp single
+  {
+    const SerialTimer timer(serial_seconds_);
+    bin(p);
+    count_.resize(n + 1);
+    found_.resize(static_cast<std::size_t>(omp_get_num_threads()));
+  }
+
+  // One search: each thread lists the partners of its own (contiguous)
+  // particles in its own buffer, sorted per particle; after the prefix sum
+  // its slots are one contiguous range, copied in one go. The list is the
+  // same for any thread count.
+  auto visit = [&](std::size_t i, auto&& on_pair) {
+    const auto c = cells_.cell_coords(cells_.cell_of[i]);
+    for (int dz = -1; dz <= 1; ++dz) {
+      const int cz = c[2] + dz;
+      if (cz < 0 || cz >= cells_.dims[2]) continue;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int cy = c[1] + dy;
+        if (cy < 0 || cy >= cells_.dims[1]) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int cx = c[0] + dx;
+          if (cx < 0 || cx >= cells_.dims[0]) continue;
+          const auto cell = static_cast<std::size_t>(cells_.cell_index(cx, cy, cz));
+          for (std::size_t s = as_size(cells_.cell_begin[cell]);
+               s < as_size(cells_.cell_begin[cell + 1]); ++s) {
+            const Index j = cells_.sorted[s];
+            if (as_size(j) <= i) continue;
+            const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data(), *r = p.radius.data();
+            const double ex = x[j] - x[i], ey = y[j] - y[i], ez = z[j] - z[i];
+            const double cutoff = r[i] + r[j] + skin_;
+            if (ex * ex + ey * ey + ez * ez < cutoff * cutoff) on_pair(j);
+          }
+        }
+      }
+    }
+  };
+
+  // 16 particles per unit: threads never write the same cache line of count_.
+  const ItemRange mine = thread_share(n, 16);
+  AlignedVector<Index>& found = found_[static_cast<std::size_t>(omp_get_thread_num())];
+  found.clear();
+  for (std::size_t i = mine.begin; i < mine.end; ++i) {
+    const std::size_t first = found.size();
+    visit(i, [&](Index j) { found.push_back(j); });
+    std::sort(found.begin() + static_cast<std::ptrdiff_t>(first), found.end());
+    count_[i] = static_cast<Index>(found.size() - first);
+  }
+#pragma omp barrier
+#pragma omp single
+  {
+    const SerialTimer timer(serial_seconds_);
+    out.a_begin.resize(n + 1);
+    out.a_begin[0] = 0;
+    for (std::size_t i = 0; i < n; ++i) out.a_begin[i + 1] = out.a_begin[i] + count_[i];
+    const auto m = static_cast<std::size_t>(out.a_begin[n]);
+    for (auto* v : {&out.a, &out.b}) v->resize(m);
+    for (auto* v : {&out.ftx, &out.fty, &out.ftz}) v->resize(m);
+    out.dashpot.resize(m);
+  }
+  std::copy(found.begin(), found.end(), out.b.begin() + out.a_begin[mine.begin]);
+  // Freed, not kept for the next build: 4 bytes per slot for the rest of
+  // the run against a few reallocations while the next search grows it.
+  found = AlignedVector<Index>();
+  for (std::size_t i = mine.begin; i < mine.end; ++i)
+    for (std::size_t s = as_size(out.a_begin[i]); s < as_size(out.a_begin[i + 1]); ++s) {
+      out.a[s] = static_cast<Index>(i);
+      out.ftx[s] = out.fty[s] = out.ftz[s] = 0.0;
+      out.dashpot[s] = 0.0f;
+    }
+#pragma omp barrier
+#pragma omp single
+  {
+    const SerialTimer timer(serial_seconds_);
+    build_b_index(out, n, count_);
+    // The search's scratch is freed until the next build (which is at
+    // least a few steps away): 20 to 30 bytes per particle for the rest of
+    // the run, against a few allocations per build.
+    count_ = AlignedVector<Index>();
+    cells_ = CellList();
+  }
+}
+
+void NeighborList::build_walls(const Particles& p, const Cell& cell, const Material& material,
+                               WallContacts& out) {
+  const std::size_t n = p.size();
+  const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
+  auto gap = [&](std::size_t i, int w) {
+    const int k = Cell::axis_of(w);
+    const double distance = Cell::is_high(w) ? cell.wall(w).position - pos[k][i]
+                                             : pos[k][i] - cell.wall(w).position;
+    return distance - p.radius[i];
+  };
+  out.particle_begin.resize(n + 1);
+  out.particle_begin[0] = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    Index k = 0;
+    for (int w = 0; w < 6; ++w) k += gap(i, w) < skin_;
+    out.particle_begin[i + 1] = out.particle_begin[i] + k;
+  }
+  out.resize(static_cast<std::size_t>(out.particle_begin[n]));
+  for (std::size_t i = 0; i < n; ++i) {
+    std::size_t s = as_size(out.particle_begin[i]);
+    for (int w = 0; w < 6; ++w) {
+      if (!(gap(i, w) < skin_)) continue;
+      out.particle[s] = static_cast<Index>(i);
+      out.wall[s] = w;
+      if (!out.alike) {
+        const ContactConstants k = wall_constants(p.radius[i], p.mass(i), material);
+        out.kn[s] = k.normal_stiffness;
+        out.cn[s] = k.normal_damping;
+      }
+      out.ftx[s] = out.fty[s] = out.ftz[s] = 0.0;
+      out.dashpot[s] = 0.0f;
+      ++s;
+    }
+  }
+}
+
+namespace {
+
+// The one radius of all spheres, if they are alike.
+std::optional<double> common_radius(const Particles& p) {
+  if (p.size() == 0) return std::nullopt;
+  const double r = p.radius[0];
+  for (const double other : p.radius)
+    if (other != r) return std::nullopt;
+  return r;
+}
+
+}  // namespace
+
+// The very calls the slots would make, with every argument the same.
+std::optional<AlikeConstants> alike_pair_constants(const Particles& p, const Material& material) {
+  const std::optional<double> r = common_radius(p);
+  if (!r) return std::nullopt;
+  const ContactConstants k = pair_constants(*r, *r, p.mass(0), p.mass(0), material);
+  return AlikeConstants{*r, k.normal_stiffness, k.normal_damping};
+}
+
+std::optional<AlikeConstants> alike_wall_constants(const Particles& p, const Material& material) {
+  const std::optional<double> r = common_radius(p);
+  if (!r) return std::nullopt;
+  const ContactConstants k = wall_constants(*r, p.mass(0), material);
+  return AlikeConstants{*r, k.normal_stiffness, k.normal_damping};
+}
+
+}  // namespace vt

@@ -1,0 +1,10 @@
+# What is measured of the state: macroscopic quantities, micromechanics,
+# the dynamic response per period, the energy balance.
+vt_module(observe
+  DEPENDS engine
+  SOURCES
+    dynamic_response.cpp
+    energy_balance.cpp
+    macroscopic.cpp
+    micromechanics.cpp
+)

@@ -1,0 +1,235 @@
+#include "run/detail/run_loop.hpp"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "base/stop_signal.hpp"
+#include "observe/energy_balance.hpp"
+#include "observe/macroscopic.hpp"
+
+namespace vt {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// The named checkpoint written when a stage ends.
+std::string stage_checkpoint_name(const std::string& stage) {
+  if (stage == "compaction") return "end-compaction";
+  if (stage == "shear") return "point-A";
+  return "final";
+}
+
+// Adds the wall time of whatever it scopes to the step's output stage.
+class OutputTimer {
+ public:
+  explicit OutputTimer(Simulation& sim) : sim_(sim) {}
+  ~OutputTimer() { sim_.times.output += seconds_since(start_); }
+  OutputTimer(const OutputTimer&) = delete;
+  OutputTimer& operator=(const OutputTimer&) = delete;
+
+ private:
+  Simulation& sim_;
+  Clock::time_point start_ = Clock::now();
+};
+
+// A fault a test asks for is checked before any file is written.
+const std::string& out_dir_checked(const RunOptions& options, const Simulation& sim) {
+  options.fault.check(sim);
+  return options.out_dir;
+}
+
+}  // namespace
+
+Interrupted::Interrupted(int sig, const std::string& path)
+    : std::runtime_error(fmt::format("stopped by signal {} after writing {}", sig, path)),
+      signal(sig),
+      checkpoint(path) {}
+
+RunLoop::RunLoop(const Config& config, Simulation& sim, Protocol& protocol, RunRecord record,
+                 RunOutputs::Start start, const RunOptions& options)
+    : config_(config),
+      sim_(sim),
+      protocol_(protocol),
+      record_(std::move(record)),
+      start_(start),
+      options_(options),
+      first_step_(sim.step),
+      outputs_(out_dir_checked(options, sim), config, sim, start, record_,
+               options.keep_checkpoints),
+      checkpoint_clock_(options.checkpoints, sim.step, sim.dt) {}
+
+RunSummary RunLoop::run() {
+  if (options_.progress) options_.progress->begin(stage_label());
+  try {
+    start();
+    while (!protocol_.finished()) {
+      if (options_.stop_at != ProtocolPoint::Never &&
+          state_point(protocol_.state) == options_.stop_at)
+        return stop_early();
+      step();
+    }
+  } catch (const Interrupted&) {
+    outputs_.flush();
+    throw;
+  } catch (const std::exception& error) {
+    record_failure(error);
+    throw;
+  }
+  return finish();
+}
+
+void RunLoop::start() {
+  // A fork keeps the E_0 of the run it continues; a fresh run starts at rest
+  // or, from a packing, with what it has.
+  if (start_ == RunOutputs::Start::Fresh && sim_.step == 0)
+    record_.initial_energy = kinetic_energy(sim_.particles) + elastic_energy(sim_);
+  if (start_ != RunOutputs::Start::Fresh) return;
+  last_ = sample();
+  outputs_.snapshot(sim_, true);
+}
+
+// One step, then in this order: the sample and the snapshot of the new
+// state, the stage record and its checkpoint (or a periodic one), and a
+// clean stop if a signal came.
+void RunLoop::step() {
+  const std::string label = stage_label();
+  const bool stage_ended = protocol_.advance();
+  options_.fault.apply(sim_);
+  {
+    const OutputTimer timer(sim_);
+    if (outputs_.sample_due(sim_, stage_ended)) last_ = sample();
+    outputs_.snapshot(sim_, stage_ended);
+  }
+  if (options_.progress && (sim_.step & 63) == 0) report_progress();
+  if (stage_ended) {
+    end_stage(label);
+  } else if (checkpoint_clock_.due(sim_.step, session_seconds())) {
+    checkpoint("");
+  }
+  if (const int sig = stop_signal(); sig != 0) throw Interrupted(sig, checkpoint(""));
+}
+
+// An observation of the state now: a row of the series, the statistics of
+// points A and B, and the vibration period it falls in.
+Observation RunLoop::sample() {
+  const ProtocolState& st = protocol_.state;
+  Observation o = observe(sim_, st, config_, record_.initial_energy);
+  outputs_.sample(sim_, o);
+  const auto values = network_values(o.network);
+  if (st.phase == Phase::Shear && st.next_stage_pending && !st.past_point_a) {
+    record_.network_at_a.clear();
+    for (const auto& [name, value] : values) record_.network_at_a.push_back(value);
+  }
+  if (protocol_.in_point_b_window()) {
+    record_.network_window_sum.resize(values.size(), 0.0);
+    for (std::size_t k = 0; k < values.size(); ++k) record_.network_window_sum[k] += values[k].second;
+    ++record_.network_window_samples;
+  }
+  if (st.phase == Phase::Vibration)
+    if (const auto period = add_period_sample(
+            record_.period, config_.vibration.frequency,
+            static_cast<double>(st.phase_start_step) * sim_.dt, o.t, o.macro.stress[2],
+            o.macro.strain[2], o.macro.volumetric_strain, o.network.sliding_fraction,
+            o.network.contacts.anisotropy))
+      outputs_.period(*period);
+  return o;
+}
+
+void RunLoop::end_stage(const std::string& label) {
+  const std::int64_t steps = sim_.step - record_.stage_first_step;
+  // A stage's end is always sampled: its last observation is this step's.
+  record_.stages.push_back({label, steps, static_cast<double>(steps) * sim_.dt,
+                            record_.stage_wall_seconds + seconds_since(stage_start_),
+                            last_.energy});
+  record_.stage_first_step = sim_.step;
+  record_.stage_wall_seconds = 0.0;
+  stage_start_ = Clock::now();
+  if (options_.progress) {
+    options_.progress->end(fmt::format("{} steps", steps));
+    if (!protocol_.finished()) options_.progress->begin(stage_label());
+  }
+  checkpoint(stage_checkpoint_name(label));
+}
+
+void RunLoop::report_progress() {
+  const std::string detail =
+      protocol_.state.phase == Phase::Compaction
+          ? fmt::format("stress error {:.2e}", protocol_.last_stress_error())
+          : fmt::format("eps_z {:+.5f}  sigma_z {:.0f} Pa",
+                        std::log(sim_.cell.length(2) / protocol_.state.reference_length[2]),
+                        sim_.cell.stress(2));
+  options_.progress->update(protocol_.progress(), detail);
+}
+
+std::string RunLoop::checkpoint(const std::string& name) {
+  std::string path;
+  {
+    const OutputTimer timer(sim_);
+    path = outputs_.checkpoint(name, config_, sim_, protocol_.state, record_now());
+  }
+  checkpoint_clock_.written(sim_.step, session_seconds());
+  return path;
+}
+
+void RunLoop::record_failure(const std::exception& error) {
+  RunSummary summary = summarize_progress(config_, sim_, record_,
+                                          record_.wall_seconds + session_seconds(),
+                                          sim_.step - first_step_);
+  summary.status = "failed";
+  summary.error = error.what();
+  outputs_.flush_after_failure();
+  outputs_.write_summary(summary);
+}
+
+RunSummary RunLoop::finish() {
+  const RunSummary summary =
+      summarize_completed(config_, sim_, protocol_.state, record_,
+                          record_.wall_seconds + session_seconds(), sim_.step - first_step_);
+  outputs_.flush();
+  outputs_.write_summary(summary);
+  return summary;
+}
+
+// Stopped where options.stop_at asked: the state's checkpoint is written
+// (the stage end's), the summary says how far the run went.
+RunSummary RunLoop::stop_early() {
+  RunSummary summary = summarize_progress(config_, sim_, record_,
+                                          record_.wall_seconds + session_seconds(),
+                                          sim_.step - first_step_);
+  summary.status = "stopped";
+  summary.stopped_at = point_name(options_.stop_at);
+  outputs_.flush();
+  outputs_.write_summary(summary);
+  if (options_.progress) options_.progress->end(fmt::format("stopped at {}", summary.stopped_at));
+  return summary;
+}
+
+// The record as it stands now, for a checkpoint.
+RunRecord RunLoop::record_now() const {
+  RunRecord r = record_;
+  r.series_rows = outputs_.series_rows();
+  r.period_rows = outputs_.period_rows();
+  r.stage_wall_seconds += seconds_since(stage_start_);
+  r.wall_seconds += session_seconds();
+  return r;
+}
+
+double RunLoop::session_seconds() const { return seconds_since(session_start_); }
+
+std::string RunLoop::stage_label() const {
+  const ProtocolState& st = protocol_.state;
+  if (st.next_stage_pending) {
+    if (st.phase == Phase::Compaction) return "shear";
+    return config_.vibration.enabled ? "vibration" : "shear past A";
+  }
+  if (st.past_point_a) return "shear past A";
+  return phase_name(st.phase);
+}
+
+}  // namespace vt

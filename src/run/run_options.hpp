@@ -1,0 +1,33 @@
+// How a run is asked to run (its directory, checkpoints, progress, where to
+// stop), and how it stops when a signal asks it to.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "base/progress.hpp"
+#include "checkpoint/checkpoint_schedule.hpp"
+#include "protocol/fork_points.hpp"
+#include "run/fault_injection.hpp"
+
+namespace vt {
+
+struct RunOptions {
+  std::string out_dir;          // empty: write no files (and no checkpoints)
+  Progress* progress = nullptr; // optional
+  CheckpointSchedule checkpoints;
+  int keep_checkpoints = 3;
+  FaultInjection fault;         // tests only
+  // Where to stop before the protocol's end (a sweep's shared compaction):
+  // EndOfCompaction or PointA, after that state's checkpoint; Never: at the end.
+  ProtocolPoint stop_at = ProtocolPoint::Never;
+};
+
+// Stopped by SIGINT or SIGTERM after writing a checkpoint.
+struct Interrupted : std::runtime_error {
+  Interrupted(int sig, const std::string& path);
+  int signal;
+  std::string checkpoint;
+};
+
+}  // namespace vt

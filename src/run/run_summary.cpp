@@ -1,0 +1,216 @@
+#include "run/run_summary.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+#include <omp.h>
+
+#include "observe/macroscopic.hpp"
+#include "run/detail/observation.hpp"
+
+namespace vt {
+
+namespace {
+
+double degrees(double radians) { return radians * 180.0 / std::numbers::pi; }
+
+}  // namespace
+
+namespace {
+
+// Each stage's change of the ledger: the balance at its end less the one at
+// its start (the run's start, E_0, for the first).
+std::vector<RunSummary::StageEnergy> stage_energies(const RunRecord& record) {
+  std::vector<RunSummary::StageEnergy> result;
+  EnergyBalance start;
+  start.kinetic = record.initial_energy;  // E_0: its split does not matter here
+  for (const StageRecord& stage : record.stages) {
+    const EnergyBalance& end = stage.energy;
+    result.push_back({stage.name, end.ledger.work_boundary - start.ledger.work_boundary,
+                      end.kinetic - start.kinetic, end.elastic - start.elastic,
+                      end.ledger.dissipated_viscous - start.ledger.dissipated_viscous,
+                      end.ledger.dissipated_friction - start.ledger.dissipated_friction,
+                      end.ledger.dissipated_damping - start.ledger.dissipated_damping});
+    start = end;
+  }
+  return result;
+}
+
+}  // namespace
+
+RunSummary summarize_progress(const Config& config, const Simulation& sim,
+                              const RunRecord& record, double wall_seconds,
+                              std::int64_t session_steps) {
+  RunSummary summary;
+  summary.energy = stage_energies(record);
+  for (const RunSummary::StageEnergy& e : summary.energy)
+    summary.energy_closure_error_max =
+        std::max(summary.energy_closure_error_max, std::abs(e.closure_error()));
+  summary.particles = static_cast<std::int64_t>(sim.particles.size());
+  summary.grains = grain_statistics(sim.particles.radius);
+  summary.dt = sim.dt;
+  summary.threads = omp_get_max_threads();
+  summary.vibration = config.vibration.enabled;
+  summary.stages = record.stages;
+  summary.total_steps = sim.step;
+  summary.wall_seconds = wall_seconds;
+  summary.neighbor_builds = sim.neighbors.builds();
+  summary.times = sim.times;
+  summary.session_steps = session_steps;
+  return summary;
+}
+
+RunSummary summarize_completed(const Config& config, const Simulation& sim,
+                               const ProtocolState& st, const RunRecord& record,
+                               double wall_seconds, std::int64_t session_steps) {
+  RunSummary summary = summarize_progress(config, sim, record, wall_seconds, session_steps);
+  const double pressure = config.compaction.pressure;
+  summary.compaction_stress_error = st.compaction_stress_error;
+  summary.compaction_unbalanced = st.compaction_unbalanced;
+  summary.sigma_z_a = st.sigma_z_a;
+  summary.eps_z_a = st.eps_z_a;
+  summary.eps_v_a = st.eps_v_a;
+  summary.sigma_z_b =
+      st.window_sum / static_cast<double>(std::max<std::int64_t>(1, st.window_steps));
+  summary.eps_v_b = measure(sim, st.reference_length, pressure).volumetric_strain;
+  const double window_steps = static_cast<double>(std::max<std::int64_t>(1, st.window_steps));
+  summary.permanent_axial_strain = st.window_eps_z_sum / window_steps - st.eps_z_a;
+  summary.permanent_volumetric_strain = st.window_eps_v_sum / window_steps - st.eps_v_a;
+  summary.phi_a_deg = degrees(friction_angle(summary.sigma_z_a, pressure));
+  summary.phi_b_deg = degrees(friction_angle(summary.sigma_z_b, pressure));
+  summary.delta_phi_deg = summary.phi_b_deg - summary.phi_a_deg;
+  summary.lateral_stress_shear = st.lateral_mean_shear;
+  summary.lateral_stress_final =
+      st.lateral_steps > 0 ? st.lateral_sum / static_cast<double>(st.lateral_steps) : 0.0;
+  const auto names = network_values(Network{});
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const auto at = [&](const std::vector<double>& v, double scale) {
+      return k < v.size() ? v[k] * scale : 0.0;
+    };
+    summary.network_a.emplace_back(names[k].first, at(record.network_at_a, 1.0));
+    summary.network_b.emplace_back(
+        names[k].first,
+        at(record.network_window_sum,
+           1.0 / static_cast<double>(std::max<std::int64_t>(1, record.network_window_samples))));
+  }
+  return summary;
+}
+
+double RunSummary::StageEnergy::closure_error() const {
+  if (work_boundary == 0.0) return 0.0;
+  return (work_boundary - energy_kinetic - energy_elastic - dissipated_viscous -
+          dissipated_friction - dissipated_damping) /
+         work_boundary;
+}
+
+double RunSummary::particle_steps_per_second() const {
+  return wall_seconds > 0 ? static_cast<double>(particles) * static_cast<double>(total_steps) /
+                                wall_seconds
+                          : 0.0;
+}
+
+Json RunSummary::to_json() const {
+  Json stages_json = Json::object();
+  for (const StageRecord& s : stages)
+    stages_json[s.name] = {{"steps", s.steps},
+                           {"sim_seconds", s.sim_seconds},
+                           {"wall_seconds", s.wall_seconds}};
+  Json j;
+  j["status"] = status;
+  if (!error.empty()) j["error"] = error;
+  if (!stopped_at.empty()) j["stopped_at"] = stopped_at;
+  j["code_version"] = VIBROTRIAX_VERSION;
+  j["particles"] = particles;
+  j["dt"] = dt;
+  j["threads"] = threads;
+  j["vibration"] = vibration;
+  j["phi_A_deg"] = phi_a_deg;
+  j["phi_B_deg"] = phi_b_deg;
+  j["delta_phi_deg"] = delta_phi_deg;
+  j["sigma_z_A"] = sigma_z_a;
+  j["sigma_z_B"] = sigma_z_b;
+  j["eps_z_A"] = eps_z_a;
+  j["eps_v_A"] = eps_v_a;
+  j["eps_v_B"] = eps_v_b;
+  j["delta_eps_v"] = eps_v_b - eps_v_a;
+  j["permanent_axial_strain"] = permanent_axial_strain;
+  j["permanent_volumetric_strain"] = permanent_volumetric_strain;
+  j["d10_m"] = grains.d10;
+  j["d50_m"] = grains.d50;
+  j["d60_m"] = grains.d60;
+  j["uniformity_coefficient"] = grains.uniformity;
+  j["compaction_stress_error"] = compaction_stress_error;
+  j["compaction_unbalanced_force"] = compaction_unbalanced;
+  j["lateral_stress_mean_shear"] = lateral_stress_shear;
+  j["lateral_stress_mean_final"] = lateral_stress_final;
+  j["stages"] = stages_json;
+  for (const auto& [point, values] : {std::pair{"_A", &network_a}, std::pair{"_B", &network_b}})
+    for (const auto& [name, value] : *values) j[name + point] = value;
+  Json energy_json = Json::object();
+  for (const StageEnergy& e : energy)
+    energy_json[e.stage] = {{"work_boundary", e.work_boundary},
+                            {"energy_kinetic", e.energy_kinetic},
+                            {"energy_elastic", e.energy_elastic},
+                            {"dissipated_viscous", e.dissipated_viscous},
+                            {"dissipated_friction", e.dissipated_friction},
+                            {"dissipated_damping", e.dissipated_damping},
+                            {"closure_error", e.closure_error()}};
+  j["energy"] = energy_json;
+  j["energy_closure_error_max"] = energy_closure_error_max;
+  j["total_steps"] = total_steps;
+  j["wall_seconds"] = wall_seconds;
+  j["particle_steps_per_second"] = particle_steps_per_second();
+  j["neighbor_builds"] = neighbor_builds;
+  Json profile = Json::object();
+  for (const auto& [name, seconds] : times.named()) profile[name] = seconds;
+  j["profile_seconds"] = profile;
+  j["parallel_regions_per_step"] = times.parallel_regions_per_step();
+  j["barriers_per_step"] = times.barriers_per_step();
+  j["serial_fraction"] = times.serial_fraction();
+  return j;
+}
+
+std::string RunSummary::profile_text() const {
+  const double total = times.total();
+  std::string s = fmt::format("  time per stage of the step (this session, {} steps):\n", session_steps);
+  for (const auto& [name, seconds] : times.named())
+    s += fmt::format("    {:<16} {:>8.3f} s  {:5.1f} %  {:8.1f} ns/particle-step\n", name, seconds,
+                     total > 0 ? 100.0 * seconds / total : 0.0,
+                     session_steps > 0 ? 1e9 * seconds / (static_cast<double>(session_steps) *
+                                                           static_cast<double>(particles))
+                                       : 0.0);
+  s += fmt::format("    {:.2f} parallel regions and {:.2f} barriers per step, {:.2f} % of the time "
+                   "in single-thread sections\n",
+                   times.parallel_regions_per_step(), times.barriers_per_step(),
+                   100.0 * times.serial_fraction());
+  return s;
+}
+
+std::string RunSummary::to_text() const {
+  std::string s;
+  s += fmt::format("{} particles, dt = {:.4g} s, {} thread{}\n", particles, dt, threads,
+                   threads == 1 ? "" : "s");
+  for (const StageRecord& st : stages)
+    s += fmt::format("  {:<12} {:>9} steps  {:>8.4f} s simulated  {:>8.2f} s wall\n", st.name,
+                     st.steps, st.sim_seconds, st.wall_seconds);
+  s += fmt::format("  compaction: stress error {:.2e}, unbalanced force {:.2e}\n",
+                   compaction_stress_error, compaction_unbalanced);
+  s += fmt::format("  point A: sigma_z = {:.1f} Pa  phi_A = {:.3f} deg  eps_v = {:.5f}\n",
+                   sigma_z_a, phi_a_deg, eps_v_a);
+  s += fmt::format("  point B: sigma_z = {:.1f} Pa  phi_B = {:.3f} deg  eps_v = {:.5f} ({})\n",
+                   sigma_z_b, phi_b_deg, eps_v_b,
+                   vibration ? "windowed mean after vibration" : "windowed mean, no vibration");
+  s += fmt::format("  delta_phi = {:+.3f} deg   delta eps_v = {:+.5f}\n", delta_phi_deg,
+                   eps_v_b - eps_v_a);
+  s += fmt::format("  permanent strain (window mean at B - A): axial {:+.5f}, volumetric {:+.5f}\n",
+                   permanent_axial_strain, permanent_volumetric_strain);
+  s += fmt::format("  lateral stress (time mean): shear {:.1f} Pa, final stage {:.1f} Pa\n",
+                   lateral_stress_shear, lateral_stress_final);
+  s += fmt::format("  {} steps in {:.2f} s: {:.3g} particle-steps/s\n", total_steps, wall_seconds,
+                   particle_steps_per_second());
+  return s;
+}
+
+}  // namespace vt

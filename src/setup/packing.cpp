@@ -1,0 +1,159 @@
+#include "setup/packing.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+
+#include <fmt/format.h>
+
+#include "base/limits.hpp"
+
+namespace vt {
+
+std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
+                                 std::uint64_t seed) {
+  if (count < 0 || count > kMaxParticles)
+    throw std::runtime_error(fmt::format(
+        "cannot place {} spheres: at most {} (particles.count, base/limits.hpp)", count,
+        kMaxParticles));
+  return random_cloud(std::vector<double>(static_cast<std::size_t>(count), radius), size, seed);
+}
+
+std::vector<Sphere> random_cloud(const std::vector<double>& radii, double size,
+                                 std::uint64_t seed) {
+  const auto count = static_cast<std::int64_t>(radii.size());
+  if (count > kMaxParticles)
+    throw std::runtime_error(fmt::format(
+        "cannot place {} spheres: at most {} (particles.count, base/limits.hpp)", count,
+        kMaxParticles));
+  if (radii.empty()) return {};
+  const double r_max = *std::max_element(radii.begin(), radii.end());
+  const bool alike = *std::min_element(radii.begin(), radii.end()) == r_max;
+  if (!(size >= 2.0 * r_max))
+    throw std::runtime_error(fmt::format(
+        "a sphere of radius {} m does not fit in a cube of side {} m (cell.size)", r_max, size));
+  std::mt19937_64 rng(seed);
+  auto uniform = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  // A hash grid of cells at least the largest diameter wide: a new sphere
+  // only needs to be checked against the 27 cells around it. At most 2^20
+  // cells a side, so that the cell numbers and their 64-bit keys cannot
+  // overflow (larger cells only mean more candidates, never a missed overlap).
+  const double width = 2.0 * r_max;
+  constexpr int kMaxCellsPerSide = 1 << 20;
+  const double per_side = std::floor(size / width);
+  const int cells = per_side >= kMaxCellsPerSide ? kMaxCellsPerSide
+                                                 : std::max(1, static_cast<int>(per_side));
+  const double cell_width = per_side >= kMaxCellsPerSide ? size / kMaxCellsPerSide : width;
+  auto cell_of = [&](const Eigen::Vector3d& x) {
+    Eigen::Vector3i c;
+    for (int k = 0; k < 3; ++k) {
+      const double f = std::floor(x[k] / cell_width);
+      c[k] = f <= 0.0 ? 0 : f >= cells - 1 ? cells - 1 : static_cast<int>(f);
+    }
+    return c;
+  };
+  auto key = [&](const Eigen::Vector3i& c) {
+    return (static_cast<std::int64_t>(c.z()) * cells + c.y()) * cells + c.x();
+  };
+  std::unordered_map<std::int64_t, std::vector<std::size_t>> grid;
+  std::vector<Sphere> spheres;
+  spheres.reserve(radii.size());
+  // count <= kMaxParticles, so this cannot overflow.
+  const std::int64_t max_attempts = 1000 * count + 100000;
+  for (std::int64_t attempt = 0; static_cast<std::int64_t>(spheres.size()) < count; ++attempt) {
+    if (attempt >= max_attempts)
+      throw std::runtime_error(fmt::format(
+          "could not place {} non-overlapping spheres of radius {} in a cube of side {} m "
+          "(placed {}): lower particles.count or raise cell.size",
+          count,
+          alike ? fmt::format("{} m", r_max)
+                : fmt::format("{} to {} m",
+                              *std::min_element(radii.begin(), radii.end()), r_max),
+          size, spheres.size()));
+    const double radius = radii[spheres.size()];
+    const Eigen::Vector3d x(radius + (size - 2 * radius) * uniform(),
+                            radius + (size - 2 * radius) * uniform(),
+                            radius + (size - 2 * radius) * uniform());
+    const Eigen::Vector3i c = cell_of(x);
+    bool free = true;
+    for (int dz = -1; dz <= 1 && free; ++dz)
+      for (int dy = -1; dy <= 1 && free; ++dy)
+        for (int dx = -1; dx <= 1 && free; ++dx) {
+          const Eigen::Vector3i n = c + Eigen::Vector3i(dx, dy, dz);
+          if ((n.array() < 0).any() || (n.array() >= cells).any()) continue;
+          auto it = grid.find(key(n));
+          if (it == grid.end()) continue;
+          for (const std::size_t j : it->second) {
+            const double contact = radius + spheres[j].radius;
+            if ((spheres[j].position - x).squaredNorm() < contact * contact) {
+              free = false;
+              break;
+            }
+          }
+        }
+    if (!free) continue;
+    grid[key(c)].push_back(spheres.size());
+    spheres.push_back({x, radius});
+  }
+  return spheres;
+}
+
+namespace {
+
+// Exactly four comma-separated numbers, nothing else on the line.
+bool parse_numbers(const std::string& line, std::vector<double>& out) {
+  out.clear();
+  std::istringstream fields(line);
+  std::string field;
+  while (std::getline(fields, field, ',')) {
+    char* end = nullptr;
+    const double value = std::strtod(field.c_str(), &end);
+    const auto parsed = static_cast<std::size_t>(end - field.c_str());
+    if (parsed == 0 || field.find_first_not_of(" \t\r", parsed) != std::string::npos)
+      return false;
+    out.push_back(value);
+  }
+  return out.size() == 4;
+}
+
+}  // namespace
+
+std::vector<Sphere> read_packing_csv(const std::string& path, double size) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(fmt::format("{}: cannot open the packing file", path));
+  std::vector<Sphere> spheres;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    std::vector<double> v;
+    if (!parse_numbers(line, v)) {
+      if (number == 1) continue;  // a header row such as "x,y,z,r"
+      throw std::runtime_error(fmt::format("{}:{}: expected four numbers x,y,z,r, got '{}'",
+                                           path, number, line));
+    }
+    const Sphere s{{v[0], v[1], v[2]}, v[3]};
+    if (!std::isfinite(s.radius) || !(s.radius > 0.0))
+      throw std::runtime_error(fmt::format("{}:{}: radius must be positive, got {}", path,
+                                           number, s.radius));
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(s.position[k]) || s.position[k] - s.radius < 0.0 ||
+          s.position[k] + s.radius > size)
+        throw std::runtime_error(fmt::format(
+            "{}:{}: sphere ({}, {}, {}) r={} is not inside the cell [0, {}]^3 (cell.size)", path,
+            number, s.position[0], s.position[1], s.position[2], s.radius, size));
+    spheres.push_back(s);
+    if (static_cast<std::int64_t>(spheres.size()) > kMaxParticles)
+      throw std::runtime_error(fmt::format("{}:{}: more than {} spheres (base/limits.hpp)",
+                                           path, number, kMaxParticles));
+  }
+  if (spheres.empty()) throw std::runtime_error(fmt::format("{}: no spheres in the file", path));
+  return spheres;
+}
+
+}  // namespace vt

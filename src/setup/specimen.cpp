@@ -1,0 +1,97 @@
+#include "setup/specimen.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "engine/integrator.hpp"
+#include "setup/grain_sizes.hpp"
+#include "setup/packing.hpp"
+
+namespace vt {
+
+double auto_cell_size(double solid_volume) {
+  return std::cbrt(solid_volume / kReferenceCloudFraction);
+}
+
+double shear_strain_rate(const Config& c, double radius) {
+  return c.shear.inertial_number * std::sqrt(c.compaction.pressure / c.particles.density) /
+         (2.0 * radius);
+}
+
+double inertial_radius(const Config& c, const Particles& particles) {
+  if (c.particles.size_distribution == "mono") return c.particles.radius;
+  return 0.5 * grain_statistics(particles.radius).d50;
+}
+
+std::vector<double> cloud_radii(const Config& c) {
+  const auto& p = c.particles;
+  if (p.size_distribution == "mono")
+    return std::vector<double>(static_cast<std::size_t>(std::max<std::int64_t>(p.count, 0)),
+                               p.radius);
+  // Another stream than the positions' (random_cloud takes random.seed), so
+  // that the sizes do not shift the positions' sequence.
+  constexpr std::uint64_t kSizeStream = 0x9e3779b97f4a7c15ULL;
+  std::vector<double> radii =
+      draw_radii(gradation_of(p), p.count, static_cast<std::uint64_t>(c.random.seed) ^ kSizeStream);
+  std::sort(radii.begin(), radii.end(), std::greater<>());
+  return radii;
+}
+
+Material material_of(const Config& c) {
+  return {c.particles.young, c.particles.tangential_ratio, c.particles.damping_ratio,
+          c.cell.wall_young, c.particles.dashpot == "yade"};
+}
+
+void apply_config(const Config& c, Simulation& sim) {
+  sim.particles.density = c.particles.density;
+  sim.material = material_of(c);
+  sim.servo = {c.servo.stress_damping, c.servo.memory, c.servo.max_velocity,
+               c.servo.count_dashpots, c.servo.limit == "before_filter"};
+  sim.dt = c.integrator.dt_fraction * critical_time_step(sim.particles, c.particles.young);
+  sim.local_damping = c.integrator.local_damping;
+  sim.wall_friction = c.cell.wall_friction;
+  double r_min = INFINITY;
+  for (const double r : sim.particles.radius) r_min = std::min(r_min, r);
+  sim.neighbors = NeighborList(c.integrator.skin * r_min, c.integrator.reorder_every);
+}
+
+Simulation build_simulation(const Config& c) {
+  std::vector<Sphere> spheres;
+  double size = c.cell.size;
+  try {
+    if (c.particles.initial_file.empty()) {
+      const std::vector<double> radii = cloud_radii(c);
+      if (c.cell.size.automatic) {
+        double volume = 0.0;
+        for (const double r : radii) volume += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+        size = auto_cell_size(volume);
+      }
+      spheres = random_cloud(radii, size, static_cast<std::uint64_t>(c.random.seed));
+    } else {
+      spheres = read_packing_csv(c.particles.initial_file, size);
+    }
+  } catch (const std::runtime_error& e) {
+    throw ConfigError(fmt::format("{}: {}",
+                                  c.particles.initial_file.empty() ? "particles.count"
+                                                                   : "particles.initial_file",
+                                  e.what()));
+  }
+  Simulation sim;
+  sim.particles.resize(spheres.size());
+  sim.particles.density = c.particles.density;
+  for (std::size_t i = 0; i < spheres.size(); ++i) {
+    sim.particles.set_sphere(i, spheres[i].position, spheres[i].radius);
+    sim.particles.id[i] = static_cast<std::int32_t>(i);
+  }
+  sim.cell = Cell::cube(size, WallMode::Stress);
+  apply_config(c, sim);
+  return sim;
+}
+
+}  // namespace vt

@@ -1,0 +1,58 @@
+#include "study/sweep.hpp"
+
+#include <numbers>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include "setup/specimen_checks.hpp"
+
+namespace vt {
+
+std::string value_text(const std::string& toml_value) {
+  try {
+    const toml::table parsed = toml::parse("v = " + toml_value);
+    if (const auto* text = parsed.get("v")->as_string()) return text->get();
+  } catch (const toml::parse_error&) {
+    // a bare word: the string itself
+  }
+  return toml_value;
+}
+
+double SweepCase::strain_amplitude() const {
+  return amplitude / (2.0 * std::numbers::pi * frequency);
+}
+
+double SweepCase::acceleration_amplitude() const {
+  return amplitude * 2.0 * std::numbers::pi * frequency;
+}
+
+std::string SweepCase::name() const {
+  std::string text = fmt::format("case {} (seed {}", index, seed);
+  for (const Setting& v : values) text += fmt::format(", {} = {}", v.key, value_text(v.value));
+  return text + ")";
+}
+
+std::vector<std::string> Sweep::key_names() const {
+  std::vector<std::string> names;
+  for (const SweepKey& key : keys) names.push_back(key.name);
+  return names;
+}
+
+Config Sweep::base_config(std::int64_t seed) const {
+  Config c = base;
+  c.random.seed = seed;
+  if (fork_point == ProtocolPoint::PointA) c.vibration.enabled = false;
+  return c;
+}
+
+Config Sweep::case_config(const SweepCase& sc) const {
+  std::vector<Setting> settings = fixed;
+  settings.push_back({"random.seed", std::to_string(sc.seed), path + ": sweep.seeds"});
+  settings.insert(settings.end(), sc.values.begin(), sc.values.end());
+  Config config = apply_settings(base, settings);
+  check_specimen(config, SpecimenFiles::to_read);
+  return config;
+}
+
+}  // namespace vt

@@ -1,0 +1,94 @@
+// What a sweep is: a base config, the keys that vary and their values, the
+// seeds, and the cases they make (SPEC 6 and 7). Running them is
+// sweep_run.hpp, their directory sweep_layout.hpp, their results
+// sweep_collect.hpp.
+//
+// The sweep file (relative paths are relative to it):
+//
+//   [sweep]
+//   base = "paper.toml"
+//   set = ["vibration.duration = 0.4"]       # optional overrides of the base
+//   grid = { "particles.friction" = [0.1, 0.3],        # every combination,
+//            "compaction.pressure" = {from = 1e4, to = 1.6e5, count = 5, spacing = "log"} }
+//   # zip = { ... }                          # or element by element (equal lengths)
+//   # strain_amplitude = 1e-3                # vibration.amplitude = 2 pi f_v A_d
+//   seeds = [1, 2, 3]                        # optional; default: the base's random.seed
+//
+// and the first form, which keeps its meaning and its numbers:
+//
+//   vary = "amplitude"                       # A_v at the fixed `frequency`
+//   amplitudes = [0.061, 0.735]              # or amplitude_range = {from, to, count, spacing}
+//   frequency = 125.0
+//   # vary = "frequency": frequencies = [...] or frequency_range = {...},
+//   # strain_amplitude = A_d (then A_v = 2 pi f_v A_d)
+//
+// Cases are numbered seed by seed: case k has seed seeds[k / n] and
+// parameter point k % n of the n points (the grid's last key fastest).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config/config.hpp"
+#include "protocol/fork_points.hpp"
+
+namespace vt {
+
+// A varied key and its values, in TOML syntax (what --set takes).
+struct SweepKey {
+  std::string name;
+  std::vector<std::string> values;
+};
+
+// A value as a table shows it: TOML's quotes taken off a string.
+std::string value_text(const std::string& toml_value);
+
+struct SweepCase {
+  int index = 0;
+  std::int64_t seed = 1;
+  int point = 0;                    // which parameter point: the same for every seed
+  std::vector<Setting> values;      // one per varied key (and A_v when it follows f_v)
+  double amplitude = 0.0;           // A_v of the case's config, 1/s
+  double frequency = 0.0;           // f_v, Hz
+
+  double strain_amplitude() const;        // A_d = A_v / (2 pi f_v)
+  double acceleration_amplitude() const;  // A_a = A_v 2 pi f_v, 1/s^2
+  std::string name() const;  // "case 3 (seed 2, particles.friction = 0.3)"
+};
+
+struct Sweep {
+  std::string path;                    // the sweep file
+  std::string base_path;               // the base config, resolved
+  std::vector<std::string> overrides;  // `set`, applied to the base
+  // "grid" or "zip"; "amplitude" or "frequency" for a file of the first form.
+  std::string vary;
+  std::vector<SweepKey> keys;          // what varies, in the file's order
+  // Settings of every case: the first form's fixed frequency.
+  std::vector<Setting> fixed;
+  std::optional<double> strain_amplitude;  // A_d: A_v follows f_v
+  std::vector<std::int64_t> seeds;
+  Config base;                         // the base config with `set` applied
+  std::vector<SweepCase> cases;        // validated, numbered
+  // The deepest state the cases of a seed share (shared_fork_point).
+  ProtocolPoint fork_point = ProtocolPoint::PointA;
+
+  std::string layout() const { return vary == "grid" ? "grid" : "zip"; }
+  std::vector<std::string> key_names() const;
+  std::size_t points() const { return seeds.empty() ? 0 : cases.size() / seeds.size(); }
+  // The seed's shared run: to point A and past it without vibration (the
+  // reference curve), or to the end of compaction.
+  Config base_config(std::int64_t seed) const;
+  Config case_config(const SweepCase& c) const;
+};
+
+// Reads and validates a sweep file and its base config (every case config
+// too). Throws ConfigError naming the file, the line and the key.
+Sweep load_sweep(const std::string& path);
+
+// The sweep as a file that load_sweep reads back to the same cases (the
+// base path absolute): what a study writes into each sweep's directory.
+std::string sweep_file_text(const Sweep& sweep);
+
+}  // namespace vt

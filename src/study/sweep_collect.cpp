@@ -1,0 +1,298 @@
+#include "study/sweep_collect.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "config/key_registry.hpp"
+#include "io/atomic_file.hpp"
+#include "io/hdf5_archive.hpp"
+#include "io/json.hpp"
+#include "study/sweep_layout.hpp"
+
+namespace vt {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double number_or_nan(const Json& summary, const char* key) {
+  try {
+    return number_at(summary, {key});
+  } catch (const JsonError&) {
+    return NAN;
+  }
+}
+
+struct TableColumn {
+  std::string name, unit, description;
+  std::vector<double> values;
+  bool integer = false;
+  bool is_text = false;           // a column of strings (a varied key's) in `text`
+  std::vector<std::string> text;
+};
+
+// The same columns as a CSV table and as a group of 1-D datasets.
+std::string to_csv(const std::vector<TableColumn>& columns) {
+  std::string text;
+  for (std::size_t k = 0; k < columns.size(); ++k)
+    text += (k == 0 ? "" : ",") + columns[k].name;
+  text += "\n";
+  const std::size_t rows =
+      columns.empty() ? 0 : std::max(columns[0].values.size(), columns[0].text.size());
+  for (std::size_t r = 0; r < rows; ++r) {
+    for (std::size_t k = 0; k < columns.size(); ++k) {
+      text += k == 0 ? "" : ",";
+      if (columns[k].is_text) {
+        text += csv_field(columns[k].text[r]);
+        continue;
+      }
+      const double x = columns[k].values[r];
+      text += columns[k].integer ? fmt::format("{}", std::llround(x)) : fmt::format("{}", x);
+    }
+    text += "\n";
+  }
+  return text;
+}
+
+void write_group(const h5::Group& file, const std::string& name,
+                 const std::vector<TableColumn>& columns) {
+  const auto group = file.create_group(name);
+  for (const TableColumn& column : columns) {
+    const h5::Meta meta{column.unit, column.description};
+    if (column.is_text) {
+      group.write_strings(column.name, column.text, &meta);
+    } else if (column.integer) {
+      const std::vector<std::int64_t> values(column.values.begin(), column.values.end());
+      group.write(column.name, values, &meta);
+    } else {
+      group.write(column.name, column.values, &meta);
+    }
+  }
+}
+
+// The results of every quantity, with the accessor that reads it from a row.
+struct Quantity {
+  const char* name;
+  const char* unit;
+  const char* description;
+  double SweepRow::*field;
+};
+
+const std::vector<Quantity>& quantities() {
+  static const std::vector<Quantity> list = {
+      {"phi_A_deg", "deg", "friction angle at point A", &SweepRow::phi_a_deg},
+      {"phi_B_deg", "deg", "friction angle at point B (windowed mean)", &SweepRow::phi_b_deg},
+      {"delta_phi_deg", "deg", "phi_B - phi_A", &SweepRow::delta_phi_deg},
+      {"eps_v_A", "1", "volumetric strain at point A", &SweepRow::eps_v_a},
+      {"eps_v_B", "1", "volumetric strain at point B", &SweepRow::eps_v_b},
+      {"delta_eps_v", "1", "eps_v_B - eps_v_A", &SweepRow::delta_eps_v},
+      {"permanent_axial_strain", "1", "window mean of eps_z at B minus eps_z at A",
+       &SweepRow::permanent_axial_strain},
+      {"permanent_volumetric_strain", "1", "window mean of eps_v at B minus eps_v at A",
+       &SweepRow::permanent_volumetric_strain},
+  };
+  return list;
+}
+
+// A varied key's column: numbers for a number key, else its values' text.
+TableColumn key_column(const std::string& key, std::size_t k, const std::vector<SweepCase>& cases) {
+  using config_keys::KeyKind;
+  const KeyKind kind = config_keys::key_kind(key);
+  const bool number = kind == KeyKind::Number || kind == KeyKind::Integer;
+  TableColumn column{key, "", "", {}, kind == KeyKind::Integer, !number, {}};
+  Config config;
+  config_keys::for_each_key(config, [&](const config_keys::KeyInfo& info, auto&) {
+    if (info.name == key) {
+      column.unit = info.unit == "path" ? "" : std::string(info.unit);
+      column.description = std::string(info.description);
+    }
+  });
+  for (const SweepCase& c : cases) {
+    const std::string text = k < c.values.size() ? value_text(c.values[k].value) : "";
+    if (number)
+      column.values.push_back(std::strtod(text.c_str(), nullptr));
+    else
+      column.text.push_back(text);
+  }
+  return column;
+}
+
+// The varied keys and the vibration parameters of a list of cases.
+std::vector<TableColumn> parameter_columns(const std::vector<std::string>& keys,
+                                           const std::vector<SweepCase>& cases) {
+  std::vector<TableColumn> columns;
+  for (std::size_t k = 0; k < keys.size(); ++k) columns.push_back(key_column(keys[k], k, cases));
+  const std::vector<TableColumn> vibration = {
+      {"A_v", "1/s", "axial strain-rate amplitude", {}, false},
+      {"f_v", "Hz", "vibration frequency", {}, false},
+      {"A_d", "1", "strain amplitude A_v / (2 pi f_v)", {}, false},
+      {"A_a", "1/s^2", "acceleration amplitude A_v 2 pi f_v", {}, false},
+  };
+  const std::size_t first = columns.size();
+  columns.insert(columns.end(), vibration.begin(), vibration.end());
+  for (const SweepCase& c : cases) {
+    columns[first + 0].values.push_back(c.amplitude);
+    columns[first + 1].values.push_back(c.frequency);
+    columns[first + 2].values.push_back(c.strain_amplitude());
+    columns[first + 3].values.push_back(c.acceleration_amplitude());
+  }
+  return columns;
+}
+
+std::vector<TableColumn> case_table(const std::vector<std::string>& keys,
+                                    const std::vector<SweepRow>& rows) {
+  std::vector<SweepCase> cases;
+  TableColumn index{"case", "1", "case index (DIR/case-<k>)", {}, true};
+  TableColumn seed{"seed", "1", "random.seed of the packing", {}, true};
+  for (const SweepRow& row : rows) {
+    cases.push_back(row.c);
+    index.values.push_back(row.c.index);
+    seed.values.push_back(static_cast<double>(row.c.seed));
+  }
+  std::vector<TableColumn> columns = {index, seed};
+  for (TableColumn& column : parameter_columns(keys, cases)) columns.push_back(std::move(column));
+  for (const Quantity& q : quantities()) {
+    TableColumn column{q.name, q.unit, q.description, {}, false};
+    for (const SweepRow& row : rows) column.values.push_back(row.*q.field);
+    columns.push_back(std::move(column));
+  }
+  TableColumn wall{"wall_seconds", "s", "wall-clock time of the case's vibration stage", {}, false};
+  for (const SweepRow& row : rows) wall.values.push_back(row.wall_seconds);
+  columns.push_back(std::move(wall));
+  return columns;
+}
+
+// Mean and sample standard deviation over the seeds, per parameter point.
+std::vector<TableColumn> stats_table(const std::vector<std::string>& keys,
+                                     const std::vector<SweepRow>& rows) {
+  std::vector<std::vector<const SweepRow*>> groups;
+  std::vector<int> value_of_group;
+  for (const SweepRow& row : rows) {
+    auto it = std::find(value_of_group.begin(), value_of_group.end(), row.c.point);
+    if (it == value_of_group.end()) {
+      value_of_group.push_back(row.c.point);
+      groups.emplace_back();
+      it = value_of_group.end() - 1;
+    }
+    groups[static_cast<std::size_t>(it - value_of_group.begin())].push_back(&row);
+  }
+  std::vector<SweepCase> first_of_group;
+  TableColumn seeds{"seeds", "1", "number of seeds averaged", {}, true};
+  for (const auto& group : groups) {
+    first_of_group.push_back(group.front()->c);
+    seeds.values.push_back(static_cast<double>(group.size()));
+  }
+  std::vector<TableColumn> columns = parameter_columns(keys, first_of_group);
+  columns.push_back(seeds);
+  for (const Quantity& q : quantities()) {
+    TableColumn mean{std::string(q.name) + "_mean", q.unit,
+                     std::string("mean over the seeds of ") + q.description, {}, false};
+    TableColumn std_dev{std::string(q.name) + "_std", q.unit,
+                        std::string("sample standard deviation over the seeds of ") +
+                            q.description,
+                        {}, false};
+    for (const auto& group : groups) {
+      double sum = 0.0;
+      for (const SweepRow* row : group) sum += row->*q.field;
+      const double m = sum / static_cast<double>(group.size());
+      double squares = 0.0;
+      for (const SweepRow* row : group) squares += (row->*q.field - m) * (row->*q.field - m);
+      mean.values.push_back(m);
+      std_dev.values.push_back(group.size() > 1
+                                   ? std::sqrt(squares / static_cast<double>(group.size() - 1))
+                                   : NAN);
+    }
+    columns.push_back(std::move(mean));
+    columns.push_back(std::move(std_dev));
+  }
+  return columns;
+}
+
+void write_sweep_h5(const std::string& path, const CaseList& list,
+                    const std::vector<TableColumn>& cases, const std::vector<TableColumn>* stats) {
+  // Written beside and renamed, so a reader never sees a half-written file.
+  const std::string temporary = path + ".tmp";
+  {
+    h5::File file = h5::File::create(temporary, {.unsieved = false});
+    file.set_attribute("vary", list.vary);
+    // What the figures and the report need to know (a list of an older
+    // version names no keys: its sweep varies A_v or f_v, as `vary` says).
+    if (!list.keys.empty()) {
+      std::string keys;
+      for (const std::string& key : list.keys) keys += key + "\n";
+      file.set_attribute("varied_keys", keys);
+      file.set_attribute("layout", std::string(list.vary == "grid" ? "grid" : "zip"));
+      file.set_attribute("fork_point", list.fork_point);
+    }
+    write_group(file, "cases", cases);
+    if (stats != nullptr) write_group(file, "stats", *stats);
+    file.close();
+  }
+  fs::rename(temporary, path);
+}
+
+}  // namespace
+
+SweepCollection collect_sweep(const std::string& out) {
+  const CaseList list = read_case_list(out);
+  SweepCollection collection;
+  collection.cases = static_cast<int>(list.cases.size());
+  std::set<std::int64_t> seeds;
+  for (const SweepCase& c : list.cases) {
+    seeds.insert(c.seed);
+    const std::string summary_path = (fs::path(sweep_case_dir(out, c.index)) / "summary.json").string();
+    if (!fs::exists(summary_path)) {
+      collection.missing.push_back(c.name() + ": not run (no summary.json)");
+      continue;
+    }
+    try {
+      const Json summary = read_json_file(summary_path);
+      const std::string status = string_or_empty(summary, "status");
+      if (status != "completed") {
+        const std::string error = string_or_empty(summary, "error");
+        collection.missing.push_back(fmt::format("{}: {}{}", c.name(),
+                                                 status.empty() ? "no status" : status,
+                                                 error.empty() ? "" : ": " + error));
+        continue;
+      }
+      SweepRow row;
+      row.c = c;
+      row.phi_a_deg = number_at(summary, {"phi_A_deg"});
+      row.phi_b_deg = number_at(summary, {"phi_B_deg"});
+      row.delta_phi_deg = number_at(summary, {"delta_phi_deg"});
+      row.eps_v_a = number_at(summary, {"eps_v_A"});
+      row.eps_v_b = number_at(summary, {"eps_v_B"});
+      row.delta_eps_v = number_at(summary, {"delta_eps_v"});
+      // Absent from summaries of an older version: NaN, not a made-up 0.
+      row.permanent_axial_strain = number_or_nan(summary, "permanent_axial_strain");
+      row.permanent_volumetric_strain = number_or_nan(summary, "permanent_volumetric_strain");
+      // The case's own stage (a case forks before it); a case without
+      // vibration continues the shear past A instead.
+      try {
+        row.wall_seconds = number_at(summary, {"stages", "vibration", "wall_seconds"});
+      } catch (const JsonError&) {
+        row.wall_seconds = number_at(summary, {"stages", "shear past A", "wall_seconds"});
+      }
+      collection.rows.push_back(row);
+    } catch (const JsonError& e) {
+      collection.missing.push_back(fmt::format("{}: unreadable summary: {}", c.name(),
+                                               e.what()));
+    }
+  }
+  const std::vector<TableColumn> cases = case_table(list.keys, collection.rows);
+  write_file_atomically((fs::path(out) / "sweep.csv").string(), to_csv(cases));
+  if (seeds.size() > 1) {
+    const std::vector<TableColumn> stats = stats_table(list.keys, collection.rows);
+    write_file_atomically((fs::path(out) / "sweep_stats.csv").string(), to_csv(stats));
+    write_sweep_h5((fs::path(out) / "sweep.h5").string(), list, cases, &stats);
+  } else {
+    write_sweep_h5((fs::path(out) / "sweep.h5").string(), list, cases, nullptr);
+  }
+  return collection;
+}
+
+}  // namespace vt

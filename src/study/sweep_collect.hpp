@@ -1,0 +1,33 @@
+// The results of a sweep: every finished case's numbers from its
+// summary.json, and the statistics over the seeds per parameter value, as
+// CSV tables and as an HDF5 file.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "study/sweep.hpp"
+
+namespace vt {
+
+struct SweepRow {
+  SweepCase c;
+  double phi_a_deg = 0, phi_b_deg = 0, delta_phi_deg = 0;
+  double eps_v_a = 0, eps_v_b = 0, delta_eps_v = 0;
+  double permanent_axial_strain = 0, permanent_volumetric_strain = 0;
+  double wall_seconds = 0;  // the case's own (vibration stage) wall time
+};
+
+struct SweepCollection {
+  std::vector<SweepRow> rows;        // the finished cases
+  std::vector<std::string> missing;  // "case 3 (seed 2, vibration.amplitude = 0.5): why"
+  int cases = 0;
+};
+
+// Reads the case list and every finished case's summary.json, writes
+// DIR/sweep.csv and DIR/sweep.h5 (group `cases`; with several seeds also
+// DIR/sweep_stats.csv and group `stats`: mean and standard deviation per
+// parameter point). Throws std::runtime_error when DIR is not a sweep.
+SweepCollection collect_sweep(const std::string& out);
+
+}  // namespace vt
