@@ -32,7 +32,7 @@ int write_lattice(int side, const std::string& out) {
   vt::Simulation sim = vt::lattice_pack(side, config);
   sim.advance_one_step();  // the neighbour lists and the contacts
   vt::ProtocolState protocol;
-  protocol.phase = vt::Phase::Shear;
+  protocol.stage = vt::Stage::Shear;
   vt::write_checkpoint(out, config, sim, protocol, vt::RunRecord{});
   std::printf("wrote %s: %lld particles, %zu pair slots\n", out.c_str(),
               static_cast<long long>(config.particles.count), sim.pairs.size());

@@ -47,7 +47,7 @@ rm -f "$results"/*.json
 # particle-steps (0.5-2 s at 50-200 ns per particle-step), and the fastest
 # kept (below): other processes on a shared machine steal time at random, and
 # short runs give more chances of an undisturbed one. Fewer steps at 10^6,
-# where building the lattice alone takes seconds. The reference sample's
+# where building the lattice alone takes seconds. The reference specimen's
 # point A (compaction and shear, ~6 s) is prepared by the first reference
 # bench only and cached in $XDG_CACHE_HOME/vibrotriax (or ~/.cache/vibrotriax;
 # `bench --cache DIR` elsewhere): the scalar build, the 2-thread rows and later

@@ -34,7 +34,7 @@
 #           (n - 1) spacing (wall overlap 4 um, lattice_wall_overlap), no
 #           gravity, dt = 0.5 r sqrt(rho / E) (checked against the bench's
 #           dt), random velocity components uniform in +-1e-4 m/s, zero spins;
-#           the linear law of SPEC 2 / contact_law.hpp: k_n = E r = 1e6 N/m
+#           the linear law of docs/model.md section 2 / contact_law.hpp: k_n = E r = 1e6 N/m
 #           (gran/hooke's Kn is a plain spring constant, force/distance,
 #           independent of the radius), k_t = 0.3 k_n, normal dashpot
 #           c_n = 2 beta_n sqrt(m_eff k_n) (LAMMPS's damping force is

@@ -205,7 +205,7 @@ def sweep_vs_key(sweep, key, out):
 
 
 def delta_phi_legacy(sweep, out):
-    """The study's own figure (SPEC 6), unchanged: delta_phi against A_v or f_v."""
+    """The study's own figure (docs/model.md section 6), unchanged: delta_phi against A_v or f_v."""
     cases, stats, vary = sweep.cases, sweep.stats, sweep.vary
     key, label = (("A_v", "strain-rate amplitude A_v (1/s)") if vary == "amplitude"
                   else ("f_v", "frequency f_v (Hz)"))
@@ -245,7 +245,7 @@ def sweep_figures(sweep_dir, out, novib=None):
     """Every figure of a sweep directory; returns the Sweep.
 
     The first seed's cases are drawn as stress-strain curves. Cases forked at
-    point A share phases 1-2 with the seed's base run, which is then the curve
+    point A share compaction and shear with the seed's base run, which is then the curve
     without vibration; cases forked earlier are complete runs of their own
     packing or friction, so no base run compares with them (an explicit
     novib is still drawn)."""

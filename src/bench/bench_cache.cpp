@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 bool is_point_a(const ProtocolState& state) {
   // Protocol::advance sets next_stage_pending at the step where a stage
   // ends; in the shear before point A, that stage is the shear to A.
-  return state.phase == Phase::Shear && !state.past_point_a && state.next_stage_pending &&
+  return state.stage == Stage::Shear && !state.past_point_a && state.next_stage_pending &&
          !state.finished;
 }
 
@@ -30,7 +30,7 @@ PointAState run_to_point_a(const Config& config) {
   Protocol protocol(config, sim);
   for (;;) {
     const bool shearing_to_a =
-        protocol.state.phase == Phase::Shear && !protocol.state.past_point_a;
+        protocol.state.stage == Stage::Shear && !protocol.state.past_point_a;
     if (protocol.advance() && shearing_to_a) break;
     if (protocol.finished()) throw std::runtime_error("the protocol finished before point A");
   }
@@ -71,7 +71,7 @@ bool load_cached_point_a(const std::string& path, const Config& config, PointASt
     }
     if (!is_point_a(c.protocol)) {
       why = fmt::format("{}: not a point-A state ({} at step {})", path,
-                        phase_name(c.protocol.phase), c.sim.step);
+                        stage_name(c.protocol.stage), c.sim.step);
       return false;
     }
     state.sim = std::move(c.sim);

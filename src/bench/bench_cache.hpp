@@ -1,5 +1,5 @@
 // The point-A state of `vibrotriax bench --workload reference`: prepared once
-// from scratch (compaction and shear, ~6 s for the reference sample) and
+// from scratch (compaction and shear, ~6 s for the reference specimen) and
 // cached as a checkpoint, or taken from a run's point-A checkpoint.
 //
 // The cache file is named by everything that decides whether it can stand
@@ -22,7 +22,7 @@
 
 namespace vt {
 
-// The reference sample at point A and the protocol state that continues it.
+// The reference specimen at point A and the protocol state that continues it.
 struct PointAState {
   Simulation sim;
   ProtocolState protocol;
@@ -32,7 +32,7 @@ struct PointAState {
 // point-A checkpoint, or what run_to_point_a returns.
 bool is_point_a(const ProtocolState& state);
 
-// Compaction and monotonic shear of `config`'s sample from scratch, up to the
+// Compaction and monotonic shear of `config`'s specimen from scratch, up to the
 // step at which the shear stage ends at point A. Throws std::runtime_error if
 // the protocol ends first.
 PointAState run_to_point_a(const Config& config);

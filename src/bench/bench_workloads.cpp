@@ -52,7 +52,7 @@ PointA point_a_from_checkpoint(const std::string& file_or_dir) {
         "{}: not a point-A state ({}{} at step {}): --from-checkpoint takes the checkpoint a "
         "run writes when its shear reaches point A (RUN/checkpoints/point-A.h5), or the run "
         "directory",
-        path, phase_name(c.protocol.phase), c.protocol.past_point_a ? " past point A" : "",
+        path, stage_name(c.protocol.stage), c.protocol.past_point_a ? " past point A" : "",
         c.sim.step));
   fmt::print("point A from checkpoint {} (step {})\n", path, c.sim.step);
   return {std::move(c.config), {std::move(c.sim), c.protocol}, "checkpoint", path,
@@ -70,7 +70,7 @@ PointA point_a_cached(const BenchArgs& args) {
   } catch (const std::exception& e) {  // ConfigError
     throw std::invalid_argument(e.what());
   }
-  a.origin = args.config.empty() ? "reference sample" : "sample of " + args.config;
+  a.origin = args.config.empty() ? "reference specimen" : "specimen of " + args.config;
   std::string dir = args.cache;
   if (dir.empty()) {
     try {
@@ -94,7 +94,7 @@ PointA point_a_cached(const BenchArgs& args) {
     if (std::filesystem::exists(path, ec))
       fmt::print("note: the cached point A is unusable and is prepared again: {}\n", why);
   }
-  // The built-in config is the 1200-sphere reference sample, whose
+  // The built-in config is the 1200-sphere reference specimen, whose
   // preparation time is known; other configs take what they take.
   const bool reference = config_hash(a.config) == config_hash(Config{});
   fmt::print("preparing point A (compaction and shear{}){}\n", reference ? ", ~6 s" : "",

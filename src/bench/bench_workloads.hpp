@@ -1,5 +1,5 @@
 // The workloads of `vibrotriax bench`: the simple-cubic lattice at any N
-// (lattice_pack.hpp), and the reference sample vibrating from point A, with
+// (lattice_pack.hpp), and the reference specimen vibrating from point A, with
 // point A from the cache, prepared, or from a run's checkpoint
 // (bench_cache.hpp). Bad input throws std::invalid_argument.
 #pragma once

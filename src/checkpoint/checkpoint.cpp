@@ -184,7 +184,7 @@ void write_checkpoint(const std::string& path, const Config& config, const Simul
                         "SI: m, s, kg, N, Pa, rad",
                         to_toml(config),
                         config_hash(config),
-                        phase_name(protocol.phase)};
+                        stage_name(protocol.stage)};
     visit_labels(w, labels);
     const SphereMasses masses = SphereMasses::of(sim.particles);
     visit_state(w, sim, protocol, record, masses);
@@ -228,7 +228,7 @@ CheckpointInfo describe(const VerifiedCheckpoint& v) {
   info.checksum = v.header.checksum;
   info.code_version = v.labels.code_version;
   info.config_hash = v.labels.config_hash;
-  info.phase = v.labels.phase;
+  info.stage = v.labels.phase;
   info.file_bytes = v.file_bytes;
   info.step = c.sim.step;
   info.time = static_cast<double>(c.sim.step) * c.sim.dt;

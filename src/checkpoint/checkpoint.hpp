@@ -38,7 +38,7 @@ struct Checkpoint {
 struct CheckpointInfo {
   std::int64_t format_version = 0;
   std::string code_version;
-  std::string phase;
+  std::string stage;
   std::int64_t step = 0;
   double time = 0.0;
   std::int64_t particles = 0;

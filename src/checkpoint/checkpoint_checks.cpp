@@ -16,9 +16,9 @@ void corrupt(const std::string& path, const std::string& why) {
 
 namespace {
 
-void check_phase_and_walls(const Checkpoint& c, const std::string& path) {
-  const auto phase = static_cast<std::int32_t>(c.protocol.phase);
-  if (phase < 1 || phase > 3) corrupt(path, "unknown phase");
+void check_stage_and_walls(const Checkpoint& c, const std::string& path) {
+  const auto stage = static_cast<std::int32_t>(c.protocol.stage);
+  if (stage < 1 || stage > 3) corrupt(path, "unknown stage");
   for (const Wall& w : c.sim.cell.walls)
     if (static_cast<int>(w.mode) > 2) corrupt(path, "unknown wall mode");
 }
@@ -128,7 +128,7 @@ void check_consistency(const Checkpoint& c, const SphereMasses& masses, const st
   const auto& last = c.sim.neighbors.last_build();
   if (built && (last.x.size() != n || last.y.size() != n || last.z.size() != n))
     corrupt(path, "neighbour reference positions have the wrong length");
-  check_phase_and_walls(c, path);
+  check_stage_and_walls(c, path);
 }
 
 void share_alike_constants(Checkpoint& c, const std::string& path) {

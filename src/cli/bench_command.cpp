@@ -51,7 +51,7 @@ Command add_bench_command(CLI::App& app) {
       "bench", "Measure particle-steps per second and the step's stage breakdown");
   cmd->add_option("--workload", args->workload,
                   "lattice: simple-cubic pack, every neighbour in contact; reference: the "
-                  "default sample vibrating from point A (prepared once, ~6 s, then cached)")
+                  "default specimen vibrating from point A (prepared once, ~6 s, then cached)")
       ->check(CLI::IsMember({"lattice", "reference"}))
       ->capture_default_str();
   CLI::Option* particles =
@@ -93,7 +93,7 @@ Command add_bench_command(CLI::App& app) {
                       "Reference workload: time from a run's point A instead, given as the "
                       "run directory or its checkpoints/point-A.h5 (its config comes with it)");
   from_checkpoint->excludes(config)->excludes(cache);
-  // The reference sample has the size of its config; a --particles there
+  // The reference specimen has the size of its config; a --particles there
   // would silently measure something else than asked, and the options of
   // the reference workload would be silently ignored by the lattice.
   cmd->callback([args, particles, shuffle, reorder_every, config, cache, from_checkpoint] {

@@ -17,7 +17,7 @@ int inspect(const std::string& path) {
     fmt::print("checkpoint     {}\n", path);
     fmt::print("format         {} (written by vibrotriax {})\n", info.format_version,
                info.code_version);
-    fmt::print("phase          {}\n", info.phase);
+    fmt::print("stage          {}\n", info.stage);
     fmt::print("step           {}\n", info.step);
     fmt::print("time           {:.6f} s\n", info.time);
     fmt::print("particles      {}\n", info.particles);

@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
   // its own binary (checkpoint/checkpoint.hpp): a forged file cannot take
   // it down.
   vt::use_checkpoint_reader("/proc/self/exe");
-  CLI::App app{"vibrotriax: DEM triaxial test of a granular sample, sheared then vibrated"};
+  CLI::App app{"vibrotriax: DEM triaxial test of a granular specimen, sheared then vibrated"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(VIBROTRIAX_VERSION));
 

@@ -39,7 +39,7 @@ int resume(const ResumeArgs& args) {
     return 2;
   }
   fmt::print("resuming {} from {} (step {}, {})\n", args.dir, path, checkpoint.sim.step,
-             phase_name(checkpoint.protocol.phase));
+             stage_name(checkpoint.protocol.stage));
   const double log_interval = checkpoint.config.output.log_interval;
   return run_session(args.session, args.dir, log_interval, [&](const RunOptions& options) {
     return resume_experiment(std::move(checkpoint), options);

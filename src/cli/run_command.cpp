@@ -91,7 +91,7 @@ int run(const RunArgs& args) {
 
 Command add_run_command(CLI::App& app) {
   auto args = std::make_shared<RunArgs>();
-  CLI::App* cmd = app.add_subcommand("run", "Run the three-phase experiment of a config");
+  CLI::App* cmd = app.add_subcommand("run", "Run the experiment of a config: compaction, shear, vibration");
   cmd->add_option("config", args->config, "TOML config file (e.g. configs/paper.toml)");
   cmd->add_option("--out", args->out_dir, "Output directory (created if missing)")
       ->capture_default_str();

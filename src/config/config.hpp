@@ -1,4 +1,4 @@
-// The resolved run configuration: every parameter of SPEC.md, in SI units,
+// The resolved run configuration: every parameter of docs/model.md, in SI units,
 // with the reference experiment's values as defaults.
 #pragma once
 
@@ -10,7 +10,7 @@
 
 namespace vt {
 
-// A length a config may leave to the sample: "auto" in TOML. Reads as its
+// A length a config may leave to the specimen: "auto" in TOML. Reads as its
 // value where a number is expected (then meaningless when automatic).
 struct LengthOrAuto {
   double value = 0.0;
@@ -40,10 +40,10 @@ struct Config {
     double young = 1e8;                 // Pa, normal modulus E_N
     double tangential_ratio = 0.3;      // E_T / E_N
     double damping_ratio = 0.3;         // beta_n
-    double friction = 0.3;              // mu in phases 2 and 3
-    double compaction_friction = 0.0;   // mu_0 in phase 1
+    double friction = 0.3;              // mu in shear and vibration
+    double compaction_friction = 0.0;   // mu_0 in compaction
     std::string initial_file;           // CSV of x,y,z,r rows; empty: random cloud
-    // "linear": the normal dashpot acts on v_n (SPEC 2); "yade": on
+    // "linear": the normal dashpot acts on v_n (docs/model.md section 2); "yade": on
     // v_n (R_a + R_b) / (R_a + R_b - u_n), as Yade's ScGeom::getIncidentVel
     // does by default (avoidGranularRatcheting; 2r / (2r - u_n) at a wall).
     std::string dashpot = "linear";
@@ -52,7 +52,7 @@ struct Config {
 
   struct Cell {
     // m, initial cube side L0; "auto": the one that holds the cloud at the
-    // reference's initial solid fraction (SPEC 7).
+    // reference's initial solid fraction (docs/model.md section 7).
     LengthOrAuto size = 0.3;
     double wall_friction = 0.0;
     double wall_young = 1e8;            // Pa
@@ -60,7 +60,7 @@ struct Config {
   } cell;
 
   struct Compaction {
-    double pressure = 40e3;             // Pa, confining stress P (all phases)
+    double pressure = 40e3;             // Pa, confining stress P (all stages)
     double stress_tolerance = 1e-3;     // |sigma_i - P| / P on every axis
     double unbalanced_tolerance = 0.01;
     double max_time = 5.0;              // s of simulated time before giving up
@@ -68,7 +68,7 @@ struct Config {
     bool operator==(const Compaction&) const = default;
   } compaction;
 
-  // Stress-controlled walls (SPEC 4). Yade's rule with the dashpots counted in
+  // Stress-controlled walls (docs/model.md section 4). Yade's rule with the dashpots counted in
   // the effective stiffness and the velocity limit on the filtered motion.
   struct Servo {
     double stress_damping = 0.25;       // T = (1 - stress_damping) delta + memory T_prev
@@ -109,7 +109,7 @@ struct Config {
     double window_periods = 10.0;       // moving-window length for point B
     double strain_damping = 0.0;        // Yade's first-order lag; 0 = exact
     std::string axis = "z";             // the wall pair that vibrates: "x", "y" or "z"
-    // "strain_rate": eps_dot = A_v sin(2 pi f_v t) on `axis` (SPEC 5);
+    // "strain_rate": eps_dot = A_v sin(2 pi f_v t) on `axis` (docs/model.md section 5);
     // "axial_stress": sigma_z = sigma_z,A + stress_amplitude sin(2 pi f_v t).
     std::string mode = "strain_rate";
     double stress_amplitude = 0.0;      // Pa

@@ -38,7 +38,7 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
   // The slot arrays as restrict locals, and their stores written out below
   // as in pair_forces: gathered into a struct with a store method (so both
   // loops share it), the step was 2 % slower at 10^3 spheres and on the
-  // reference sample, since GCC does not apply restrict to struct members.
+  // reference specimen, since GCC does not apply restrict to struct members.
   float* __restrict dashpot = wc.dashpot.data();
   double *__restrict ftx = wc.ftx.data(), *__restrict fty = wc.fty.data(),
          *__restrict ftz = wc.ftz.data();

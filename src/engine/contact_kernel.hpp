@@ -18,9 +18,9 @@ namespace vt {
 // (the "a" end's 9 by permuted contiguous loads where the CPU has AVX-512,
 // sorted_gather.hpp, in every build): by scalar loads, or by hardware
 // gathers (one build of the loop each, the same arithmetic, so the same
-// bits: tested), and in large samples with the farthest partner of each
+// bits: tested), and in large specimens with the farthest partner of each
 // particle prefetched (detail/pair_loop.hpp), which changes no arithmetic
-// either. Gathers and the prefetch cost issue slots that small samples,
+// either. Gathers and the prefetch cost issue slots that small specimens,
 // whose loads hit the cache, spend better on arithmetic; they win once the
 // loads wait on memory. `by_size` takes gathers from kGatherSlots on and
 // prefetches from kPrefetchSlots on: where each began to win, measured on

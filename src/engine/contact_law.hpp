@@ -1,4 +1,4 @@
-// The contact law of SPEC 2: linear springs in series, a viscous normal
+// The contact law of docs/model.md section 2: linear springs in series, a viscous normal
 // dashpot, and an incremental tangential force capped by Coulomb friction.
 // Following Yade's split, the per-contact constants are computed once when a
 // contact is created (`pair_stiffness`, `wall_stiffness`: Yade's Ip2) and the
@@ -15,7 +15,7 @@ struct Material {
   double damping_ratio = 0.3;     // beta_n
   double wall_young = 1e8;        // E_N of the walls, Pa
   // The dashpot on v_n (R_a + R_b) / (R_a + R_b - u_n), Yade's incident
-  // velocity (particles.dashpot = "yade"); false: on v_n (SPEC 2).
+  // velocity (particles.dashpot = "yade"); false: on v_n (docs/model.md section 2).
   bool yade_dashpot = false;
 };
 

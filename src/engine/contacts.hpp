@@ -23,7 +23,7 @@ using Index = std::int32_t;
 constexpr std::size_t as_size(Index i) { return static_cast<std::size_t>(i); }
 
 // The constants every slot shares when all spheres are alike (one radius,
-// hence one mass, as in every sample the config generates): the slots then
+// hence one mass, as in every specimen the config generates): the slots then
 // store none, and the kernels read neither them nor the radii.
 struct AlikeConstants {
   double radius = 0.0;                           // m
@@ -35,7 +35,7 @@ struct PairContacts {
   // Contact constants (Ip2): one per slot, or none when all spheres are alike.
   AlignedVector<double> kn, cn;
   std::optional<AlikeConstants> alike;
-  // k_t / k_n, the same for every slot (E_T / E_N of SPEC 2).
+  // k_t / k_n, the same for every slot (E_T / E_N of docs/model.md section 2).
   double tangential_ratio = 0.0;
   bool yade_dashpot = false;                     // Material::yade_dashpot
   AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on b, N

@@ -1,4 +1,4 @@
-// The energy ledger (SPEC 7): the work the walls do on the sample and what
+// The energy ledger (docs/model.md section 7): the work the walls do on the specimen and what
 // the normal dashpots, the Coulomb sliders and the local damping dissipate,
 // accumulated step by step in the loops that compute them; the kinetic and
 // elastic energies are functions of the state, computed when sampled.

@@ -19,7 +19,7 @@ namespace vt {
 // partners each), but how many varies from one particle to the next, and
 // a loop's exit then costs a mispredicted branch per particle and side. The
 // sum was 5 to 8 % slower without (10^3 lattice, Zen 5; 3 and 4 measured
-// the same on the reference sample). Few spheres touch a wall: that loop
+// the same on the reference specimen). Few spheres touch a wall: that loop
 // stays a loop. Written out for each side: as one helper over a struct of
 // the slot arrays, the sum was 6 % slower (as in the wall kernel, GCC does
 // not apply restrict to struct members).

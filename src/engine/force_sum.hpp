@@ -4,7 +4,7 @@
 //
 // The particles do not store them: the step needs each particle's forces
 // only between its sum and its integration, so it sums block by block into
-// a buffer on the stack (integrator.cpp). Diagnostics, snapshots, checkpoints
+// a buffer on the stack (integrator.cpp). Macroscopic, snapshots, checkpoints
 // and blow-up reports sum them again from the slots, which hold the last
 // step's results: the same values, and six arrays fewer.
 #pragma once

@@ -90,20 +90,20 @@ void NeighborList::bin(const Particles& p) {
     }
   }
   if (n == 0) lo = hi = {0.0, 0.0, 0.0};
-  cells_.build(p, lo, hi, 2.0 * r_max + skin_);
+  bins_.build(p, lo, hi, 2.0 * r_max + skin_);
 }
 
 void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& walls) {
-  // Cell order: the cell list's scatter already lists the particles cell by
-  // cell. New particle k is old particle cells_.sorted[k].
+  // Bin order: the bins' scatter already lists the particles bin by bin.
+  // New particle k is old particle bins_.sorted[k].
   bin(p);
   const std::size_t n = p.size();
   AlignedVector<Index> new_index(n);
-  for (std::size_t k = 0; k < n; ++k) new_index[as_size(cells_.sorted[k])] = static_cast<Index>(k);
+  for (std::size_t k = 0; k < n; ++k) new_index[as_size(bins_.sorted[k])] = static_cast<Index>(k);
   // Scratch for this renumbering only (every reorder_every builds): freed
   // at once rather than kept for the whole run.
   AlignedVector<double> scratch;
-  p.permute(cells_.sorted, scratch);
+  p.permute(bins_.sorted, scratch);
 
   // Renumber the old slots, keeping a < b: when a pair's ends swap, the
   // stored force on "b" becomes the force on the other sphere, so it flips.
@@ -233,20 +233,20 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
   // its slots are one contiguous range, copied in one go. The list is the
   // same for any thread count.
   auto visit = [&](std::size_t i, auto&& on_pair) {
-    const auto c = cells_.cell_coords(cells_.cell_of[i]);
+    const auto c = bins_.bin_coords(bins_.bin_of[i]);
     for (int dz = -1; dz <= 1; ++dz) {
       const int cz = c[2] + dz;
-      if (cz < 0 || cz >= cells_.dims[2]) continue;
+      if (cz < 0 || cz >= bins_.dims[2]) continue;
       for (int dy = -1; dy <= 1; ++dy) {
         const int cy = c[1] + dy;
-        if (cy < 0 || cy >= cells_.dims[1]) continue;
+        if (cy < 0 || cy >= bins_.dims[1]) continue;
         for (int dx = -1; dx <= 1; ++dx) {
           const int cx = c[0] + dx;
-          if (cx < 0 || cx >= cells_.dims[0]) continue;
-          const auto cell = static_cast<std::size_t>(cells_.cell_index(cx, cy, cz));
-          for (std::size_t s = as_size(cells_.cell_begin[cell]);
-               s < as_size(cells_.cell_begin[cell + 1]); ++s) {
-            const Index j = cells_.sorted[s];
+          if (cx < 0 || cx >= bins_.dims[0]) continue;
+          const auto bin = static_cast<std::size_t>(bins_.bin_index(cx, cy, cz));
+          for (std::size_t s = as_size(bins_.bin_begin[bin]);
+               s < as_size(bins_.bin_begin[bin + 1]); ++s) {
+            const Index j = bins_.sorted[s];
             if (as_size(j) <= i) continue;
             const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data(), *r = p.radius.data();
             const double ex = x[j] - x[i], ey = y[j] - y[i], ez = z[j] - z[i];
@@ -299,7 +299,7 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
     // least a few steps away): 20 to 30 bytes per particle for the rest of
     // the run, against a few allocations per build.
     count_ = AlignedVector<Index>();
-    cells_ = CellList();
+    bins_ = Bins();
   }
 }
 

@@ -37,7 +37,7 @@ class NeighborList {
   };
 
   // `reorder_every`: every that many builds (and at the first), particles
-  // are renumbered in cell order first, so that neighbours in space are
+  // are renumbered in bin order first, so that neighbours in space are
   // neighbours in memory (0: never).
   explicit NeighborList(double skin = 0.0, std::int64_t reorder_every = 0)
       : skin_(skin), reorder_every_(reorder_every) {}
@@ -93,7 +93,7 @@ class NeighborList {
   std::int64_t reorder_every_;
   LastBuild last_;
   double serial_seconds_ = 0.0;              // diagnostics only
-  CellList cells_;
+  Bins bins_;
   AlignedVector<Index> count_;               // per-particle scratch of a build
   std::vector<AlignedVector<Index>> found_;  // per-thread partners found
   PairContacts next_pairs_;                  // lists built here, then swapped in

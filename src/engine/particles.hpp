@@ -28,7 +28,7 @@ struct Particles {
   AlignedVector<double> wx, wy, wz;
   // (Contact forces and torques are not stored: force_sum.hpp.)
   AlignedVector<double> radius;
-  // All spheres are of one material (SPEC 2), so a sphere's mass and moment
+  // All spheres are of one material (docs/model.md section 2), so a sphere's mass and moment
   // of inertia follow from its radius: computed where needed rather than
   // stored and streamed.
   double density = 0.0;

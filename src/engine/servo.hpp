@@ -1,4 +1,4 @@
-// Wall motion: the stress servo (SPEC 4) and the imposed axial strain rate.
+// Wall motion: the stress servo (docs/model.md section 4) and the imposed axial strain rate.
 #pragma once
 
 #include "engine/walls.hpp"

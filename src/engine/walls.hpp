@@ -10,7 +10,7 @@ namespace vt {
 
 enum class WallMode : std::uint8_t {
   Fixed,       // does not move (tests, benchmarks)
-  Stress,      // servo-controlled to a target stress (SPEC 4)
+  Stress,      // servo-controlled to a target stress (docs/model.md section 4)
   StrainRate,  // driven at an imposed strain rate, opposite walls symmetric
 };
 

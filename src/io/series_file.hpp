@@ -18,7 +18,7 @@ struct SeriesColumn {
   std::string name;
   std::string unit;          // "1" for dimensionless
   std::string description;
-  bool integer = false;      // stored as int64 (step, phase), else float64
+  bool integer = false;      // stored as int64 (step, stage), else float64
 };
 
 // A table: the group of the file and its columns.

@@ -1,8 +1,8 @@
-// The dynamic response of the vibrated sample, period by period (SPEC 7):
+// The dynamic response of the vibrated specimen, period by period (docs/model.md section 7):
 // the first harmonic at f_v of the axial stress and of the compressive axial
 // strain over each whole period, the loss angle by which the strain lags the
 // stress, the dynamic modulus and the loss factor. The stroboscopic view of
-// the vibration: how the sample's stiffness and damping evolve.
+// the vibration: how the specimen's stiffness and damping evolve.
 #pragma once
 
 #include <cstdint>

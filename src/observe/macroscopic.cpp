@@ -39,9 +39,9 @@ double friction_angle(double sigma_axial, double confining) {
   return std::asin((sigma_axial - confining) / (sigma_axial + confining));
 }
 
-Diagnostics measure(const Simulation& sim, const std::array<double, 3>& reference_length,
+Macroscopic measure(const Simulation& sim, const std::array<double, 3>& reference_length,
                     double confining_pressure) {
-  Diagnostics d;
+  Macroscopic d;
   for (int axis = 0; axis < 3; ++axis) {
     const auto k = static_cast<std::size_t>(axis);
     d.stress[k] = sim.cell.stress(axis);

@@ -1,4 +1,4 @@
-// Macroscopic quantities of the sample: stresses, strains, friction angle,
+// Macroscopic quantities of the specimen: stresses, strains, friction angle,
 // unbalanced force, coordination number, porosity, kinetic energy.
 #pragma once
 
@@ -8,7 +8,7 @@
 
 namespace vt {
 
-struct Diagnostics {
+struct Macroscopic {
   std::array<double, 3> stress{};   // Pa, compression positive
   std::array<double, 3> strain{};   // ln(l / L)
   double volumetric_strain = 0.0;
@@ -31,7 +31,7 @@ double friction_angle(double sigma_axial, double confining);
 // Translational and rotational kinetic energy, J.
 double kinetic_energy(const Particles& p);
 
-Diagnostics measure(const Simulation& sim, const std::array<double, 3>& reference_length,
+Macroscopic measure(const Simulation& sim, const std::array<double, 3>& reference_length,
                     double confining_pressure);
 
 }  // namespace vt

@@ -1,4 +1,4 @@
-// The contact network of a state (SPEC 7): mechanical coordination and
+// The contact network of a state (docs/model.md section 7): mechanical coordination and
 // rattlers (Thornton 2000), the share of sliding contacts, and the fabric of
 // the contact normals and of the normal forces, for all, strong and weak
 // touching sphere pairs. Computed when the run samples, in one pass over the

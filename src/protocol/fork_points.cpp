@@ -13,7 +13,7 @@ struct KeyRule {
   ProtocolPoint from;
 };
 
-// Every key not named here matters from the start (the sample, the material,
+// Every key not named here matters from the start (the specimen, the material,
 // the integrator, the confining pressure).
 constexpr KeyRule kKeyRules[] = {
     // Read at every step of the compaction, to decide when it ends: a state
@@ -57,17 +57,17 @@ const char* point_name(ProtocolPoint point) {
   return "?";
 }
 
-ProtocolPoint key_stage(std::string_view key) {
+ProtocolPoint matters_from(std::string_view key) {
   for (const KeyRule& rule : kKeyRules)
     if (rule_matches(rule, key)) return rule.from;
   return ProtocolPoint::Start;
 }
 
 ProtocolPoint state_point(const ProtocolState& state) {
-  if (state.phase == Phase::Compaction)
+  if (state.stage == Stage::Compaction)
     return state.next_stage_pending ? ProtocolPoint::EndOfCompaction
                                     : ProtocolPoint::DuringCompaction;
-  if (state.phase == Phase::Shear && !state.past_point_a)
+  if (state.stage == Stage::Shear && !state.past_point_a)
     return state.next_stage_pending ? ProtocolPoint::PointA : ProtocolPoint::DuringShear;
   return ProtocolPoint::DuringFinalStage;
 }
@@ -75,7 +75,7 @@ ProtocolPoint state_point(const ProtocolState& state) {
 ProtocolPoint shared_fork_point(const std::vector<std::string>& keys) {
   for (const ProtocolPoint point : kForkPoints)
     if (std::all_of(keys.begin(), keys.end(),
-                    [&](const std::string& key) { return point <= key_stage(key); }))
+                    [&](const std::string& key) { return point <= matters_from(key); }))
       return point;
   return ProtocolPoint::Start;
 }
@@ -85,7 +85,7 @@ void check_fork_config(const Config& saved, const Config& wanted, const Protocol
   const auto before = key_values(saved);
   const auto after = key_values(wanted);
   for (std::size_t k = 0; k < before.size(); ++k)
-    if (before[k].second != after[k].second && point > key_stage(before[k].first))
+    if (before[k].second != after[k].second && point > matters_from(before[k].first))
       throw ConfigError(fmt::format(
           "{} = {} differs from the checkpoint's {} = {}, and it cannot change after the state "
           "was saved ({}); only {} may",

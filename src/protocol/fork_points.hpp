@@ -1,4 +1,4 @@
-// At which stage of the protocol each config key starts to matter (SPEC 7),
+// At which stage of the protocol each config key starts to matter (docs/model.md section 7),
 // in one table read by `run --from-checkpoint` (which keys a saved state
 // can still take) and by sweeps (the deepest saved state cases share).
 #pragma once
@@ -27,7 +27,7 @@ enum class ProtocolPoint {
 const char* point_name(ProtocolPoint point);
 
 // The point from which `key` (a registry key, "section.field") matters.
-ProtocolPoint key_stage(std::string_view key);
+ProtocolPoint matters_from(std::string_view key);
 
 // The point a saved protocol state is at.
 ProtocolPoint state_point(const ProtocolState& state);

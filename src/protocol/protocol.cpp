@@ -12,11 +12,11 @@
 
 namespace vt {
 
-const char* phase_name(Phase phase) {
-  switch (phase) {
-    case Phase::Compaction: return "compaction";
-    case Phase::Shear: return "shear";
-    case Phase::Vibration: return "vibration";
+const char* stage_name(Stage stage) {
+  switch (stage) {
+    case Stage::Compaction: return "compaction";
+    case Stage::Shear: return "shear";
+    case Stage::Vibration: return "vibration";
   }
   return "?";
 }
@@ -45,8 +45,8 @@ Protocol::Protocol(const Config& config, Simulation& sim, const ProtocolState& s
       vibration_axis_(axis_index(config.vibration.axis)) {}
 
 void Protocol::begin_compaction() {
-  state.phase = Phase::Compaction;
-  state.phase_start_step = sim_.step;
+  state.stage = Stage::Compaction;
+  state.stage_start_step = sim_.step;
   sim_.friction = config_.particles.compaction_friction;
   for (Wall& w : sim_.cell.walls) w.mode = WallMode::Stress;
   sim_.target_stress.fill(config_.compaction.pressure);
@@ -54,8 +54,8 @@ void Protocol::begin_compaction() {
 }
 
 void Protocol::begin_shear() {
-  state.phase = Phase::Shear;
-  state.phase_start_step = sim_.step;
+  state.stage = Stage::Shear;
+  state.stage_start_step = sim_.step;
   for (int axis = 0; axis < 3; ++axis)
     state.reference_length[static_cast<std::size_t>(axis)] = sim_.cell.length(axis);
   // Friction switches on for the existing contacts too: the kernel applies
@@ -69,7 +69,7 @@ void Protocol::begin_shear() {
 }
 
 void Protocol::begin_final_stage() {
-  state.phase_start_step = sim_.step;
+  state.stage_start_step = sim_.step;
   state.window_sum = 0.0;
   state.window_steps = 0;
   state.window_eps_z_sum = 0.0;
@@ -79,7 +79,7 @@ void Protocol::begin_final_stage() {
   state.lateral_sum = 0.0;
   state.lateral_steps = 0;
   if (config_.vibration.enabled) {
-    state.phase = Phase::Vibration;
+    state.stage = Stage::Vibration;
     sim_.strain_lag = config_.vibration.strain_damping;
     begin_vibration();
   } else {
@@ -109,22 +109,22 @@ void Protocol::begin_vibration() {
 }
 
 double Protocol::stage_time() const {
-  return static_cast<double>(sim_.step - state.phase_start_step) * sim_.dt;
+  return static_cast<double>(sim_.step - state.stage_start_step) * sim_.dt;
 }
 
 double Protocol::stage_duration() const {
-  switch (state.phase) {
-    case Phase::Shear:
+  switch (state.stage) {
+    case Stage::Shear:
       return state.past_point_a ? config_.vibration.duration
                                 : config_.shear.axial_strain / axial_rate_;
-    case Phase::Vibration: return config_.vibration.duration;
+    case Stage::Vibration: return config_.vibration.duration;
     default: return -1.0;
   }
 }
 
 double Protocol::progress() const {
   if (state.finished) return 1.0;
-  if (state.phase == Phase::Shear && !state.past_point_a)
+  if (state.stage == Stage::Shear && !state.past_point_a)
     return std::clamp(-std::log(sim_.cell.length(2) / state.reference_length[2]) /
                           config_.shear.axial_strain, 0.0, 1.0);
   const double duration = stage_duration();
@@ -134,7 +134,7 @@ double Protocol::progress() const {
 bool Protocol::advance() {
   if (state.next_stage_pending) {
     state.next_stage_pending = false;
-    if (state.phase == Phase::Compaction)
+    if (state.stage == Stage::Compaction)
       begin_shear();
     else
       begin_final_stage();
@@ -142,26 +142,26 @@ bool Protocol::advance() {
   set_strain_increment();
   sim_.servo.max_velocity = stage_max_velocity();
   sim_.advance_one_step();
-  if (state.phase == Phase::Compaction) return compaction_ended();
+  if (state.stage == Stage::Compaction) return compaction_ended();
   state.lateral_sum += 0.5 * (sim_.cell.stress(0) + sim_.cell.stress(1));
   ++state.lateral_steps;
-  return state.phase == Phase::Vibration || state.past_point_a ? final_stage_ended()
+  return state.stage == Stage::Vibration || state.past_point_a ? final_stage_ended()
                                                                : point_a_reached();
 }
 
 double Protocol::stage_max_velocity() const {
   double stage = config_.compaction.max_velocity;
-  if (state.phase == Phase::Shear) stage = config_.shear.max_velocity;
-  if (state.phase == Phase::Vibration) stage = config_.vibration.max_velocity;
+  if (state.stage == Stage::Shear) stage = config_.shear.max_velocity;
+  if (state.stage == Stage::Vibration) stage = config_.vibration.max_velocity;
   return stage > 0.0 ? stage : config_.servo.max_velocity;
 }
 
 // The axial strain of this step, integrated exactly over [t, t + dt].
 void Protocol::set_strain_increment() {
   const double dt = sim_.dt;
-  if (state.phase == Phase::Shear) {
+  if (state.stage == Stage::Shear) {
     sim_.strain_increment[2] = axial_rate_ * dt;
-  } else if (state.phase == Phase::Vibration) {
+  } else if (state.stage == Stage::Vibration) {
     const double omega = 2.0 * std::numbers::pi * config_.vibration.frequency;
     const double t0 = stage_time();
     if (config_.vibration.mode == "axial_stress") {
@@ -201,7 +201,7 @@ bool Protocol::compaction_ended() {
 }
 
 bool Protocol::in_point_b_window() const {
-  if (!(state.phase == Phase::Vibration || state.past_point_a)) return false;
+  if (!(state.stage == Stage::Vibration || state.past_point_a)) return false;
   const double window = config_.vibration.window_periods / config_.vibration.frequency;
   return stage_time() > stage_duration() - window;
 }
@@ -222,7 +222,7 @@ bool Protocol::final_stage_ended() {
     state.window_eps_v_sum += eps_v;
   }
   // Compare step counts, not accumulated times, so the end is exact.
-  if (sim_.step - state.phase_start_step >=
+  if (sim_.step - state.stage_start_step >=
       static_cast<std::int64_t>(std::llround(duration / sim_.dt))) {
     state.finished = true;
     return true;
@@ -233,7 +233,7 @@ bool Protocol::final_stage_ended() {
 bool Protocol::point_a_reached() {
   const double eps_z = std::log(sim_.cell.length(2) / state.reference_length[2]);
   if (!(-eps_z >= config_.shear.axial_strain)) return false;
-  const Diagnostics d = measure(sim_, state.reference_length, config_.compaction.pressure);
+  const Macroscopic d = measure(sim_, state.reference_length, config_.compaction.pressure);
   state.sigma_z_a = d.stress[2];
   state.eps_v_a = d.volumetric_strain;
   state.eps_z_a = eps_z;

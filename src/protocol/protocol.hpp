@@ -1,4 +1,4 @@
-// The three-phase protocol of SPEC 5 as a state machine over the simulation:
+// The three-stage protocol of docs/model.md section 5 as a state machine over the simulation:
 // isotropic compaction, monotonic shear to point A, vibration to point B (or,
 // without vibration, shear continued past A for as long).
 #pragma once
@@ -11,13 +11,13 @@
 
 namespace vt {
 
-enum class Phase : std::int32_t { Compaction = 1, Shear = 2, Vibration = 3 };
+enum class Stage : std::int32_t { Compaction = 1, Shear = 2, Vibration = 3 };
 
-const char* phase_name(Phase phase);
+const char* stage_name(Stage stage);
 
 // Everything the protocol remembers; part of the run's state.
 struct ProtocolState {
-  Phase phase = Phase::Compaction;
+  Stage stage = Stage::Compaction;
   bool finished = false;                     // the last stage is over
   bool past_point_a = false;                 // shear continued without vibration
   // The current stage ended at the last step (compaction converged, or
@@ -25,7 +25,7 @@ struct ProtocolState {
   // taken here belongs to the stage that ended, so it can be forked with
   // other parameters for the stages still to come.
   bool next_stage_pending = false;
-  std::int64_t phase_start_step = 0;         // step at which the current stage began
+  std::int64_t stage_start_step = 0;         // step at which the current stage began
   std::array<double, 3> reference_length{};  // L_i, strains are ln(l_i / L_i)
   // Compaction's end.
   double compaction_stress_error = 0.0;      // max_i |sigma_i - P| / P
@@ -45,7 +45,7 @@ struct ProtocolState {
 
 class Protocol {
  public:
-  // Starts the protocol on a fresh sample (compaction).
+  // Starts the protocol on a fresh specimen (compaction).
   Protocol(const Config& config, Simulation& sim);
   // Continues from a saved state; `sim` holds the matching saved system.
   Protocol(const Config& config, Simulation& sim, const ProtocolState& saved);

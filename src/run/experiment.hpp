@@ -1,4 +1,4 @@
-// The experiment of a config, run from a fresh sample, continued from one of
+// The experiment of a config, run from a fresh specimen, continued from one of
 // its own checkpoints, or started anew from a saved state (run_loop.hpp does
 // the stepping and the outputs).
 #pragma once
@@ -10,7 +10,7 @@
 
 namespace vt {
 
-// Runs all stages from a fresh sample into options.out_dir: results.h5 as it
+// Runs all stages from a fresh specimen into options.out_dir: results.h5 as it
 // goes, checkpoints, and summary.json at the end.
 RunSummary run_experiment(const Config& config, const RunOptions& options);
 

@@ -9,7 +9,7 @@ Observation observe(const Simulation& sim, const ProtocolState& state, const Con
   Observation o;
   o.t = static_cast<double>(sim.step) * sim.dt;
   o.step = sim.step;
-  o.phase = state.phase;
+  o.stage = state.stage;
   o.macro = measure(sim, state.reference_length, config.compaction.pressure);
   o.network = analyze_network(sim, sim.friction);
   o.energy = {sim.energy, o.macro.kinetic_energy, elastic_energy(sim), initial_energy};
@@ -71,9 +71,9 @@ std::vector<SeriesColumn> series_columns() {
 }
 
 std::vector<double> series_row(const Simulation& sim, const Observation& o) {
-  const Diagnostics& d = o.macro;
+  const Macroscopic& d = o.macro;
   std::vector<double> row{o.t, static_cast<double>(o.step),
-                          static_cast<double>(static_cast<int>(o.phase)),
+                          static_cast<double>(static_cast<int>(o.stage)),
                           d.stress[0], d.stress[1], d.stress[2],
                           d.strain[0], d.strain[1], d.strain[2], d.volumetric_strain,
                           d.deviatoric_stress, d.mean_stress,

@@ -122,7 +122,7 @@ Observation RunLoop::sample() {
   Observation o = observe(sim_, st, config_, record_.initial_energy);
   outputs_.sample(sim_, o);
   const auto values = network_values(o.network);
-  if (st.phase == Phase::Shear && st.next_stage_pending && !st.past_point_a) {
+  if (st.stage == Stage::Shear && st.next_stage_pending && !st.past_point_a) {
     record_.network_at_a.clear();
     for (const auto& [name, value] : values) record_.network_at_a.push_back(value);
   }
@@ -131,10 +131,10 @@ Observation RunLoop::sample() {
     for (std::size_t k = 0; k < values.size(); ++k) record_.network_window_sum[k] += values[k].second;
     ++record_.network_window_samples;
   }
-  if (st.phase == Phase::Vibration)
+  if (st.stage == Stage::Vibration)
     if (const auto period = add_period_sample(
             record_.period, config_.vibration.frequency,
-            static_cast<double>(st.phase_start_step) * sim_.dt, o.t, o.macro.stress[2],
+            static_cast<double>(st.stage_start_step) * sim_.dt, o.t, o.macro.stress[2],
             o.macro.strain[2], o.macro.volumetric_strain, o.network.sliding_fraction,
             o.network.contacts.anisotropy))
       outputs_.period(*period);
@@ -159,7 +159,7 @@ void RunLoop::end_stage(const std::string& label) {
 
 void RunLoop::report_progress() {
   const std::string detail =
-      protocol_.state.phase == Phase::Compaction
+      protocol_.state.stage == Stage::Compaction
           ? fmt::format("stress error {:.2e}", protocol_.last_stress_error())
           : fmt::format("eps_z {:+.5f}  sigma_z {:.0f} Pa",
                         std::log(sim_.cell.length(2) / protocol_.state.reference_length[2]),
@@ -225,11 +225,11 @@ double RunLoop::session_seconds() const { return seconds_since(session_start_); 
 std::string RunLoop::stage_label() const {
   const ProtocolState& st = protocol_.state;
   if (st.next_stage_pending) {
-    if (st.phase == Phase::Compaction) return "shear";
+    if (st.stage == Stage::Compaction) return "shear";
     return config_.vibration.enabled ? "vibration" : "shear past A";
   }
   if (st.past_point_a) return "shear past A";
-  return phase_name(st.phase);
+  return stage_name(st.stage);
 }
 
 }  // namespace vt

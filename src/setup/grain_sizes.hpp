@@ -1,7 +1,7 @@
-// The sizes of a sample's spheres (SPEC 7): one radius, a uniform range, or a
+// The sizes of a specimen's spheres (docs/model.md section 7): one radius, a uniform range, or a
 // soil's gradation (percent passing by mass against diameter, as a sieve
 // analysis gives it), drawn by mass: the mass fraction of the spheres below
-// a diameter follows the curve. And the statistics of the sample made.
+// a diameter follows the curve. And the statistics of the specimen made.
 #pragma once
 
 #include <cstdint>
@@ -42,7 +42,7 @@ double mean_diameter_cubed(const Gradation& curve);
 // D_x: the diameter with x % of the mass passing, on a curve.
 double passing_diameter(const Gradation& curve, double percent);
 
-// The curve of a sample actually made, from its radii.
+// The curve of a specimen actually made, from its radii.
 Gradation gradation_of_sample(std::span<const double> radii);
 
 struct GrainStatistics {

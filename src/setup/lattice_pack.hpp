@@ -1,4 +1,4 @@
-// A synthetic benchmark sample: a simple-cubic pack of equal spheres, each in
+// A synthetic benchmark specimen: a simple-cubic pack of equal spheres, each in
 // contact with its six lattice neighbours (or the wall in their place), so the
 // cost per particle-step can be measured at any N without a compaction.
 #pragma once
@@ -32,7 +32,7 @@ int lattice_side_for(std::int64_t particles);
 
 // per_side^3 spheres of config.particles.radius at spacing 2 r - pair
 // overlap, inside six Fixed walls at lattice_wall_overlap(config), with the
-// parameters of apply_config (sample.hpp) and the friction of the shear,
+// parameters of apply_config (specimen.hpp) and the friction of the shear,
 // particles.friction.
 // Velocities are uniform in [-lattice_velocity, lattice_velocity] per
 // component from config.random.seed; spins start at zero. Particle i, j, k

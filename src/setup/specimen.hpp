@@ -1,4 +1,4 @@
-// The sample of a config: its spheres in the initial cubic cell, and the
+// The specimen of a config: its spheres in the initial cubic cell, and the
 // simulation parameters that every run and every benchmark workload takes
 // from a config, in one place so that `run` and `bench` cannot drift apart.
 #pragma once
@@ -11,7 +11,7 @@
 namespace vt {
 
 // The solid fraction of the reference's initial cloud: 1200 spheres of 1 cm
-// in a cube of 0.3 m (SPEC 7: `cell.size = "auto"` keeps it for any sample).
+// in a cube of 0.3 m (docs/model.md section 7: `cell.size = "auto"` keeps it for any specimen).
 inline constexpr double kReferenceCloudFraction =
     1200.0 * (4.0 / 3.0 * 3.14159265358979323846 * 0.01 * 0.01 * 0.01) / (0.3 * 0.3 * 0.3);
 
@@ -43,7 +43,7 @@ std::vector<double> cloud_radii(const Config& config);
 
 // The spheres of the random cloud or of the CSV file in the initial cube of
 // stress-controlled walls (of side cell.size, or the automatic one), with
-// apply_config. A sample that cannot be built is bad input: ConfigError
+// apply_config. A specimen that cannot be built is bad input: ConfigError
 // naming the key.
 Simulation build_simulation(const Config& config);
 

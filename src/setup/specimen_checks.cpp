@@ -56,18 +56,18 @@ CloudSizes cloud_sizes(const Config& config, const std::string& where) {
   return s;
 }
 
-// The random cloud's neighbour cells (NeighborList::bin): the particles'
-// bounding box, at most cell.size wide, in cells of 2 r_max + skin r_min.
-void check_cell_count(const Config& config, const CloudSizes& s, const std::string& where) {
+// The random cloud's neighbour bins (NeighborList::bin): the particles'
+// bounding box, at most cell.size wide, in bins of 2 r_max + skin r_min.
+void check_bin_count(const Config& config, const CloudSizes& s, const std::string& where) {
   const double width = 2.0 * s.r_max + config.integrator.skin * s.r_min;
   const double per_axis = std::max(1.0, std::floor(s.cell_size / width));
-  const double cells = per_axis * per_axis * per_axis;
-  if (!(cells <= static_cast<double>(kMaxCells)))
+  const double bins = per_axis * per_axis * per_axis;
+  if (!(bins <= static_cast<double>(kMaxBins)))
     throw ConfigError(fmt::format(
-        "{}cell.size = {} in neighbour cells of (2 + integrator.skin) * particles.radius = {:.3g} m "
-        "needs {:.3g} cells, more than the limit of {} (memory): raise particles.radius or "
+        "{}cell.size = {} in neighbour bins of (2 + integrator.skin) * particles.radius = {:.3g} m "
+        "needs {:.3g} bins, more than the limit of {} (memory): raise particles.radius or "
         "lower cell.size",
-        where, toml_value(config.cell.size), width, cells, kMaxCells));
+        where, toml_value(config.cell.size), width, bins, kMaxBins));
 }
 
 // An upper bound on the steps of the whole protocol: compaction up to its
@@ -76,7 +76,7 @@ void check_cell_count(const Config& config, const CloudSizes& s, const std::stri
 // kMaxSteps is refused rather than left to run for ever.
 void check_step_count(const Config& config, const CloudSizes& s, const std::string& where) {
   const auto& particles = config.particles;
-  // dt = f dt_cr with dt_cr = r_min sqrt(rho / E) (SPEC 3).
+  // dt = f dt_cr with dt_cr = r_min sqrt(rho / E) (docs/model.md section 3).
   const double dt =
       config.integrator.dt_fraction * s.r_min * std::sqrt(particles.density / particles.young);
   const double shear_time = config.shear.axial_strain / shear_strain_rate(config, s.r_inertial);
@@ -112,7 +112,7 @@ void check_random_cloud(const Config& config, const std::string& where) {
         mono ? fmt::format("particles.radius = {}", toml_value(particles.radius))
              : std::string("the particles.size_distribution"),
         fraction, toml_value(config.cell.size), kMaxRandomCloudFraction));
-  check_cell_count(config, s, where);
+  check_bin_count(config, s, where);
   check_step_count(config, s, where);
 }
 

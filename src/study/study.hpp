@@ -1,4 +1,4 @@
-// A study: several sweeps run as one (SPEC 7), their seeds and overrides in
+// A study: several sweeps run as one (docs/model.md section 7), their seeds and overrides in
 // common, with the reference pair (the base config with and without
 // vibration) among their runs. `vibrotriax study` runs it; each sweep's
 // directory is a normal sweep directory with its resolved sweep file.

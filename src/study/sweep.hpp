@@ -1,5 +1,5 @@
 // What a sweep is: a base config, the keys that vary and their values, the
-// seeds, and the cases they make (SPEC 6 and 7). Running them is
+// seeds, and the cases they make (docs/model.md sections 6 and 7). Running them is
 // sweep_run.hpp, their directory sweep_layout.hpp, their results
 // sweep_collect.hpp.
 //
@@ -14,7 +14,7 @@
 //   # strain_amplitude = 1e-3                # vibration.amplitude = 2 pi f_v A_d
 //   seeds = [1, 2, 3]                        # optional; default: the base's random.seed
 //
-// and the first form, which keeps its meaning and its numbers:
+// and the legacy form, which keeps its meaning and its numbers:
 //
 //   vary = "amplitude"                       # A_v at the fixed `frequency`
 //   amplitudes = [0.061, 0.735]              # or amplitude_range = {from, to, count, spacing}
@@ -62,10 +62,10 @@ struct Sweep {
   std::string path;                    // the sweep file
   std::string base_path;               // the base config, resolved
   std::vector<std::string> overrides;  // `set`, applied to the base
-  // "grid" or "zip"; "amplitude" or "frequency" for a file of the first form.
+  // "grid" or "zip"; "amplitude" or "frequency" for a file of the legacy form.
   std::string vary;
   std::vector<SweepKey> keys;          // what varies, in the file's order
-  // Settings of every case: the first form's fixed frequency.
+  // Settings of every case: the legacy form's fixed frequency.
   std::vector<Setting> fixed;
   std::optional<double> strain_amplitude;  // A_d: A_v follows f_v
   std::vector<std::int64_t> seeds;

@@ -58,7 +58,7 @@ class SweepReader {
     if (!(x > 0.0) || !std::isfinite(x)) fail(key, fmt::format("= {} must be > 0", x));
     return x;
   }
-  // The first form's `plural` = [...] or `singular_range` = {...}, exactly one.
+  // The legacy form's `plural` = [...] or `singular_range` = {...}, exactly one.
   std::vector<double> legacy_values(const std::string& list_key, const std::string& range_key,
                                     bool zero_allowed) const {
     if (has(list_key) == has(range_key))
@@ -180,7 +180,7 @@ class SweepReader {
 const std::set<std::string> kLegacyKeys = {"vary",        "amplitudes",  "amplitude_range",
                                            "frequency",   "frequencies", "frequency_range"};
 
-// The first form: vary = "amplitude" | "frequency" and its values.
+// The legacy form: vary = "amplitude" | "frequency" and its values.
 void read_legacy(const SweepReader& reader, Sweep& sweep) {
   sweep.vary = reader.string("vary");
   auto refuse = [&](std::initializer_list<const char*> keys) {
@@ -280,7 +280,7 @@ void number_cases(const SweepReader& reader, Sweep& sweep,
       Config config;
       try {
         if (sweep.strain_amplitude) {
-          // A_v from the case's f_v (as 2 pi f_v A_d, the first form's product).
+          // A_v from the case's f_v (as 2 pi f_v A_d, the legacy form's product).
           double frequency = sweep.base.vibration.frequency;
           for (const Setting& v : c.values)
             if (v.key == "vibration.frequency") frequency = std::strtod(v.value.c_str(), nullptr);

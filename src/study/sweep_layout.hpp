@@ -2,7 +2,7 @@
 // (a job array, `sweep --jobs`):
 //
 //   DIR/sweep-cases.csv      the case list, so that sweep-collect needs only DIR
-//   DIR/seed-<s>/base/       the run the cases of seed s fork from: phases 1-2,
+//   DIR/seed-<s>/base/       the run the cases of seed s fork from: compaction and shear,
 //                            then the shear past A (cases fork at point A), or
 //                            the compaction alone (they fork at its end)
 //   DIR/seed-<s>/base.lock   held (flock) by the task making that base

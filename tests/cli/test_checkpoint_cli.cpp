@@ -626,7 +626,7 @@ TEST(CheckpointCliRestartChain, ResumeInterruptedAndResumedAgainEqualsTheUninter
     EXPECT_TRUE(contains(r.err, "continue with: vibrotriax resume " + dir)) << r;
     const std::string written = written_checkpoint(r.err);
     ASSERT_TRUE(fs::exists(written)) << r;
-    EXPECT_EQ(inspect_ok(scratch, written)["phase"], "shear");
+    EXPECT_EQ(inspect_ok(scratch, written)["stage"], "shear");
   }
   // Second resume, to the end.
   const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every), kRunSeconds);
@@ -861,7 +861,7 @@ TEST_P(CheckpointCliSignal, StopsWithACheckpointAndResumesToTheUninterruptedResu
   EXPECT_TRUE(contains(r.err, "continue with: vibrotriax resume " + dir)) << r;
   const std::string written = written_checkpoint(r.err);
   ASSERT_TRUE(!written.empty() && fs::exists(written)) << "no checkpoint named or written\n" << r;
-  EXPECT_EQ(inspect_ok(scratch, written)["phase"], stage_name(c.stage))
+  EXPECT_EQ(inspect_ok(scratch, written)["stage"], stage_name(c.stage))
       << "the signal was meant to arrive in the " << stage_name(c.stage);
   // The samples so far are readable and are those of the uninterrupted run.
   expect_same_series(ref.out + "/results.h5", dir + "/results.h5", /*prefix_only=*/true);
@@ -1097,7 +1097,7 @@ TEST(CheckpointCliInspect, PrintsTheVerifiedStateOfACheckpoint) {
   const ScratchDir scratch;
   const Json summary = read_json(ref.out + "/summary.json");
   auto fields = inspect_ok(scratch, ref.out + "/checkpoints/final.h5");
-  EXPECT_EQ(fields["phase"], "vibration");
+  EXPECT_EQ(fields["stage"], "vibration");
   EXPECT_EQ(fields["step"], summary.at("total_steps").text);
   EXPECT_EQ(fields["particles"], "200");
   EXPECT_EQ(fields["format"], std::string("3 (written by vibrotriax ") + VIBROTRIAX_VERSION + ")");

@@ -91,7 +91,7 @@ TEST(CheckpointSandbox, TheStateThroughTheSandboxIsTheInProcessOneBitForBit) {
   EXPECT_EQ(sandboxed_info.checksum, in_process_info.checksum);
   EXPECT_EQ(sandboxed_info.contacts, in_process_info.contacts);
   EXPECT_EQ(sandboxed_info.file_bytes, in_process_info.file_bytes);
-  EXPECT_EQ(sandboxed_info.phase, "shear");
+  EXPECT_EQ(sandboxed_info.stage, "shear");
   EXPECT_EQ(sandboxed_info.format_version, 3);
 }
 

@@ -143,7 +143,7 @@ TEST_F(CliSmallRun, SummaryHasTheRequiredFinitePositiveFields) {
     EXPECT_TRUE(std::isfinite(stage.at("wall_seconds").number()));
   }
 
-  // Internal consistency: the angles follow from the stresses (SPEC 6) and
+  // Internal consistency: the angles follow from the stresses (docs/model.md section 6) and
   // delta_phi is their difference; the shear compresses the sample.
   const double pressure = 40e3;
   auto angle = [&](double sigma_z) {

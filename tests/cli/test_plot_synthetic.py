@@ -175,7 +175,7 @@ UNITS.update({name: "J" for name in LEDGER_SERIES})
 def write_run(path, phi_a=14.0, phi_b=10.0, eps_v_a=-0.0007, delta_eps_v=0.0007, pressure=40e3,
               amplitude=0.735, frequency=125.0, vibrated=True, new=True, start="start", seed=1, periods=8):
     """A run directory whose summary holds exactly these results; `start` is
-    "start" (phases 1-3) or "point A" (a case forked there: A, then the vibration)."""
+    "start" (all three stages) or "point A" (a case forked there: A, then the vibration)."""
     os.makedirs(path)
     sigma_a, sigma_b = sigma_of(phi_a, pressure), sigma_of(phi_b, pressure)
     stages = []
@@ -474,7 +474,7 @@ def write_study(path, drop_frequency_case=4, extra_sweep=False):
               {"name": "frequency", "dir": "frequency", "title": "Δφ against f_v at constant A_d"}]
     if extra_sweep:
         sweeps.append({"name": "friction", "dir": "friction", "title": "not run yet"})
-    study = {"title": "Vibration-induced weakening: the study of SPEC 5-6", "config": "configs/study.toml",
+    study = {"title": "Vibration-induced weakening: the study of docs/model.md sections 5-6", "config": "configs/study.toml",
              "sweeps": sweeps,
              "reference": {"vibrated": "amplitude/case-1", "novib": "amplitude/seed-1/base"},
              "seeds": [1, 2, 3], "wall_seconds": 123.4, "jobs": 2}
@@ -506,7 +506,7 @@ class StudyReport(FigureChecks):
             self.assertFalse(os.path.isabs(link))
             self.assertTrue(os.path.isfile(os.path.join(study, urllib.parse.unquote(link))), link)
 
-        self.assertTrue(report.startswith("# Vibration-induced weakening: the study of SPEC 5-6\n"))
+        self.assertTrue(report.startswith("# Vibration-induced weakening: the study of docs/model.md sections 5-6\n"))
         self.assertIn("seeds 1, 2, 3", report)
         self.assertIn("15 cases, 14 finished", report)
         self.assertIn("2 parallel jobs", report)

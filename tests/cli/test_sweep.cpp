@@ -206,7 +206,7 @@ TEST(SweepEndToEnd, TwoSeedsThreeAmplitudesGiveRowsStatsAndStandaloneBits) {
       EXPECT_TRUE(std::isfinite(number(rows[k].at(key)))) << key;
     EXPECT_NEAR(number(rows[k].at("delta_phi_deg")),
                 number(rows[k].at("phi_B_deg")) - number(rows[k].at("phi_A_deg")), 1e-12);
-    // Phases 1-2 are the seed's: phi_A is the same for all its cases.
+    // Compaction and shear are the seed's: phi_A is the same for all its cases.
     EXPECT_EQ(rows[k].at("phi_A_deg"), rows[k - k % 3].at("phi_A_deg"));
   }
   EXPECT_NE(rows[0].at("phi_A_deg"), rows[3].at("phi_A_deg")) << "two seeds, two packings";
@@ -285,7 +285,7 @@ TEST(SweepCase, ConcurrentTasksOfASeedShareOneBase) {
     const Json summary = read_json(out + "/case-" + std::to_string(k) + "/summary.json");
     EXPECT_EQ(summary.at("status").text, "completed");
   }
-  EXPECT_EQ(makers, 1) << "exactly one task makes seed 1's phases 1-2";
+  EXPECT_EQ(makers, 1) << "exactly one task makes seed 1's compaction and shear";
   EXPECT_FALSE(fs::exists(out + "/seed-2")) << "no task of seed 2 ran";
 
   const CliResult collect = run_cli(dir, {"sweep-collect", out});

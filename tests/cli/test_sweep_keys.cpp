@@ -1,4 +1,4 @@
-// Sweeps over any key through the real binary (SPEC 7): the fork level each
+// Sweeps over any key through the real binary (docs/model.md section 7): the fork level each
 // key calls for (a friction sweep shares the compaction, a pressure sweep
 // nothing, an axis sweep point A), every case bitwise the standalone run of
 // its config at each level, string-valued keys in the tables, the first
@@ -125,7 +125,7 @@ TEST(SweepFile, TheFirstFormGivesTheCasesOfItsGridEquivalent) {
     SCOPED_TRACE(k);
     const vt::Config a = old_form.case_config(old_form.cases[k]);
     EXPECT_EQ(a, new_form.case_config(new_form.cases[k]));
-    // A_v = 2 pi f_v A_d as the first form always computed it.
+    // A_v = 2 pi f_v A_d as the legacy form always computed it.
     EXPECT_EQ(a.vibration.amplitude, 2.0 * 3.141592653589793 * a.vibration.frequency * 0.0009);
   }
   EXPECT_EQ(old_form.fork_point, vt::ProtocolPoint::PointA);

@@ -1,4 +1,4 @@
-// The stress servo on the reference compaction (SPEC 4): it converges to the
+// The stress servo on the reference compaction (docs/model.md section 4): it converges to the
 // protocol's criteria, and holds the walls still once there. Yade's rule
 // without the dashpots in the wall stiffness does not converge on this
 // material, which is why the term exists.
@@ -18,7 +18,7 @@ TEST(Compaction, ServoConvergesOnTheReferenceSample) {
   vt::Protocol protocol(config, sim);
   while (!protocol.advance()) {
   }
-  ASSERT_EQ(protocol.state.phase, vt::Phase::Compaction);
+  ASSERT_EQ(protocol.state.stage, vt::Stage::Compaction);
   ASSERT_TRUE(protocol.state.next_stage_pending);
 
   const double p = config.compaction.pressure;
@@ -30,12 +30,12 @@ TEST(Compaction, ServoConvergesOnTheReferenceSample) {
     EXPECT_LT(std::abs(sim.cell.stress(k) - p) / p, 1e-3) << "axis " << k;
   EXPECT_EQ(sim.friction, config.particles.compaction_friction);
   // A real packing: solid fraction of a frictionless random packing.
-  const vt::Diagnostics d = vt::measure(sim, protocol.state.reference_length, p);
+  const vt::Macroscopic d = vt::measure(sim, protocol.state.reference_length, p);
   EXPECT_GT(1.0 - d.porosity, 0.58);
   EXPECT_LT(1.0 - d.porosity, 0.66);
   EXPECT_GT(d.coordination_number, 5.0);
 
-  // Hold: keep servoing all six walls (friction on, as in phase 2); the
+  // Hold: keep servoing all six walls (friction on, as in the shear); the
   // stresses stay at P and the walls creep, they do not chatter at the
   // velocity limit. Switching friction on jolts the packing for a few
   // hundred steps (up to ~0.3 %); after that the servo keeps it within
@@ -44,7 +44,7 @@ TEST(Compaction, ServoConvergesOnTheReferenceSample) {
   // The shear begins with the next step: friction on, reference lengths set.
   const double lz = sim.cell.length(2);
   protocol.advance();
-  EXPECT_EQ(protocol.state.phase, vt::Phase::Shear);
+  EXPECT_EQ(protocol.state.stage, vt::Stage::Shear);
   EXPECT_EQ(protocol.state.reference_length[2], lz);
   EXPECT_EQ(sim.friction, config.particles.friction);
   for (int w : {4, 5}) sim.cell.walls[w].mode = vt::WallMode::Stress;
@@ -70,7 +70,7 @@ TEST(Compaction, YadeRuleWithoutDashpotsDoesNotConvergeHere) {
   vt::Simulation sim = vt::build_simulation(config);
   vt::Protocol protocol(config, sim);
   try {
-    while (protocol.state.phase == vt::Phase::Compaction) protocol.advance();
+    while (protocol.state.stage == vt::Stage::Compaction) protocol.advance();
     ADD_FAILURE() << "Yade's rule converged";
   } catch (const vt::BlowUp& e) {
     ADD_FAILURE() << "expected non-convergence, got a blow-up: " << e.what();

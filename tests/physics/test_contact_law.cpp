@@ -1,4 +1,4 @@
-// The contact law of SPEC 2 checked against closed forms and exact arithmetic:
+// The contact law of docs/model.md section 2 checked against closed forms and exact arithmetic:
 // the normal spring-dashpot against the damped-oscillator solution (contact
 // duration, restitution), the incremental tangential spring against its exact
 // increments and the Coulomb cap, the torques against the branch vectors and
@@ -30,7 +30,7 @@ namespace {
 
 using vt::Vec3;
 
-constexpr double kRadius = 0.01;    // m (SPEC 1)
+constexpr double kRadius = 0.01;    // m (docs/model.md section 1)
 constexpr double kDensity = 1000;   // kg/m^3
 constexpr double kYoung = 1e8;      // Pa
 constexpr double kEps = std::numeric_limits<double>::epsilon();

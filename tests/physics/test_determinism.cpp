@@ -32,7 +32,7 @@ TEST(Determinism, BitwiseEqualStateWithOneToFourThreads) {
   vt::Config config;
   vt::Simulation start = vt::build_simulation(config);
   vt::Protocol protocol(config, start);
-  while (protocol.state.phase == vt::Phase::Compaction) protocol.advance();
+  while (protocol.state.stage == vt::Stage::Compaction) protocol.advance();
   for (int s = 0; s < 500; ++s) protocol.advance();
   const vt::ProtocolState saved = protocol.state;
 

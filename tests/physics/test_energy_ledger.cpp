@@ -1,4 +1,4 @@
-// The energy ledger against closed forms (SPEC 7): a head-on impact, whose
+// The energy ledger against closed forms (docs/model.md section 7): a head-on impact, whose
 // dashpot takes exactly the kinetic energy the spheres lose, and a sphere
 // sliding between two walls, whose sliders take mu F_n times the slip. (Its
 // closure on the reference experiment: test_reference_experiment.cpp.)

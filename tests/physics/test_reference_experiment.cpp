@@ -1,4 +1,4 @@
-// The whole reference experiment of SPEC.md (1200 spheres, three stages,
+// The whole reference experiment of docs/model.md (1200 spheres, three stages,
 // ~170,000 steps) in-process: the protocol's criteria hold where the study
 // needs them, the results are physically sensible, and the energy ledger
 // closes.

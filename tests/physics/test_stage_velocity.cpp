@@ -29,7 +29,7 @@ std::array<double, 3> fastest_servo_wall(const std::vector<std::string>& overrid
   while (!protocol.finished()) {
     // The stage of this step (a stage begins at the step after the last one's end).
     const bool next = protocol.state.next_stage_pending;
-    const auto stage = static_cast<std::size_t>(protocol.state.phase) - 1 + (next ? 1 : 0);
+    const auto stage = static_cast<std::size_t>(protocol.state.stage) - 1 + (next ? 1 : 0);
     protocol.advance();
     for (int w = 0; w < 6; ++w)
       if (sim.cell.wall(w).mode == vt::WallMode::Stress)

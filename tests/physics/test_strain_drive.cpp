@@ -1,4 +1,4 @@
-// Wall motion (SPEC 4): the imposed axial strain rate (exact, and with Yade's
+// Wall motion (docs/model.md section 4): the imposed axial strain rate (exact, and with Yade's
 // optional lag), and the stress servo on a synthetic spring-dashpot sample.
 #include <gtest/gtest.h>
 #include <omp.h>
@@ -16,7 +16,7 @@
 
 namespace {
 
-// The reference vibration (SPEC 5) and the step of the reference material at
+// The reference vibration (docs/model.md section 5) and the step of the reference material at
 // f = 0.5: dt = 0.5 r sqrt(rho / E) = 1.58e-5 s.
 constexpr double kAv = 0.735;                 // 1/s, strain-rate amplitude
 constexpr double kFreq = 125.0;               // Hz

@@ -1,4 +1,4 @@
-// The vibrations of SPEC 7 on configs/small.toml, stepped through the
+// The vibrations of docs/model.md section 7 on configs/small.toml, stepped through the
 // protocol: another axis vibrating (the z walls still at their point-A
 // position, the third pair at P, the driven pair on its closed-form law),
 // the stress-controlled cycle (sigma_z on its target), and the permanent
@@ -42,11 +42,11 @@ Vibrated run_small(const std::vector<std::string>& overrides) {
   while (!protocol.finished()) {
     protocol.advance();
     const vt::ProtocolState& st = protocol.state;
-    if (st.phase == vt::Phase::Shear && st.next_stage_pending) {
+    if (st.stage == vt::Stage::Shear && st.next_stage_pending) {
       for (int w = 0; w < 6; ++w) v.walls_at_a[static_cast<std::size_t>(w)] = v.sim.cell.wall(w).position;
       v.sigma_z_a = st.sigma_z_a;
     }
-    if (st.phase != vt::Phase::Vibration) continue;
+    if (st.stage != vt::Stage::Vibration) continue;
     // The stresses the step measured: forces at its start, time t - dt.
     v.t.push_back(protocol.stage_time());
     v.sigma_x.push_back(v.sim.cell.stress(0));

@@ -9,7 +9,7 @@
 //   - kill -9 in the middle of a run, and a torn checkpoint write:
 //     CheckpointCliKill.KillNineDuringVibrationThenResumeEqualsTheUninterruptedRun,
 //     CheckpointCliTornWrite.SkipsTheTornNewestAndIgnoresTheTemporary;
-//   - SIGTERM and SIGINT in each phase: CheckpointCliSignal.*.
+//   - SIGTERM and SIGINT in each stage: CheckpointCliSignal.*.
 //
 // The tests run as root on CI, where permissions stop nothing: a directory
 // chmod 0555 is still writable. "Not writable" is therefore tested with what

@@ -809,8 +809,8 @@ std::string index_problem(const vt::Checkpoint& c) {
         return "a wall contact outside its particle's range";
   const auto& last = c.sim.neighbors.last_build();
   if (last.x.size() != n || last.y.size() != n || last.z.size() != n) return "neighbour positions";
-  const int phase = static_cast<int>(c.protocol.phase);
-  if (phase < 1 || phase > 3) return "phase";
+  const int stage = static_cast<int>(c.protocol.stage);
+  if (stage < 1 || stage > 3) return "stage";
   for (const vt::Wall& w : c.sim.cell.walls)
     if (static_cast<int>(w.mode) > 2) return "wall mode";
   return "";

@@ -101,8 +101,8 @@ TEST(Checkpoint, RoundTripRestoresEveryBit) {
 
   expect_same_state(sim, back.sim, "after reading back");
   EXPECT_EQ(back.config, config);
-  EXPECT_EQ(back.protocol.phase, vt::Phase::Shear);
-  EXPECT_EQ(back.protocol.phase_start_step, protocol.state.phase_start_step);
+  EXPECT_EQ(back.protocol.stage, vt::Stage::Shear);
+  EXPECT_EQ(back.protocol.stage_start_step, protocol.state.stage_start_step);
   EXPECT_EQ(back.protocol.reference_length, protocol.state.reference_length);
   EXPECT_EQ(back.protocol.lateral_sum, protocol.state.lateral_sum);
   ASSERT_EQ(back.record.stages.size(), 1u);
@@ -121,33 +121,33 @@ TEST(Checkpoint, RoundTripRestoresEveryBit) {
 
   const vt::CheckpointInfo info = vt::inspect_checkpoint(path);
   EXPECT_EQ(info.step, 12000);
-  EXPECT_EQ(info.phase, "shear");
+  EXPECT_EQ(info.stage, "shear");
   EXPECT_EQ(info.particles, 200);
   EXPECT_EQ(info.config_hash, vt::config_hash(config));
 }
 
-TEST(Checkpoint, ContinuingFromACheckpointIsBitExactInEveryPhase) {
+TEST(Checkpoint, ContinuingFromACheckpointIsBitExactInEveryStage) {
   const vt::Config config = small_config();
   const std::string dir = temp_dir("continue");
-  // One uninterrupted run, saving on the way at a step inside each phase:
+  // One uninterrupted run, saving on the way at a step inside each stage:
   // 3000 steps into compaction, 2000 into shear, 1000 into vibration.
-  std::map<std::int64_t, vt::Phase> saves;
+  std::map<std::int64_t, vt::Stage> saves;
   vt::Simulation reference = vt::build_simulation(config);
   vt::Protocol protocol(config, reference);
   while (!protocol.finished()) {
     protocol.advance();
-    const std::int64_t into_stage = reference.step - protocol.state.phase_start_step;
-    const vt::Phase phase = protocol.state.phase;
-    if ((phase == vt::Phase::Compaction && into_stage == 3000) ||
-        (phase == vt::Phase::Shear && into_stage == 2000) ||
-        (phase == vt::Phase::Vibration && into_stage == 1000)) {
-      saves[reference.step] = phase;
+    const std::int64_t into_stage = reference.step - protocol.state.stage_start_step;
+    const vt::Stage stage = protocol.state.stage;
+    if ((stage == vt::Stage::Compaction && into_stage == 3000) ||
+        (stage == vt::Stage::Shear && into_stage == 2000) ||
+        (stage == vt::Stage::Vibration && into_stage == 1000)) {
+      saves[reference.step] = stage;
       vt::write_checkpoint(dir + "/" + std::to_string(reference.step) + ".h5", config, reference,
                            protocol.state, {});
     }
   }
   ASSERT_EQ(saves.size(), 3u);
-  for (const auto& [step, phase] : saves) {
+  for (const auto& [step, stage] : saves) {
     vt::Checkpoint c = vt::read_checkpoint(dir + "/" + std::to_string(step) + ".h5");
     vt::Protocol resumed(c.config, c.sim, c.protocol);
     while (!resumed.finished()) resumed.advance();

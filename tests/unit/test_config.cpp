@@ -94,7 +94,7 @@ TEST(ConfigDefaults, MatchTheSpecReferenceExperiment) {
   EXPECT_EQ(c.vibration.frequency, 125.0);
   EXPECT_EQ(c.vibration.window_periods, 10.0);
   EXPECT_EQ(c.vibration.strain_damping, 0.0);
-  // SPEC: the default vibration lasts 0.4 s = 50 cycles.
+  // docs/model.md: the default vibration lasts 0.4 s = 50 cycles.
   EXPECT_DOUBLE_EQ(c.vibration.duration * c.vibration.frequency, 50.0);
 }
 
@@ -345,13 +345,13 @@ TEST(ConfigLimits, ParticleCountIsBoundedByMemory) {
   EXPECT_THROW(vt::validate(c), ConfigError);
 }
 
-TEST(ConfigLimits, NeighbourCellCountIsBounded) {
-  // 1 m in cells of 2.2e-5 m: 9.4e13 cells (the cell list's int overflowed).
+TEST(ConfigLimits, NeighbourBinCountIsBounded) {
+  // 1 m in bins of 2.2e-5 m: 9.4e13 bins (the bins' int overflowed).
   const std::string message = parse_error("[particles]\nradius = 1e-5\n[cell]\nsize = 1.0\n");
   for (const char* part : {"test.toml: ", "cell.size", "particles.radius", "integrator.skin",
                            "1073741824"})
     EXPECT_NE(message.find(part), std::string::npos) << part << " missing from: " << message;
-  // A coarser radius in the same cell is fine (about 3.4e6 cells).
+  // A coarser radius in the same cell is fine (about 3.4e6 bins).
   EXPECT_EQ(parse_error("[particles]\nradius = 3e-3\n[cell]\nsize = 1.0\n"), "");
 }
 

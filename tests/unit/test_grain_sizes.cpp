@@ -1,4 +1,4 @@
-// Grain sizes (SPEC 7): a sieve curve read with its errors named by line,
+// Grain sizes (docs/model.md section 7): a sieve curve read with its errors named by line,
 // spheres drawn by mass that reproduce their curve within the sampling
 // error, the statistics of a sample, the polydisperse cloud against an
 // O(N^2) overlap check, and the automatic cell at the reference's fraction.

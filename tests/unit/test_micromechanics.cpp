@@ -1,5 +1,5 @@
 // The contact network and the dynamic response against what is known by
-// construction (SPEC 7): fabrics of hand-made and of isotropic random
+// construction (docs/model.md section 7): fabrics of hand-made and of isotropic random
 // normals, a network with known rattlers, and the first harmonic of
 // synthetic series with a known amplitude and lag.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// The Verlet-skin cell list against its O(N^2) twin: it must never miss a
+// The Verlet-skin neighbour list (bins and skin) against its O(N^2) twin: it must never miss a
 // touching pair or a touching wall, over many steps of random motion with
 // moving walls, and its candidate list must equal the brute-force one at
 // every rebuild.
@@ -224,35 +224,35 @@ TEST(NeighborList, ReorderingRenumbersInCellOrderAndKeepsEveryContactState) {
   EXPECT_LT(jump_after, 0.5 * jump_before);
 }
 
-// The cell count is computed in 64 bits and refused past the limit: a
-// metre-wide box in cells of 10 um (9.4e13 cells of the tiny-radius config)
+// The bin count is computed in 64 bits and refused past the limit: a
+// metre-wide box in bins of 10 um (9.4e13 bins of the tiny-radius config)
 // overflowed int; a blown-up coordinate must not get through either.
-TEST(CellList, RefusesBoxesWithTooManyCellsInsteadOfOverflowing) {
+TEST(Bins, RefusesBoxesWithTooManyBinsInsteadOfOverflowing) {
   vt::Particles p;
   p.resize(2);
   p.density = 1000.0;
   p.set_sphere(0, {0.0, 0.0, 0.0}, 1e-6);
   p.set_sphere(1, {1.0, 1.0, 1.0}, 1e-6);
-  vt::CellList cells;
+  vt::Bins bins;
   try {
-    cells.build(p, {0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}, 1e-5);
-    ADD_FAILURE() << "1e15 cells were accepted";
+    bins.build(p, {0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}, 1e-5);
+    ADD_FAILURE() << "1e15 bins were accepted";
   } catch (const std::length_error& e) {
-    EXPECT_NE(std::string(e.what()).find("cells"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bins"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(cells.build(p, {0.0, 0.0, 0.0}, {1e300, 1.0, 1.0}, 0.01), std::length_error);
-  // 100^3 cells is an ordinary build; 1100^3 is past the limit of 2^30.
-  cells.build(p, {0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}, 0.01);
-  EXPECT_EQ(cells.dims, (std::array<int, 3>{100, 100, 100}));
-  EXPECT_EQ(cells.cell_begin.size(), 1000001u);
-  EXPECT_EQ(cells.cell_begin.back(), 2);
-  EXPECT_EQ(cells.cell_of[1], cells.cell_index(99, 99, 99));
-  EXPECT_THROW(cells.build(p, {0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}, 1.0 / 1100), std::length_error);
+  EXPECT_THROW(bins.build(p, {0.0, 0.0, 0.0}, {1e300, 1.0, 1.0}, 0.01), std::length_error);
+  // 100^3 bins is an ordinary build; 1100^3 is past the limit of 2^30.
+  bins.build(p, {0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}, 0.01);
+  EXPECT_EQ(bins.dims, (std::array<int, 3>{100, 100, 100}));
+  EXPECT_EQ(bins.bin_begin.size(), 1000001u);
+  EXPECT_EQ(bins.bin_begin.back(), 2);
+  EXPECT_EQ(bins.bin_of[1], bins.bin_index(99, 99, 99));
+  EXPECT_THROW(bins.build(p, {0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}, 1.0 / 1100), std::length_error);
 }
 
 // Slots share their contact constants exactly when every sphere has one
 // radius; one odd sphere is enough for per-slot constants, which must then be
-// each pair's own (Ip2 of SPEC 2).
+// each pair's own (Ip2 of docs/model.md section 2).
 TEST(NeighborList, SlotsShareTheirConstantsOnlyWhenEverySphereIsAlike) {
   const vt::Material material;
   const auto spheres = vt::random_cloud(300, 0.01, 0.16, 7);
@@ -301,7 +301,7 @@ TEST(NeighborList, DisplacementFromSinglePrecisionReferencesNeverUnderestimates)
   const vt::Particles at_build = p;
   const double rounding = built.neighbors.last_build().rounding;
   EXPECT_GT(rounding, 0.0);
-  EXPECT_LT(rounding, 3e-8);  // SPEC cell of 0.3 m: float spacing 3e-8 m
+  EXPECT_LT(rounding, 3e-8);  // the reference cell of 0.3 m: float spacing 3e-8 m
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> step(-1e-6, 1e-6);
   for (int move = 0; move < 200; ++move) {

@@ -15,7 +15,7 @@
 #   series.csv    one row every `interval` steps (and step 0), see COLUMNS.
 #   params.json   every setting, dt, and the contact constants the run used.
 #
-# The set-up follows SPEC 1-4 as far as Yade allows: FrictViscoMat spheres and
+# The set-up follows docs/model.md sections 1-4 as far as Yade allows: FrictViscoMat spheres and
 # walls (E = 1e8, poisson = kt/kn = 0.3, betan = 0.3, no friction), six box
 # walls from aabbWalls whose inner faces are the cube's faces, a
 # TriaxialStressController holding all three axes at -P (Yade: tension
@@ -29,7 +29,7 @@
 # What to expect (200 spheres, seed 1): the walls close in at up to 3.75
 # max_vel (Yade caps the raw correction, then filters it), the first sphere
 # touches a wall within ~10 steps, and from step ~450 the walls chatter with
-# period 2 steps at about 0.42 max_vel (SPEC 4): per-step forces then swing
+# period 2 steps at about 0.42 max_vel (docs/model.md section 4): per-step forces then swing
 # by a factor of ~20, so compare sums or means over even numbers of steps, or
 # the same steps in both codes. Runs in ~1 s (interval 25) or ~7 s
 # (interval 1) for 3000 steps; Yade is bit-reproducible from run to run.

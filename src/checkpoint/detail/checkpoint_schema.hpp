@@ -225,11 +225,12 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
   ar.value("simulation/strain_lag", sim.strain_lag);
   ar.value("simulation/step", sim.step);
 
-  ar.value("protocol/phase", protocol.phase);
+  // The stage under its name of checkpoint format 1, "phase".
+  ar.value("protocol/phase", protocol.stage);
   ar.value("protocol/finished", protocol.finished);
   ar.value("protocol/past_point_a", protocol.past_point_a);
   ar.value("protocol/next_stage_pending", protocol.next_stage_pending);
-  ar.value("protocol/phase_start_step", protocol.phase_start_step);
+  ar.value("protocol/phase_start_step", protocol.stage_start_step);
   ar.array("protocol/reference_length", protocol.reference_length);
   ar.value("protocol/compaction_stress_error", protocol.compaction_stress_error);
   ar.value("protocol/compaction_unbalanced", protocol.compaction_unbalanced);

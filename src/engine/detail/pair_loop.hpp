@@ -32,7 +32,7 @@ struct ContactForce {
   double dashpot, vn, friction;
 };
 
-// The contact law (SPEC 2) once the geometry is known, shared by pair and
+// The contact law (docs/model.md section 2) once the geometry is known, shared by pair and
 // wall slots: the relative velocity at the contact point of "b" with
 // respect to "a", the unit normal n from a to b, the overlap. Straight-line
 // scalar code with selects instead of branches, so that the compiler
@@ -111,7 +111,7 @@ inline double inverse(double k) { return k > 0.0 ? 1.0 / k : 0.0; }
 // the kinematics and, unless all alike, the radii) for the farthest partner
 // of particles [from, to), the "b" of each one's last slot (its slots are
 // sorted by b). In cell order that partner is a layer of cells ahead: in a
-// large sample a stream the hardware prefetchers lose among the loop's
+// large specimen a stream the hardware prefetchers lose among the loop's
 // thirty others, so each of its loads waited on memory. One call per block
 // of slots; test Build.PairLoopKeepsItsPrefetches checks that the prefetch
 // instructions are in the library.

@@ -5,7 +5,7 @@
 // and an in-register permutation (vpermpd) then stand for eight scattered
 // loads and the inserts that assemble them into a vector: the pair loop,
 // issue-bound on those loads, is 13 % faster on the 10^3 lattice and the
-// whole step 8 %, on the reference sample too (Zen 5). Without AVX-512 (F, VL)
+// whole step 8 %, on the reference specimen too (Zen 5). Without AVX-512 (F, VL)
 // there is no such permutation of doubles, and copying the values out one
 // by one costs more than the scattered loads save (4 % slower), so the pair
 // loop keeps its direct loads (kSortedGatherPermutes).

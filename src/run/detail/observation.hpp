@@ -21,8 +21,8 @@ namespace vt {
 struct Observation {
   double t = 0.0;
   std::int64_t step = 0;
-  Phase phase = Phase::Compaction;
-  Diagnostics macro;
+  Stage stage = Stage::Compaction;
+  Macroscopic macro;
   Network network;
   EnergyBalance energy;
 };

@@ -5,7 +5,7 @@
 # and each binary the fastest of its processes. Prints particle-steps/s of
 # both and the ratio B/A (above 1: B faster).
 #
-#   perf/ab.sh OLD_BINARY NEW_BINARY [--quick] [--threads N] [--processes P]
+#   perf/ab_step.sh OLD_BINARY NEW_BINARY [--quick] [--threads N] [--processes P]
 #
 # The reference workload's point A is prepared once per binary (its cache key
 # holds the source revision) and then loaded. Check the load first (uptime):
@@ -13,8 +13,8 @@
 # alternation and the fastest-of filter absorb only in part.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-a=${1:?usage: perf/ab.sh OLD_BINARY NEW_BINARY [--quick] [--threads N] [--processes P]}
-b=${2:?usage: perf/ab.sh OLD_BINARY NEW_BINARY [--quick] [--threads N] [--processes P]}
+a=${1:?usage: perf/ab_step.sh OLD_BINARY NEW_BINARY [--quick] [--threads N] [--processes P]}
+b=${2:?usage: perf/ab_step.sh OLD_BINARY NEW_BINARY [--quick] [--threads N] [--processes P]}
 shift 2
 quick=0 threads=1 processes=5
 while (($#)); do
@@ -22,7 +22,7 @@ while (($#)); do
     --quick) quick=1 ;;
     --threads) threads=$2; shift ;;
     --processes) processes=$2; shift ;;
-    *) echo "perf/ab.sh: unknown option $1" >&2; exit 2 ;;
+    *) echo "perf/ab_step.sh: unknown option $1" >&2; exit 2 ;;
   esac
   shift
 done

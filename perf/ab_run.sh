@@ -1,18 +1,18 @@
 #!/usr/bin/env bash
 # A/B of two vibrotriax binaries on whole runs, outputs and all (what a
-# user waits for, where perf/ab.sh times the step alone): each binary runs
+# user waits for, where perf/ab_step.sh times the step alone): each binary runs
 # CONFIG into a scratch directory in alternating processes (A B A B ...),
 # one thread, and keeps its fastest wall time. Prints both and B/A (above
 # 1: B slower), with the particle-steps per second of each.
 #
-#   perf/run_ab.sh OLD_BINARY NEW_BINARY [CONFIG] [--processes P] [-- run args]
+#   perf/ab_run.sh OLD_BINARY NEW_BINARY [CONFIG] [--processes P] [-- run args]
 #
 # CONFIG defaults to configs/paper.toml (the reference). Check the load
 # first (uptime): a neighbour's work lands on one process, which the
 # fastest-of filter absorbs only in part.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-usage="usage: perf/run_ab.sh OLD_BINARY NEW_BINARY [CONFIG] [--processes P] [-- run args]"
+usage="usage: perf/ab_run.sh OLD_BINARY NEW_BINARY [CONFIG] [--processes P] [-- run args]"
 a=${1:?$usage}
 b=${2:?$usage}
 shift 2
@@ -24,7 +24,7 @@ while (($#)); do
   case $1 in
     --processes) processes=$2; shift ;;
     --) shift; extra=("$@"); break ;;
-    *) echo "perf/run_ab.sh: unknown option $1 ($usage)" >&2; exit 2 ;;
+    *) echo "perf/ab_run.sh: unknown option $1 ($usage)" >&2; exit 2 ;;
   esac
   shift
 done
