@@ -163,8 +163,8 @@ Checkpoint checked_checkpoint(CheckpointParts& parts, const std::string& path) {
   // Set by the config, and not stored (a state of a version before them
   // has neither): Yade's servo limit and dashpot.
   c.sim.particles.density = c.config.particles.density;
-  c.sim.servo.limit_before_filter = c.config.servo.limit == "before_filter";
-  c.sim.material.yade_dashpot = c.config.particles.dashpot == "yade";
+  c.sim.servo.limit_before_filter = c.config.servo.limit == ServoLimit::before_filter;
+  c.sim.material.yade_dashpot = c.config.particles.dashpot == Dashpot::yade;
   c.sim.pairs.yade_dashpot = c.sim.wall_contacts.yade_dashpot = c.sim.material.yade_dashpot;
   check_consistency(c, parts.masses, path);
   share_alike_constants(c, path);

@@ -35,7 +35,8 @@ struct SweepArgs {
 };
 
 int list_cases(const Sweep& sweep) {
-  fmt::print("# {}: {} {} point{} x {} seed{} = {} cases, forked from {}\n", sweep.path, sweep.vary,
+  fmt::print("# {}: {} {} point{} x {} seed{} = {} cases, forked from {}\n", sweep.path,
+             name_of(sweep.vary),
              sweep.points(), sweep.points() == 1 ? "" : "s", sweep.seeds.size(),
              sweep.seeds.size() == 1 ? "" : "s", sweep.cases.size(), point_name(sweep.fork_point));
   fmt::print("# A_v [1/s], f_v [Hz], A_d = A_v / (2 pi f_v) [1], A_a = A_v 2 pi f_v [1/s^2]\n");

@@ -97,6 +97,10 @@ std::string_view expected_type(std::int64_t) { return "an integer"; }
 std::string_view expected_type(bool) { return "a boolean (true or false)"; }
 std::string_view expected_type(const std::string&) { return "a string"; }
 std::string_view expected_type(const LengthOrAuto&) { return "a number or \"auto\""; }
+template <Choice C>
+std::string expected_type(C) {
+  return "one of " + choice_list<C>();
+}
 
 // Each assign stores the node in the field if its TOML type fits.
 bool assign(double& field, const toml::node& node) {
@@ -131,6 +135,20 @@ bool assign(std::string& field, const toml::node& node) {
   return value != nullptr;
 }
 
+// One of the choice's names; a string of another name is refused here, with
+// the key and where it was set.
+template <Choice C>
+bool assign(C& field, const toml::node& node, const KeyInfo& key, const std::string& where) {
+  const auto* text = node.as_string();
+  if (text == nullptr) return false;
+  const auto choice = choice_named<C>(text->get());
+  if (!choice)
+    throw ConfigError(fmt::format("{}: {} = {} must be {}", where, key.name,
+                                  toml_value(std::string(text->get())), choice_list<C>()));
+  field = *choice;
+  return true;
+}
+
 // A number, or the string "auto".
 bool assign(LengthOrAuto& field, const toml::node& node) {
   if (const auto* text = node.as_string()) {
@@ -144,6 +162,12 @@ bool assign(LengthOrAuto& field, const toml::node& node) {
   return true;
 }
 
+// The others take no more than the node.
+template <class Field>
+bool assign(Field& field, const toml::node& node, const KeyInfo&, const std::string&) {
+  return assign(field, node);
+}
+
 // Stores `node` in the key called `name`; false when there is no such key.
 bool set_key(Config& config, std::string_view name, const toml::node& node,
              const std::string& where) {
@@ -151,7 +175,7 @@ bool set_key(Config& config, std::string_view name, const toml::node& node,
   for_each_key(config, [&](const KeyInfo& key, auto& field) {
     if (key.name != name) return;
     found = true;
-    if (!assign(field, node)) {
+    if (!assign(field, node, key, where)) {
       throw ConfigError(fmt::format("{}: key '{}' must be {}, got {}", where, key.name,
                                     expected_type(field), type_name(node)));
     }
@@ -186,6 +210,10 @@ std::optional<std::string> range_problem(const KeyInfo& key, Number value) {
 
 std::optional<std::string> range_problem(const KeyInfo&, bool) { return std::nullopt; }
 std::optional<std::string> range_problem(const KeyInfo&, const std::string&) { return std::nullopt; }
+template <Choice C>
+std::optional<std::string> range_problem(const KeyInfo&, C) {
+  return std::nullopt;
+}
 std::optional<std::string> range_problem(const KeyInfo& key, const LengthOrAuto& value) {
   return value.automatic ? std::nullopt : range_problem(key, value.value);
 }

@@ -8,6 +8,8 @@
 #include <utility>
 #include <vector>
 
+#include "config/choices.hpp"
+
 namespace vt {
 
 // A length a config may leave to the specimen: "auto" in TOML. Reads as its
@@ -33,7 +35,7 @@ struct Config {
     // "mono" (radius), "uniform" (diameters uniform by mass between 2
     // radius_min and 2 radius_max) or "gradation" (gradation_file: percent
     // passing by mass against diameter, as a sieve analysis gives it).
-    std::string size_distribution = "mono";
+    SizeDistribution size_distribution = SizeDistribution::mono;
     double radius_min = 0.0, radius_max = 0.0;  // m
     std::string gradation_file;
     double density = 1000.0;            // kg/m^3
@@ -46,7 +48,7 @@ struct Config {
     // "linear": the normal dashpot acts on v_n (docs/model.md section 2); "yade": on
     // v_n (R_a + R_b) / (R_a + R_b - u_n), as Yade's ScGeom::getIncidentVel
     // does by default (avoidGranularRatcheting; 2r / (2r - u_n) at a wall).
-    std::string dashpot = "linear";
+    Dashpot dashpot = Dashpot::linear;
     bool operator==(const Particles&) const = default;
   } particles;
 
@@ -79,7 +81,7 @@ struct Config {
     // "before_filter": to the raw correction, per axis 3 l_k / (l_x + l_y +
     // l_z) times the limit, the filtered motion unlimited (Yade's
     // TriaxialStressController: up to 3.75 times the limit in steady motion).
-    std::string limit = "after_filter";
+    ServoLimit limit = ServoLimit::after_filter;
     bool operator==(const Servo&) const = default;
   } servo;
 
@@ -108,10 +110,10 @@ struct Config {
     double duration = 0.4;              // s
     double window_periods = 10.0;       // moving-window length for point B
     double strain_damping = 0.0;        // Yade's first-order lag; 0 = exact
-    std::string axis = "z";             // the wall pair that vibrates: "x", "y" or "z"
+    Axis axis = Axis::z;                // the wall pair that vibrates
     // "strain_rate": eps_dot = A_v sin(2 pi f_v t) on `axis` (docs/model.md section 5);
     // "axial_stress": sigma_z = sigma_z,A + stress_amplitude sin(2 pi f_v t).
-    std::string mode = "strain_rate";
+    VibrationMode mode = VibrationMode::strain_rate;
     double stress_amplitude = 0.0;      // Pa
     double max_velocity = 0.0;          // m/s, the servo's limit here; 0: servo.max_velocity
     bool operator==(const Vibration&) const = default;

@@ -1,7 +1,9 @@
 // The checks of a config across its keys (each key's own range is checked
 // as it is read, config.cpp): the size distribution's keys, the vibration's
-// window, axis and mode. What needs the specimen (its files, whether it fits
-// its cell, memory and run length) is checked in setup/specimen_checks.cpp.
+// window and the axis its mode can drive. A choice's name is checked as it
+// is read. What needs the specimen (its files, whether it fits its cell,
+// memory and run length) is checked in setup/specimen_checks.cpp.
+#include <string>
 
 #include <fmt/format.h>
 
@@ -13,30 +15,16 @@ namespace {
 
 void check_size_distribution(const Config& config, const std::string& where) {
   const auto& p = config.particles;
-  if (p.size_distribution != "mono" && p.size_distribution != "uniform" &&
-      p.size_distribution != "gradation")
-    throw ConfigError(fmt::format(
-        "{}particles.size_distribution = {} must be \"mono\", \"uniform\" or \"gradation\"",
-        where, toml_value(p.size_distribution)));
-  if (p.size_distribution == "uniform" && !(p.radius_min > 0.0 && p.radius_max >= p.radius_min))
+  if (p.size_distribution == SizeDistribution::uniform &&
+      !(p.radius_min > 0.0 && p.radius_max >= p.radius_min))
     throw ConfigError(fmt::format(
         "{}particles.radius_min = {} and particles.radius_max = {}: a \"uniform\" distribution "
         "needs 0 < radius_min <= radius_max",
         where, toml_value(p.radius_min), toml_value(p.radius_max)));
-  if (p.size_distribution == "gradation" && p.gradation_file.empty())
+  if (p.size_distribution == SizeDistribution::gradation && p.gradation_file.empty())
     throw ConfigError(fmt::format(
         "{}particles.gradation_file is needed with particles.size_distribution = \"gradation\"",
         where));
-}
-
-// The keys that name one of a few choices.
-void check_choices(const Config& config, const std::string& where) {
-  if (config.servo.limit != "after_filter" && config.servo.limit != "before_filter")
-    throw ConfigError(fmt::format("{}servo.limit = {} must be \"after_filter\" or \"before_filter\"",
-                                  where, toml_value(config.servo.limit)));
-  if (config.particles.dashpot != "linear" && config.particles.dashpot != "yade")
-    throw ConfigError(fmt::format("{}particles.dashpot = {} must be \"linear\" or \"yade\"", where,
-                                  toml_value(config.particles.dashpot)));
 }
 
 void check_vibration(const Config& config, const std::string& where) {
@@ -48,23 +36,16 @@ void check_vibration(const Config& config, const std::string& where) {
         "vibration.duration = {} s",
         where, toml_value(vibration.window_periods), toml_value(vibration.frequency), window,
         toml_value(vibration.duration)));
-  if (vibration.axis != "x" && vibration.axis != "y" && vibration.axis != "z")
-    throw ConfigError(fmt::format("{}vibration.axis = {} must be \"x\", \"y\" or \"z\"", where,
-                                  toml_value(vibration.axis)));
-  if (vibration.mode != "strain_rate" && vibration.mode != "axial_stress")
-    throw ConfigError(fmt::format(
-        "{}vibration.mode = {} must be \"strain_rate\" or \"axial_stress\"", where,
-        toml_value(vibration.mode)));
   // sigma_z at A is at least P (triaxial compression: sigma_z >= sigma_x =
   // sigma_y = P), so an amplitude below P keeps sigma_z(t) above zero.
-  if (vibration.mode == "axial_stress" &&
-      !(vibration.stress_amplitude < config.compaction.pressure))
+  const bool axial_stress = vibration.mode == VibrationMode::axial_stress;
+  if (axial_stress && !(vibration.stress_amplitude < config.compaction.pressure))
     throw ConfigError(fmt::format(
         "{}vibration.stress_amplitude = {} Pa must be below compaction.pressure = {} Pa: sigma_z "
         "at point A is at least P, and sigma_z(t) = sigma_z,A + S sin(2 pi f_v t) must stay "
         "above zero",
         where, toml_value(vibration.stress_amplitude), toml_value(config.compaction.pressure)));
-  if (vibration.mode == "axial_stress" && vibration.axis != "z")
+  if (axial_stress && vibration.axis != Axis::z)
     throw ConfigError(fmt::format(
         "{}vibration.mode = \"axial_stress\" drives the z walls: vibration.axis = {} must be \"z\"",
         where, toml_value(vibration.axis)));
@@ -82,7 +63,6 @@ void validate_config(const Config& config, const std::string& source) {
         "give the cell's side in m",
         where));
   check_vibration(config, where);
-  check_choices(config, where);
 }
 
 }  // namespace vt::config_keys

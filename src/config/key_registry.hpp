@@ -135,7 +135,7 @@ inline KeyKind key_kind(std::string_view name) {
     if (key.name != name) return;
     if constexpr (std::is_same_v<Field, std::int64_t>) kind = KeyKind::Integer;
     else if constexpr (std::is_same_v<Field, bool>) kind = KeyKind::Flag;
-    else if constexpr (std::is_same_v<Field, std::string>) kind = KeyKind::Text;
+    else if constexpr (std::is_same_v<Field, std::string> || Choice<Field>) kind = KeyKind::Text;
     else kind = KeyKind::Number;  // double, or a length that may be "auto"
   });
   return kind;
@@ -180,6 +180,11 @@ inline std::string toml_value(const std::string& value) {
     }
   }
   return text + "\"";
+}
+
+template <Choice C>
+std::string toml_value(C choice) {
+  return toml_value(std::string(name_of(choice)));
 }
 
 inline std::string toml_value(const LengthOrAuto& value) {

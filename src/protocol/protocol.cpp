@@ -21,12 +21,6 @@ const char* stage_name(Stage stage) {
   return "?";
 }
 
-namespace {
-
-int axis_index(const std::string& axis) { return axis == "x" ? 0 : axis == "y" ? 1 : 2; }
-
-}  // namespace
-
 Protocol::Protocol(const Config& config, Simulation& sim)
     : config_(config),
       sim_(sim),
@@ -99,7 +93,7 @@ void Protocol::begin_vibration() {
       sim_.cell.walls[w].translation = 0.0;  // a fresh servo memory
     }
   };
-  if (config_.vibration.mode == "axial_stress") {
+  if (config_.vibration.mode == VibrationMode::axial_stress) {
     set_pair(2, WallMode::Stress);
     sim_.target_stress[2] = state.sigma_z_a;
   } else if (vibration_axis_ != 2) {
@@ -164,7 +158,7 @@ void Protocol::set_strain_increment() {
   } else if (state.stage == Stage::Vibration) {
     const double omega = 2.0 * std::numbers::pi * config_.vibration.frequency;
     const double t0 = stage_time();
-    if (config_.vibration.mode == "axial_stress") {
+    if (config_.vibration.mode == VibrationMode::axial_stress) {
       // The target at the step's start, where its forces are measured.
       sim_.target_stress[2] =
           state.sigma_z_a + config_.vibration.stress_amplitude * std::sin(omega * t0);

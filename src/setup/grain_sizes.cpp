@@ -91,9 +91,9 @@ Gradation read_gradation_csv(const std::string& path) {
 }
 
 Gradation gradation_of(const Config::Particles& p) {
-  if (p.size_distribution == "uniform")
+  if (p.size_distribution == SizeDistribution::uniform)
     return {{2.0 * p.radius_min, 2.0 * p.radius_max}, {0.0, 100.0}};
-  if (p.size_distribution == "gradation") return read_gradation_csv(p.gradation_file);
+  if (p.size_distribution == SizeDistribution::gradation) return read_gradation_csv(p.gradation_file);
   return {{2.0 * p.radius}, {100.0}};
 }
 

@@ -25,13 +25,13 @@ double shear_strain_rate(const Config& c, double radius) {
 }
 
 double inertial_radius(const Config& c, const Particles& particles) {
-  if (c.particles.size_distribution == "mono") return c.particles.radius;
+  if (c.particles.size_distribution == SizeDistribution::mono) return c.particles.radius;
   return 0.5 * grain_statistics(particles.radius).d50;
 }
 
 std::vector<double> cloud_radii(const Config& c) {
   const auto& p = c.particles;
-  if (p.size_distribution == "mono")
+  if (p.size_distribution == SizeDistribution::mono)
     return std::vector<double>(static_cast<std::size_t>(std::max<std::int64_t>(p.count, 0)),
                                p.radius);
   // Another stream than the positions' (random_cloud takes random.seed), so
@@ -45,14 +45,14 @@ std::vector<double> cloud_radii(const Config& c) {
 
 Material material_of(const Config& c) {
   return {c.particles.young, c.particles.tangential_ratio, c.particles.damping_ratio,
-          c.cell.wall_young, c.particles.dashpot == "yade"};
+          c.cell.wall_young, c.particles.dashpot == Dashpot::yade};
 }
 
 void apply_config(const Config& c, Simulation& sim) {
   sim.particles.density = c.particles.density;
   sim.material = material_of(c);
   sim.servo = {c.servo.stress_damping, c.servo.memory, c.servo.max_velocity,
-               c.servo.count_dashpots, c.servo.limit == "before_filter"};
+               c.servo.count_dashpots, c.servo.limit == ServoLimit::before_filter};
   sim.dt = c.integrator.dt_fraction * critical_time_step(sim.particles, c.particles.young);
   sim.local_damping = c.integrator.local_damping;
   sim.wall_friction = c.cell.wall_friction;

@@ -49,7 +49,7 @@ CloudSizes cloud_sizes(const Config& config, const std::string& where) {
     throw ConfigError(fmt::format("{}particles.gradation_file: {}", where, e.what()));
   }
   CloudSizes s{0.5 * curve.diameter.front(), 0.5 * curve.diameter.back(),
-               p.size_distribution == "mono" ? p.radius : 0.5 * passing_diameter(curve, 50.0),
+               p.size_distribution == SizeDistribution::mono ? p.radius : 0.5 * passing_diameter(curve, 50.0),
                std::numbers::pi / 6.0 * mean_diameter_cubed(curve), config.cell.size};
   if (config.cell.size.automatic)
     s.cell_size = auto_cell_size(static_cast<double>(p.count) * s.sphere_volume);
@@ -95,7 +95,7 @@ void check_step_count(const Config& config, const CloudSizes& s, const std::stri
 void check_random_cloud(const Config& config, const std::string& where) {
   const auto& particles = config.particles;
   const CloudSizes s = cloud_sizes(config, where);
-  const bool mono = particles.size_distribution == "mono";
+  const bool mono = particles.size_distribution == SizeDistribution::mono;
   const double diameter = 2.0 * s.r_max;
   if (s.cell_size <= diameter)
     throw ConfigError(fmt::format(
@@ -122,7 +122,7 @@ void check_specimen(const Config& config, SpecimenFiles files, const std::string
   const std::string where = source.empty() ? "" : source + ": ";
   const auto& particles = config.particles;
   const bool to_read = files == SpecimenFiles::to_read;
-  if (to_read && particles.size_distribution == "gradation" &&
+  if (to_read && particles.size_distribution == SizeDistribution::gradation &&
       !is_readable_file(particles.gradation_file))
     throw ConfigError(fmt::format("{}particles.gradation_file: cannot read '{}'", where,
                                   particles.gradation_file));
@@ -131,7 +131,7 @@ void check_specimen(const Config& config, SpecimenFiles files, const std::string
     // come from the file, which the bins and the step loop then bound.
     // So do they when a saved specimen came from a gradation file, which
     // need not exist any more.
-    if (to_read || particles.size_distribution != "gradation") check_random_cloud(config, where);
+    if (to_read || particles.size_distribution != SizeDistribution::gradation) check_random_cloud(config, where);
   } else if (to_read && !is_readable_file(particles.initial_file)) {
     throw ConfigError(fmt::format("{}particles.initial_file: cannot read '{}'", where,
                                   particles.initial_file));

@@ -9,6 +9,16 @@
 
 namespace vt {
 
+std::string_view values_key(SweepForm form) {
+  switch (form) {
+    case SweepForm::grid: return "grid";
+    case SweepForm::zip: return "zip";
+    case SweepForm::amplitude: return "amplitudes";
+    case SweepForm::frequency: return "frequencies";
+  }
+  return "grid";
+}
+
 std::string value_text(const std::string& toml_value) {
   try {
     const toml::table parsed = toml::parse("v = " + toml_value);

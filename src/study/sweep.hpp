@@ -28,13 +28,35 @@
 
 #include <cstdint>
 #include <optional>
+#include <array>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "config/config.hpp"
 #include "protocol/fork_points.hpp"
 
 namespace vt {
+
+// How a sweep file gives its cases: every combination (`grid`), element by
+// element (`zip`), or, in the legacy form, `vary = "amplitude"` or
+// `vary = "frequency"` with a list of A_v or f_v.
+enum class SweepForm { grid, zip, amplitude, frequency };
+template <>
+struct ChoiceNames<SweepForm> {
+  static constexpr std::array<std::string_view, 4> names{"grid", "zip", "amplitude", "frequency"};
+};
+constexpr bool is_legacy(SweepForm form) {
+  return form == SweepForm::amplitude || form == SweepForm::frequency;
+}
+// The key of the sweep file that lists the values: grid, zip, amplitudes or
+// frequencies.
+std::string_view values_key(SweepForm form);
+// How sweep.h5 names the layout of the cases: "grid", or "zip" (which the
+// legacy form's single list is too).
+inline std::string layout_name(SweepForm form) {
+  return form == SweepForm::grid ? "grid" : "zip";
+}
 
 // A varied key and its values, in TOML syntax (what --set takes).
 struct SweepKey {
@@ -62,8 +84,7 @@ struct Sweep {
   std::string path;                    // the sweep file
   std::string base_path;               // the base config, resolved
   std::vector<std::string> overrides;  // `set`, applied to the base
-  // "grid" or "zip"; "amplitude" or "frequency" for a file of the legacy form.
-  std::string vary;
+  SweepForm vary = SweepForm::grid;
   std::vector<SweepKey> keys;          // what varies, in the file's order
   // Settings of every case: the legacy form's fixed frequency.
   std::vector<Setting> fixed;
@@ -74,7 +95,6 @@ struct Sweep {
   // The deepest state the cases of a seed share (shared_fork_point).
   ProtocolPoint fork_point = ProtocolPoint::PointA;
 
-  std::string layout() const { return vary == "grid" ? "grid" : "zip"; }
   std::vector<std::string> key_names() const;
   std::size_t points() const { return seeds.empty() ? 0 : cases.size() / seeds.size(); }
   // The seed's shared run: to point A and past it without vibration (the

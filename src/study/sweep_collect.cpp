@@ -218,14 +218,14 @@ void write_sweep_h5(const std::string& path, const CaseList& list,
   const std::string temporary = path + ".tmp";
   {
     h5::File file = h5::File::create(temporary, {.unsieved = false});
-    file.set_attribute("vary", list.vary);
+    file.set_attribute("vary", std::string(name_of(list.vary)));
     // What the figures and the report need to know (a list of an older
     // version names no keys: its sweep varies A_v or f_v, as `vary` says).
     if (!list.keys.empty()) {
       std::string keys;
       for (const std::string& key : list.keys) keys += key + "\n";
       file.set_attribute("varied_keys", keys);
-      file.set_attribute("layout", std::string(list.vary == "grid" ? "grid" : "zip"));
+      file.set_attribute("layout", layout_name(list.vary));
       file.set_attribute("fork_point", list.fork_point);
     }
     write_group(file, "cases", cases);

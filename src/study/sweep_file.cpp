@@ -182,30 +182,31 @@ const std::set<std::string> kLegacyKeys = {"vary",        "amplitudes",  "amplit
 
 // The legacy form: vary = "amplitude" | "frequency" and its values.
 void read_legacy(const SweepReader& reader, Sweep& sweep) {
-  sweep.vary = reader.string("vary");
+  const std::string vary = reader.string("vary");
+  const auto form = choice_named<SweepForm>(vary);
+  if (!form || !is_legacy(*form))
+    reader.fail("vary", fmt::format("= \"{}\" must be \"amplitude\" or \"frequency\"", vary));
+  sweep.vary = *form;
   auto refuse = [&](std::initializer_list<const char*> keys) {
     for (const char* key : keys)
-      if (reader.has(key))
-        reader.fail(key, fmt::format("does not apply to vary = \"{}\"", sweep.vary));
+      if (reader.has(key)) reader.fail(key, fmt::format("does not apply to vary = \"{}\"", vary));
   };
   refuse({"grid", "zip"});
   const std::string where = reader.where(&reader.node("vary")) + ": sweep.vary";
   sweep.fixed.push_back({"vibration.enabled", "true", where});
   SweepKey key;
   std::vector<double> values;
-  if (sweep.vary == "amplitude") {
+  if (sweep.vary == SweepForm::amplitude) {
     refuse({"frequencies", "frequency_range", "strain_amplitude"});
     key.name = "vibration.amplitude";
     values = reader.legacy_values("amplitudes", "amplitude_range", true);
     sweep.fixed.push_back({"vibration.frequency", toml_value(reader.positive("frequency")),
                            reader.where(&reader.node("frequency")) + ": sweep.frequency"});
-  } else if (sweep.vary == "frequency") {
+  } else {
     refuse({"amplitudes", "amplitude_range", "frequency"});
     key.name = "vibration.frequency";
     values = reader.legacy_values("frequencies", "frequency_range", false);
     sweep.strain_amplitude = reader.positive("strain_amplitude");
-  } else {
-    reader.fail("vary", fmt::format("= \"{}\" must be \"amplitude\" or \"frequency\"", sweep.vary));
   }
   for (const double x : values) key.values.push_back(toml_value(x));
   sweep.keys.push_back(std::move(key));
@@ -213,12 +214,13 @@ void read_legacy(const SweepReader& reader, Sweep& sweep) {
 
 // grid = {...} or zip = {...}, with an optional strain_amplitude.
 void read_keys(const SweepReader& reader, Sweep& sweep) {
-  sweep.vary = reader.has("grid") ? "grid" : "zip";
+  sweep.vary = reader.has("grid") ? SweepForm::grid : SweepForm::zip;
   if (reader.has("grid") && reader.has("zip"))
     reader.fail("zip", "and sweep.grid cannot both be given: put every key in one of them");
-  const toml::table* table = reader.node(sweep.vary).as_table();
+  const std::string table_key(values_key(sweep.vary));
+  const toml::table* table = reader.node(table_key).as_table();
   if (table == nullptr || table->empty())
-    reader.fail(sweep.vary, "must be a table of keys and their values, e.g. { \"particles.friction\" "
+    reader.fail(table_key, "must be a table of keys and their values, e.g. { \"particles.friction\" "
                             "= [0.1, 0.3] }");
   // In the file's order (a TOML table iterates in key order).
   std::vector<std::pair<toml::source_position, std::string>> names;
@@ -228,8 +230,8 @@ void read_keys(const SweepReader& reader, Sweep& sweep) {
                                         : a.first.column < b.first.column;
   });
   for (const auto& [position, name] : names)
-    sweep.keys.push_back(reader.key_values(sweep.vary, name, *table->get(name)));
-  if (sweep.vary == "zip")
+    sweep.keys.push_back(reader.key_values(table_key, name, *table->get(name)));
+  if (sweep.vary == SweepForm::zip)
     for (const SweepKey& key : sweep.keys)
       if (key.values.size() != sweep.keys.front().values.size())
         reader.fail("zip", fmt::format("lists of unequal length: \"{}\" has {} values, \"{}\" {}: "
@@ -249,7 +251,7 @@ void read_keys(const SweepReader& reader, Sweep& sweep) {
 // combination (the last key fastest) or element by element.
 std::vector<std::vector<std::size_t>> parameter_points(const Sweep& sweep) {
   std::vector<std::vector<std::size_t>> points;
-  if (sweep.vary != "grid") {
+  if (sweep.vary != SweepForm::grid) {
     for (std::size_t i = 0; i < sweep.keys.front().values.size(); ++i)
       points.emplace_back(sweep.keys.size(), i);
     return points;
@@ -293,10 +295,7 @@ void number_cases(const SweepReader& reader, Sweep& sweep,
       } catch (const ConfigError& e) {
         const std::string message = e.what();
         if (message.starts_with(sweep.path)) throw;  // names its place already
-        reader.fail(sweep.vary == "grid" || sweep.vary == "zip" ? sweep.vary
-                    : sweep.vary == "amplitude"                 ? "amplitudes"
-                                                                : "frequencies",
-                    fmt::format("{}: {}", c.name(), message));
+        reader.fail(std::string(values_key(sweep.vary)), fmt::format("{}: {}", c.name(), message));
       }
       c.amplitude = config.vibration.amplitude;
       c.frequency = config.vibration.frequency;
@@ -360,9 +359,7 @@ Sweep load_sweep(const std::string& path) {
 
   std::vector<std::string> wheres;
   for (const SweepKey& key : sweep.keys) {
-    const std::string table_key = sweep.vary == "grid" || sweep.vary == "zip"
-                                      ? sweep.vary
-                                      : sweep.vary == "amplitude" ? "amplitudes" : "frequencies";
+    const std::string table_key(values_key(sweep.vary));
     const toml::node* node = reader.has(table_key) ? &reader.node(table_key) : nullptr;
     if (const toml::table* keys = node != nullptr ? node->as_table() : nullptr)
       node = keys->get(key.name);
@@ -387,14 +384,13 @@ std::string sweep_file_text(const Sweep& sweep) {
   std::vector<std::string> quoted;
   for (const std::string& o : sweep.overrides) quoted.push_back(toml_value(o));
   if (!quoted.empty()) text += fmt::format("set = {}\n", list(quoted));
-  if (sweep.vary == "amplitude" || sweep.vary == "frequency") {
-    text += fmt::format("vary = \"{}\"\n{} = {}\n", sweep.vary,
-                        sweep.vary == "amplitude" ? "amplitudes" : "frequencies",
+  if (is_legacy(sweep.vary)) {
+    text += fmt::format("vary = \"{}\"\n{} = {}\n", name_of(sweep.vary), values_key(sweep.vary),
                         list(sweep.keys.front().values));
     for (const Setting& s : sweep.fixed)
       if (s.key == "vibration.frequency") text += fmt::format("frequency = {}\n", s.value);
   } else {
-    text += fmt::format("{} = {{ ", sweep.vary);
+    text += fmt::format("{} = {{ ", values_key(sweep.vary));
     for (std::size_t k = 0; k < sweep.keys.size(); ++k)
       text += fmt::format("{}{} = {}", k == 0 ? "" : ", ", toml_value(sweep.keys[k].name),
                           list(sweep.keys[k].values));

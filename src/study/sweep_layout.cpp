@@ -79,7 +79,7 @@ std::string comment_field(const std::string& line, const std::string& name) {
 void write_case_list(const Sweep& sweep, const std::string& out) {
   // Shortest round-trip numbers: sweep-collect reads back the same bits.
   std::string text = fmt::format("# vibrotriax sweep of {}; vary = {}; fork_point = {}\ncase,seed,point",
-                                 sweep.path, sweep.vary, point_name(sweep.fork_point));
+                                 sweep.path, name_of(sweep.vary), point_name(sweep.fork_point));
   for (const SweepKey& key : sweep.keys) text += "," + csv_field(key.name);
   text += ",A_v,f_v\n";
   for (const SweepCase& c : sweep.cases) {
@@ -109,7 +109,7 @@ CaseList read_case_list(const std::string& out) {
   for (std::string line; std::getline(in, line);) {
     ++line_number;
     if (line.starts_with("#")) {
-      if (const std::string vary = comment_field(line, "vary"); !vary.empty()) list.vary = vary;
+      if (const auto vary = choice_named<SweepForm>(comment_field(line, "vary"))) list.vary = *vary;
       list.fork_point = comment_field(line, "fork_point");
       continue;
     }

@@ -32,7 +32,7 @@ std::string csv_field(const std::string& text);
 void write_case_list(const Sweep& sweep, const std::string& out);
 
 struct CaseList {
-  std::string vary = "amplitude";   // as Sweep::vary
+  SweepForm vary = SweepForm::amplitude;  // as Sweep::vary (a list of an older version: A_v)
   std::vector<std::string> keys;    // the varied keys; none in a list of an older version
   std::string fork_point;           // point_name of the sweep's fork point
   std::vector<SweepCase> cases;     // their values as the table shows them

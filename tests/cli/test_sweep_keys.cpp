@@ -135,7 +135,7 @@ TEST(SweepFile, TheFirstFormGivesTheCasesOfItsGridEquivalent) {
   ASSERT_EQ(again.cases.size(), 4u);
   for (std::size_t k = 0; k < 4; ++k)
     EXPECT_EQ(again.case_config(again.cases[k]), old_form.case_config(old_form.cases[k]));
-  EXPECT_EQ(again.vary, "frequency");
+  EXPECT_EQ(again.vary, vt::SweepForm::frequency);
 }
 
 TEST(SweepFile, AGridIsEveryCombinationTheLastKeyFastest) {

@@ -117,7 +117,7 @@ TEST(GradationDraw, OneSizeAndAUniformRangeHaveTheirClosedForms) {
   EXPECT_EQ(s.d50, 0.02);
   EXPECT_EQ(s.uniformity, 1.0);
   // Uniform by mass on [d0, d1]: D_x = d0 + x (d1 - d0), so Cu = D60 / D10.
-  p.size_distribution = "uniform";
+  p.size_distribution = vt::SizeDistribution::uniform;
   p.radius_min = 0.004;
   p.radius_max = 0.012;
   const vt::GrainStatistics u = vt::grain_statistics(vt::draw_radii(vt::gradation_of(p), 40000, 3));
