@@ -101,6 +101,8 @@ function(vt_module name)
   if(arg_PROGRAM)
     set(target ${arg_PROGRAM})
     add_executable(${target} ${arg_SOURCES})
+    # build/vibrotriax, where the scripts and users find it.
+    set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
     target_link_libraries(${target} PRIVATE vt_build_flags ${modules} ${arg_LIBRARIES})
   else()
     set(target vt_${name})

@@ -5,6 +5,7 @@ vt_module(cli PROGRAM vibrotriax
     bench_command.cpp
     info_command.cpp
     inspect_command.cpp
+    keys_command.cpp
     main.cpp
     plot_command.cpp
     process_pool.cpp

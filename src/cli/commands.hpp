@@ -22,6 +22,7 @@ Command add_run_command(CLI::App& app);
 Command add_resume_command(CLI::App& app);
 Command add_inspect_command(CLI::App& app);
 Command add_info_command(CLI::App& app);
+Command add_keys_command(CLI::App& app);
 Command add_bench_command(CLI::App& app);
 Command add_sweep_command(CLI::App& app);
 Command add_sweep_collect_command(CLI::App& app);

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
       vt::cli::add_resume_command(app),
       vt::cli::add_inspect_command(app),
       vt::cli::add_info_command(app),
+      vt::cli::add_keys_command(app),
       vt::cli::add_bench_command(app),
       vt::cli::add_sweep_command(app),
       vt::cli::add_sweep_collect_command(app),

@@ -322,6 +322,36 @@ Config read_config(const std::string& toml_text, const std::string& source_name,
   return config;
 }
 
+// The values a key takes, as the key table says it.
+std::string values_text(const KeyInfo& key, double) {
+  return key.range.low > -kInfinity || key.range.high < kInfinity ? range_text(key.range)
+                                                                  : "any number";
+}
+std::string values_text(const KeyInfo& key, std::int64_t value) {
+  return "an integer " + values_text(key, static_cast<double>(value));
+}
+std::string values_text(const KeyInfo&, bool) { return "`true`, `false`"; }
+std::string values_text(const KeyInfo& key, const std::string&) {
+  return key.unit == "path" ? "a file path" : "text";
+}
+std::string values_text(const KeyInfo& key, const LengthOrAuto& value) {
+  return values_text(key, value.value) + ", or `\"auto\"`";
+}
+template <Choice C>
+std::string values_text(const KeyInfo&, C) {
+  std::string text;
+  for (const std::string_view name : ChoiceNames<C>::names)
+    text += fmt::format("{}`\"{}\"`", text.empty() ? "" : ", ", name);
+  return text;
+}
+
+// A table cell: a '|' would end it.
+std::string cell(std::string_view text) {
+  std::string escaped;
+  for (const char c : text) escaped += c == '|' ? std::string("\\|") : std::string(1, c);
+  return escaped;
+}
+
 }  // namespace
 
 void config_keys::check_key_ranges(const Config& config) { check_ranges(config, {}); }
@@ -404,6 +434,17 @@ std::string describe(const Config& config) {
     const std::string unit = key.unit.empty() ? "" : fmt::format("[{}]", key.unit);
     text += fmt::format("{:<{}} = {:<{}} {:<{}}  {}\n", key.name, name_width, toml_value(field),
                         value_width, unit, unit_width, key.description);
+  });
+  return text;
+}
+
+std::string keys_markdown() {
+  std::string text = "| key | default | unit | values | meaning |\n|---|---|---|---|---|\n";
+  const Config defaults;
+  for_each_key(defaults, [&](const KeyInfo& key, const auto& field) {
+    text += fmt::format("| `{}` | `{}` | {} | {} | {} |\n", key.name, cell(toml_value(field)),
+                        key.unit.empty() ? "" : cell(key.unit), cell(values_text(key, field)),
+                        cell(key.description));
   });
   return text;
 }

@@ -179,4 +179,8 @@ std::vector<std::pair<std::string, std::string>> key_values(const Config& config
 // One line per key: `key = value  [unit]  description`, for --dry-run and docs.
 std::string describe(const Config& config);
 
+// Every key as a Markdown table: key, default, unit, the values it takes and
+// what it means (`vibrotriax keys --markdown`, docs/configuration.md).
+std::string keys_markdown();
+
 }  // namespace vt

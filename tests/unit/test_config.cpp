@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -501,3 +502,51 @@ TEST(ConfigDescribe, OneAlignedLinePerKey) {
 }
 
 }  // namespace
+
+// docs/configuration.md's table of every key is the registry's own
+// (vibrotriax keys --markdown): a key added, renamed or given another
+// default, unit or description fails here until scripts/update-key-table.sh
+// has written the table again.
+TEST(ConfigDocs, KeyTableIsTheRegistrys) {
+  std::ifstream doc(std::string(VT_SOURCE_DIR) + "/docs/configuration.md");
+  ASSERT_TRUE(doc) << "no docs/configuration.md";
+  std::string table;
+  bool inside = false, ended = false;
+  for (std::string line; std::getline(doc, line);) {
+    if (line.starts_with("<!-- keys:end")) {
+      ended = inside;
+      break;
+    }
+    if (inside) table += line + "\n";
+    if (line.starts_with("<!-- keys:begin")) inside = true;
+  }
+  ASSERT_TRUE(ended) << "docs/configuration.md has no keys:begin ... keys:end block";
+  EXPECT_EQ(table, vt::keys_markdown()) << "run scripts/update-key-table.sh";
+}
+
+// The table names every key once, with the default --dry-run prints.
+TEST(ConfigDocs, KeyTableAgreesWithDescribe) {
+  std::map<std::string, std::string> table;  // key -> default, as TOML
+  std::istringstream rows(vt::keys_markdown());
+  for (std::string row; std::getline(rows, row);) {
+    if (!row.starts_with("| `")) continue;
+    const auto key_end = row.find("` | `");
+    const auto value_end = row.find("` |", key_end + 5);
+    ASSERT_NE(value_end, std::string::npos) << row;
+    std::string value = row.substr(key_end + 5, value_end - key_end - 5);
+    for (auto at = value.find("\\|"); at != std::string::npos; at = value.find("\\|", at))
+      value.erase(at, 1);
+    EXPECT_TRUE(table.emplace(row.substr(3, key_end - 3), value).second) << "twice: " << row;
+  }
+  std::size_t described = 0;
+  std::istringstream lines(vt::describe(Config{}));
+  for (std::string line; std::getline(lines, line); ++described) {
+    const auto equals = line.find(" = ");
+    std::string key = line.substr(0, equals);
+    key.erase(key.find_last_not_of(' ') + 1);
+    ASSERT_TRUE(table.count(key)) << "not in the table: " << key;
+    EXPECT_EQ(line.substr(equals + 3, table[key].size() + 1), table[key] + " ") << key;
+  }
+  EXPECT_EQ(described, table.size());
+  EXPECT_GT(described, 40u);
+}
