@@ -149,8 +149,15 @@ if(VIBROTRIAX_TESTS)
   list(JOIN vt_slow_filters ":" vt_slow_filter)
   # For running a test executable by hand without them (scripts/sanitize.sh).
   file(WRITE ${CMAKE_BINARY_DIR}/slow-suites.gtest-filter "${vt_slow_filter}\n")
+  # The kinds, and the folder of each: yade's tests (tests/external/yade/)
+  # run the real Yade, as those of tests/external/paraview and slurm below
+  # run ParaView and Slurm.
   foreach(kind unit physics cli robustness yade)
-    file(GLOB vt_kind_sources CONFIGURE_DEPENDS tests/${kind}/*.cpp)
+    set(vt_kind_dir tests/${kind})
+    if(kind STREQUAL "yade")
+      set(vt_kind_dir tests/external/yade)
+    endif()
+    file(GLOB vt_kind_sources CONFIGURE_DEPENDS ${vt_kind_dir}/*.cpp)
     set(target vibrotriax_${kind}_tests)
     add_executable(${target} ${vt_kind_sources})
     target_link_libraries(${target} PRIVATE vibrotriax_core GTest::gtest GTest::gtest_main)
@@ -191,9 +198,9 @@ if(VIBROTRIAX_TESTS)
   # scripts/test.sh can say which one is missing (CI installs them all
   # first: .ci/run). Each test fails, never skips, without its program.
   add_test(NAME External.ParaViewOpensEverySnapshotAsTheHdf5Says
-           COMMAND ${CMAKE_SOURCE_DIR}/tests/cli/paraview_test.sh)
+           COMMAND ${CMAKE_SOURCE_DIR}/tests/external/paraview/paraview_test.sh)
   add_test(NAME External.SlurmArraySweepCancelAndResume
-           COMMAND bash -c "${CMAKE_SOURCE_DIR}/scripts/slurm/local-cluster.sh && ${CMAKE_SOURCE_DIR}/tests/cli/slurm_sweep_test.sh")
+           COMMAND bash -c "${CMAKE_SOURCE_DIR}/scripts/slurm/local-cluster.sh && ${CMAKE_SOURCE_DIR}/tests/external/slurm/slurm_sweep_test.sh")
   set_tests_properties(External.ParaViewOpensEverySnapshotAsTheHdf5Says PROPERTIES LABELS paraview TIMEOUT 600)
   set_tests_properties(External.SlurmArraySweepCancelAndResume PROPERTIES LABELS slurm TIMEOUT 900
                        RUN_SERIAL TRUE)

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs Debian's ParaView for the ParaView snapshot test
-# (tests/support/paraview_check.py run by pvbatch), the lean way: no
+# (tests/external/paraview/paraview_check.py run by pvbatch), the lean way: no
 # recommends. python3-paraview is needed as well (paraview alone gives a
 # pvbatch without the `paraview` Python package), and h5py for the check's
 # independent read of the HDF5 file (pvbatch runs Debian's python3.11).
@@ -8,7 +8,7 @@
 # No X server, EGL or OSMesa is needed: the check only reads data and runs
 # Glyph, never renders, so plain `pvbatch` works without DISPLAY and the test
 # always calls the one command
-#   pvbatch --dr tests/support/paraview_check.py DIR/snapshots.xdmf
+#   pvbatch --dr tests/external/paraview/paraview_check.py DIR/snapshots.xdmf
 # (Rendering would need one: Debian's build renders through GLX only.)
 #
 # Idempotent: when pvbatch already imports paraview.simple, numpy and h5py,
@@ -31,4 +31,4 @@ if ! probe; then
   fi
 fi
 echo "install-paraview: $(pvbatch --version 2>/dev/null | head -n1) ready, headless without" \
-     "X: pvbatch --dr tests/support/paraview_check.py DIR/snapshots.xdmf"
+     "X: pvbatch --dr tests/external/paraview/paraview_check.py DIR/snapshots.xdmf"

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs Debian's Yade (2023.02a on Debian 12), the code the study used,
-# for the step-for-step comparison test (tests/yade/; ctest label yade).
+# for the step-for-step comparison test (tests/external/yade/; ctest label yade).
 # --no-install-recommends is already the least that runs: everything it
 # pulls is a hard dependency of libyade (about 170 MB to download, 1 GB
 # installed; about 90 s here). Headless: `yade -n -x SCRIPT` needs no

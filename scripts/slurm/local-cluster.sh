@@ -1,6 +1,6 @@
 #!/bin/bash
 # A one-node Slurm cluster on this machine, to test scripts/slurm/sweep.sbatch
-# on the real programs (tests/cli/slurm_sweep_test.sh). Debian, as root, no
+# on the real programs (tests/external/slurm/slurm_sweep_test.sh). Debian, as root, no
 # systemd and no cgroups needed: it works in a container or a small VM.
 #
 #   scripts/slurm/local-cluster.sh          # install, configure, start, wait for the node

@@ -91,20 +91,20 @@ struct Damage {
   void (*apply)(const std::string& file);
 };
 
-void garbage(const std::string& file) { write_text(file, "not a checkpoint at all\n"); }
+void garbage(const std::string& file) { write_file(file, "not a checkpoint at all\n"); }
 void truncated(const std::string& file) { fs::resize_file(file, fs::file_size(file) / 2); }
 void flipped(const std::string& file) {
-  std::string bytes = read_text(file);
+  std::string bytes = read_file(file);
   bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 0x55);
-  write_text(file, bytes);
+  write_file(file, bytes);
 }
 // As after a format bump the other way round: a format this binary cannot read.
 void other_format(const std::string& file) {
-  std::string bytes = read_text(file);
+  std::string bytes = read_file(file);
   const std::size_t at = bytes.find("format ");
   ASSERT_NE(at, std::string::npos);
   bytes[at + 7] = '9';
-  write_text(file, bytes);
+  write_file(file, bytes);
 }
 
 class BenchCacheDamaged : public ::testing::TestWithParam<Damage> {};
@@ -202,7 +202,7 @@ TEST(BenchCache, UnwritableCacheOnlyCostsTheCache) {
   ScratchDir scratch;
   // A file where the directory should be: nothing can be created in it.
   const std::string cache = scratch.file("cache");
-  write_text(cache, "a file, not a directory\n");
+  write_file(cache, "a file, not a directory\n");
   const CliResult r = run_cli_bounded(scratch, cached_bench_args(cache), kSeconds);
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, "note: point A not cached")) << r;
@@ -266,7 +266,7 @@ TEST(BenchFromCheckpoint, OtherStatesAreExitTwoNamingTheFile) {
   const std::string empty_dir = scratch.file("empty");
   fs::create_directories(empty_dir);
   const std::string corrupt = scratch.file("corrupt.h5");
-  write_text(corrupt, "garbage\n");
+  write_file(corrupt, "garbage\n");
   for (const std::string& given : {empty_dir, scratch.file("missing.h5"), corrupt}) {
     const CliResult r =
         run_cli_bounded(scratch, bench_args({"--from-checkpoint", given}), kSeconds);

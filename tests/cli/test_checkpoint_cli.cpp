@@ -33,6 +33,7 @@
 #include <utility>
 #include <vector>
 
+#include "bits.hpp"
 #include "cli_test_support.hpp"
 #include "h5_contents.hpp"
 
@@ -231,10 +232,7 @@ std::vector<std::string> copy_run_as_of(const ReferenceRun& ref, std::int64_t st
 // ---------------------------------------------------------------------------
 // Comparisons with the reference.
 
-bool same_bits(double a, double b) {
-  if (std::isnan(a) && std::isnan(b)) return true;
-  return std::memcmp(&a, &b, sizeof a) == 0;
-}
+using vt_test::same_bits;
 
 // Every column of the series, sample for sample, and of the periods table,
 // bitwise (NaN equals NaN); with `prefix_only`, `got` may be shorter (a run
@@ -419,29 +417,18 @@ void expect_same_outputs(const ReferenceRun& ref, const std::string& got_dir,
 // ---------------------------------------------------------------------------
 // Damaging files.
 
-std::vector<char> read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void write_bytes(const std::string& path, const std::vector<char>& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  if (!out.good()) throw std::runtime_error("cannot write " + path);
-}
-
 // A copy of `source` cut to the given fraction of its size (a torn write).
 void write_truncated_copy(const std::string& source, const std::string& dest, double fraction) {
-  std::vector<char> bytes = read_bytes(source);
+  std::string bytes = read_file(source);
   bytes.resize(static_cast<std::size_t>(static_cast<double>(bytes.size()) * fraction));
-  write_bytes(dest, bytes);
+  write_file(dest, bytes);
 }
 
 void flip_byte(const std::string& path, std::size_t offset) {
-  std::vector<char> bytes = read_bytes(path);
+  std::string bytes = read_file(path);
   if (offset >= bytes.size()) throw std::runtime_error("offset past the end of " + path);
   bytes[offset] = static_cast<char>(~static_cast<unsigned char>(bytes[offset]));
-  write_bytes(path, bytes);
+  write_file(path, bytes);
 }
 
 // Where a (contiguous) dataset's values are in the file, and their size.
@@ -466,7 +453,7 @@ std::pair<std::size_t, std::size_t> dataset_location(const std::string& path,
 constexpr std::size_t kHeaderBytes = 512;
 
 std::string read_header(const std::string& path) {
-  std::vector<char> bytes = read_bytes(path);
+  std::string bytes = read_file(path);
   bytes.resize(std::min(bytes.size(), kHeaderBytes));
   std::string header(bytes.begin(), bytes.end());
   return header.substr(0, header.find('\0'));
@@ -474,12 +461,12 @@ std::string read_header(const std::string& path) {
 
 // Replaces the header's text (padded with NULs to its fixed size).
 void write_header(const std::string& path, const std::string& header) {
-  std::vector<char> bytes = read_bytes(path);
+  std::string bytes = read_file(path);
   if (bytes.size() < kHeaderBytes || header.size() > kHeaderBytes)
     throw std::runtime_error("no room for a header in " + path);
   std::fill(bytes.begin(), bytes.begin() + kHeaderBytes, '\0');
   std::copy(header.begin(), header.end(), bytes.begin());
-  write_bytes(path, bytes);
+  write_file(path, bytes);
 }
 
 // The header's checksum of the bytes after it (format 2), written here from
@@ -494,7 +481,7 @@ std::uint64_t splitmix64_finalizer(std::uint64_t z) {
 }
 
 std::string checksum_after_header(const std::string& path) {
-  const std::vector<char> bytes = read_bytes(path);
+  const std::string bytes = read_file(path);
   std::uint64_t state = 0x9e3779b97f4a7c15ull;
   for (std::size_t i = kHeaderBytes; i < bytes.size(); i += 8) {
     std::uint64_t word = 0;
@@ -678,7 +665,7 @@ std::ostream& operator<<(std::ostream& os, Damage d) {
 }
 
 void damage_results(const std::string& path, Damage d) {
-  std::vector<char> bytes = read_bytes(path);
+  std::string bytes = read_file(path);
   switch (d) {
     case Damage::TruncatedHalf: bytes.resize(bytes.size() / 2); break;
     case Damage::TruncatedToZero: bytes.clear(); break;
@@ -692,7 +679,7 @@ void damage_results(const std::string& path, Damage d) {
       break;
     case Damage::Deleted: fs::remove(path); return;
   }
-  write_bytes(path, bytes);
+  write_file(path, bytes);
 }
 
 class CheckpointCliDamagedResults : public ::testing::TestWithParam<Damage> {};
@@ -738,9 +725,9 @@ TEST(CheckpointCliDamagedResults, AZeroedChunkOfAFinishedFileFailsToRead) {
   ASSERT_GE(H5Dget_chunk_info_by_coord(dataset, &origin, &filter_mask, &address, &chunk_bytes), 0);
   H5Dclose(dataset);
   H5Fclose(file);
-  std::vector<char> bytes = read_bytes(path);
+  std::string bytes = read_file(path);
   std::fill_n(bytes.begin() + static_cast<long>(address), std::min<hsize_t>(chunk_bytes, 4096), 0);
-  write_bytes(path, bytes);
+  write_file(path, bytes);
   EXPECT_THROW(read_series(path), std::exception) << "damaged data read back as numbers";
 }
 
@@ -897,8 +884,8 @@ struct BadFile {
 // Makes the bad file of case `name` at `path` from the good checkpoint `good`.
 void make_bad_file(const std::string& name, const std::string& good, const std::string& path) {
   if (name == "missing") return;
-  if (name == "empty") return write_bytes(path, {});
-  if (name == "text") return write_text(path, "this is not a checkpoint\n");
+  if (name == "empty") return write_file(path, {});
+  if (name == "text") return write_file(path, "this is not a checkpoint\n");
   if (name == "truncated") return write_truncated_copy(good, path, 0.5);
   fs::copy_file(good, path);
   if (name == "flipped_middle_byte") return flip_byte(path, fs::file_size(path) / 2);
@@ -915,10 +902,10 @@ void make_bad_file(const std::string& name, const std::string& good, const std::
     // format-1 checksum.
     const auto [offset, size] = dataset_location(path, "particles/vx");
     ASSERT_GE(size, 16u);
-    std::vector<char> bytes = read_bytes(path);
+    std::string bytes = read_file(path);
     bytes[offset + 7] = static_cast<char>(bytes[offset + 7] ^ 0x80);
     bytes[offset + 15] = static_cast<char>(bytes[offset + 15] ^ 0x80);
-    write_bytes(path, bytes);
+    write_file(path, bytes);
     const auto vx = read_h5_contents(path).bytes.at("particles/vx");
     const auto original = read_h5_contents(good).bytes.at("particles/vx");
     ASSERT_EQ(vx.size(), original.size());
@@ -993,8 +980,8 @@ TEST_P(CheckpointCliBadFile, ExitsTwoWithOneErrorLine) {
   if (c.resume) {
     dir = scratch.file("run");
     copy_run_as_of(ref, good->first, dir);
-    results_before = read_text(dir + "/results.h5");
-    summary_before = read_text(dir + "/summary.json");
+    results_before = read_file(dir + "/results.h5");
+    summary_before = read_file(dir + "/summary.json");
     checkpoints_before = checkpoint_names(dir);
     r = run_cli_bounded(scratch, {"resume", dir, "--from", bad, "--threads", "1", "--quiet"}, 60);
   } else {
@@ -1012,8 +999,8 @@ TEST_P(CheckpointCliBadFile, ExitsTwoWithOneErrorLine) {
       << "stderr names none of " << ::testing::PrintToString(c.file.expected_any) << "\n"
       << r;
   if (c.resume) {
-    EXPECT_TRUE(read_text(dir + "/results.h5") == results_before) << "results.h5 changed";
-    EXPECT_EQ(read_text(dir + "/summary.json"), summary_before) << "summary.json changed";
+    EXPECT_TRUE(read_file(dir + "/results.h5") == results_before) << "results.h5 changed";
+    EXPECT_EQ(read_file(dir + "/summary.json"), summary_before) << "summary.json changed";
     EXPECT_EQ(checkpoint_names(dir), checkpoints_before) << "the checkpoints changed";
   }
 }
@@ -1080,12 +1067,12 @@ TEST(CheckpointCliBadFileMismatch, ResumeFromAnotherRunsCheckpointIsRefused) {
 
   const std::string dir = scratch.file("run");
   copy_run_as_of(ref, ref.point_a_step, dir);
-  const std::string results_before = read_text(dir + "/results.h5");
+  const std::string results_before = read_file(dir + "/results.h5");
   const CliResult r = run_cli_bounded(
       scratch, {"resume", dir, "--from", foreign, "--threads", "1", "--quiet"}, kRunSeconds);
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "config")) << r;
-  EXPECT_TRUE(read_text(dir + "/results.h5") == results_before) << "results.h5 changed";
+  EXPECT_TRUE(read_file(dir + "/results.h5") == results_before) << "results.h5 changed";
 }
 
 // ===========================================================================
@@ -1268,11 +1255,11 @@ TEST(CheckpointCliSchedule, BadCheckpointEveryIsBadInputNamingTheAcceptedForms) 
   // resume too, before it touches the run.
   const std::string dir = scratch.file("resume");
   copy_run_as_of(ref, ref.point_a_step, dir);
-  const std::string results_before = read_text(dir + "/results.h5");
+  const std::string results_before = read_file(dir + "/results.h5");
   const CliResult r = run_cli_bounded(
       scratch, {"resume", dir, "--quiet", "--threads", "1", "--checkpoint-every", "5parsecs"}, 60);
   check(r, "5parsecs");
-  EXPECT_TRUE(read_text(dir + "/results.h5") == results_before) << "results.h5 changed";
+  EXPECT_TRUE(read_file(dir + "/results.h5") == results_before) << "results.h5 changed";
   EXPECT_FALSE(fs::exists(dir + "/checkpoints/final.h5"));
 }
 

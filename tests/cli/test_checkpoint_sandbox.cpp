@@ -174,7 +174,7 @@ TEST_F(CheckpointSandboxCommands, BenchCacheIsPreparedAgain) {
 
 TEST_F(CheckpointSandboxCommands, SweepCase) {
   const std::string sweep = scratch_.file("sweep.toml");
-  write_text(sweep, "[sweep]\nbase = \"" + kSmallConfig +
+  write_file(sweep, "[sweep]\nbase = \"" + kSmallConfig +
                         "\"\nvary = \"amplitude\"\namplitudes = [0.3]\nfrequency = 125.0\n"
                         "seeds = [1]\n");
   const CliResult r = run_cli_bounded(scratch_, {"sweep", sweep, "--out", scratch_.file("out"),

@@ -27,30 +27,8 @@
 namespace {
 
 using namespace vt_cli_test;
-
-// ---------------------------------------------------------------------------
-// Python, for reading the outputs with h5py.
-
-bool python_has(const std::string& module) {
-  const std::string command = "/usr/bin/python3 -c 'import " + module + "' >/dev/null 2>&1";
-  return std::system(command.c_str()) == 0;
-}
-
-// Runs a Python script (from a file, no shell quoting) and returns what it
-// printed, stderr included so that a traceback shows in a failed comparison.
-std::string run_python(const ScratchDir& dir, const std::string& script) {
-  const std::string script_path = dir.file("check.py");
-  std::ofstream(script_path) << script;
-  const std::string command = "/usr/bin/python3 " + shell_quote(script_path) + " 2>&1";
-  std::FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return "popen failed";
-  std::string output;
-  char buffer[4096];
-  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) output.append(buffer, n);
-  const int status = pclose(pipe);
-  if (status != 0) output += "[exit status " + std::to_string(status) + "]";
-  return output;
-}
+using vt_test::python_has;
+using vt_test::run_python;
 
 // ---------------------------------------------------------------------------
 // The series of results.h5.
@@ -220,14 +198,14 @@ TEST_F(CliSmallRun, SeriesIsCompleteAndConsistent) {
 }
 
 TEST_F(CliSmallRun, SeriesReadsWithPlainH5py) {
-  if (!python_has("h5py") || !python_has("numpy")) GTEST_SKIP() << "no h5py for /usr/bin/python3";
+  ASSERT_TRUE(python_has("h5py, numpy")) << "no h5py for /usr/bin/python3 (scripts/install-deps.sh)";
   const std::string script =
       "import h5py\n"
       "f = h5py.File(" + std::string("'") + out_ + "/results.h5', 'r')\n"
       "phi = f['series']['phi'][:]\n"
       "n = {len(f['series'][k][:]) for k in f['series']}\n"
       "print(len(phi), len(n), f['series']['sigma_z'].attrs['unit'])\n";
-  const std::string output = run_python(*dir_, script);
+  const std::string output = run_python(dir_->path(), script);
   const SeriesData series = read_series(out_ + "/results.h5");
   const std::string expected = std::to_string(series.columns.at("phi").size()) + " 1 Pa\n";
   EXPECT_EQ(output, expected);
@@ -267,13 +245,13 @@ TEST(CliRun, RefusesToOverwriteWithoutForce) {
   const CliResult first =
       run_cli(dir, {"run", kSmallConfig, "--out", out, "--quiet", "--threads", "1"});
   ASSERT_EQ(first.code, 0) << first;
-  const std::string summary_before = read_text(out + "/summary.json");
+  const std::string summary_before = read_file(out + "/summary.json");
 
   const CliResult again = run_cli(dir, {"run", kSmallConfig, "--out", out, "--quiet"});
   EXPECT_EQ(again.code, 2) << again;
   EXPECT_TRUE(contains(again.err, "--force")) << again;
   EXPECT_EQ(again.err.rfind("error:", 0), 0u) << again;
-  EXPECT_EQ(read_text(out + "/summary.json"), summary_before) << "the earlier results changed";
+  EXPECT_EQ(read_file(out + "/summary.json"), summary_before) << "the earlier results changed";
 
   const CliResult forced =
       run_cli(dir, {"run", kSmallConfig, "--out", out, "--quiet", "--threads", "1", "--force"});
@@ -468,11 +446,11 @@ TEST_P(CliBadInput, ExitsTwoWithOneErrorLine) {
   const BadInput& c = GetParam();
   const ScratchDir dir("bad_" + c.name);
   const std::string d = dir.path().string();
-  for (const auto& [name, text] : c.files) write_text(dir.file(name), expand(text, d));
+  for (const auto& [name, text] : c.files) write_file(dir.file(name), expand(text, d));
   std::string config = kSmallConfig;
   if (!c.config.empty()) {
     config = dir.file("case.toml");
-    write_text(config, expand(c.config, d));
+    write_file(config, expand(c.config, d));
   }
   const std::string out = dir.file("out");
   std::vector<std::string> args{"run", config, "--out", out, "--quiet"};

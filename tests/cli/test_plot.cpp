@@ -22,8 +22,8 @@ bool python_with_matplotlib() {
 // element. Both must hold more than an empty canvas.
 void expect_figure(const std::string& figures, const std::string& name) {
   SCOPED_TRACE(name);
-  const std::string png = read_text(figures + "/" + name + ".png");
-  const std::string svg = read_text(figures + "/" + name + ".svg");
+  const std::string png = read_file(figures + "/" + name + ".png");
+  const std::string svg = read_file(figures + "/" + name + ".svg");
   ASSERT_GT(png.size(), 20000u) << "missing or near-empty " << name << ".png";
   EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   ASSERT_GT(svg.size(), 20000u) << "missing or near-empty " << name << ".svg";
@@ -54,7 +54,7 @@ TEST(PlotSweep, DeltaPhiAgainstTheAmplitudeFromSweepH5) {
       << "/usr/bin/python3 with matplotlib, h5py and numpy is needed (scripts/install-deps.sh)";
   const ScratchDir dir;
   const std::string sweep = dir.file("sweep.toml");
-  write_text(sweep, "[sweep]\nbase = \"" + kSmallConfig +
+  write_file(sweep, "[sweep]\nbase = \"" + kSmallConfig +
                         "\"\nvary = \"amplitude\"\namplitudes = [0.3, 1.2]\nfrequency = 125.0\n");
   const std::string out = dir.file("out");
   const CliResult swept = run_cli(dir, {"sweep", sweep, "--out", out, "--jobs", "2"});

@@ -18,24 +18,8 @@
 namespace {
 
 using namespace vt_cli_test;
-
-bool python_with_h5py() {
-  return std::system("/usr/bin/python3 -c 'import h5py, numpy' >/dev/null 2>&1") == 0;
-}
-
-// Runs a Python script with /usr/bin/python3; returns what it printed
-// (stderr too, so a traceback shows in a failed expectation).
-std::string run_python(const ScratchDir& dir, const std::string& script,
-                       const std::vector<std::string>& args) {
-  const std::string script_path = dir.file("check.py");
-  const std::string output_path = dir.file("check.txt");
-  write_text(script_path, script);
-  std::string command = "/usr/bin/python3 " + shell_quote(script_path);
-  for (const std::string& arg : args) command.append(" ").append(shell_quote(arg));
-  command.append(" >").append(shell_quote(output_path)).append(" 2>&1");
-  const int status = std::system(command.c_str());
-  return read_text(output_path) + (status == 0 ? "" : "[exit status " + std::to_string(status) + "]");
-}
+using vt_test::python_has;
+using vt_test::run_python;
 
 // Every Uniform grid, DataItem and reference checked against the HDF5 file;
 // prints one summary line, "OK particles=P walls=W contacts=C".
@@ -114,7 +98,7 @@ print("OK particles=%d walls=%d contacts=%d" % (counts.get("particles", 0),
 )PY";
 
 TEST(SnapshotXdmf, IndexNamesDatasetsOfTheRightShapesAtTheRequestedSteps) {
-  if (!python_with_h5py()) GTEST_SKIP() << "/usr/bin/python3 with h5py is needed";
+  ASSERT_TRUE(python_has("h5py, numpy")) << "no h5py for /usr/bin/python3 (scripts/install-deps.sh)";
   const ScratchDir dir;
   const std::string out = dir.file("out");
   const CliResult r = run_cli(
@@ -132,7 +116,7 @@ TEST(SnapshotXdmf, IndexNamesDatasetsOfTheRightShapesAtTheRequestedSteps) {
   std::set<long> steps = {0, compaction, compaction + shear, total};
   for (long s = 0; s <= total; s += 4000) steps.insert(s);
 
-  const std::string checked = run_python(dir, kCheckXdmf, {out + "/snapshots.xdmf", out});
+  const std::string checked = run_python(dir.path(), kCheckXdmf, {out + "/snapshots.xdmf", out});
   // The random cloud at step 0 touches nothing: no contacts grid there.
   EXPECT_EQ(checked, "OK particles=" + std::to_string(steps.size()) +
                          " walls=" + std::to_string(steps.size()) +
@@ -149,8 +133,8 @@ TEST(SnapshotXdmf, OffByDefault) {
   EXPECT_FALSE(fs::exists(out + "/snapshots.xdmf"));
 }
 
-// What ParaView itself makes of the files: tests/cli/paraview_test.sh
-// (pvbatch and tests/support/paraview_check.py; ctest label paraview).
+// What ParaView itself makes of the files: tests/external/paraview/paraview_test.sh
+// (pvbatch and tests/external/paraview/paraview_check.py; ctest label paraview).
 
 // The particle positions of one frame, bit for bit.
 std::vector<double> frame_positions(const std::string& path, long step) {
@@ -180,7 +164,7 @@ TEST(SnapshotResume, FramesAfterTheCheckpointAreDroppedAndWrittenAgain) {
             "output.snapshot_every=1000", "--set", "output.snapshot_stage_ends=true",
             "--checkpoint-every", "5000steps", "--keep", "3"});
   ASSERT_EQ(r.code, 0) << r;
-  const std::string xdmf = read_text(out + "/snapshots.xdmf");
+  const std::string xdmf = read_file(out + "/snapshots.xdmf");
   const long total = static_cast<long>(read_json(out + "/summary.json").at("total_steps").number());
   const std::vector<double> final_positions = frame_positions(out + "/snapshots.h5", total);
   ASSERT_FALSE(final_positions.empty());
@@ -195,7 +179,7 @@ TEST(SnapshotResume, FramesAfterTheCheckpointAreDroppedAndWrittenAgain) {
   const CliResult resumed =
       run_cli(dir, {"resume", out, "--from", periodic.front(), "--quiet", "--threads", "1"});
   ASSERT_EQ(resumed.code, 0) << resumed;
-  EXPECT_EQ(read_text(out + "/snapshots.xdmf"), xdmf) << "the same frames at the same times";
+  EXPECT_EQ(read_file(out + "/snapshots.xdmf"), xdmf) << "the same frames at the same times";
   EXPECT_EQ(frame_positions(out + "/snapshots.h5", total), final_positions);
 }
 

@@ -15,12 +15,12 @@ namespace {
 using namespace vt_cli_test;
 
 void write_study(const ScratchDir& dir, const std::string& extra = "") {
-  write_text(dir.file("amplitude.toml"),
+  write_file(dir.file("amplitude.toml"),
              "[sweep]\nbase = \"" + kSmallConfig +
                  "\"\nvary = \"amplitude\"\namplitudes = [0.735, 1.47]\nfrequency = 125.0\n");
-  write_text(dir.file("axis.toml"),
+  write_file(dir.file("axis.toml"),
              "[sweep]\nbase = \"" + kSmallConfig + "\"\ngrid = { \"vibration.axis\" = [\"x\", \"y\"] }\n");
-  write_text(dir.file("study.toml"),
+  write_file(dir.file("study.toml"),
              "[study]\ntitle = \"A small study\"\nseeds = [1, 2]\nreference = \"amplitude\"\n" + extra +
                  "sweeps = [ { name = \"amplitude\", file = \"amplitude.toml\", title = \"A_v\" },\n"
                  "           { name = \"axis\", file = \"axis.toml\", title = \"the axis\" } ]\n");
@@ -45,17 +45,17 @@ TEST(Study, TwoSweepsShareTheirBasesAndEndInAReport) {
   }
   int makers = 0;
   for (const auto& entry : fs::recursive_directory_iterator(out))
-    if (entry.path().extension() == ".log") makers += contains(read_text(entry.path()), "making the base run");
+    if (entry.path().extension() == ".log") makers += contains(read_file(entry.path()), "making the base run");
   EXPECT_EQ(makers, 2) << "one base per seed for both sweeps";
   // Every case of each sweep collected, the study described.
   for (const char* sweep : {"amplitude", "axis"})
-    EXPECT_EQ(lines_of(read_text(out + "/" + sweep + "/sweep.csv")).size(), 5u) << sweep;
+    EXPECT_EQ(lines_of(read_file(out + "/" + sweep + "/sweep.csv")).size(), 5u) << sweep;
   const Json study = read_json(out + "/study.json");
   EXPECT_EQ(study.at("reference").at("vibrated").text, "amplitude/case-0");
   EXPECT_EQ(study.at("reference").at("novib").text, "amplitude/seed-1/base");
   EXPECT_EQ(study.at("sweeps").values.size(), 2u);
   // The report: a table per sweep with its seed spread, figures inline that exist.
-  const std::string report = read_text(out + "/report.md");
+  const std::string report = read_file(out + "/report.md");
   EXPECT_TRUE(contains(report, "# A small study")) << report;
   EXPECT_TRUE(contains(report, "| vibration.axis")) << report;
   EXPECT_TRUE(contains(report, "mean ± std")) << report;
@@ -82,7 +82,7 @@ TEST(Study, ABadStudyFileExitsTwoNamingTheLine) {
   CliResult r = run_cli(dir, {"study", dir.file("study.toml"), "--out", dir.file("out")});
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "study.toml:5: study.seeds_ is not a study key")) << r;
-  write_text(dir.file("study.toml"),
+  write_file(dir.file("study.toml"),
              "[study]\nsweeps = [ { name = \"a\", file = \"missing.toml\" } ]\n");
   r = run_cli(dir, {"study", dir.file("study.toml"), "--out", dir.file("out")});
   EXPECT_EQ(r.code, 2) << r;

@@ -26,7 +26,7 @@ using namespace vt_cli_test;
 std::string write_sweep(const ScratchDir& dir, const std::string& body,
                         const std::string& name = "sweep.toml") {
   const std::string path = dir.file(name);
-  write_text(path, "[sweep]\nbase = \"" + kSmallConfig + "\"\n" + body);
+  write_file(path, "[sweep]\nbase = \"" + kSmallConfig + "\"\n" + body);
   return path;
 }
 
@@ -37,7 +37,7 @@ const char* kAmplitudeSweep =
 std::vector<std::map<std::string, std::string>> read_csv(const std::string& path) {
   std::vector<std::map<std::string, std::string>> rows;
   std::vector<std::string> header;
-  for (const std::string& line : lines_of(read_text(path))) {
+  for (const std::string& line : lines_of(read_file(path))) {
     std::vector<std::string> fields;
     std::istringstream in(line);
     for (std::string field; std::getline(in, field, ',');) fields.push_back(field);

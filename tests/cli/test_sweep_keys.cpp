@@ -23,7 +23,7 @@ using namespace vt_cli_test;
 std::string write_sweep(const ScratchDir& dir, const std::string& body,
                         const std::string& name = "sweep.toml") {
   const std::string path = dir.file(name);
-  write_text(path, "[sweep]\nbase = \"" + kSmallConfig + "\"\n" + body);
+  write_file(path, "[sweep]\nbase = \"" + kSmallConfig + "\"\n" + body);
   return path;
 }
 
@@ -79,7 +79,7 @@ TEST(SweepForkLevel, AFrictionSweepSharesTheCompactionAndReRunsTheShear) {
   const Json a = read_json(out + "/case-0/summary.json"), b = read_json(out + "/case-1/summary.json");
   EXPECT_LT(std::stod(a.at("phi_A_deg").text), std::stod(b.at("phi_A_deg").text));
   expect_standalone_bits(dir, out, 1, {"particles.friction=0.45"});
-  const std::string csv = read_text(out + "/sweep.csv");
+  const std::string csv = read_file(out + "/sweep.csv");
   EXPECT_TRUE(contains(csv, "case,seed,particles.friction,A_v,f_v")) << csv;
 }
 
@@ -102,7 +102,7 @@ TEST(SweepForkLevel, AnAxisSweepForksAtPointAWithTheAxisNamedInTheTables) {
   const CliResult r = run_cli_bounded(dir, {"sweep", sweep, "--out", out, "--jobs", "2"}, 300.0);
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_TRUE(fs::exists(out + "/seed-1/base/checkpoints/point-A.h5"));
-  const std::vector<std::string> lines = lines_of(read_text(out + "/sweep.csv"));
+  const std::vector<std::string> lines = lines_of(read_file(out + "/sweep.csv"));
   ASSERT_EQ(lines.size(), 3u);
   EXPECT_EQ(lines[1].rfind("0,1,x,", 0), 0u) << lines[1];
   EXPECT_EQ(lines[2].rfind("1,1,z,", 0), 0u) << lines[2];
@@ -130,7 +130,7 @@ TEST(SweepFile, TheFirstFormGivesTheCasesOfItsGridEquivalent) {
   }
   EXPECT_EQ(old_form.fork_point, vt::ProtocolPoint::PointA);
   // Written out and read back: the same cases.
-  write_text(dir.file("again.toml"), vt::sweep_file_text(old_form));
+  write_file(dir.file("again.toml"), vt::sweep_file_text(old_form));
   const vt::Sweep again = vt::load_sweep(dir.file("again.toml"));
   ASSERT_EQ(again.cases.size(), 4u);
   for (std::size_t k = 0; k < 4; ++k)

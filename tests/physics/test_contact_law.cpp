@@ -16,6 +16,7 @@
 
 #include <Eigen/Geometry>
 
+#include "bits.hpp"
 #include "config/config.hpp"
 #include "engine/contact_kernel.hpp"
 #include "engine/force_sum.hpp"
@@ -584,10 +585,8 @@ TEST(ContactLaw, SharedConstantsGiveTheSameBitsAsPerSlotConstants) {
   vt::compute_pair_forces(per_slot, sim.particles, sim.friction, sim.dt);
   vt::compute_wall_forces(sim.wall_contacts, sim.particles, sim.cell, sim.wall_friction, sim.dt);
   vt::compute_wall_forces(walls_per_slot, sim.particles, sim.cell, sim.wall_friction, sim.dt);
-  auto same = [](const vt::AlignedVector<double>& a, const vt::AlignedVector<double>& b) {
-    return a.size() == b.size() && !a.empty() &&
-           std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
-  };
+  // Non-empty: a kernel that wrote nothing would compare equal too.
+  auto same = [](const auto& a, const auto& b) { return !a.empty() && vt_test::same_bits(a, b); };
   std::size_t touching = 0, sliding = 0;
   for (std::size_t c = 0; c < sim.pairs.size(); ++c) {
     touching += sim.pairs.overlap[c] > 0.0;
@@ -624,8 +623,7 @@ TEST(ContactLaw, BothBuildsOfThePairLoopGiveTheSameBits) {
 
   vt::PairContacts per_slot = with_per_slot_constants(sim.pairs);
   const auto same_bits = [](const auto& a, const auto& b) {
-    return a.size() == b.size() && !a.empty() &&
-           std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
+    return !a.empty() && vt_test::same_bits(a, b);
   };
   for (const vt::PairLoads loads : {vt::PairLoads::gathers, vt::PairLoads::gathers_prefetching})
     for (const bool yade : {false, true})

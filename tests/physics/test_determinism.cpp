@@ -6,6 +6,7 @@
 #include <cstring>
 #include <omp.h>
 
+#include "bits.hpp"
 #include "config/config.hpp"
 #include "engine/force_sum.hpp"
 #include "protocol/protocol.hpp"
@@ -14,9 +15,7 @@
 
 namespace {
 
-bool same_bits(const vt::AlignedVector<double>& a, const vt::AlignedVector<double>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
-}
+using vt_test::same_bits;
 
 struct ThreadCount {
   explicit ThreadCount(int n) : saved(omp_get_max_threads()) { omp_set_num_threads(n); }

@@ -109,8 +109,8 @@ CliResult run_program(const ScratchDir& dir, const std::vector<std::string>& arg
   }
   result.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   result.signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
-  result.out = read_text(out_path);
-  result.err = read_text(err_path);
+  result.out = read_file(out_path);
+  result.err = read_file(err_path);
   fs::remove(out_path);
   fs::remove(err_path);
   return result;
@@ -199,7 +199,7 @@ bool expect_summary_failed_if_present(const fs::path& out, const std::string& er
   const fs::path path = out / "summary.json";
   if (!fs::exists(path)) return false;
   Json summary;
-  EXPECT_NO_THROW(summary = read_json(path.string())) << read_text(path.string());
+  EXPECT_NO_THROW(summary = read_json(path.string())) << read_file(path.string());
   EXPECT_EQ(summary.at("status").text, "failed");
   EXPECT_TRUE(summary.has("error"));
   if (summary.has("error")) {
@@ -242,14 +242,14 @@ std::vector<double> sample_steps_through(const fs::path& out, std::int64_t last)
 TEST(FaultsCliUnwritable, OutputBelowARegularFileIsBadInputNamingThePath) {
   const ScratchDir scratch;
   const std::string file = scratch.file("a-file");
-  write_text(file, "not a directory\n");
+  write_file(file, "not a directory\n");
   const std::string out = file + "/out";
   const CliResult r = run_program(scratch, small_run(out));
   ASSERT_FALSE(r.timed_out) << r;
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "cannot create the output directory " + out)) << r;
   EXPECT_TRUE(contains(r.err, "Not a directory")) << r;
-  EXPECT_EQ(read_text(file), "not a directory\n");
+  EXPECT_EQ(read_file(file), "not a directory\n");
 }
 
 TEST(FaultsCliUnwritable, ChmodReadOnlyDirectoryWhenNotRoot) {
@@ -442,7 +442,7 @@ TEST(FaultsCliDiskFull, FullTmpfsEndsTheRunWithExitOneAndValidCheckpoints) {
   const CliResult r =
       run_in_mount_namespace(scratch, script, {mount_point.string(), kCli, kSmallConfig, copy.string()});
   if (r.code == kMountRefused) GTEST_SKIP() << "tmpfs mount refused here: " << r.err;
-  const std::string err = read_text(scratch.file("run.err"));
+  const std::string err = read_file(scratch.file("run.err"));
   ASSERT_FALSE(r.timed_out) << r;
   ASSERT_NE(r.code, 202) << "could not copy the outputs out of the tmpfs\n" << r;
   ASSERT_EQ(r.code, 1) << r << "\n--- vibrotriax stderr ---\n" << err;

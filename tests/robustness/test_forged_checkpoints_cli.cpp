@@ -161,7 +161,7 @@ TEST(RobustnessForgedCli, InspectNeverCrashesNorHangsOnForgedCheckpoints) {
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < cases; ++i) {
     const std::string path = scratch.file("forged-" + std::to_string(i) + ".h5");
-    write_text(path, forge(rng, base, metadata));
+    write_file(path, forge(rng, base, metadata));
     const CliResult r = run_cli_bounded(scratch, {"inspect", path}, kCallSeconds);
     const std::string label = "case " + std::to_string(i);
     if (r.timed_out) {

@@ -44,7 +44,10 @@
 
 #include "checkpoint/checkpoint.hpp"
 #include "checkpoint_forgery.hpp"
+#include "checkpoint_mutations.hpp"
 #include "config/config.hpp"
+#include "config_mutations.hpp"
+#include "files.hpp"
 #include "io/checksum.hpp"
 #include "protocol/protocol.hpp"
 #include "run/experiment.hpp"
@@ -52,6 +55,9 @@
 #include "setup/specimen_checks.hpp"
 
 namespace {
+
+using vt_test::read_file;
+using vt_test::write_file;
 
 using namespace vt_forgery;
 namespace fs = std::filesystem;
@@ -123,17 +129,6 @@ constexpr double kWatchdogSeconds = 60;  // ... and one slower than this aborts 
 // ---------------------------------------------------------------------------
 // Files and directories.
 
-std::string read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void write_bytes(const fs::path& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  if (!out) throw std::runtime_error("cannot write " + path.string());
-}
-
 // Every entry under `dir` (recursively) with its size, for before/after
 // comparisons.
 std::map<std::string, std::uintmax_t> listing(const fs::path& dir) {
@@ -201,253 +196,6 @@ std::string excerpt(const std::string& bytes, std::size_t limit = 400) {
   return out;
 }
 
-std::vector<std::string> split_lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::size_t start = 0;
-  while (start <= text.size()) {
-    const std::size_t end = text.find('\n', start);
-    if (end == std::string::npos) {
-      if (start < text.size()) lines.push_back(text.substr(start));
-      break;
-    }
-    lines.push_back(text.substr(start, end - start));
-    start = end + 1;
-  }
-  return lines;
-}
-
-std::string join_lines(const std::vector<std::string>& lines) {
-  std::string text;
-  for (const std::string& line : lines) text += line + "\n";
-  return text;
-}
-
-// ---------------------------------------------------------------------------
-// Config mutations.
-
-struct ConfigCase {
-  std::string kind;
-  std::string text;
-  std::vector<std::string> overrides;
-};
-
-// Lines of the form `key = value` (not sections, comments, blank lines).
-std::vector<std::size_t> assignment_lines(const std::vector<std::string>& lines) {
-  std::vector<std::size_t> found;
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    const auto eq = lines[i].find('=');
-    const auto first = lines[i].find_first_not_of(" \t");
-    if (eq != std::string::npos && first != std::string::npos && lines[i][first] != '#' &&
-        lines[i][first] != '[')
-      found.push_back(i);
-  }
-  return found;
-}
-
-// Replaces the value of one random `key = value` line (keeping its comment off).
-std::string replace_a_value(Rng& rng, const std::string& text, const std::string& value) {
-  std::vector<std::string> lines = split_lines(text);
-  const auto candidates = assignment_lines(lines);
-  if (candidates.empty()) return text + "\n[particles]\nradius = " + value + "\n";
-  std::string& line = lines[rng.pick(candidates)];
-  line = line.substr(0, line.find('=') + 1) + " " + value;
-  return join_lines(lines);
-}
-
-const std::vector<std::string> kWrongTypes = {
-    "\"text\"", "'literal'", "true", "false", "[1, 2, 3]", "[]", "{ a = 1 }", "{}",
-    "1979-05-27", "07:32:00", "1979-05-27T07:32:00Z", "\"\"", "\"\"\"multi\nline\"\"\"",
-    "1.5", "2", "-7", "0x1F", "0o17", "0b101", "1_000", "[[1], [2.0]]", "\"0.01\"",
-    "yes", "on", "null", "None", "", "=", "1 2", "1.0.0", ".5", "5.", "1e", "--1"};
-
-const std::vector<std::string> kHugeNumbers = {
-    "1e308", "-1e308", "1.7976931348623157e308", "1e309", "-1e309", "4.9e-324", "1e-320",
-    "2.2250738585072014e-308", "9223372036854775807", "-9223372036854775808",
-    "9223372036854775808", "99999999999999999999999", "-99999999999999999999", "0", "-0",
-    "0.0", "-0.0", "1e100", "1e-100", "123456789012345678901234567890.0", "+1e30", "1e+300",
-    "0.000000000000000000000000000000000000001"};
-
-const std::vector<std::string> kNonFinite = {"nan", "+nan", "-nan", "inf", "+inf", "-inf",
-                                             "NaN", "Inf", "infinity", "nan.0", "1e999"};
-
-const std::vector<std::string> kKeyNames = [] {
-  std::vector<std::string> names;
-  for (const auto& [key, value] : vt::key_values(vt::Config{})) names.push_back(key);
-  return names;
-}();
-
-std::string random_identifier(Rng& rng) {
-  static const std::string letters = "abcdefghijklmnopqrstuvwxyz_";
-  std::string id;
-  const std::size_t length = 1 + rng.below(14);
-  for (std::size_t i = 0; i < length; ++i) id += letters[rng.below(letters.size())];
-  return id;
-}
-
-// A key that exists, one off by a typo, or a made-up one.
-std::string random_key(Rng& rng) {
-  std::string key = rng.pick(kKeyNames);
-  switch (rng.below(4)) {
-    case 0: return key;
-    case 1: key[rng.below(key.size())] = static_cast<char>('a' + rng.below(26)); return key;
-    case 2: return key.substr(0, key.find('.') + 1) + random_identifier(rng);
-    default: return random_identifier(rng) + "." + random_identifier(rng);
-  }
-}
-
-std::string random_value(Rng& rng) {
-  switch (rng.below(5)) {
-    case 0: return rng.pick(kWrongTypes);
-    case 1: return rng.pick(kHugeNumbers);
-    case 2: return rng.pick(kNonFinite);
-    case 3: return std::to_string(static_cast<std::int64_t>(rng.next() % 4000) - 1000);
-    default: {
-      char text[64];
-      const double mantissa = static_cast<double>(rng.next() % 100000) / 1000.0;
-      std::snprintf(text, sizeof text, "%.17ge%d", mantissa,
-                    static_cast<int>(rng.below(40)) - 20);
-      return text;
-    }
-  }
-}
-
-ConfigCase mutate_config(Rng& rng, const std::vector<std::string>& seeds, int kind) {
-  const std::string& seed = rng.pick(seeds);
-  ConfigCase c;
-  switch (kind) {
-    case 0:
-      c.kind = "truncated";
-      c.text = seed.substr(0, rng.below(seed.size() + 1));
-      break;
-    case 1:
-      c.kind = "bit flips";
-      c.text = seed;
-      flip_bits(rng, c.text, 0, c.text.size(), 1 + static_cast<int>(rng.below(8)));
-      break;
-    case 2:
-      c.kind = "wrong type";
-      c.text = replace_a_value(rng, seed, rng.pick(kWrongTypes));
-      break;
-    case 3:
-      c.kind = "huge or tiny number";
-      c.text = replace_a_value(rng, seed, rng.pick(kHugeNumbers));
-      break;
-    case 4:
-      c.kind = "NaN or infinity";
-      c.text = replace_a_value(rng, seed, rng.pick(kNonFinite));
-      break;
-    case 5: {
-      c.kind = "empty or blank";
-      const std::vector<std::string> blanks = {"", " ", "\n", "\n\n\n", "\t", "#", "# only a comment\n",
-                                               "\r\n", "\xEF\xBB\xBF", "[particles]\n", "[cell]",
-                                               "[particles]\n[cell]\n[random]\n"};
-      c.text = rng.pick(blanks) + std::string(rng.below(3), ' ');
-      break;
-    }
-    case 6:
-      c.kind = "binary junk";
-      c.text = random_bytes(rng, rng.below(2048));
-      if (rng.chance(30)) c.text = seed.substr(0, rng.below(seed.size())) + c.text;
-      break;
-    case 7: {
-      c.kind = "deleted lines";
-      std::vector<std::string> lines = split_lines(seed);
-      for (std::size_t k = 1 + rng.below(5); k > 0 && !lines.empty(); --k)
-        lines.erase(lines.begin() + static_cast<std::ptrdiff_t>(rng.below(lines.size())));
-      c.text = join_lines(lines);
-      break;
-    }
-    case 8: {
-      c.kind = "duplicated lines";
-      std::vector<std::string> lines = split_lines(seed);
-      for (std::size_t k = 1 + rng.below(3); k > 0 && !lines.empty(); --k) {
-        const std::string line = lines[rng.below(lines.size())];
-        lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(rng.below(lines.size() + 1)), line);
-      }
-      c.text = join_lines(lines);
-      break;
-    }
-    case 9: {
-      c.kind = "random keys";
-      std::vector<std::string> lines = split_lines(seed);
-      const std::string key = random_key(rng);
-      std::string line;
-      switch (rng.below(4)) {
-        case 0: line = key.substr(key.find('.') + 1) + " = " + random_value(rng); break;
-        case 1: line = "[" + random_identifier(rng) + "]"; break;
-        case 2: line = key + " = " + random_value(rng); break;  // a dotted key
-        default: line = "[" + key.substr(0, key.find('.')) + "]\n" +
-                        key.substr(key.find('.') + 1) + " = " + random_value(rng);
-      }
-      lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(rng.below(lines.size() + 1)), line);
-      c.text = join_lines(lines);
-      break;
-    }
-    case 10: {
-      c.kind = "shuffled lines";
-      std::vector<std::string> lines = split_lines(seed);
-      for (std::size_t i = lines.size(); i > 1; --i) std::swap(lines[i - 1], lines[rng.below(i)]);
-      c.text = join_lines(lines);
-      break;
-    }
-    case 11: {
-      c.kind = "overrides";
-      c.text = seed;
-      const std::vector<std::string> shapes = {"{k}={v}", "{k} = {v}", "{k}=", "={v}", "{k}",
-                                               "", "=", "{k}=={v}", " {k} ={v} "};
-      for (std::size_t k = 1 + rng.below(3); k > 0; --k) {
-        std::string shape = rng.pick(shapes);
-        const std::string key = random_key(rng), value = random_value(rng);
-        if (const auto at = shape.find("{k}"); at != std::string::npos) shape.replace(at, 3, key);
-        if (const auto at = shape.find("{v}"); at != std::string::npos) shape.replace(at, 3, value);
-        c.overrides.push_back(shape);
-      }
-      break;
-    }
-    case 12: {
-      c.kind = "structure";
-      const std::size_t depth = 1 + rng.below(3000);
-      switch (rng.below(8)) {
-        case 0: c.text = "[particles]\ncount = " + std::string(depth, '[') + std::string(depth, ']'); break;
-        case 1: c.text = "[particles]\ncount = " + std::string(depth, '['); break;
-        case 2: c.text = "x = " + std::string(depth, '{'); break;
-        case 3: c.text = "[[particles]]\ncount = 10\n[[particles]]\ncount = 20\n"; break;
-        case 4: c.text = "[particles]\ninitial_file = \"" + std::string(depth * 50, 'a') + "\"\n"; break;
-        case 5: c.text = std::string(depth, '[') + "particles" + std::string(depth, ']'); break;
-        case 6: c.text = "particles = { count = 10, radius = 0.01 }\n" + seed; break;
-        default: c.text = seed + "\n[particles.sub]\nx = 1\n"; break;
-      }
-      break;
-    }
-    default: {
-      c.kind = "in-type values";
-      // Plausible numbers of the right type over many magnitudes: most
-      // parse, and exercise the range and cross-field checks.
-      std::vector<std::string> lines = split_lines(seed);
-      const auto candidates = assignment_lines(lines);
-      for (std::size_t k = 1 + rng.below(3); k > 0 && !candidates.empty(); --k) {
-        std::string& line = lines[rng.pick(candidates)];
-        const std::string value = line.substr(line.find('=') + 1);
-        const bool is_float = value.find_first_of(".e") != std::string::npos;
-        std::string replacement;
-        if (is_float) {
-          char text[64];
-          std::snprintf(text, sizeof text, "%s%.6ge%d", rng.chance(15) ? "-" : "",
-                        1.0 + static_cast<double>(rng.below(9000)) / 1000.0,
-                        static_cast<int>(rng.below(24)) - 12);
-          replacement = text;
-        } else if (value.find_first_of("0123456789") != std::string::npos) {
-          replacement = std::to_string(static_cast<std::int64_t>(rng.below(5000)) - 50);
-        } else {
-          replacement = rng.chance(50) ? "true" : "false";
-        }
-        line = line.substr(0, line.find('=') + 1) + " " + replacement;
-      }
-      c.text = join_lines(lines);
-    }
-  }
-  return c;
-}
 
 // How many mutations to try: the full campaign unless VT_ROBUSTNESS_CASES
 // asks for fewer (the sanitizer build's fast subset in CI, where each case
@@ -478,7 +226,7 @@ std::vector<std::string> config_seeds() {
     if (entry.path().extension() == ".toml") files.push_back(entry.path());
   std::sort(files.begin(), files.end());  // a fixed order: the cases must not depend on readdir
   std::vector<std::string> seeds;
-  for (const fs::path& file : files) seeds.push_back(read_bytes(file));
+  for (const fs::path& file : files) seeds.push_back(read_file(file));
   seeds.push_back(vt::to_toml(vt::Config{}));
   return seeds;
 }
@@ -577,167 +325,6 @@ TEST(RobustnessConfig, MutatedConfigsEndInAConfigErrorOrAValidConfig) {
   for (const auto& [kind, n] : outcomes)
     std::printf("[ robustness ]   %-20s valid %4d  error %4d  (key only %d)\n", kind.c_str(), n[0],
                 n[1], n[2]);
-}
-
-// ---------------------------------------------------------------------------
-// Checkpoint mutations.
-
-struct CheckpointCase {
-  std::string kind;
-  std::string bytes;
-  bool forged = false;  // carries a correct checksum
-};
-
-const std::vector<std::string> kHeaderForgeries = {
-    "vibrotriax checkpoint\nformat 3\nchecksum {sum}\n",
-    "vibrotriax checkpoint\nformat 1\nchecksum {sum}\n",  // the older format
-    "vibrotriax checkpoint\nformat 999999999999\nchecksum {sum}\n",
-    "vibrotriax checkpoint\nformat 99999999999999999999999\nchecksum {sum}\n",
-    "vibrotriax checkpoint\nformat -1\nchecksum 0000000000000000\n",
-    "vibrotriax checkpoint\nformat 0\nchecksum {sum}x\n",
-    "vibrotriax checkpoint\nformat 2\nchecksum \n",
-    "vibrotriax checkpoint\nformat 2\nchecksum {sum}{sum}{sum}\n",
-    "vibrotriax checkpoint\nformat 2\nchecksum 12345\n",
-    "vibrotriax checkpoint\nformat 2\n",
-    "vibrotriax checkpoint\nformat one\nchecksum {sum}\n",
-    "vibrotriax checkpoint\r\nformat 2\r\nchecksum {sum}\r\n",
-    "vibrotriax checkpoint\n",
-    "vibrotriax  checkpoint\nformat 2\nchecksum {sum}\n",
-    "VIBROTRIAX CHECKPOINT\nformat 2\nchecksum {sum}\n",
-    "",
-    "\x89HDF\r\n\x1a\n",
-    "vibrotriax checkpoint\nformat 2\nchecksum %s%s%s%n\n",
-    "vibrotriax checkpoint\nformat 2\nchecksum {sum}\n" + std::string(480, 'A'),
-};
-
-std::string forged_header(Rng& rng, const std::string& bytes) {
-  std::string header = rng.pick(kHeaderForgeries);
-  char sum[32];
-  std::snprintf(sum, sizeof sum, "%016llx",
-                static_cast<unsigned long long>(
-                    checkpoint_checksum(bytes.data() + kHeaderBytes, bytes.size() - kHeaderBytes)));
-  for (auto at = header.find("{sum}"); at != std::string::npos; at = header.find("{sum}"))
-    header.replace(at, 5, sum);
-  header.resize(kHeaderBytes, rng.chance(80) ? '\0' : static_cast<char>(rng.next() & 0xff));
-  return header;
-}
-
-CheckpointCase mutate_checkpoint(Rng& rng, const std::string& base, const std::vector<RawData>& raw,
-                                 std::size_t config_offset, std::size_t config_bytes, int kind) {
-  CheckpointCase c;
-  c.bytes = base;
-  const std::size_t size = base.size();
-  switch (kind) {
-    case 0: {
-      c.kind = "truncated";
-      const std::vector<std::size_t> edges = {0, 1, 21, 22, kHeaderBytes - 1, kHeaderBytes,
-                                              kHeaderBytes + 1, size / 2, size - 8, size - 1};
-      c.bytes.resize(rng.chance(20) ? std::min(rng.pick(edges), size) : rng.below(size));
-      break;
-    }
-    case 1:
-      c.kind = "header bit flips";
-      flip_bits(rng, c.bytes, 0, rng.chance(70) ? 64 : kHeaderBytes, 1 + static_cast<int>(rng.below(3)));
-      break;
-    case 2:
-      c.kind = "body bit flips";
-      flip_bits(rng, c.bytes, kHeaderBytes, size, 1 + static_cast<int>(rng.below(3)));
-      break;
-    case 3: {
-      c.kind = "zeroed range";
-      const std::size_t at = rng.below(size);
-      const std::size_t n = std::min(size - at, 1 + rng.below(rng.chance(50) ? 64 : 8192));
-      std::fill_n(c.bytes.begin() + static_cast<std::ptrdiff_t>(at), n, '\0');
-      break;
-    }
-    case 4: {
-      c.kind = "junk range";
-      const std::size_t at = rng.below(size);
-      const std::size_t n = std::min(size - at, 1 + rng.below(4096));
-      c.bytes.replace(at, n, random_bytes(rng, n));
-      break;
-    }
-    case 5:
-      c.kind = "junk file";
-      c.bytes = random_bytes(rng, rng.below(size + size / 4));
-      if (rng.chance(40)) c.bytes = "vibrotriax checkpoint\nformat 2\nchecksum " + c.bytes;
-      break;
-    case 6:
-      c.kind = "appended";
-      c.bytes += rng.chance(50) ? std::string(1 + rng.below(10000), '\0')
-                                : random_bytes(rng, 1 + rng.below(10000));
-      break;
-    case 7:
-      c.kind = "forged header";
-      c.bytes.replace(0, kHeaderBytes, forged_header(rng, c.bytes));
-      break;
-    case 8: {
-      // A correct checksum over changed values: only the consistency checks
-      // (and HDF5's own) stand between these and the solver.
-      c.kind = "forged: value bits";
-      c.forged = true;
-      const RawData& d = rng.pick(raw);
-      flip_bits(rng, c.bytes, d.offset, d.offset + d.bytes, 1 + static_cast<int>(rng.below(4)));
-      reseal(c.bytes);
-      break;
-    }
-    case 9: {
-      c.kind = "forged: extreme value";
-      c.forged = true;
-      const RawData& d = rng.pick(raw);
-      const std::size_t at = d.offset + d.element * rng.below(d.bytes / d.element);
-      if (d.integer) {
-        const std::vector<std::int64_t> values = {-1, 0, 1, 5, 6, 255, 40, 41, 1 << 20,
-                                                  std::numeric_limits<std::int32_t>::max(),
-                                                  std::numeric_limits<std::int32_t>::min(),
-                                                  std::numeric_limits<std::int64_t>::max(),
-                                                  std::numeric_limits<std::int64_t>::min()};
-        const std::int64_t v = rng.pick(values);
-        if (d.element == 8) std::memcpy(c.bytes.data() + at, &v, 8);
-        else if (d.element == 4) {
-          const auto v32 = static_cast<std::int32_t>(v);
-          std::memcpy(c.bytes.data() + at, &v32, 4);
-        } else {
-          c.bytes[at] = static_cast<char>(v);
-        }
-      } else {
-        const std::vector<double> values = {std::numeric_limits<double>::quiet_NaN(),
-                                            std::numeric_limits<double>::infinity(),
-                                            -std::numeric_limits<double>::infinity(), 0.0, -0.0,
-                                            1e308, -1e308, 4.9e-324, -1.0};
-        const double v = rng.pick(values);
-        std::memcpy(c.bytes.data() + at, &v, 8);
-      }
-      reseal(c.bytes);
-      break;
-    }
-    case 10: {
-      c.kind = "forged: config text";
-      c.forged = true;
-      if (config_bytes > 0) {
-        const std::size_t at = config_offset + rng.below(config_bytes);
-        if (rng.chance(50)) {
-          flip_bits(rng, c.bytes, at, std::min(at + 16, config_offset + config_bytes), 1);
-        } else {
-          const std::string junk = rng.pick(kHugeNumbers);
-          c.bytes.replace(at, std::min(junk.size(), config_offset + config_bytes - at), junk, 0,
-                          std::min(junk.size(), config_offset + config_bytes - at));
-        }
-      }
-      reseal(c.bytes);
-      break;
-    }
-    default: {
-      c.kind = "forged: zeroed values";
-      c.forged = true;
-      const RawData& d = rng.pick(raw);
-      const std::size_t n = std::max<std::size_t>(1, rng.below(d.bytes));
-      const std::size_t at = d.offset + rng.below(d.bytes - n + 1);
-      std::fill_n(c.bytes.begin() + static_cast<std::ptrdiff_t>(at), n, '\0');
-      reseal(c.bytes);
-    }
-  }
-  return c;
 }
 
 // What the solver indexes with, checked independently of the reader: a state
@@ -856,7 +443,7 @@ TEST(RobustnessCheckpoint, MutatedCheckpointsEndInACheckpointErrorOrAConsistentS
   for (int i = 0; i < kCases && failures < 20; ++i) {
     const CheckpointCase c = mutate_checkpoint(rng, base, raw, config_offset, config_bytes, i % kKinds);
     const fs::path input = sandbox.inputs() / ("case-" + std::to_string(i) + ".h5");
-    write_bytes(input, c.bytes);
+    write_file(input, c.bytes);
     const auto written_time = fs::last_write_time(input);
     const std::string label = "checkpoint case " + std::to_string(i) + " (" + c.kind + ", " +
                               std::to_string(c.bytes.size()) + " bytes)";
@@ -912,7 +499,7 @@ TEST(RobustnessCheckpoint, MutatedCheckpointsEndInACheckpointErrorOrAConsistentS
       ADD_FAILURE() << label << ": too slow (" << seconds << " s)";
     }
     // Reading wrote nothing: not into the input, not beside it, not here.
-    if (read_bytes(input) != c.bytes || fs::last_write_time(input) != written_time) {
+    if (read_file(input) != c.bytes || fs::last_write_time(input) != written_time) {
       ok = false;
       ADD_FAILURE() << label << ": the input file was modified by reading it";
     }

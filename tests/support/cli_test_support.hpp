@@ -33,9 +33,17 @@
 #include <utility>
 #include <vector>
 
+#include "files.hpp"
+#include "python.hpp"
+
 extern char** environ;
 
 namespace vt_cli_test {
+
+using vt_test::read_file;
+using vt_test::ScratchDir;
+using vt_test::shell_quote;
+using vt_test::write_file;
 
 namespace fs = std::filesystem;
 
@@ -43,55 +51,7 @@ inline const std::string kCli = VT_CLI_PATH;
 inline const std::string kSmallConfig = std::string(VT_SOURCE_DIR) + "/configs/small.toml";
 
 // ---------------------------------------------------------------------------
-// Scratch directories and small text helpers.
-
-// A fresh directory, removed afterwards.
-class ScratchDir {
- public:
-  explicit ScratchDir(const std::string& tag) {
-    path_ = fs::path(::testing::TempDir()) /
-            ("vt_cli_" + tag + "_" + std::to_string(getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ScratchDir() : ScratchDir(current_test_tag()) {}
-  ~ScratchDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-
- private:
-  static std::string current_test_tag() {
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string tag = std::string(test->test_suite_name()) + "_" + test->name();
-    for (char& c : tag)
-      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-    return tag;
-  }
-  fs::path path_;
-};
-
-inline std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-inline void write_text(const std::string& path, const std::string& text) {
-  fs::create_directories(fs::path(path).parent_path());
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  ASSERT_TRUE(out.good()) << "cannot write " << path;
-}
-
-inline std::string shell_quote(const std::string& text) {
-  std::string quoted = "'";
-  for (char c : text) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return quoted + "'";
-}
+// Small text helpers.
 
 inline bool contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
@@ -147,8 +107,8 @@ inline CliResult run_cli(const ScratchDir& dir, const std::vector<std::string>& 
   const int status = std::system(command.c_str());
   CliResult result;
   result.code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  result.out = read_text(out_path);
-  result.err = read_text(err_path);
+  result.out = read_file(out_path);
+  result.err = read_file(err_path);
   fs::remove(out_path);
   fs::remove(err_path);
   return result;
@@ -250,13 +210,13 @@ class CliProcess {
     }
     result.code = WIFEXITED(status_) ? WEXITSTATUS(status_) : -1;
     result.signal = WIFSIGNALED(status_) ? WTERMSIG(status_) : 0;
-    result.out = read_text(out_path_);
-    result.err = read_text(err_path_);
+    result.out = read_file(out_path_);
+    result.err = read_file(err_path_);
     return result;
   }
 
   // What the child has printed so far.
-  std::string err_so_far() const { return read_text(err_path_); }
+  std::string err_so_far() const { return read_file(err_path_); }
 
  private:
   std::string out_path_, err_path_;
@@ -430,7 +390,7 @@ class JsonParser {
   std::size_t i_ = 0;
 };
 
-inline Json read_json(const std::string& path) { return JsonParser(read_text(path)).parse(); }
+inline Json read_json(const std::string& path) { return JsonParser(read_file(path)).parse(); }
 
 // ---------------------------------------------------------------------------
 // results.h5 through the HDF5 C library.

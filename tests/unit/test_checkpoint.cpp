@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 
+#include "bits.hpp"
 #include "checkpoint/checkpoint.hpp"
 #include "config/config.hpp"
 #include "engine/force_sum.hpp"
@@ -24,12 +25,7 @@ vt::Config small_config() {
   return vt::load_config(std::string(VT_SOURCE_DIR) + "/configs/small.toml");
 }
 
-template <class V> bool same_bits(const V& a, const V& b) {
-  // (memcmp of the null data() of empty vectors is undefined, even for 0 bytes.)
-  return a.size() == b.size() &&
-         (a.empty() ||
-          std::memcmp(a.data(), b.data(), a.size() * sizeof(typename V::value_type)) == 0);
-}
+using vt_test::same_bits;
 
 // Every array and scalar of the state, compared bit for bit.
 void expect_same_state(const vt::Simulation& a, const vt::Simulation& b, const std::string& where) {

@@ -1,6 +1,7 @@
 #include "config/config.hpp"
 
 #include "base/limits.hpp"
+#include "files.hpp"
 #include "setup/specimen_checks.hpp"
 
 #include <gtest/gtest.h>
@@ -22,32 +23,7 @@ namespace fs = std::filesystem;
 using vt::Config;
 using vt::ConfigError;
 
-// A fresh directory per test, removed afterwards.
-class ScratchDir {
- public:
-  ScratchDir() {
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            (std::string("vt_config_") + test->test_suite_name() + "_" + test->name());
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() { fs::remove_all(path_); }
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-
-  // Writes `content` to `name` inside the directory and returns its path.
-  fs::path write(const std::string& name, const std::string& content) const {
-    const fs::path file = path_ / name;
-    fs::create_directories(file.parent_path());
-    std::ofstream(file, std::ios::binary) << content;
-    return file;
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using vt_test::ScratchDir;
 
 // "[particles]\ncount = N\n".
 std::string fmt_count(std::int64_t count) {

@@ -11,17 +11,16 @@
 #include <string>
 #include <vector>
 
+#include "files.hpp"
 #include "io/row_journal.hpp"
 
 namespace {
 
+using vt_test::write_file;
+
 namespace fs = std::filesystem;
 
-struct Scratch {
-  fs::path dir = fs::temp_directory_path() / ("vt-journal-" + std::to_string(::getpid()));
-  Scratch() { fs::create_directories(dir); }
-  ~Scratch() { fs::remove_all(dir); }
-};
+using vt_test::ScratchDir;
 
 const std::vector<std::size_t> kWidths{3, 2};
 const std::string kConfig = "[particles]\ncount = 200\n";
@@ -42,14 +41,10 @@ std::string write_journal(const fs::path& path) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-void write_bytes(const fs::path& path, const std::string& bytes) {
-  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
-}
-
 TEST(RowJournal, ReadsBackEveryRowBitForBit) {
-  const Scratch s;
-  write_journal(s.dir / "j");
-  const vt::RowJournal::Contents c = vt::RowJournal::read((s.dir / "j").string(), kWidths);
+  const ScratchDir s;
+  write_journal(s.path() / "j");
+  const vt::RowJournal::Contents c = vt::RowJournal::read((s.path() / "j").string(), kWidths);
   EXPECT_EQ(c.config_toml, kConfig);
   EXPECT_TRUE(c.damage.empty()) << c.damage;
   ASSERT_EQ(c.rows[0].size(), 2500u * 3);
@@ -62,43 +57,43 @@ TEST(RowJournal, ReadsBackEveryRowBitForBit) {
   EXPECT_EQ(c.rows[1][8], 2000.0);
   // The header alone: the config, no rows.
   const vt::RowJournal::Contents header =
-      vt::RowJournal::read((s.dir / "j").string(), kWidths, vt::RowJournal::Part::header);
+      vt::RowJournal::read((s.path() / "j").string(), kWidths, vt::RowJournal::Part::header);
   EXPECT_EQ(header.config_toml, kConfig);
   EXPECT_TRUE(header.rows.empty());
 }
 
 TEST(RowJournal, ADamagedOrTornRecordEndsTheRowsThere) {
-  const Scratch s;
-  const std::string bytes = write_journal(s.dir / "j");
+  const ScratchDir s;
+  const std::string bytes = write_journal(s.path() / "j");
   const std::size_t header = 25 + 4 + 8 + 8 + 8 + kConfig.size();  // magic, widths, config, sum
   const std::size_t record = 4 + 8 + 1024 * 3 * 8 + 8;
   // One bit of the second record's payload flipped: the first record stays.
   std::string flipped = bytes;
   flipped[header + record + 100] ^= 0x10;
-  write_bytes(s.dir / "flipped", flipped);
-  const auto a = vt::RowJournal::read((s.dir / "flipped").string(), kWidths);
+  write_file(s.path() / "flipped", flipped);
+  const auto a = vt::RowJournal::read((s.path() / "flipped").string(), kWidths);
   EXPECT_EQ(a.rows[0].size(), 1024u * 3);
   EXPECT_NE(a.damage.find("wrong checksum at byte " + std::to_string(header + record)),
             std::string::npos) << a.damage;
   // Cut in the middle of the second record (a torn write).
-  write_bytes(s.dir / "torn", bytes.substr(0, header + record + record / 2));
-  const auto b = vt::RowJournal::read((s.dir / "torn").string(), kWidths);
+  write_file(s.path() / "torn", bytes.substr(0, header + record + record / 2));
+  const auto b = vt::RowJournal::read((s.path() / "torn").string(), kWidths);
   EXPECT_EQ(b.rows[0].size(), 1024u * 3);
   EXPECT_NE(b.damage.find("torn or damaged record"), std::string::npos) << b.damage;
 }
 
 TEST(RowJournal, ADamagedHeaderOrOtherWidthsAreRefused) {
-  const Scratch s;
-  const std::string bytes = write_journal(s.dir / "j");
+  const ScratchDir s;
+  const std::string bytes = write_journal(s.path() / "j");
   std::string damaged = bytes;
   damaged[25 + 4 + 8 + 8 + 3] ^= 0x01;  // a byte of the config
-  write_bytes(s.dir / "header", damaged);
-  EXPECT_THROW(vt::RowJournal::read((s.dir / "header").string(), kWidths), std::runtime_error);
-  EXPECT_THROW(vt::RowJournal::read((s.dir / "j").string(), {3, 3}), std::runtime_error);
-  write_bytes(s.dir / "other", "not a journal at all");
-  EXPECT_THROW(vt::RowJournal::read((s.dir / "other").string(), kWidths), std::runtime_error);
-  write_bytes(s.dir / "short", bytes.substr(0, 40));
-  EXPECT_THROW(vt::RowJournal::read((s.dir / "short").string(), kWidths), std::runtime_error);
+  write_file(s.path() / "header", damaged);
+  EXPECT_THROW(vt::RowJournal::read((s.path() / "header").string(), kWidths), std::runtime_error);
+  EXPECT_THROW(vt::RowJournal::read((s.path() / "j").string(), {3, 3}), std::runtime_error);
+  write_file(s.path() / "other", "not a journal at all");
+  EXPECT_THROW(vt::RowJournal::read((s.path() / "other").string(), kWidths), std::runtime_error);
+  write_file(s.path() / "short", bytes.substr(0, 40));
+  EXPECT_THROW(vt::RowJournal::read((s.path() / "short").string(), kWidths), std::runtime_error);
 }
 
 }  // namespace

@@ -1,15 +1,15 @@
 #!/bin/bash
 # The viewer path on the real program: Debian's ParaView (pvbatch) opens a
 # small run's snapshots.xdmf with the XDMF reader README recommends, and
-# tests/support/paraview_check.py checks every block of every time step
+# tests/external/paraview/paraview_check.py checks every block of every time step
 # against snapshots.h5 read with h5py (particle count, positions, radii and
 # every point array, the wall corners, the contact pairs, the Glyph recipe).
 # Never skips: no pvbatch is a failure (scripts/install-paraview.sh installs
 # it; CI runs that in a step of its own).
 #
-#   VIBROTRIAX=build/vibrotriax tests/cli/paraview_test.sh
+#   VIBROTRIAX=build/vibrotriax tests/external/paraview/paraview_test.sh
 set -euo pipefail
-ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)
 VIBROTRIAX=${VIBROTRIAX:-$ROOT/build/vibrotriax}
 fail() {
   printf 'paraview_test: FAIL: %s\n' "$*" >&2
@@ -27,7 +27,7 @@ trap 'rm -rf "$scratch"' EXIT
 frames=$(/usr/bin/python3 -c 'import h5py, sys; print(len(h5py.File(sys.argv[1])["frames"]))' \
   "$scratch/out/snapshots.h5")
 # --dr: no saved ParaView state; DISPLAY unset: the check never renders.
-printed=$(env -u DISPLAY pvbatch --dr "$ROOT/tests/support/paraview_check.py" \
+printed=$(env -u DISPLAY pvbatch --dr "$ROOT/tests/external/paraview/paraview_check.py" \
   "$scratch/out/snapshots.xdmf" 2>&1) || fail "pvbatch paraview_check.py failed: $printed"
 printf '%s\n' "$printed" | tail -n 3
 grep -q "^OK frames=$frames blocks=particles,walls,contacts points=200" <<<"$printed" ||

@@ -2,7 +2,7 @@
 # Yade (Debian 12's yade 2023.02a), logged so that vibrotriax can be compared
 # with it step for step.
 #
-#   yade -n -x tests/yade/triaxial_compaction.py --out DIR [options]
+#   yade -n -x tests/external/yade/triaxial_compaction.py --out DIR [options]
 #
 # (-n: no GUI, -x: exit when the script ends; --help lists the options.)
 # Every option can also come from the environment as VT_YADE_<OPTION>, e.g.

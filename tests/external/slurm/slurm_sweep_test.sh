@@ -5,7 +5,7 @@
 # Slurm, or no idle node, is a failure).
 #
 #   scripts/slurm/local-cluster.sh
-#   VIBROTRIAX=build/vibrotriax tests/cli/slurm_sweep_test.sh
+#   VIBROTRIAX=build/vibrotriax tests/external/slurm/slurm_sweep_test.sh
 #
 # 1. a 2 seeds x 2 amplitudes sweep over configs/small.toml as a job array,
 #    then `sweep-collect`;
@@ -19,7 +19,7 @@
 # (KEEP_SCRATCH=1 keeps it). Exit 0 on success, 1 with a message otherwise.
 set -euo pipefail
 
-ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)
 VIBROTRIAX=${VIBROTRIAX:-build/vibrotriax}
 [[ $VIBROTRIAX == /* ]] || VIBROTRIAX=$ROOT/$VIBROTRIAX
 SBATCH_SCRIPT=$ROOT/scripts/slurm/sweep.sbatch

@@ -1,8 +1,6 @@
-// Output files: the HDF5 time series and the JSON summary. Both are read back
-// by independent readers (h5py, Python's json) as well as by our own code,
-// so that a bug shared by writer and reader cannot hide.
-#include "io/atomic_file.hpp"
-#include "io/json.hpp"
+// results.h5's tables (io/series_file.hpp): written by our code and read
+// back by h5py as well as by our own reader, so that a bug shared by writer
+// and reader cannot hide.
 #include "io/series_file.hpp"
 
 #include <gtest/gtest.h>
@@ -13,72 +11,23 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "files.hpp"
+#include "python.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
-
-// A fresh directory per test, removed afterwards.
-class ScratchDir {
- public:
-  ScratchDir() {
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::path(::testing::TempDir()) /
-            ("vt_output_" + std::string(test->name()) + "_" + std::to_string(getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~ScratchDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  ScratchDir(const ScratchDir&) = delete;
-  ScratchDir& operator=(const ScratchDir&) = delete;
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-bool python_has(const std::string& module) {
-  const std::string command = "/usr/bin/python3 -c 'import " + module + "' >/dev/null 2>&1";
-  return std::system(command.c_str()) == 0;
-}
-
-// Runs a Python script (written to a file, which avoids shell quoting) and
-// returns what it printed; stderr is included so that a traceback shows up
-// in the failed comparison.
-std::string run_python(const ScratchDir& dir, const std::string& script) {
-  const std::string script_path = dir.file("check.py");
-  std::ofstream(script_path) << script;
-  const std::string command = "/usr/bin/python3 " + script_path + " 2>&1";
-  std::FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return "popen failed";
-  std::string output;
-  char buffer[4096];
-  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) output.append(buffer, n);
-  const int status = pclose(pipe);
-  if (status != 0) output += "[exit status " + std::to_string(status) + "]";
-  return output;
-}
-
-// ---------------------------------------------------------------------------
-// SeriesFile
+using vt_test::expect_runtime_error_naming;
+using vt_test::python_has;
+using vt_test::read_file;
+using vt_test::run_python;
+using vt_test::ScratchDir;
 
 std::vector<vt::SeriesColumn> test_columns() {
   return {{"step", "1", "time step index", true},
@@ -181,11 +130,11 @@ TEST(SeriesFile, RootAttributesRoundTripIncludingLongConfig) {
 }
 
 TEST(SeriesFile, IsReadableByH5py) {
-  if (!python_has("h5py")) GTEST_SKIP() << "/usr/bin/python3 has no h5py";
+  ASSERT_TRUE(python_has("h5py, numpy")) << "no h5py for /usr/bin/python3 (scripts/install-deps.sh)";
   ScratchDir dir;
   const std::string path = dir.file("results.h5");
   write_test_series(path, kRows, "[run]\nname = \"demo\"\n");
-  const std::string output = run_python(dir, R"(
+  const std::string output = run_python(dir.path(), R"(
 import h5py
 f = h5py.File(')" + path + R"(', 'r')
 s = f['series']
@@ -265,18 +214,6 @@ TEST(SeriesFile, RejectsRowsOfTheWrongLengthAndNonIntegralIntegers) {
   EXPECT_EQ(series.rows_written(), 1);
 }
 
-// Checks that `call` throws std::runtime_error mentioning every one of `parts`.
-template <typename Call>
-void expect_runtime_error_naming(Call call, const std::vector<std::string>& parts) {
-  try {
-    call();
-    ADD_FAILURE() << "no exception";
-  } catch (const std::runtime_error& error) {
-    for (const std::string& part : parts)
-      EXPECT_NE(std::string(error.what()).find(part), std::string::npos)
-          << "'" << error.what() << "' does not mention '" << part << "'";
-  }
-}
 
 TEST(SeriesFile, ErrorsNameThePathAndWhatFailed) {
   ScratchDir dir;
@@ -297,114 +234,6 @@ TEST(SeriesFile, ErrorsNameThePathAndWhatFailed) {
         vt::SeriesFile series(dir.file("twice.h5"), {{"phi", "1", ""}, {"phi", "1", ""}}, {});
       },
       {"twice.h5", "series/phi"});
-}
-
-// ---------------------------------------------------------------------------
-// JSON (nlohmann-json, as configured in io/json.hpp)
-
-TEST(Json, DoublesReadBackBitwiseInPython) {
-  if (!python_has("json")) GTEST_SKIP() << "no /usr/bin/python3";
-  const std::vector<double> values = {0.1,
-                                      1e-300,
-                                      12345.678901234567,
-                                      -0.0,
-                                      1.0,
-                                      1.0 / 3.0,
-                                      5e-324,  // smallest subnormal
-                                      std::numeric_limits<double>::max(),
-                                      -2.5e22};
-  vt::Json numbers = vt::Json::object();
-  for (std::size_t i = 0; i < values.size(); ++i) numbers["v" + std::to_string(i)] = values[i];
-  vt::Json summary;
-  summary["numbers"] = numbers;
-  summary["nan"] = std::numeric_limits<double>::quiet_NaN();
-  summary["inf"] = -std::numeric_limits<double>::infinity();
-
-  ScratchDir dir;
-  const std::string path = dir.file("summary.json");
-  vt::write_file_atomically(path, vt::to_text(summary));
-  const std::string output = run_python(dir, R"(
-import json, struct
-d = json.load(open(')" + path + R"('))
-for key, x in d['numbers'].items():
-    print(key, type(x).__name__, struct.unpack('<q', struct.pack('<d', x))[0])
-print(d['nan'], d['inf'])
-)");
-  std::string expected;
-  for (std::size_t i = 0; i < values.size(); ++i)
-    expected += "v" + std::to_string(i) + " float " +
-                std::to_string(std::bit_cast<std::int64_t>(values[i])) + "\n";
-  expected += "None None\n";
-  EXPECT_EQ(output, expected);
-  // And in our own reader, in the order written.
-  const vt::Json back = vt::read_json_file(path);
-  std::size_t i = 0;
-  for (const auto& [key, x] : back["numbers"].items()) {
-    EXPECT_EQ(key, "v" + std::to_string(i));
-    EXPECT_EQ(std::bit_cast<std::int64_t>(x.get<double>()), std::bit_cast<std::int64_t>(values[i]));
-    ++i;
-  }
-  EXPECT_EQ(i, values.size());
-}
-
-TEST(Json, TextThatIsNotUtf8IsStillWrittenAndReadsInPython) {
-  // An error message naming a file whose name is not UTF-8: summary.json of
-  // the failed run must still be written (the bytes replaced), not throw.
-  vt::Json summary;
-  summary["status"] = "failed";
-  summary["error"] = std::string("/data/run\xff\xfe/results.h5: cannot create file");
-  summary["quote"] = "say \"hi\" C:\\dir\nline\ttab\x01 φ";
-  std::string text;
-  ASSERT_NO_THROW(text = vt::to_text(summary));
-  EXPECT_EQ(text.back(), '\n');
-  if (!python_has("json")) GTEST_SKIP() << "no /usr/bin/python3";
-  ScratchDir dir;
-  const std::string path = dir.file("summary.json");
-  vt::write_file_atomically(path, text);
-  const std::string output = run_python(dir, R"(
-import json
-d = json.load(open(')" + path + R"(', encoding='utf-8'))
-print(d['status'], d['error'].startswith('/data/run'), d['error'].endswith('cannot create file'))
-print(d['quote'] == 'say "hi" C:\\dir\nline\ttab\x01 \u03c6')
-)");
-  EXPECT_EQ(output, "failed True True\nTrue\n");
-}
-
-TEST(Json, ReadErrorsNameTheFileAndThePath) {
-  ScratchDir dir;
-  const std::string path = dir.file("summary.json");
-  std::ofstream(path) << "{\"stages\": {\"vibration\": {\"steps\": 3}}, \"status\": 7}";
-  const vt::Json summary = vt::read_json_file(path);
-  EXPECT_EQ(vt::number_at(summary, {"stages", "vibration", "steps"}), 3.0);
-  EXPECT_EQ(vt::string_or_empty(summary, "status"), "");  // not a string
-  try {
-    vt::number_at(summary, {"stages", "vibration", "wall_seconds"});
-    ADD_FAILURE() << "a missing path must throw";
-  } catch (const vt::JsonError& e) {
-    EXPECT_NE(std::string(e.what()).find("stages.vibration.wall_seconds"), std::string::npos);
-  }
-  std::ofstream(path) << "{\"truncated\": ";
-  expect_runtime_error_naming([&] { vt::read_json_file(path); }, {path});
-  expect_runtime_error_naming([&] { vt::read_json_file(dir.file("missing.json")); },
-                              {dir.file("missing.json")});
-}
-
-TEST(AtomicFile, ReplacesTheFileAndLeavesNoTemporary) {
-  ScratchDir dir;
-  const std::string path = dir.file("summary.json");
-  std::ofstream(path) << "old contents, longer than the new ones";
-  vt::write_file_atomically(path, "{}\n");
-  EXPECT_EQ(read_text(path), "{}\n");
-  EXPECT_FALSE(fs::exists(path + ".tmp"));
-  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
-
-  const std::string unwritable = dir.file("no_such_dir/summary.json");
-  expect_runtime_error_naming([&] { vt::write_file_atomically(unwritable, "{}"); }, {unwritable});
-  // Renaming a file over a directory fails after the temporary was written.
-  fs::create_directory(dir.file("taken"));
-  expect_runtime_error_naming([&] { vt::write_file_atomically(dir.file("taken"), "{}"); },
-                              {dir.file("taken"), "rename"});
-  EXPECT_FALSE(fs::exists(dir.file("taken.tmp")));
 }
 
 }  // namespace

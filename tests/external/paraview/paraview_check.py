@@ -2,7 +2,7 @@
 # file read independently with h5py (the serial HDF5 library, not the one
 # ParaView's readers use).
 #
-#   pvbatch tests/support/paraview_check.py DIR/snapshots.xdmf [DIR/snapshots.h5]
+#   pvbatch tests/external/paraview/paraview_check.py DIR/snapshots.xdmf [DIR/snapshots.h5]
 #
 # Opens the .xdmf with the legacy "XDMF Reader" (the one README.md
 # recommends) and, for every time step:
