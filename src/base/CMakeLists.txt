@@ -4,6 +4,7 @@
 vt_module(base
   LIBRARIES OpenMP::OpenMP_CXX fmt::fmt
   SOURCES
+    process_pool.cpp
     progress.cpp
     stop_signal.cpp
     test_hooks.cpp

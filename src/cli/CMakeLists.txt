@@ -8,7 +8,6 @@ vt_module(cli PROGRAM vibrotriax
     keys_command.cpp
     main.cpp
     plot_command.cpp
-    process_pool.cpp
     python_scripts.cpp
     read_checkpoint_command.cpp
     resume_command.cpp

@@ -12,7 +12,7 @@
 
 #include "base/progress.hpp"
 #include "base/stop_signal.hpp"
-#include "cli/process_pool.hpp"
+#include "base/process_pool.hpp"
 #include "io/json.hpp"
 #include "study/sweep_layout.hpp"
 #include "study/sweep_run.hpp"

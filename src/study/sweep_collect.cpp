@@ -32,7 +32,7 @@ struct TableColumn {
   std::vector<double> values;
   bool integer = false;
   bool is_text = false;           // a column of strings (a varied key's) in `text`
-  std::vector<std::string> text;
+  std::vector<std::string> text = {};
 };
 
 // The same columns as a CSV table and as a group of 1-D datasets.

@@ -113,14 +113,13 @@ TEST(StrainDrive, YadeLagDeliversAbout63PercentAt125Hz) {
   const double period_steps = 1.0 / (kFreq * kDt);   // 506.3
   const int settle = static_cast<int>(10 * period_steps);   // 10 periods = 40 tau
   const int measure = static_cast<int>(10 * period_steps);
-  double eps_min = 1e9, eps_max = -1e9, eps_sum = 0.0;
+  double eps_min = 1e9, eps_max = -1e9;
   for (int k = 0; k < settle + measure; ++k) {
     vt::strain_step(cell, 2, sine_increment(k * kDt, (k + 1) * kDt), lag, kDt);
     if (k < settle) continue;
     const double eps = -std::log(cell.length(2) / l0);   // compression positive
     eps_min = std::min(eps_min, eps);
     eps_max = std::max(eps_max, eps);
-    eps_sum += eps;
   }
   const double ratio = 0.5 * (eps_max - eps_min) / kAd;
   std::printf("[ measured ] Yade lag 0.99 at 125 Hz: delivered / imposed amplitude = %.4f "

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace vt::cli {
+namespace vt {
 
 class ProcessPool {
  public:
@@ -29,7 +29,8 @@ class ProcessPool {
   // Starts `argv` (argv[0] a path) with stdin from /dev/null and stdout and
   // stderr appended to `log`. Throws std::runtime_error when it cannot.
   void launch(const std::vector<std::string>& argv, const std::string& log, int tag);
-  // A child that ended, waiting up to `poll` for one; none if none did.
+  // One of its children that ended, waiting up to `poll` for one; none if
+  // none did. Other children of the process are left alone.
   std::optional<Ended> reap(std::chrono::milliseconds poll);
   // Sends `signal` to every running child.
   void signal_all(int signal) const;
@@ -44,4 +45,4 @@ class ProcessPool {
   std::vector<Child> running_;
 };
 
-}  // namespace vt::cli
+}  // namespace vt

@@ -1,4 +1,4 @@
-#include "cli/process_pool.hpp"
+#include "base/process_pool.hpp"
 
 #include <fcntl.h>
 #include <sys/wait.h>
@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <thread>
 
-namespace vt::cli {
+namespace vt {
 
 void ProcessPool::launch(const std::vector<std::string>& args, const std::string& log, int tag) {
   // Everything is prepared before fork(): only async-signal-safe calls in between.
@@ -40,19 +40,19 @@ void ProcessPool::launch(const std::vector<std::string>& args, const std::string
 }
 
 std::optional<ProcessPool::Ended> ProcessPool::reap(std::chrono::milliseconds poll) {
-  int status = 0;
-  const pid_t pid = ::waitpid(-1, &status, WNOHANG);
-  const auto it = std::find_if(running_.begin(), running_.end(),
-                               [&](const Child& c) { return c.pid == pid; });
-  if (pid <= 0 || it == running_.end()) {
-    std::this_thread::sleep_for(poll);
-    return std::nullopt;
+  // Each of its own children by pid: waitpid(-1) would also reap a child
+  // that another part of the process started, and lose its status.
+  for (auto it = running_.begin(); it != running_.end(); ++it) {
+    int status = 0;
+    if (::waitpid(it->pid, &status, WNOHANG) != it->pid) continue;
+    const Ended ended{it->tag, WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status),
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - it->started)
+                          .count()};
+    running_.erase(it);
+    return ended;
   }
-  const Ended ended{it->tag, WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status),
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - it->started)
-                        .count()};
-  running_.erase(it);
-  return ended;
+  std::this_thread::sleep_for(poll);
+  return std::nullopt;
 }
 
 std::vector<int> ProcessPool::tags() const {
@@ -65,4 +65,4 @@ void ProcessPool::signal_all(int signal) const {
   for (const Child& c : running_) ::kill(c.pid, signal);
 }
 
-}  // namespace vt::cli
+}  // namespace vt
