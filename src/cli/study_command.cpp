@@ -96,17 +96,67 @@ int draw_report(const std::string& out) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
+// `--list`: each sweep's cases and the state they fork from.
+void list_study(const Study& study) {
+  for (const StudySweep& s : study.sweeps)
+    fmt::print("{:<12} {:<40} {} cases, forked from {}\n", s.name, s.source,
+               s.sweep.points() * (study.seeds.empty() ? s.sweep.seeds.size() : study.seeds.size()),
+               point_name(s.sweep.fork_point));
+}
+
+// Each sweep's cases, run in DIR/<sweep> from the sweep file written there.
+std::vector<SweepTask> sweep_tasks(const Study& study, const std::string& out) {
+  std::vector<SweepTask> tasks;
+  for (const StudySweep& s : study.sweeps)
+    tasks.push_back({&s.sweep, (fs::path(out) / s.name / "sweep.toml").string(),
+                     (fs::path(out) / s.name).string()});
+  return tasks;
+}
+
+CaseSchedule schedule_of(const StudyArgs& args) {
+  CaseSchedule schedule;
+  schedule.threads = args.session.threads > 0 ? args.session.threads : 1;
+  schedule.jobs = args.jobs > 0 ? args.jobs : default_jobs(schedule.threads);
+  schedule.checkpoint_every = args.session.checkpoint_every;
+  schedule.keep = args.session.keep;
+  return schedule;
+}
+
+void print_plan(const Study& study, const std::string& file, const CaseSchedule& schedule) {
+  std::size_t cases = 0;
+  for (const StudySweep& s : study.sweeps) cases += s.sweep.cases.size();
+  fmt::print("study {} ({}): {} sweeps, {} cases; {} job{} x {} thread{}\n", study.title, file,
+             study.sweeps.size(), cases, schedule.jobs, schedule.jobs == 1 ? "" : "s",
+             schedule.threads, schedule.threads == 1 ? "" : "s");
+  for (const StudySweep& s : study.sweeps)
+    fmt::print("  {:<12} {} cases ({} points x {} seeds), forked from {}\n", s.name,
+               s.sweep.cases.size(), s.sweep.points(), s.sweep.seeds.size(),
+               point_name(s.sweep.fork_point));
+  std::fflush(stdout);
+}
+
+// Collects every sweep, naming each case still missing, and writes
+// study.json; returns how many are missing.
+std::size_t collect_study(const Study& study, const std::vector<SweepTask>& tasks,
+                          const std::string& out, const ScheduleOutcome& outcome, int jobs) {
+  std::size_t missing = 0;
+  for (const SweepTask& task : tasks) {
+    const SweepCollection collection = collect_sweep(task.out);
+    for (const std::string& m : collection.missing)
+      fmt::print(stderr, "missing: {}: {}\n", fs::path(task.out).filename().string(), m);
+    missing += collection.missing.size();
+  }
+  write_study_json(study, out, outcome, jobs);
+  return missing;
+}
+
 int study_command(const StudyArgs& args) {
   Study study;
   std::vector<SweepTask> tasks;
   try {
     study = load_study(args.file);
     if (args.list) {
-      for (const StudySweep& s : study.sweeps)
-        fmt::print("{:<12} {:<40} {} cases, forked from {}\n", s.name, s.source,
-                   s.sweep.points() *
-                       (study.seeds.empty() ? s.sweep.seeds.size() : study.seeds.size()),
-                   point_name(s.sweep.fork_point));
+      list_study(study);
       return 0;
     }
     if (args.out.empty()) {
@@ -114,40 +164,18 @@ int study_command(const StudyArgs& args) {
       return 2;
     }
     prepare_study(study, args.out);
-    for (const StudySweep& s : study.sweeps)
-      tasks.push_back({&s.sweep, (fs::path(args.out) / s.name / "sweep.toml").string(),
-                       (fs::path(args.out) / s.name).string()});
+    tasks = sweep_tasks(study, args.out);
   } catch (const ConfigError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 2;
   }
-  CaseSchedule schedule;
-  schedule.threads = args.session.threads > 0 ? args.session.threads : 1;
-  schedule.jobs = args.jobs > 0 ? args.jobs : default_jobs(schedule.threads);
-  schedule.checkpoint_every = args.session.checkpoint_every;
-  schedule.keep = args.session.keep;
-  std::size_t cases = 0;
-  for (const StudySweep& s : study.sweeps) cases += s.sweep.cases.size();
-  fmt::print("study {} ({}): {} sweeps, {} cases; {} job{} x {} thread{}\n", study.title,
-             args.file, study.sweeps.size(), cases, schedule.jobs, schedule.jobs == 1 ? "" : "s",
-             schedule.threads, schedule.threads == 1 ? "" : "s");
-  for (const StudySweep& s : study.sweeps)
-    fmt::print("  {:<12} {} cases ({} points x {} seeds), forked from {}\n", s.name,
-               s.sweep.cases.size(), s.sweep.points(), s.sweep.seeds.size(),
-               point_name(s.sweep.fork_point));
-  std::fflush(stdout);
-
+  const CaseSchedule schedule = schedule_of(args);
+  print_plan(study, args.file, schedule);
   ScheduleOutcome outcome;
   std::size_t missing = 0;
   try {
     outcome = run_cases(tasks, schedule);
-    for (const SweepTask& task : tasks) {
-      const SweepCollection collection = collect_sweep(task.out);
-      for (const std::string& m : collection.missing)
-        fmt::print(stderr, "missing: {}: {}\n", fs::path(task.out).filename().string(), m);
-      missing += collection.missing.size();
-    }
-    write_study_json(study, args.out, outcome, schedule.jobs);
+    missing = collect_study(study, tasks, args.out, outcome, schedule.jobs);
   } catch (const ConfigError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 2;

@@ -6,4 +6,5 @@ vt_module(config
   SOURCES
     config.cpp
     config_checks.cpp
+    config_text.cpp
 )

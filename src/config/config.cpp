@@ -183,17 +183,6 @@ bool set_key(Config& config, std::string_view name, const toml::node& node,
   return found;
 }
 
-std::string range_text(const Range& range) {
-  const bool has_low = range.low > -kInfinity;
-  const bool has_high = range.high < kInfinity;
-  if (has_low && has_high) {
-    return fmt::format("in {}{}, {}{}", range.low_open ? '(' : '[', range.low, range.high,
-                       range.high_open ? ')' : ']');
-  }
-  if (has_low) return fmt::format("{} {}", range.low_open ? ">" : ">=", range.low);
-  return fmt::format("{} {}", range.high_open ? "<" : "<=", range.high);
-}
-
 template <class Number>
   requires std::is_arithmetic_v<Number>
 std::optional<std::string> range_problem(const KeyInfo& key, Number value) {
@@ -271,7 +260,7 @@ void resolve_paths(Config& config, const fs::path& base_dir) {
   });
 }
 
-// Everything but the cross-field checks; `base_dir` (the config file's
+// Everything but the checks of keys against each other; `base_dir` (the config file's
 // directory) is null for text that did not come from a file.
 Config read_config(const std::string& toml_text, const std::string& source_name,
                    const std::vector<std::string>& overrides, const fs::path* base_dir) {
@@ -322,36 +311,6 @@ Config read_config(const std::string& toml_text, const std::string& source_name,
   return config;
 }
 
-// The values a key takes, as the key table says it.
-std::string values_text(const KeyInfo& key, double) {
-  return key.range.low > -kInfinity || key.range.high < kInfinity ? range_text(key.range)
-                                                                  : "any number";
-}
-std::string values_text(const KeyInfo& key, std::int64_t value) {
-  return "an integer " + values_text(key, static_cast<double>(value));
-}
-std::string values_text(const KeyInfo&, bool) { return "`true`, `false`"; }
-std::string values_text(const KeyInfo& key, const std::string&) {
-  return key.unit == "path" ? "a file path" : "text";
-}
-std::string values_text(const KeyInfo& key, const LengthOrAuto& value) {
-  return values_text(key, value.value) + ", or `\"auto\"`";
-}
-template <Choice C>
-std::string values_text(const KeyInfo&, C) {
-  std::string text;
-  for (const std::string_view name : ChoiceNames<C>::names)
-    text += fmt::format("{}`\"{}\"`", text.empty() ? "" : ", ", name);
-  return text;
-}
-
-// A table cell: a '|' would end it.
-std::string cell(std::string_view text) {
-  std::string escaped;
-  for (const char c : text) escaped += c == '|' ? std::string("\\|") : std::string(1, c);
-  return escaped;
-}
-
 }  // namespace
 
 void config_keys::check_key_ranges(const Config& config) { check_ranges(config, {}); }
@@ -388,65 +347,6 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
   Config config = read_config(text.str(), path, overrides, &base_dir);
   validate_config(config, path);
   return config;
-}
-
-std::string to_toml(const Config& config) {
-  // Align the unit comments: the widest `field = value` sets the column.
-  std::size_t width = 0;
-  for_each_key(config, [&](const KeyInfo& key, const auto& field) {
-    width = std::max(width, leaf_of(key.name).size() + 3 + toml_value(field).size());
-  });
-
-  std::string text = "# vibrotriax configuration: every key, SI units in brackets.\n";
-  std::string_view section;
-  for_each_key(config, [&](const KeyInfo& key, const auto& field) {
-    if (section_of(key.name) != section) {
-      section = section_of(key.name);
-      text += fmt::format("\n[{}]\n", section);
-    }
-    const std::string assignment = fmt::format("{} = {}", leaf_of(key.name), toml_value(field));
-    const std::string unit = key.unit.empty() ? "" : fmt::format("[{}] ", key.unit);
-    text += fmt::format("{:<{}}  # {}{}\n", assignment, width, unit, key.description);
-  });
-  return text;
-}
-
-std::vector<std::pair<std::string, std::string>> key_values(const Config& config) {
-  std::vector<std::pair<std::string, std::string>> result;
-  for_each_key(config, [&](const KeyInfo& key, const auto& field) {
-    result.emplace_back(std::string(key.name), toml_value(field));
-  });
-  return result;
-}
-
-std::string describe(const Config& config) {
-  std::size_t name_width = 0;
-  std::size_t value_width = 0;
-  std::size_t unit_width = 0;
-  for_each_key(config, [&](const KeyInfo& key, const auto& field) {
-    name_width = std::max(name_width, key.name.size());
-    value_width = std::max(value_width, toml_value(field).size());
-    unit_width = std::max(unit_width, key.unit.size() + 2);
-  });
-
-  std::string text;
-  for_each_key(config, [&](const KeyInfo& key, const auto& field) {
-    const std::string unit = key.unit.empty() ? "" : fmt::format("[{}]", key.unit);
-    text += fmt::format("{:<{}} = {:<{}} {:<{}}  {}\n", key.name, name_width, toml_value(field),
-                        value_width, unit, unit_width, key.description);
-  });
-  return text;
-}
-
-std::string keys_markdown() {
-  std::string text = "| key | default | unit | values | meaning |\n|---|---|---|---|---|\n";
-  const Config defaults;
-  for_each_key(defaults, [&](const KeyInfo& key, const auto& field) {
-    text += fmt::format("| `{}` | `{}` | {} | {} | {} |\n", key.name, cell(toml_value(field)),
-                        key.unit.empty() ? "" : cell(key.unit), cell(values_text(key, field)),
-                        cell(key.description));
-  });
-  return text;
 }
 
 }  // namespace vt

@@ -191,6 +191,9 @@ inline std::string toml_value(const LengthOrAuto& value) {
   return value.automatic ? std::string("\"auto\"") : toml_value(value.value);
 }
 
+// A range as a message says it: "> 0", "in [0, 1)".
+std::string range_text(const Range& range);
+
 // Every key's value in its range (ConfigError naming the key).
 void check_key_ranges(const Config& config);
 

@@ -24,6 +24,72 @@ std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
   return random_cloud(std::vector<double>(static_cast<std::size_t>(count), radius), size, seed);
 }
 
+namespace {
+
+// The spheres placed so far, hashed by cells at least the largest diameter
+// wide: a new sphere only needs to be checked against the 27 cells around
+// it. At most 2^20 cells a side, so that the cell numbers and their 64-bit
+// keys cannot overflow (larger cells only mean more candidates, never a
+// missed overlap).
+class PlacedSpheres {
+ public:
+  PlacedSpheres(double size, double r_max, std::size_t count) {
+    const double width = 2.0 * r_max;
+    constexpr int kMaxCellsPerSide = 1 << 20;
+    const double per_side = std::floor(size / width);
+    cells_ = per_side >= kMaxCellsPerSide ? kMaxCellsPerSide
+                                          : std::max(1, static_cast<int>(per_side));
+    cell_width_ = per_side >= kMaxCellsPerSide ? size / kMaxCellsPerSide : width;
+    spheres_.reserve(count);
+  }
+
+  // Whether a sphere at `x` of `radius` overlaps none placed.
+  bool is_free(const Eigen::Vector3d& x, double radius) const {
+    const Eigen::Vector3i c = cell_of(x);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const Eigen::Vector3i n = c + Eigen::Vector3i(dx, dy, dz);
+          if ((n.array() < 0).any() || (n.array() >= cells_).any()) continue;
+          const auto it = grid_.find(key(n));
+          if (it == grid_.end()) continue;
+          for (const std::size_t j : it->second) {
+            const double contact = radius + spheres_[j].radius;
+            if ((spheres_[j].position - x).squaredNorm() < contact * contact) return false;
+          }
+        }
+    return true;
+  }
+
+  void place(const Eigen::Vector3d& x, double radius) {
+    grid_[key(cell_of(x))].push_back(spheres_.size());
+    spheres_.push_back({x, radius});
+  }
+
+  std::size_t size() const { return spheres_.size(); }
+  std::vector<Sphere> take() { return std::move(spheres_); }
+
+ private:
+  Eigen::Vector3i cell_of(const Eigen::Vector3d& x) const {
+    Eigen::Vector3i c;
+    for (int k = 0; k < 3; ++k) {
+      const double f = std::floor(x[k] / cell_width_);
+      c[k] = f <= 0.0 ? 0 : f >= cells_ - 1 ? cells_ - 1 : static_cast<int>(f);
+    }
+    return c;
+  }
+  std::int64_t key(const Eigen::Vector3i& c) const {
+    return (static_cast<std::int64_t>(c.z()) * cells_ + c.y()) * cells_ + c.x();
+  }
+
+  int cells_ = 1;
+  double cell_width_ = 0.0;
+  std::unordered_map<std::int64_t, std::vector<std::size_t>> grid_;
+  std::vector<Sphere> spheres_;
+};
+
+}  // namespace
+
 std::vector<Sphere> random_cloud(const std::vector<double>& radii, double size,
                                  std::uint64_t seed) {
   const auto count = static_cast<std::int64_t>(radii.size());
@@ -32,75 +98,31 @@ std::vector<Sphere> random_cloud(const std::vector<double>& radii, double size,
         "cannot place {} spheres: at most {} (particles.count, base/limits.hpp)", count,
         kMaxParticles));
   if (radii.empty()) return {};
+  const double r_min = *std::min_element(radii.begin(), radii.end());
   const double r_max = *std::max_element(radii.begin(), radii.end());
-  const bool alike = *std::min_element(radii.begin(), radii.end()) == r_max;
   if (!(size >= 2.0 * r_max))
     throw std::runtime_error(fmt::format(
         "a sphere of radius {} m does not fit in a cube of side {} m (cell.size)", r_max, size));
   std::mt19937_64 rng(seed);
   auto uniform = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
-  // A hash grid of cells at least the largest diameter wide: a new sphere
-  // only needs to be checked against the 27 cells around it. At most 2^20
-  // cells a side, so that the cell numbers and their 64-bit keys cannot
-  // overflow (larger cells only mean more candidates, never a missed overlap).
-  const double width = 2.0 * r_max;
-  constexpr int kMaxCellsPerSide = 1 << 20;
-  const double per_side = std::floor(size / width);
-  const int cells = per_side >= kMaxCellsPerSide ? kMaxCellsPerSide
-                                                 : std::max(1, static_cast<int>(per_side));
-  const double cell_width = per_side >= kMaxCellsPerSide ? size / kMaxCellsPerSide : width;
-  auto cell_of = [&](const Eigen::Vector3d& x) {
-    Eigen::Vector3i c;
-    for (int k = 0; k < 3; ++k) {
-      const double f = std::floor(x[k] / cell_width);
-      c[k] = f <= 0.0 ? 0 : f >= cells - 1 ? cells - 1 : static_cast<int>(f);
-    }
-    return c;
-  };
-  auto key = [&](const Eigen::Vector3i& c) {
-    return (static_cast<std::int64_t>(c.z()) * cells + c.y()) * cells + c.x();
-  };
-  std::unordered_map<std::int64_t, std::vector<std::size_t>> grid;
-  std::vector<Sphere> spheres;
-  spheres.reserve(radii.size());
+  PlacedSpheres placed(size, r_max, radii.size());
   // count <= kMaxParticles, so this cannot overflow.
   const std::int64_t max_attempts = 1000 * count + 100000;
-  for (std::int64_t attempt = 0; static_cast<std::int64_t>(spheres.size()) < count; ++attempt) {
+  for (std::int64_t attempt = 0; static_cast<std::int64_t>(placed.size()) < count; ++attempt) {
     if (attempt >= max_attempts)
       throw std::runtime_error(fmt::format(
           "could not place {} non-overlapping spheres of radius {} in a cube of side {} m "
           "(placed {}): lower particles.count or raise cell.size",
           count,
-          alike ? fmt::format("{} m", r_max)
-                : fmt::format("{} to {} m",
-                              *std::min_element(radii.begin(), radii.end()), r_max),
-          size, spheres.size()));
-    const double radius = radii[spheres.size()];
+          r_min == r_max ? fmt::format("{} m", r_max) : fmt::format("{} to {} m", r_min, r_max),
+          size, placed.size()));
+    const double radius = radii[placed.size()];
     const Eigen::Vector3d x(radius + (size - 2 * radius) * uniform(),
                             radius + (size - 2 * radius) * uniform(),
                             radius + (size - 2 * radius) * uniform());
-    const Eigen::Vector3i c = cell_of(x);
-    bool free = true;
-    for (int dz = -1; dz <= 1 && free; ++dz)
-      for (int dy = -1; dy <= 1 && free; ++dy)
-        for (int dx = -1; dx <= 1 && free; ++dx) {
-          const Eigen::Vector3i n = c + Eigen::Vector3i(dx, dy, dz);
-          if ((n.array() < 0).any() || (n.array() >= cells).any()) continue;
-          auto it = grid.find(key(n));
-          if (it == grid.end()) continue;
-          for (const std::size_t j : it->second) {
-            const double contact = radius + spheres[j].radius;
-            if ((spheres[j].position - x).squaredNorm() < contact * contact) {
-              free = false;
-              break;
-            }
-          }
-        }
-    if (!free) continue;
-    grid[key(c)].push_back(spheres.size());
-    spheres.push_back({x, radius});
+    if (placed.is_free(x, radius)) placed.place(x, radius);
   }
-  return spheres;
+  return placed.take();
 }
 
 namespace {

@@ -3,6 +3,7 @@
 vt_module(study
   DEPENDS run
   SOURCES
+    single_table.cpp
     study.cpp
     sweep.cpp
     sweep_collect.cpp

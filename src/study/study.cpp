@@ -8,6 +8,7 @@
 #include <toml++/toml.h>
 
 #include "io/atomic_file.hpp"
+#include "study/single_table.hpp"
 #include "study/sweep_layout.hpp"
 
 namespace vt {
@@ -81,71 +82,60 @@ Sweep with_study_settings(const Study& study, const Sweep& sweep, const std::str
   return load_sweep(file);
 }
 
+// One entry of `sweeps`: { name = , file = , title = }, its sweep loaded.
+StudySweep read_study_sweep(const StudyReader& reader, const toml::node& item, const Study& study) {
+  const toml::table* entry = item.as_table();
+  if (entry == nullptr) reader.fail(&item, "sweeps", "must hold tables { name = , file = , title = }");
+  for (auto&& [name, node] : *entry)
+    if (name.str() != "name" && name.str() != "file" && name.str() != "title")
+      reader.fail(&node, "sweeps",
+                  fmt::format("has an unknown key '{}' (name, file, title)", name.str()));
+  StudySweep s;
+  s.name = reader.string(*entry, "name", "sweeps.name", true);
+  if (s.name.empty() || s.name.find_first_of("/\\. ") != std::string::npos)
+    reader.fail(entry->get("name"), "sweeps.name",
+                fmt::format("= \"{}\" must be a plain directory name", s.name));
+  for (const StudySweep& other : study.sweeps)
+    if (other.name == s.name)
+      reader.fail(entry->get("name"), "sweeps.name", fmt::format("\"{}\" is given twice", s.name));
+  s.title = reader.string(*entry, "title", "sweeps.title", false);
+  const fs::path file = reader.string(*entry, "file", "sweeps.file", true);
+  s.source = (file.is_relative() ? fs::absolute(study.path).parent_path() / file : file)
+                 .lexically_normal()
+                 .string();
+  try {
+    s.sweep = load_sweep(s.source);
+  } catch (const ConfigError& e) {
+    reader.fail(entry->get("file"), "sweeps.file",
+                fmt::format("= \"{}\": {}", file.string(), e.what()));
+  }
+  return s;
+}
+
 }  // namespace
 
 Study load_study(const std::string& path) {
-  std::error_code error;
-  if (!fs::is_regular_file(path, error))
-    throw ConfigError(fmt::format("cannot read study file '{}'", path));
   toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    throw ConfigError(fmt::format("{}:{}: {}", path, e.source().begin.line, e.description()));
-  }
-  for (auto&& [name, node] : root)
-    if (name.str() != "study")
-      throw ConfigError(fmt::format("{}:{}: unknown table '{}': a study file has only [study]",
-                                    path, name.source().begin.line, name.str()));
-  const toml::table* table = root["study"].as_table();
-  if (table == nullptr) throw ConfigError(path + ": the table [study] is missing");
-  const StudyReader reader(path, *table);
+  const toml::table& table = read_single_table(path, "study", root);
+  const StudyReader reader(path, table);
   const std::set<std::string> known = {"title", "seeds", "set", "reference", "sweeps"};
-  for (auto&& [name, node] : *table)
+  for (auto&& [name, node] : table)
     if (!known.contains(std::string(name.str())))
       reader.fail(&node, std::string(name.str()),
                   "is not a study key (title, seeds, set, reference, sweeps)");
 
   Study study;
   study.path = path;
-  study.title = reader.string(*table, "title", "title", false);
+  study.title = reader.string(table, "title", "title", false);
   if (study.title.empty()) study.title = "vibrotriax study";
   study.seeds = reader.seeds();
   study.overrides = reader.strings("set");
-  study.reference = reader.string(*table, "reference", "reference", false);
+  study.reference = reader.string(table, "reference", "reference", false);
   const toml::node* sweeps = reader.get("sweeps");
   const toml::array* list = sweeps != nullptr ? sweeps->as_array() : nullptr;
   if (list == nullptr || list->empty())
-    reader.fail(sweeps != nullptr ? sweeps : nullptr, "sweeps",
-                "must be a non-empty array of { name = , file = , title = }");
-  for (const toml::node& item : *list) {
-    const toml::table* entry = item.as_table();
-    if (entry == nullptr) reader.fail(&item, "sweeps", "must hold tables { name = , file = , title = }");
-    for (auto&& [name, node] : *entry)
-      if (name.str() != "name" && name.str() != "file" && name.str() != "title")
-        reader.fail(&node, "sweeps", fmt::format("has an unknown key '{}' (name, file, title)",
-                                                 name.str()));
-    StudySweep s;
-    s.name = reader.string(*entry, "name", "sweeps.name", true);
-    if (s.name.empty() || s.name.find_first_of("/\\. ") != std::string::npos)
-      reader.fail(entry->get("name"), "sweeps.name",
-                  fmt::format("= \"{}\" must be a plain directory name", s.name));
-    for (const StudySweep& other : study.sweeps)
-      if (other.name == s.name)
-        reader.fail(entry->get("name"), "sweeps.name", fmt::format("\"{}\" is given twice", s.name));
-    s.title = reader.string(*entry, "title", "sweeps.title", false);
-    const fs::path file = reader.string(*entry, "file", "sweeps.file", true);
-    s.source = (file.is_relative() ? fs::absolute(path).parent_path() / file : file)
-                   .lexically_normal()
-                   .string();
-    try {
-      s.sweep = load_sweep(s.source);
-    } catch (const ConfigError& e) {
-      reader.fail(entry->get("file"), "sweeps.file", fmt::format("= \"{}\": {}", file.string(),
-                                                                e.what()));
-    }
-    study.sweeps.push_back(std::move(s));
-  }
+    reader.fail(sweeps, "sweeps", "must be a non-empty array of { name = , file = , title = }");
+  for (const toml::node& item : *list) study.sweeps.push_back(read_study_sweep(reader, item, study));
   if (!study.reference.empty() &&
       std::none_of(study.sweeps.begin(), study.sweeps.end(),
                    [&](const StudySweep& s) { return s.name == study.reference; }))

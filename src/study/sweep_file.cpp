@@ -14,6 +14,7 @@
 
 #include "config/key_registry.hpp"
 #include "setup/specimen_checks.hpp"
+#include "study/single_table.hpp"
 #include "study/sweep.hpp"
 
 namespace vt {
@@ -303,39 +304,10 @@ void number_cases(const SweepReader& reader, Sweep& sweep,
     }
 }
 
-}  // namespace
-
-Sweep load_sweep(const std::string& path) {
-  std::error_code error;
-  if (!fs::is_regular_file(path, error))
-    throw ConfigError(fmt::format("cannot read sweep file '{}'", path));
-  toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    const std::string what = e.description().empty() ? "cannot read" : std::string(e.description());
-    throw ConfigError(fmt::format("{}:{}: {}", path, e.source().begin.line, what));
-  }
-  for (auto&& [name, node] : root)
-    if (name.str() != "sweep")
-      throw ConfigError(fmt::format("{}:{}: unknown table '{}': a sweep file has only [sweep]",
-                                    path, name.source().begin.line, name.str()));
-  const toml::table* table = root["sweep"].as_table();
-  if (table == nullptr) throw ConfigError(path + ": the table [sweep] is missing");
-  const SweepReader reader(path, *table);
-
-  std::set<std::string> known = {"base", "set", "grid", "zip", "strain_amplitude", "seeds"};
-  known.insert(kLegacyKeys.begin(), kLegacyKeys.end());
-  for (auto&& [name, node] : *table)
-    if (!known.contains(std::string(name.str())))
-      reader.fail(std::string(name.str()),
-                  "is not a sweep key (base, set, grid, zip, strain_amplitude, seeds; or vary, "
-                  "amplitudes, amplitude_range, frequency, frequencies, frequency_range)");
-
-  Sweep sweep;
-  sweep.path = path;
+// The base config, resolved next to the sweep file, with `set` applied.
+void read_base(const SweepReader& reader, Sweep& sweep) {
   const fs::path base = reader.string("base");
-  sweep.base_path = (base.is_relative() ? fs::absolute(path).parent_path() / base : base)
+  sweep.base_path = (base.is_relative() ? fs::absolute(sweep.path).parent_path() / base : base)
                         .lexically_normal()
                         .string();
   sweep.overrides = reader.strings("set");
@@ -344,7 +316,10 @@ Sweep load_sweep(const std::string& path) {
   } catch (const ConfigError& e) {
     reader.fail("base", fmt::format("= \"{}\": {}", base.string(), e.what()));
   }
+}
 
+// The varied keys and their values, in either form.
+void read_varied(const SweepReader& reader, Sweep& sweep) {
   if (reader.has("vary")) {
     read_legacy(reader, sweep);
   } else if (reader.has("grid") || reader.has("zip")) {
@@ -355,18 +330,42 @@ Sweep load_sweep(const std::string& path) {
     reader.fail("grid", "or sweep.zip is needed: the keys to vary and their values, e.g. grid = "
                         "{ \"particles.friction\" = [0.1, 0.3] }");
   }
-  sweep.seeds = reader.seeds(sweep.base.random.seed);
+}
 
-  std::vector<std::string> wheres;
+// Where each varied key's values stand in the file ("file:line: sweep.grid"),
+// for the messages of the cases.
+std::vector<std::string> key_places(const SweepReader& reader, const Sweep& sweep) {
+  const std::string table_key(values_key(sweep.vary));
+  std::vector<std::string> places;
   for (const SweepKey& key : sweep.keys) {
-    const std::string table_key(values_key(sweep.vary));
     const toml::node* node = reader.has(table_key) ? &reader.node(table_key) : nullptr;
     if (const toml::table* keys = node != nullptr ? node->as_table() : nullptr)
       node = keys->get(key.name);
-    wheres.push_back(fmt::format("{}: sweep.{}", reader.where(node), table_key));
+    places.push_back(fmt::format("{}: sweep.{}", reader.where(node), table_key));
   }
-  number_cases(reader, sweep, wheres);
+  return places;
+}
 
+}  // namespace
+
+Sweep load_sweep(const std::string& path) {
+  toml::table root;
+  const toml::table& table = read_single_table(path, "sweep", root);
+  const SweepReader reader(path, table);
+  std::set<std::string> known = {"base", "set", "grid", "zip", "strain_amplitude", "seeds"};
+  known.insert(kLegacyKeys.begin(), kLegacyKeys.end());
+  for (auto&& [name, node] : table)
+    if (!known.contains(std::string(name.str())))
+      reader.fail(std::string(name.str()),
+                  "is not a sweep key (base, set, grid, zip, strain_amplitude, seeds; or vary, "
+                  "amplitudes, amplitude_range, frequency, frequencies, frequency_range)");
+
+  Sweep sweep;
+  sweep.path = path;
+  read_base(reader, sweep);
+  read_varied(reader, sweep);
+  sweep.seeds = reader.seeds(sweep.base.random.seed);
+  number_cases(reader, sweep, key_places(reader, sweep));
   std::vector<std::string> varied = sweep.key_names();
   if (sweep.strain_amplitude) varied.push_back("vibration.amplitude");
   sweep.fork_point = shared_fork_point(varied);
