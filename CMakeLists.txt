@@ -159,20 +159,18 @@ if(VIBROTRIAX_TESTS)
     endif()
     file(GLOB vt_kind_sources CONFIGURE_DEPENDS ${vt_kind_dir}/*.cpp)
     set(target vibrotriax_${kind}_tests)
-    add_executable(${target} ${vt_kind_sources})
-    target_link_libraries(${target} PRIVATE vibrotriax_core GTest::gtest GTest::gtest_main)
+    add_executable(${target} ${vt_kind_sources} tests/support/test_main.cpp)
+    target_link_libraries(${target} PRIVATE vibrotriax_core GTest::gtest)
     target_include_directories(${target} PRIVATE tests/support)
     target_compile_definitions(${target} PRIVATE
       VT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" VT_CLI_PATH="$<TARGET_FILE:vibrotriax>")
     add_dependencies(${target} vibrotriax)
-    # Passive waiting: tests run more threads than this machine has cores,
-    # where spinning OpenMP barriers would crawl.
+    # The waiting policy is the binaries' own (tests/support/test_main.cpp).
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${vt_slow_filter}"
-                         PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE LABELS ${kind})
+                         PROPERTIES TIMEOUT 600 LABELS ${kind})
     foreach(suite ${VT_SLOW_SUITES})
       gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_FILTER "${suite}.*"
-                           PROPERTIES TIMEOUT 600 ENVIRONMENT OMP_WAIT_POLICY=PASSIVE
-                                      LABELS ${kind}-slow)
+                           PROPERTIES TIMEOUT 600 LABELS ${kind}-slow)
     endforeach()
   endforeach()
   # The pair loop's prefetches (src/engine/detail/pair_loop.hpp) change no result, so no
@@ -205,7 +203,7 @@ if(VIBROTRIAX_TESTS)
   set_tests_properties(External.SlurmArraySweepCancelAndResume PROPERTIES LABELS slurm TIMEOUT 900
                        RUN_SERIAL TRUE)
   foreach(t External.ParaViewOpensEverySnapshotAsTheHdf5Says External.SlurmArraySweepCancelAndResume)
-    set_tests_properties(${t} PROPERTIES ENVIRONMENT "VIBROTRIAX=$<TARGET_FILE:vibrotriax>;OMP_WAIT_POLICY=PASSIVE")
+    set_tests_properties(${t} PROPERTIES ENVIRONMENT "VIBROTRIAX=$<TARGET_FILE:vibrotriax>")
   endforeach()
 endif()
 

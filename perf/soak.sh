@@ -69,7 +69,6 @@ cli=$build/vibrotriax
 if [[ ! -x $cli ]]; then
   BUILD_DIR=$build ./scripts/build.sh
 fi
-export OMP_WAIT_POLICY=PASSIVE
 
 base=$out/base
 point_a=$base/checkpoints/point-A.h5

@@ -32,7 +32,7 @@ cmake --build "$build" -j"$jobs" --target "${targets[@]}" fuzz_make_checkpoints 
 
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-export OMP_NUM_THREADS=1 OMP_WAIT_POLICY=PASSIVE
+export OMP_NUM_THREADS=1
 status=0
 for t in "${targets[@]}"; do
   corpus=fuzz/corpus/${t#fuzz_}

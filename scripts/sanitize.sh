@@ -63,12 +63,10 @@ common="log_path=$log_dir/report:exitcode=86:print_summary=1"
 export ASAN_OPTIONS="$common:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1"
 export UBSAN_OPTIONS="$common:print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$root/scripts/lsan.supp:print_suppressions=0"
-export OMP_WAIT_POLICY=PASSIVE
 cat >"$build_dir/sanitizer-env.sh" <<EOF
 export ASAN_OPTIONS='$ASAN_OPTIONS'
 export UBSAN_OPTIONS='$UBSAN_OPTIONS'
 export LSAN_OPTIONS='$LSAN_OPTIONS'
-export OMP_WAIT_POLICY=PASSIVE
 EOF
 
 ctest_filter=(-LE slow)
@@ -81,7 +79,7 @@ if ((ci)); then
   # reference run) are made once, not once per test as under ctest.
   slow=$(cat "$build_dir/slow-suites.gtest-filter")
   for kind in unit physics robustness; do
-    (cd "$build_dir" && VT_ROBUSTNESS_CASES=${VT_ROBUSTNESS_CASES:-300} OMP_WAIT_POLICY=PASSIVE \
+    (cd "$build_dir" && VT_ROBUSTNESS_CASES=${VT_ROBUSTNESS_CASES:-300} \
        timeout 1200 "./vibrotriax_${kind}_tests" "--gtest_filter=-$slow") || status=$?
   done
 else

@@ -8,4 +8,6 @@ vt_module(base
     progress.cpp
     stop_signal.cpp
     test_hooks.cpp
+    thread_budget.cpp
+    wait_policy.cpp
 )

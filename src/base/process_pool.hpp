@@ -26,9 +26,9 @@ class ProcessPool {
   // The tags of the running children, in launch order.
   std::vector<int> tags() const;
 
-  // Starts `argv` (argv[0] a path) with stdin from /dev/null and stdout and
+  // Starts `args` (args[0] a path) with stdin from /dev/null and stdout and
   // stderr appended to `log`. Throws std::runtime_error when it cannot.
-  void launch(const std::vector<std::string>& argv, const std::string& log, int tag);
+  void launch(const std::vector<std::string>& args, const std::string& log, int tag);
   // One of its children that ended, waiting up to `poll` for one; none if
   // none did. Other children of the process are left alone.
   std::optional<Ended> reap(std::chrono::milliseconds poll);

@@ -56,4 +56,10 @@ void Progress::end(const std::string& detail) {
   std::fflush(out_);
 }
 
+void Progress::note(const std::string& text) {
+  if (!enabled_) return;
+  fmt::print(out_, "{}{}\n", interactive_ ? "\r\033[K" : "", text);
+  std::fflush(out_);
+}
+
 }  // namespace vt

@@ -19,6 +19,8 @@ class Progress {
   // (then no ETA); `detail` is appended (e.g. stress error).
   void update(double fraction, const std::string& detail);
   void end(const std::string& detail);
+  // A line of its own (a note about the run), between the progress lines.
+  void note(const std::string& text);
 
   // Whether a terminal is attached to `out`.
   static bool is_terminal(std::FILE* out);

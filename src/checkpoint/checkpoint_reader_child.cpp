@@ -204,6 +204,7 @@ void run_self_test() {
   } else if (what == "alloc") {
     // 16 GiB of address space at most, in untouched blocks: no real memory.
     std::vector<std::unique_ptr<char[]>> blocks;
+    blocks.reserve(1024);
     for (int k = 0; k < 1024; ++k) blocks.emplace_back(new char[std::size_t{16} << 20]);
     std::_Exit(99);  // the limit did not bite
   } else if (what == "garbage") {

@@ -4,7 +4,6 @@
 
 #include <fcntl.h>
 #include <poll.h>
-#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -12,6 +11,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
@@ -24,8 +24,6 @@
 #include <fmt/format.h>
 
 #include "checkpoint/detail/checkpoint_stream.hpp"
-
-extern char** environ;
 
 namespace vt {
 
@@ -140,6 +138,7 @@ class ReaderProcess {
  public:
   ReaderProcess(const std::vector<std::string>& args, int out) {
     std::vector<char*> argv;
+    argv.reserve(args.size() + 1);
     for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
     posix_spawn_file_actions_t files;

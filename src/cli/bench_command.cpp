@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include "base/thread_budget.hpp"
 #include "bench/bench_args.hpp"
 #include "bench/bench_harness.hpp"
 #include "bench/bench_result.hpp"
@@ -24,7 +25,7 @@ namespace vt::cli {
 namespace {
 
 int bench(const BenchArgs& args) {
-  if (args.threads > 0) omp_set_num_threads(args.threads);
+  omp_set_num_threads(args.threads > 0 ? args.threads : thread_budget().threads);
   const double load = load_average();
   try {
     BenchResult r = args.workload == "reference" ? bench_reference(args) : bench_lattice(args);
@@ -69,7 +70,8 @@ Command add_bench_command(CLI::App& app) {
                   "Timed runs of --steps each; the fastest is reported")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--threads", args->threads, "OpenMP threads (default: all cores)")
+  cmd->add_option("--threads", args->threads,
+                  "OpenMP threads (default: the CPUs this process may use)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--json", args->json, "Also write the results to this JSON file");
   CLI::Option* shuffle =

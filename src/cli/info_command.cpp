@@ -5,6 +5,8 @@
 #include <toml++/toml.h>
 #include <CLI/CLI.hpp>
 
+#include "base/thread_budget.hpp"
+#include "base/wait_policy.hpp"
 #include "cli/commands.hpp"
 
 namespace vt::cli {
@@ -25,7 +27,10 @@ int info() {
   const char* simd = "none";
 #endif
   fmt::print("SIMD width     {}\n", simd);
-  fmt::print("OpenMP         {} (max threads {})\n", _OPENMP, omp_get_max_threads());
+  fmt::print("OpenMP         {}\n", _OPENMP);
+  const ThreadBudget budget = thread_budget();
+  fmt::print("threads        {} ({})\n", budget.threads, budget.source);
+  fmt::print("waiting        {}\n", wait_policy_description());
   fmt::print("Eigen          {}.{}.{}\n", EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION,
              EIGEN_MINOR_VERSION);
   fmt::print("HDF5           {}.{}.{}\n", H5_VERS_MAJOR, H5_VERS_MINOR, H5_VERS_RELEASE);

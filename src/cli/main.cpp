@@ -5,10 +5,14 @@
 #include <CLI/CLI.hpp>
 #include <hdf5.h>
 
+#include "base/wait_policy.hpp"
 #include "checkpoint/checkpoint.hpp"
 #include "cli/commands.hpp"
 
 int main(int argc, char** argv) {
+  // Before OpenMP starts a thread: libgomp reads its waiting policy once,
+  // so this may execute the binary again with it set.
+  vt::settle_wait_policy(argv);
   // Before any other HDF5 call. Every file is closed explicitly before main
   // returns; HDF5's exit handler would only close again a file whose close
   // failed (a full disk), and HDF5 1.10 crashes doing that (SIGSEGV in

@@ -14,11 +14,23 @@
 #include <omp.h>
 
 #include "base/stop_signal.hpp"
+#include "base/thread_budget.hpp"
+#include "base/wait_policy.hpp"
 
 namespace vt::cli {
 
+ThreadPlan thread_plan(int requested) {
+  if (requested > 0) return {requested, false, "--threads"};
+  const ThreadBudget budget = thread_budget();
+  // OMP_NUM_THREADS is the user's word too: kept as it is.
+  const bool users = budget.source.starts_with("OMP_NUM_THREADS");
+  return {budget.threads, !users, budget.source};
+}
+
 void add_session_options(CLI::App& cmd, SessionArgs& args) {
-  cmd.add_option("--threads", args.threads, "OpenMP threads (default: all cores)")
+  cmd.add_option("--threads", args.threads,
+                 "OpenMP threads, fixed (default: the CPUs this process may use, fewer while "
+                 "fewer run faster)")
       ->check(CLI::PositiveNumber);
   cmd.add_option("--checkpoint-every", args.checkpoint_every,
                  "Periodic checkpoints: wall-clock time (600, 600s, 10min, 2h), steps "
@@ -83,12 +95,18 @@ int run_session(const SessionArgs& args, const std::string& out_dir, double log_
     fmt::print(stderr, "error: cannot write into the output directory {}: {}\n", out_dir, why);
     return 2;
   }
-  if (args.threads > 0) omp_set_num_threads(args.threads);
+  options.threads = thread_plan(args.threads);
   install_stop_handlers();
   Progress progress(stdout, Progress::is_terminal(stdout), log_interval, !args.quiet);
   options.out_dir = out_dir;
   options.progress = &progress;
   options.keep_checkpoints = args.keep;
+  if (!args.quiet)
+    fmt::print("threads: {} ({}{}); waiting threads: {}\n", options.threads.threads,
+               options.threads.source,
+               options.threads.tuned && options.threads.threads > 1 ? ", fewer while fewer run faster"
+                                                                      : "",
+               wait_policy_description());
   try {
     const RunSummary summary = run(options);
     fmt::print("{}{}results: {}/results.h5, {}/summary.json\n", summary.to_text(),

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "run/experiment.hpp"
+#include "run/thread_tuner.hpp"
 
 namespace CLI {
 class App;
@@ -21,6 +22,11 @@ struct SessionArgs {
   bool profile = false;
   std::string inject_nan;   // "STEP:ID", fault injection for tests (hidden)
 };
+
+// The threads of a run: `requested` (--threads) fixed, or the budget of the
+// process (base/thread_budget.hpp), which the run may lower while fewer
+// threads run faster.
+ThreadPlan thread_plan(int requested);
 
 // Adds --threads, --checkpoint-every, --keep and --quiet to a subcommand.
 void add_session_options(CLI::App& cmd, SessionArgs& args);

@@ -107,6 +107,7 @@ void list_study(const Study& study) {
 // Each sweep's cases, run in DIR/<sweep> from the sweep file written there.
 std::vector<SweepTask> sweep_tasks(const Study& study, const std::string& out) {
   std::vector<SweepTask> tasks;
+  tasks.reserve(study.sweeps.size());
   for (const StudySweep& s : study.sweeps)
     tasks.push_back({&s.sweep, (fs::path(out) / s.name / "sweep.toml").string(),
                      (fs::path(out) / s.name).string()});

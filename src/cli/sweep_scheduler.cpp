@@ -10,9 +10,10 @@
 
 #include <fmt/format.h>
 
+#include "base/process_pool.hpp"
 #include "base/progress.hpp"
 #include "base/stop_signal.hpp"
-#include "base/process_pool.hpp"
+#include "base/thread_budget.hpp"
 #include "io/json.hpp"
 #include "study/sweep_layout.hpp"
 #include "study/sweep_run.hpp"
@@ -158,7 +159,7 @@ void launch_ready(const std::vector<Job>& jobs, std::vector<std::size_t>& pendin
 }  // namespace
 
 int default_jobs(int threads) {
-  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / std::max(1, threads));
+  return std::max(1, thread_budget().threads / std::max(1, threads));
 }
 
 ScheduleOutcome run_cases(const std::vector<SweepTask>& tasks, const CaseSchedule& s) {

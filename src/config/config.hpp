@@ -166,9 +166,9 @@ struct Setting {
   std::string key, value, where;
 };
 
-// `config` with the settings applied in order, checked and validated as a
+// `base` with the settings applied in order, checked and validated as a
 // config with those `--set` overrides would be: the same messages.
-Config apply_settings(const Config& config, const std::vector<Setting>& settings);
+Config apply_settings(const Config& base, const std::vector<Setting>& settings);
 
 // The resolved config as TOML, every key present, with units as comments.
 std::string to_toml(const Config& config);

@@ -166,6 +166,7 @@ void Group::write_strings(const std::string& name, const std::vector<std::string
                        path_, operation),
                  H5Dclose);
   std::vector<const char*> text;
+  text.reserve(values.size());
   for (const std::string& v : values) text.push_back(v.c_str());
   if (!text.empty())
     check(H5Dwrite(dataset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), path_,

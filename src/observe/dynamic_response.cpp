@@ -12,9 +12,9 @@ Harmonic first_harmonic(std::span<const double> t, std::span<const double> y, do
   std::array<double, 3> r{};
   for (std::size_t j = 0; j < t.size(); ++j) {
     const double basis[3] = {1.0, std::sin(omega * t[j]), std::cos(omega * t[j])};
-    for (int p = 0; p < 3; ++p) {
-      r[static_cast<std::size_t>(p)] += basis[p] * y[j];
-      for (int q = 0; q < 3; ++q) m[static_cast<std::size_t>(3 * p + q)] += basis[p] * basis[q];
+    for (std::size_t p = 0; p < 3; ++p) {
+      r[p] += basis[p] * y[j];
+      for (std::size_t q = 0; q < 3; ++q) m[3 * p + q] += basis[p] * basis[q];
     }
   }
   // Cramer's rule on the symmetric 3x3 system.

@@ -9,4 +9,5 @@ vt_module(run
     run_loop.cpp
     run_outputs.cpp
     run_summary.cpp
+    thread_tuner.cpp
 )

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "base/stop_signal.hpp"
+#include "base/wait_policy.hpp"
 #include "observe/energy_balance.hpp"
 #include "observe/macroscopic.hpp"
 
@@ -62,7 +63,8 @@ RunLoop::RunLoop(const Config& config, Simulation& sim, Protocol& protocol, RunR
       first_step_(sim.step),
       outputs_(out_dir_checked(options, sim), config, sim, start, record_,
                options.keep_checkpoints),
-      checkpoint_clock_(options.checkpoints, sim.step, sim.dt) {}
+      checkpoint_clock_(options.checkpoints, sim.step, sim.dt),
+      tuner_(options.threads) {}
 
 RunSummary RunLoop::run() {
   if (options_.progress) options_.progress->begin(stage_label());
@@ -106,6 +108,8 @@ void RunLoop::step() {
     if (outputs_.sample_due(sim_, stage_ended)) last_ = sample();
     outputs_.snapshot(sim_, stage_ended);
   }
+  if (const std::string note = tuner_.after_step(); !note.empty() && options_.progress)
+    options_.progress->note(note);
   if (options_.progress && (sim_.step & 63) == 0) report_progress();
   if (stage_ended) {
     end_stage(label);
@@ -155,6 +159,7 @@ void RunLoop::end_stage(const std::string& label) {
     if (!protocol_.finished()) options_.progress->begin(stage_label());
   }
   checkpoint(stage_checkpoint_name(label));
+  tuner_.stage_changed();
 }
 
 void RunLoop::report_progress() {
@@ -174,7 +179,17 @@ std::string RunLoop::checkpoint(const std::string& name) {
     path = outputs_.checkpoint(name, config_, sim_, protocol_.state, record_now());
   }
   checkpoint_clock_.written(sim_.step, session_seconds());
+  tuner_.discard_window();
   return path;
+}
+
+// The session's threads: the plan's count (the tuner may have used fewer
+// by the end) and what the machine did.
+void RunLoop::describe_host(RunSummary& summary) const {
+  const ThreadReport& r = tuner_.report();
+  if (options_.threads.threads > 0) summary.threads = options_.threads.threads;
+  summary.host = {options_.threads.source, wait_policy_description(), options_.threads.tuned,
+                  r.threads_final, r.switches, r.oversubscribed_seconds};
 }
 
 void RunLoop::record_failure(const std::exception& error) {
@@ -183,14 +198,16 @@ void RunLoop::record_failure(const std::exception& error) {
                                           sim_.step - first_step_);
   summary.status = "failed";
   summary.error = error.what();
+  describe_host(summary);
   outputs_.flush_after_failure();
   outputs_.write_summary(summary);
 }
 
 RunSummary RunLoop::finish() {
-  const RunSummary summary =
+  RunSummary summary =
       summarize_completed(config_, sim_, protocol_.state, record_,
                           record_.wall_seconds + session_seconds(), sim_.step - first_step_);
+  describe_host(summary);
   outputs_.flush();
   outputs_.write_summary(summary);
   return summary;
@@ -203,6 +220,7 @@ RunSummary RunLoop::stop_early() {
                                           record_.wall_seconds + session_seconds(),
                                           sim_.step - first_step_);
   summary.status = "stopped";
+  describe_host(summary);
   summary.stopped_at = point_name(options_.stop_at);
   outputs_.flush();
   outputs_.write_summary(summary);

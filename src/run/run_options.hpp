@@ -9,6 +9,7 @@
 #include "checkpoint/checkpoint_schedule.hpp"
 #include "protocol/fork_points.hpp"
 #include "run/fault_injection.hpp"
+#include "run/thread_tuner.hpp"
 
 namespace vt {
 
@@ -18,6 +19,9 @@ struct RunOptions {
   CheckpointSchedule checkpoints;
   int keep_checkpoints = 3;
   FaultInjection fault;         // tests only
+  // The threads of the run; the default (0 threads) leaves OpenMP's count
+  // as it is and fixed.
+  ThreadPlan threads{0, false, ""};
   // Where to stop before the protocol's end (a sweep's shared compaction):
   // EndOfCompaction or PointA, after that state's checkpoint; Never: at the end.
   ProtocolPoint stop_at = ProtocolPoint::Never;

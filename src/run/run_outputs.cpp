@@ -26,6 +26,7 @@ std::vector<SeriesTable> result_tables() {
 
 std::vector<std::size_t> widths_of(const std::vector<SeriesTable>& tables) {
   std::vector<std::size_t> widths;
+  widths.reserve(tables.size());
   for (const SeriesTable& t : tables) widths.push_back(t.columns.size());
   return widths;
 }

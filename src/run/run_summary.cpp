@@ -163,6 +163,12 @@ Json RunSummary::to_json() const {
   j["wall_seconds"] = wall_seconds;
   j["particle_steps_per_second"] = particle_steps_per_second();
   j["neighbor_builds"] = neighbor_builds;
+  j["host"] = {{"threads_source", host.threads_source},
+               {"wait_policy", host.wait_policy},
+               {"threads_tuned", host.threads_tuned},
+               {"threads_final", host.threads_final},
+               {"thread_switches", host.thread_switches},
+               {"oversubscribed_seconds", host.oversubscribed_seconds}};
   Json profile = Json::object();
   for (const auto& [name, seconds] : times.named()) profile[name] = seconds;
   j["profile_seconds"] = profile;

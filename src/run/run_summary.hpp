@@ -48,6 +48,16 @@ struct RunSummary {
   double wall_seconds = 0.0;
   std::int64_t neighbor_builds = 0;
   StageTimes times;                     // this session's step breakdown
+  // What the machine did to this session: where the thread count came
+  // from, how the threads waited, what the tuner chose. summary.json's
+  // "host", which compares with nothing of another run.
+  struct Host {
+    std::string threads_source, wait_policy;
+    bool threads_tuned = false;
+    int threads_final = 1, thread_switches = 0;
+    double oversubscribed_seconds = 0.0;
+  };
+  Host host;
   std::int64_t session_steps = 0;       // steps run in this session
 
   double particle_steps_per_second() const;

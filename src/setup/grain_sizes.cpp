@@ -97,13 +97,13 @@ Gradation gradation_of(const Config::Particles& p) {
   return {{2.0 * p.radius}, {100.0}};
 }
 
-std::vector<double> draw_radii(const Gradation& g, std::int64_t count, std::uint64_t seed) {
+std::vector<double> draw_radii(const Gradation& curve, std::int64_t count, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   auto uniform = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
   // The cumulative number weights of the step and the segments.
-  std::vector<double> cumulative{step_weight(g)};
-  for (std::size_t k = 0; k + 1 < g.diameter.size(); ++k)
-    cumulative.push_back(cumulative.back() + segment_weight(g, k));
+  std::vector<double> cumulative{step_weight(curve)};
+  for (std::size_t k = 0; k + 1 < curve.diameter.size(); ++k)
+    cumulative.push_back(cumulative.back() + segment_weight(curve, k));
   std::vector<double> radii;
   radii.reserve(static_cast<std::size_t>(count));
   for (std::int64_t n = 0; n < count; ++n) {
@@ -111,41 +111,42 @@ std::vector<double> draw_radii(const Gradation& g, std::int64_t count, std::uint
     const auto segment = static_cast<std::size_t>(
         std::upper_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin());
     if (segment == 0 || segment >= cumulative.size()) {
-      radii.push_back(0.5 * g.diameter[segment == 0 ? 0 : g.diameter.size() - 1]);
+      radii.push_back(0.5 * curve.diameter[segment == 0 ? 0 : curve.diameter.size() - 1]);
       continue;
     }
     // Inverse of the d^-3 number density over the segment.
-    const double d0 = g.diameter[segment - 1], d1 = g.diameter[segment];
+    const double d0 = curve.diameter[segment - 1], d1 = curve.diameter[segment];
     const double a = 1.0 / (d0 * d0), b = 1.0 / (d1 * d1);
     radii.push_back(0.5 / std::sqrt(a - uniform() * (a - b)));
   }
   return radii;
 }
 
-double mean_diameter_cubed(const Gradation& g) {
+double mean_diameter_cubed(const Gradation& curve) {
   // Over a segment the number density goes as d^-3, so the mean of d^3 is
   // the segment's length over its d^-3 integral.
-  double weight = step_weight(g), moment = weight * std::pow(g.diameter[0], 3);
-  for (std::size_t k = 0; k + 1 < g.diameter.size(); ++k) {
-    const double w = segment_weight(g, k);
+  double weight = step_weight(curve), moment = weight * std::pow(curve.diameter[0], 3);
+  for (std::size_t k = 0; k + 1 < curve.diameter.size(); ++k) {
+    const double w = segment_weight(curve, k);
     if (w <= 0.0) continue;
-    const double d0 = g.diameter[k], d1 = g.diameter[k + 1];
+    const double d0 = curve.diameter[k], d1 = curve.diameter[k + 1];
     weight += w;
     moment += w * (d1 - d0) / (0.5 * (1.0 / (d0 * d0) - 1.0 / (d1 * d1)));
   }
   return moment / weight;
 }
 
-double passing_diameter(const Gradation& g, double percent) {
-  if (percent <= g.passing.front()) return g.diameter.front();
-  for (std::size_t k = 0; k + 1 < g.diameter.size(); ++k)
-    if (percent <= g.passing[k + 1] && g.passing[k + 1] > g.passing[k])
-      return g.diameter[k] + (percent - g.passing[k]) / (g.passing[k + 1] - g.passing[k]) *
-                                 (g.diameter[k + 1] - g.diameter[k]);
-  return g.diameter.back();
+double passing_diameter(const Gradation& curve, double percent) {
+  if (percent <= curve.passing.front()) return curve.diameter.front();
+  for (std::size_t k = 0; k + 1 < curve.diameter.size(); ++k)
+    if (percent <= curve.passing[k + 1] && curve.passing[k + 1] > curve.passing[k])
+      return curve.diameter[k] + (percent - curve.passing[k]) /
+                                     (curve.passing[k + 1] - curve.passing[k]) *
+                                     (curve.diameter[k + 1] - curve.diameter[k]);
+  return curve.diameter.back();
 }
 
-Gradation gradation_of_sample(std::span<const double> radii) {
+Gradation gradation_of_specimen(std::span<const double> radii) {
   std::vector<double> d;
   for (const double r : radii) d.push_back(2.0 * r);
   std::sort(d.begin(), d.end());
@@ -167,7 +168,7 @@ Gradation gradation_of_sample(std::span<const double> radii) {
 
 GrainStatistics grain_statistics(std::span<const double> radii) {
   if (radii.empty()) return {};
-  const Gradation g = gradation_of_sample(radii);
+  const Gradation g = gradation_of_specimen(radii);
   GrainStatistics s{passing_diameter(g, 10.0), passing_diameter(g, 50.0),
                     passing_diameter(g, 60.0), 0.0};
   s.uniformity = s.d60 / s.d10;

@@ -43,7 +43,7 @@ double mean_diameter_cubed(const Gradation& curve);
 double passing_diameter(const Gradation& curve, double percent);
 
 // The curve of a specimen actually made, from its radii.
-Gradation gradation_of_sample(std::span<const double> radii);
+Gradation gradation_of_specimen(std::span<const double> radii);
 
 struct GrainStatistics {
   double d10 = 0.0, d50 = 0.0, d60 = 0.0;  // m

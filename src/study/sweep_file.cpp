@@ -367,7 +367,7 @@ Sweep load_sweep(const std::string& path) {
   sweep.seeds = reader.seeds(sweep.base.random.seed);
   number_cases(reader, sweep, key_places(reader, sweep));
   std::vector<std::string> varied = sweep.key_names();
-  if (sweep.strain_amplitude) varied.push_back("vibration.amplitude");
+  if (sweep.strain_amplitude) varied.emplace_back("vibration.amplitude");
   sweep.fork_point = shared_fork_point(varied);
   return sweep;
 }

@@ -50,7 +50,7 @@ bool base_done(const Sweep& sweep, const std::string& base_dir, const std::strin
 std::string ensure_fork_state(const Sweep& sweep, const std::string& out, std::int64_t seed,
                               const RunOptions& options, double timeout, std::FILE* log) {
   const std::string base_dir = sweep_base_dir(out, seed);
-  const std::string state = sweep_fork_state(out, seed, sweep.fork_point);
+  std::string state = sweep_fork_state(out, seed, sweep.fork_point);
   const Config config = sweep.base_config(seed);
   RunOptions base_options = options;
   if (sweep.fork_point == ProtocolPoint::EndOfCompaction) base_options.stop_at = sweep.fork_point;

@@ -307,11 +307,12 @@ void expect_series_continues(const std::string& expected_path, const std::string
 
 // Wall-clock and per-session profile fields, which may differ between two
 // runs of the same physics (parallel regions and barriers per step average
-// over the session and depend on the thread count).
+// over the session and depend on the thread count; `host` is what the
+// machine did to the session).
 bool is_wall_clock(const std::string& path) {
   static const std::set<std::string> top = {
-      "wall_seconds",      "particle_steps_per_second", "threads",        "profile_seconds",
-      "parallel_regions_per_step", "barriers_per_step", "serial_fraction"};
+      "wall_seconds",      "particle_steps_per_second", "threads",         "profile_seconds",
+      "parallel_regions_per_step", "barriers_per_step", "serial_fraction", "host"};
   if (top.count(path)) return true;
   return path.starts_with("stages.") && path.ends_with(".wall_seconds");
 }

@@ -25,7 +25,7 @@ struct ThreadCount {
 
 }  // namespace
 
-TEST(Determinism, BitwiseEqualStateWithOneToFourThreads) {
+TEST(Determinism, BitwiseEqualStateWithOneToFourThreadsAndAChangingCount) {
   // Start from a dense, sheared state with thousands of contacts (the
   // beginning of compaction is a dilute gas and would prove little).
   vt::Config config;
@@ -35,11 +35,16 @@ TEST(Determinism, BitwiseEqualStateWithOneToFourThreads) {
   for (int s = 0; s < 500; ++s) protocol.advance();
   const vt::ProtocolState saved = protocol.state;
 
+  // `threads` for every step, or (0) a count that changes from step to step,
+  // as the thread tuner may change it (run/thread_tuner.hpp).
   auto run = [&](int threads) {
-    ThreadCount scope(threads);
+    ThreadCount scope(threads > 0 ? threads : 1);
     vt::Simulation sim = start;
     vt::Protocol p(config, sim, saved);
-    for (int s = 0; s < 2000; ++s) p.advance();
+    for (int s = 0; s < 2000; ++s) {
+      if (threads == 0) omp_set_num_threads(1 + (s * 7 / 3) % 4);
+      p.advance();
+    }
     return sim;
   };
   const vt::Simulation one = run(1);
@@ -47,7 +52,7 @@ TEST(Determinism, BitwiseEqualStateWithOneToFourThreads) {
   for (double u : one.pairs.overlap) touching += u > 0.0;
   EXPECT_GT(touching, 2500u);
   EXPECT_GE(one.neighbors.builds() - start.neighbors.builds(), 1);
-  for (int threads : {2, 3, 4}) {
+  for (int threads : {2, 3, 4, 0}) {
     const vt::Simulation other = run(threads);
     const auto& p = one.particles;
     const auto& q = other.particles;

@@ -48,7 +48,7 @@ struct Limits {
 };
 
 // Runs `argv` (argv[0] a path) with stdout/stderr captured in `dir`, the
-// environment plus OMP_WAIT_POLICY=PASSIVE, SIGXFSZ ignored and the limits
+// environment, SIGXFSZ ignored and the limits
 // set in the child, waiting at most `seconds` (then SIGKILL, timed_out).
 CliResult run_program(const ScratchDir& dir, const std::vector<std::string>& argv_text,
                       const Limits& limits = {}, double seconds = kRunSeconds) {
@@ -56,9 +56,7 @@ CliResult run_program(const ScratchDir& dir, const std::vector<std::string>& arg
   const std::string err_path = dir.file(next_capture_name("stderr"));
   std::vector<std::string> args = argv_text;
   std::vector<std::string> env_text;
-  for (char** e = environ; e != nullptr && *e != nullptr; ++e)
-    if (std::string(*e).rfind("OMP_WAIT_POLICY=", 0) != 0) env_text.emplace_back(*e);
-  env_text.emplace_back("OMP_WAIT_POLICY=PASSIVE");
+  for (char** e = environ; e != nullptr && *e != nullptr; ++e) env_text.emplace_back(*e);
   std::vector<char*> argv, envp;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);

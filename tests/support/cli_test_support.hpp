@@ -93,13 +93,13 @@ inline std::string next_capture_name(const std::string& what) {
 }
 
 // Runs `vibrotriax ARGS...` through the shell with stdout and stderr captured
-// into files in `dir` (fresh names on every call).
-inline CliResult run_cli(const ScratchDir& dir, const std::vector<std::string>& args) {
+// into files in `dir` (fresh names on every call), after `prefix` (shell
+// words such as "taskset -c 0 env OMP_NUM_THREADS=1") when given.
+inline CliResult run_cli(const ScratchDir& dir, const std::vector<std::string>& args,
+                         const std::string& prefix = "") {
   const std::string out_path = dir.file(next_capture_name("stdout"));
   const std::string err_path = dir.file(next_capture_name("stderr"));
-  // Passive OpenMP waiting unless the caller chose otherwise: spinning
-  // barriers crawl when the machine is busy (as under a parallel ctest).
-  std::string command = "OMP_WAIT_POLICY=\"${OMP_WAIT_POLICY:-PASSIVE}\" " + shell_quote(kCli);
+  std::string command = (prefix.empty() ? "" : prefix + " ") + shell_quote(kCli);
   // Appended piece by piece: `" " + std::string&&` trips GCC 12's -Wrestrict.
   for (const std::string& arg : args) command.append(" ").append(shell_quote(arg));
   command.append(" >").append(shell_quote(out_path));
@@ -128,12 +128,7 @@ class CliProcess {
     std::vector<std::string> argv_text{kCli};
     argv_text.insert(argv_text.end(), args.begin(), args.end());
     std::vector<std::string> env_text;
-    bool has_wait_policy = false;
-    for (char** e = environ; e != nullptr && *e != nullptr; ++e) {
-      env_text.emplace_back(*e);
-      has_wait_policy = has_wait_policy || env_text.back().rfind("OMP_WAIT_POLICY=", 0) == 0;
-    }
-    if (!has_wait_policy) env_text.emplace_back("OMP_WAIT_POLICY=PASSIVE");
+    for (char** e = environ; e != nullptr && *e != nullptr; ++e) env_text.emplace_back(*e);
     std::vector<char*> argv, envp;
     for (std::string& a : argv_text) argv.push_back(a.data());
     argv.push_back(nullptr);

@@ -51,7 +51,7 @@ void write_checkpoint_stream(ByteSink& out, VerifiedCheckpoint& v);
 void write_error_stream(ByteSink& out, const std::string& message);
 
 // The longest error message the parent takes.
-inline constexpr std::size_t kStreamMessageBytes = 64 * 1024;
+inline constexpr std::size_t kStreamMessageBytes = std::size_t{64} * 1024;
 
 struct StreamAnswer {
   std::optional<VerifiedCheckpoint> checkpoint;  // or

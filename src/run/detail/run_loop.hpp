@@ -18,6 +18,7 @@
 #include "run/detail/run_outputs.hpp"
 #include "run/run_options.hpp"
 #include "run/run_summary.hpp"
+#include "run/thread_tuner.hpp"
 
 namespace vt {
 
@@ -60,6 +61,8 @@ class RunLoop {
   RunOutputs outputs_;
   CheckpointClock checkpoint_clock_;
   Observation last_;  // the latest sample
+  ThreadTuner tuner_;
+  void describe_host(RunSummary& summary) const;
 };
 
 }  // namespace vt
