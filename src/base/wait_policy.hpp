@@ -13,7 +13,9 @@
 
 namespace vt {
 
-// The spin count vibrotriax sets when the user set none.
+// The spin count vibrotriax sets when the user set none. (Under valgrind
+// the re-execution runs natively, valgrind not following it: a profiling
+// script sets GOMP_SPINCOUNT itself.)
 inline constexpr long kSpinCount = 1000;
 
 // libgomp reads its variables once, as it loads, before main: so when

@@ -64,6 +64,11 @@ class Writer {
   void text(const std::string& name, const std::string& v) { file_.set_attribute(name, v); }
   // Writes every field of every format.
   template <class Fields> void since(std::int64_t, Fields&& fields) { fields(); }
+  // Fields only some states have (a law's): written where `present`, the
+  // first of them named `name`.
+  template <class Fields> void optional(const std::string&, bool present, Fields&& fields) {
+    if (present) fields();
+  }
   void require(bool, const char*) const {}
   void stages(const std::vector<StageRecord>& stages) { write_stages(*this, stages); }
 
@@ -122,6 +127,10 @@ class Reader {
   // Fields added in `format`: read only from files of that format on.
   template <class Fields> void since(std::int64_t format, Fields&& fields) {
     if (format_ >= format) fields();
+  }
+  // Fields only some states have: read where the file has the first.
+  template <class Fields> void optional(const std::string& name, bool, Fields&& fields) {
+    if (file_.has(name)) fields();
   }
   void require(bool condition, const char* why) const {
     if (!condition) corrupt(why);

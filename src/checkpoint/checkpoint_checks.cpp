@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "io/checksum.hpp"
+#include "setup/specimen.hpp"
 #include "setup/specimen_checks.hpp"
 
 namespace vt {
@@ -146,6 +147,37 @@ void share_alike_constants(Checkpoint& c, const std::string& path) {
   share(c.sim.wall_contacts, alike_wall_constants(c.sim.particles, c.sim.material), "wall");
 }
 
+// The law's parts that the config holds (material_of), and the slots' law
+// from them; the stored ratios k_t / k_n stay the file's. The state a law
+// carries must be there, for every slot, exactly when the config has it.
+void set_law_from_config(Checkpoint& c, const std::string& path) {
+  const Material m = material_of(c.config);
+  Material& own = c.sim.material;
+  own.yade_dashpot = m.yade_dashpot;
+  own.hertz_mindlin = m.hertz_mindlin;
+  own.poisson = m.poisson;
+  own.wall_poisson = m.wall_poisson;
+  own.mindlin_rescale = m.mindlin_rescale;
+  own.rolling_friction = m.rolling_friction;
+  own.rolling_damping = m.rolling_damping;
+  const auto set = [&](auto& contacts, const SlotRatios& ratios, const char* what) {
+    const double stored_ratio = contacts.law.tangential_ratio;
+    contacts.law = slot_law(own, ratios);
+    contacts.law.tangential_ratio = stored_ratio;
+    const std::size_t n = contacts.size();
+    const auto sized = [&](std::initializer_list<const AlignedVector<double>*> arrays, bool kept) {
+      for (const auto* a : arrays)
+        if (a->size() != (kept ? n : 0))
+          corrupt(path, fmt::format("the {} slots' law state does not match its config's law", what));
+    };
+    sized({&contacts.tdx, &contacts.tdy, &contacts.tdz}, own.hertz_mindlin);
+    sized({&contacts.mrx, &contacts.mry, &contacts.mrz, &contacts.rdx, &contacts.rdy, &contacts.rdz},
+          contacts.law.rolling());
+  };
+  set(c.sim.pairs, pair_ratios(own), "pair");
+  set(c.sim.wall_contacts, wall_ratios(own), "wall");
+}
+
 Checkpoint checked_checkpoint(CheckpointParts& parts, const std::string& path) {
   Checkpoint c = std::move(parts.checkpoint);
   try {
@@ -161,11 +193,11 @@ Checkpoint checked_checkpoint(CheckpointParts& parts, const std::string& path) {
   NeighborState& n = parts.neighbors;
   c.sim.neighbors.restore(n.skin, n.reorder_every, std::move(n.last));
   // Set by the config, and not stored (a state of a version before them
-  // has neither): Yade's servo limit and dashpot.
+  // has none): Yade's servo limit and dashpot, the contact law beyond the
+  // linear one's constants, rolling resistance.
   c.sim.particles.density = c.config.particles.density;
   c.sim.servo.limit_before_filter = c.config.servo.limit == ServoLimit::before_filter;
-  c.sim.material.yade_dashpot = c.config.particles.dashpot == Dashpot::yade;
-  c.sim.pairs.yade_dashpot = c.sim.wall_contacts.yade_dashpot = c.sim.material.yade_dashpot;
+  set_law_from_config(c, path);
   check_consistency(c, parts.masses, path);
   share_alike_constants(c, path);
   // Sized as the engine keeps them (a format-2 file has no dashpot forces:

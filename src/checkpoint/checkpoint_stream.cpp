@@ -83,6 +83,11 @@ class StreamWriter {
   template <class Fields> void since(std::int64_t format, Fields&& fields) {
     if (format_ >= format) fields();
   }
+  // A record says whether the fields follow.
+  template <class Fields> void optional(const std::string& name, bool present, Fields&& fields) {
+    value(name + "?", std::int64_t{present ? 1 : 0});
+    if (present) fields();
+  }
   void require(bool, const char*) const {}
   void stages(const std::vector<StageRecord>& stages) { write_stages(*this, stages); }
 
@@ -166,6 +171,12 @@ class StreamReader {
   }
   template <class Fields> void since(std::int64_t format, Fields&& fields) {
     if (format_ >= format) fields();
+  }
+  template <class Fields> void optional(const std::string& name, bool, Fields&& fields) {
+    std::int64_t present = 0;
+    value(name + "?", present);
+    if (present != 0 && present != 1) corrupt(fmt::format("'{}?' is neither 0 nor 1", name));
+    if (present == 1) fields();
   }
   void require(bool condition, const char* why) const {
     if (!condition) corrupt(why);

@@ -22,6 +22,9 @@ enum class ServoLimit { after_filter, before_filter };
 // A coordinate axis; its value is the axis' index.
 enum class Axis { x, y, z };
 enum class VibrationMode { strain_rate, axial_stress };
+// The contact law (docs/model.md section 2): the linear spring-dashpot of
+// the study, or Hertz-Mindlin with restitution damping.
+enum class ContactLaw { linear, hertz_mindlin };
 
 template <class T>
 struct ChoiceNames;
@@ -44,6 +47,10 @@ struct ChoiceNames<Axis> {
 template <>
 struct ChoiceNames<VibrationMode> {
   static constexpr std::array<std::string_view, 2> names{"strain_rate", "axial_stress"};
+};
+template <>
+struct ChoiceNames<ContactLaw> {
+  static constexpr std::array<std::string_view, 2> names{"linear", "hertz_mindlin"};
 };
 
 // An enum class with names.

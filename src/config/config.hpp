@@ -49,6 +49,20 @@ struct Config {
     // v_n (R_a + R_b) / (R_a + R_b - u_n), as Yade's ScGeom::getIncidentVel
     // does by default (avoidGranularRatcheting; 2r / (2r - u_n) at a wall).
     Dashpot dashpot = Dashpot::linear;
+    // "linear": the study's spring-dashpot; "hertz_mindlin": Hertz normal
+    // force, Mindlin's no-slip tangential stiffness (the stored force
+    // rescaled on unloading unless mindlin_rescale is false), damping from
+    // the restitution coefficient (docs/model.md section 2.2).
+    ContactLaw contact_law = ContactLaw::linear;
+    double poisson = 0.3;               // Poisson ratio nu of the spheres (Hertz-Mindlin)
+    // The coefficient of restitution e of a normal impact; 0: from
+    // damping_ratio (one or the other, never both).
+    double restitution = 0.0;
+    bool mindlin_rescale = true;
+    // Rolling resistance (docs/model.md section 2.3): mu_r, 0 for none, and
+    // the viscous part's damping ratio.
+    double rolling_friction = 0.0;
+    double rolling_damping = 0.0;
     bool operator==(const Particles&) const = default;
   } particles;
 
@@ -58,6 +72,7 @@ struct Config {
     LengthOrAuto size = 0.3;
     double wall_friction = 0.0;
     double wall_young = 1e8;            // Pa
+    double wall_poisson = 0.3;          // Poisson ratio of the walls (Hertz-Mindlin)
     bool operator==(const Cell&) const = default;
   } cell;
 

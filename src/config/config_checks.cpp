@@ -27,6 +27,22 @@ void check_size_distribution(const Config& config, const std::string& where) {
         where));
 }
 
+// The contact law's keys against each other: the damping given once, and
+// Yade's dashpot only on its own (linear) law.
+void check_contact_law(const Config& config, const std::string& where) {
+  const auto& p = config.particles;
+  if (p.restitution > 0.0 && p.damping_ratio != Config::Particles{}.damping_ratio)
+    throw ConfigError(fmt::format(
+        "{}particles.restitution = {} and particles.damping_ratio = {}: give the damping one way, "
+        "the restitution coefficient or the damping ratio",
+        where, toml_value(p.restitution), toml_value(p.damping_ratio)));
+  if (p.contact_law == ContactLaw::hertz_mindlin && p.dashpot == Dashpot::yade)
+    throw ConfigError(fmt::format(
+        "{}particles.dashpot = \"yade\" is Yade's linear law's: with particles.contact_law = "
+        "\"hertz_mindlin\" it must be \"linear\"",
+        where));
+}
+
 void check_vibration(const Config& config, const std::string& where) {
   const auto& vibration = config.vibration;
   const double window = vibration.window_periods / vibration.frequency;
@@ -62,6 +78,7 @@ void validate_config(const Config& config, const std::string& source) {
         "{}cell.size = \"auto\" sizes the cell of a random cloud; with particles.initial_file "
         "give the cell's side in m",
         where));
+  check_contact_law(config, where);
   check_vibration(config, where);
 }
 

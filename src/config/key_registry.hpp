@@ -34,6 +34,9 @@ constexpr Range kNonNegative{0.0, false};
 constexpr Range kParticleCount{1.0, false, static_cast<double>(kMaxParticles), false};
 constexpr Range kFraction{0.0, false, 1.0, true};      // [0, 1)
 constexpr Range kOpenFraction{0.0, true, 1.0, true};   // (0, 1)
+constexpr Range kClosedFraction{0.0, false, 1.0, false};  // [0, 1]
+// A stable isotropic solid's: -1 < nu < 1/2.
+constexpr Range kPoisson{-1.0, true, 0.5, true};
 
 struct KeyInfo {
   std::string_view name;         // "section.field"
@@ -70,10 +73,22 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
          "CSV packing of x,y,z,r rows; empty: random cloud");
   VT_KEY(particles, dashpot, "", kAnyValue,
          "\"linear\": c_n v_n; \"yade\": c_n v_n (R_a + R_b) / (R_a + R_b - u_n), Yade's default");
+  VT_KEY(particles, contact_law, "", kAnyValue,
+         "\"linear\" (spring-dashpot) or \"hertz_mindlin\" (Hertz, Mindlin, restitution damping)");
+  VT_KEY(particles, poisson, "1", kPoisson, "Poisson ratio nu of the spheres (hertz_mindlin)");
+  VT_KEY(particles, restitution, "1", kClosedFraction,
+         "restitution coefficient e of a normal impact; 0: from damping_ratio");
+  VT_KEY(particles, mindlin_rescale, "", kAnyValue,
+         "hertz_mindlin: the stored tangential force scaled by a / a_prev on unloading");
+  VT_KEY(particles, rolling_friction, "1", kNonNegative,
+         "rolling resistance coefficient mu_r (torque cap mu_r R* |F_n|); 0: none");
+  VT_KEY(particles, rolling_damping, "1", kNonNegative,
+         "damping ratio of the rolling resistance's viscous part");
   VT_KEY(cell, size, "m", kPositive,
          "initial cube side L0, or \"auto\": the reference's initial solid fraction 0.1862");
   VT_KEY(cell, wall_friction, "1", kNonNegative, "wall friction coefficient");
   VT_KEY(cell, wall_young, "Pa", kPositive, "Young modulus of the walls");
+  VT_KEY(cell, wall_poisson, "1", kPoisson, "Poisson ratio of the walls (hertz_mindlin)");
   VT_KEY(compaction, pressure, "Pa", kPositive, "confining stress P, all phases");
   VT_KEY(compaction, stress_tolerance, "1", kPositive,
          "compaction ends when |sigma_i - P| / P is below this on every axis");

@@ -10,9 +10,11 @@ namespace vt {
 
 namespace {
 
-template <bool AllAlike, bool YadeDashpot>
+template <bool AllAlike, LawKind Law, bool Rolling>
 void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double friction,
-                 double dt, double* viscous_blocks, double* friction_blocks) {
+                 double dt, double* viscous_blocks, double* friction_blocks,
+                 double* rolling_blocks) {
+  constexpr bool kHertz = Law == LawKind::hertz_mindlin;
   // The six walls as scalars: the loop picks its wall's with two-way
   // selects, which vectorise. Indexing a small array would be a gather, and
   // without hardware gathers that stops the loop from vectorising at all.
@@ -32,9 +34,10 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
   const double* __restrict radius = p.radius.data();
   const double *__restrict kn = wc.kn.data(), *__restrict cn = wc.cn.data();
   const AlikeConstants alike = wc.alike.value_or(AlikeConstants{});
-  const double kt_per_kn = wc.tangential_ratio;
+  const double kt_per_kn = wc.law.tangential_ratio;
   const double inv_kt = inverse(kt_per_kn * alike.kn);
   const double inv_cn = inverse(alike.cn);
+  const SlotLaw law = wc.law;
   // The slot arrays as restrict locals, and their stores written out below
   // as in pair_forces: gathered into a struct with a store method (so both
   // loops share it), the step was 2 % slower at 10^3 spheres and on the
@@ -42,6 +45,12 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
   float* __restrict dashpot = wc.dashpot.data();
   double *__restrict ftx = wc.ftx.data(), *__restrict fty = wc.fty.data(),
          *__restrict ftz = wc.ftz.data();
+  double *__restrict tdx = wc.tdx.data(), *__restrict tdy = wc.tdy.data(),
+         *__restrict tdz = wc.tdz.data();
+  double *__restrict mrx = wc.mrx.data(), *__restrict mry = wc.mry.data(),
+         *__restrict mrz = wc.mrz.data();
+  double *__restrict rdx = wc.rdx.data(), *__restrict rdy = wc.rdy.data(),
+         *__restrict rdz = wc.rdz.data();
   double *__restrict overlap_out = wc.overlap.data(), *__restrict fn_out = wc.normal_force.data();
   double *__restrict fx = wc.fx.data(), *__restrict fy = wc.fy.data(), *__restrict fz = wc.fz.data();
   double *__restrict mx_out = wc.mx.data(), *__restrict my_out = wc.my.data(),
@@ -53,8 +62,8 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
   const ItemRange mine = thread_share(wc.size(), block);
   for (std::size_t first = mine.begin; first < mine.end; first += block) {
     const std::size_t last = std::min(mine.end, first + block);
-    double viscous = 0.0, friction_loss = 0.0;
-#pragma omp simd reduction(+ : viscous, friction_loss)
+    double viscous = 0.0, friction_loss = 0.0, rolling_loss = 0.0;
+#pragma omp simd reduction(+ : viscous, friction_loss, rolling_loss)
     for (std::size_t c = first; c < last; ++c) {
       const Index i = particle[c];
       const double r = AllAlike ? alike.radius : radius[i];
@@ -83,11 +92,48 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
       const double vrz = vz[i] - l * cz - (on_z ? (high ? vz_high : vz_low) : 0.0);
       const double spin_n = wx[i] * nx + wy[i] * ny + wz[i] * nz;
 
-      const double kt_c = kt_per_kn * kn_c;
-      // Yade's wall contact has both radii r.
-      const double cn_v = YadeDashpot ? cn_c * ((r + r) / (r + r - overlap)) : cn_c;
-      const ContactForce f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c,
-                                           kt_c, cn_v, friction, dt, ftx[c], fty[c], ftz[c]);
+      ContactForce f;
+      double kt_c;
+      if constexpr (kHertz) {
+        const double before = overlap_out[c];
+        const HertzForce h =
+            hertz_force(nx, ny, nz, overlap, before, vrx, vry, vrz, spin_n, kn_c, kt_per_kn, cn_c,
+                        law.tangential_damping_ratio, law.mindlin_rescale, friction, dt, ftx[c],
+                        fty[c], ftz[c], tdx[c], tdy[c], tdz[c]);
+        f = h.f;
+        kt_c = h.kt;
+        tdx[c] = h.tdx;
+        tdy[c] = h.tdy;
+        tdz[c] = h.tdz;
+        viscous += dashpot_work(dashpot[c], inverse(damping_now(law, cn_c, before)), f.vn) +
+                   2.0 * h.tangential_viscous;
+        friction_loss += f.friction * inverse(kt_c);
+      } else {
+        kt_c = kt_per_kn * kn_c;
+        // Yade's wall contact has both radii r.
+        const double cn_v = Law == LawKind::yade_linear ? cn_c * ((r + r) / (r + r - overlap)) : cn_c;
+        f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c, kt_c, cn_v, friction,
+                          dt, ftx[c], fty[c], ftz[c]);
+        viscous += dashpot_work(dashpot[c], AllAlike ? inv_cn : inverse(cn_c), f.vn);
+        // Alike slots share k_t: divided once per block.
+        friction_loss += AllAlike ? f.friction : f.friction * inverse(kt_c);
+      }
+      if constexpr (Rolling) {
+        // The wall does not turn, and is a plane of infinite radius. The
+        // sphere is the "a" of this torque: the slot keeps the one on it.
+        const RollingTorque m =
+            rolling_torque(nx, ny, nz, wx[i], wy[i], wz[i], spin_n, kt_c, r,
+                           1.4 * p.density * kSphereVolume * r * r * r * r * r, f.fn,
+                           law.rolling_friction, law.rolling_damping, dt, mrx[c], mry[c], mrz[c],
+                           rdx[c], rdy[c], rdz[c]);
+        mrx[c] = m.mx;
+        mry[c] = m.my;
+        mrz[c] = m.mz;
+        rdx[c] = m.dx;
+        rdy[c] = m.dy;
+        rdz[c] = m.dz;
+        rolling_loss += m.plastic + m.viscous * dt;
+      }
       ftx[c] = f.ftx;
       fty[c] = f.fty;
       ftz[c] = f.ftz;
@@ -99,13 +145,12 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
       mx_out[c] = f.mx;
       my_out[c] = f.my;
       mz_out[c] = f.mz;
-      viscous += dashpot_work(dashpot[c], AllAlike ? inv_cn : inverse(cn_c), f.vn);
       dashpot[c] = static_cast<float>(f.dashpot);
-      // Alike slots share k_t: divided once per block.
-      friction_loss += AllAlike ? f.friction : f.friction * inverse(kt_c);
     }
     viscous_blocks[first / block] = 0.5 * dt * viscous;
-    friction_blocks[first / block] = AllAlike ? friction_loss * inv_kt : friction_loss;
+    friction_blocks[first / block] =
+        AllAlike && !kHertz ? friction_loss * inv_kt : friction_loss;
+    if constexpr (Rolling) rolling_blocks[first / block] = rolling_loss;
   }
 }
 
@@ -120,32 +165,34 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
                                         : PairLoads::scalar;
   (loads == PairLoads::scalar ? pair_loop : pair_loop_with_gathers)(
       pc, p, friction, dt, mine, loads == PairLoads::gathers_prefetching,
-      dissipation.pair_viscous.data(), dissipation.pair_friction.data());
+      dissipation.pair_viscous.data(), dissipation.pair_friction.data(),
+      dissipation.pair_rolling.data());
 }
 
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
                          double friction, double dt, StepDissipation& dissipation) {
-  double* viscous = dissipation.wall_viscous.data();
-  double* lost = dissipation.wall_friction.data();
-  if (wc.yade_dashpot)
-    (wc.alike ? wall_forces<true, true> : wall_forces<false, true>)(wc, p, cell, friction, dt,
-                                                                     viscous, lost);
-  else if (wc.alike)
-    wall_forces<true, false>(wc, p, cell, friction, dt, viscous, lost);
-  else
-    wall_forces<false, false>(wc, p, cell, friction, dt, viscous, lost);
+  const auto pick = [&]<LawKind Law>() {
+    return wc.law.rolling()
+               ? (wc.alike ? wall_forces<true, Law, true> : wall_forces<false, Law, true>)
+               : (wc.alike ? wall_forces<true, Law, false> : wall_forces<false, Law, false>);
+  };
+  const auto loop = wc.law.hertz_mindlin ? pick.template operator()<LawKind::hertz_mindlin>()
+                    : wc.law.yade_dashpot ? pick.template operator()<LawKind::yade_linear>()
+                                          : pick.template operator()<LawKind::linear>();
+  loop(wc, p, cell, friction, dt, dissipation.wall_viscous.data(),
+       dissipation.wall_friction.data(), dissipation.wall_rolling.data());
 }
 
 void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt) {
   StepDissipation unused;
-  unused.fit(0, pc.size(), 0);
+  unused.fit(0, pc.size(), 0, pc.law.rolling());
   compute_pair_forces(pc, p, friction, dt, unused);
 }
 
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
                          double friction, double dt) {
   StepDissipation unused;
-  unused.fit(0, 0, wc.size());
+  unused.fit(0, 0, wc.size(), wc.law.rolling());
   compute_wall_forces(wc, p, cell, friction, dt, unused);
 }
 
@@ -156,8 +203,8 @@ void sum_wall_forces(const WallContacts& wc, Cell& cell) {
     if (wc.overlap[c] > 0.0) {
       Wall& w = cell.wall(wc.wall[c]);
       w.normal_force += wc.normal_force[c];
-      w.stiffness += wc.normal_stiffness(c);
-      w.damping += wc.normal_damping(c);
+      w.stiffness += wc.normal_stiffness_now(c);
+      w.damping += wc.normal_damping_now(c);
     }
 }
 

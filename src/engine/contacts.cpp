@@ -15,6 +15,14 @@ void size_constants(AlignedVector<double>& kn, AlignedVector<double>& cn, std::s
   }
 }
 
+// An array of the state only some laws have: sized with the slots, or freed.
+void size_or_free(AlignedVector<double>& v, bool kept, std::size_t n) {
+  if (kept)
+    v.resize(n, 0.0);
+  else
+    v = AlignedVector<double>();
+}
+
 }  // namespace
 
 void PairContacts::resize(std::size_t n) {
@@ -23,6 +31,8 @@ void PairContacts::resize(std::size_t n) {
   size_constants(kn, cn, n, alike);
   for (auto* v : {&ftx, &fty, &ftz, &overlap, &fx, &fy, &fz, &mx, &my, &mz}) v->resize(n, 0.0);
   dashpot.resize(n, 0.0f);
+  for (auto* v : {&tdx, &tdy, &tdz}) size_or_free(*v, law.hertz_mindlin, n);
+  for (auto* v : {&mrx, &mry, &mrz, &rdx, &rdy, &rdz}) size_or_free(*v, law.rolling(), n);
 }
 
 void WallContacts::resize(std::size_t n) {
@@ -32,6 +42,8 @@ void WallContacts::resize(std::size_t n) {
   for (auto* v : {&ftx, &fty, &ftz, &overlap, &normal_force, &fx, &fy, &fz, &mx, &my, &mz})
     v->resize(n, 0.0);
   dashpot.resize(n, 0.0f);
+  for (auto* v : {&tdx, &tdy, &tdz}) size_or_free(*v, law.hertz_mindlin, n);
+  for (auto* v : {&mrx, &mry, &mrz, &rdx, &rdy, &rdz}) size_or_free(*v, law.rolling(), n);
 }
 
 }  // namespace vt

@@ -8,11 +8,15 @@
 // fixed order, so forces are bitwise independent of the thread count.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "base/aligned_vector.hpp"
+#include "engine/contact_law.hpp"
 
 namespace vt {
 
@@ -30,20 +34,57 @@ struct AlikeConstants {
   double kn = 0.0, cn = 0.0;                     // N/m, N s/m
 };
 
+// What the law of every slot of a kind shares, set from the Material at each
+// neighbour build (Material: contact_law.hpp).
+struct SlotLaw {
+  double tangential_ratio = 0.0;          // k_t / k_n (Hertz-Mindlin: T / K)
+  double tangential_damping_ratio = 0.0;  // Hertz-Mindlin's c_t / c_n
+  bool yade_dashpot = false;              // Material::yade_dashpot
+  bool hertz_mindlin = false;
+  bool mindlin_rescale = true;
+  double rolling_friction = 0.0, rolling_damping = 0.0;
+  bool rolling() const { return rolling_friction > 0.0; }
+};
+
+inline SlotLaw slot_law(const Material& m, const SlotRatios& ratios) {
+  return {ratios.tangential, ratios.tangential_damping, m.yade_dashpot, m.hertz_mindlin,
+          m.mindlin_rescale,  m.rolling_friction,       m.rolling_damping};
+}
+
+// A Hertz-Mindlin slot's constants times the powers of its overlap u that
+// the law takes (a linear slot's as they are): u^(1/2) for the springs'
+// "k" (F_n = k u, k_t = ratio k), d(k u)/du = 3/2 k for the normal spring's
+// stiffness, u^(1/4) for the dashpot.
+inline double contact_stiffness(const SlotLaw& law, double k, double u) {
+  return law.hertz_mindlin ? k * std::sqrt(std::max(u, 0.0)) : k;
+}
+inline double stiffness_now(const SlotLaw& law, double k, double u) {
+  return law.hertz_mindlin ? 1.5 * contact_stiffness(law, k, u) : k;
+}
+inline double damping_now(const SlotLaw& law, double c, double u) {
+  return law.hertz_mindlin ? c * std::sqrt(std::sqrt(std::max(u, 0.0))) : c;
+}
+
 struct PairContacts {
   AlignedVector<Index> a, b;                     // particle storage indices, a < b
   // Contact constants (Ip2): one per slot, or none when all spheres are alike.
   AlignedVector<double> kn, cn;
   std::optional<AlikeConstants> alike;
-  // k_t / k_n, the same for every slot (E_T / E_N of docs/model.md section 2).
-  double tangential_ratio = 0.0;
-  bool yade_dashpot = false;                     // Material::yade_dashpot
-  AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on b, N
+  SlotLaw law;
+  // The tangential force on b, N, as applied (the persistent state of the
+  // linear law; Hertz-Mindlin's spring is it plus the dashpot's part td).
+  AlignedVector<double> ftx, fty, ftz;
   // The dashpot's force c_n v_n of the last step, N (0 where open): the
   // energy ledger counts its work a step late, against the velocity centred
   // on that step (energy_ledger.hpp). Single precision: it feeds only the
   // ledger, and 4 bytes per slot less.
   AlignedVector<float> dashpot;
+  // Hertz-Mindlin only (else empty): the tangential dashpot's force c_t v_t,
+  // so that the spring is F_t + td; carried with F_t.
+  AlignedVector<double> tdx, tdy, tdz;
+  // Rolling resistance only (else empty): the rolling torque on a as applied
+  // (on b: minus), N m, and its viscous part, so that the spring is mr + rd.
+  AlignedVector<double> mrx, mry, mrz, rdx, rdy, rdz;
   // Results of the current step (zero where the pair is not touching).
   AlignedVector<double> overlap;                 // u_n, m (negative: open)
   AlignedVector<double> fx, fy, fz;              // total force on b (on a: minus), N
@@ -58,7 +99,18 @@ struct PairContacts {
   std::size_t size() const { return a.size(); }
   double normal_stiffness(std::size_t c) const { return alike ? alike->kn : kn[c]; }
   double normal_damping(std::size_t c) const { return alike ? alike->cn : cn[c]; }
-  double tangential_stiffness(std::size_t c) const { return tangential_ratio * normal_stiffness(c); }
+  // The stiffnesses and the damping now, at the slot's overlap (the linear
+  // law's are constants; Hertz-Mindlin's grow with the overlap): the normal
+  // spring's dF/du, the tangential spring, c_n.
+  double normal_stiffness_now(std::size_t c) const {
+    return stiffness_now(law, normal_stiffness(c), overlap[c]);
+  }
+  double tangential_stiffness_now(std::size_t c) const {
+    return law.tangential_ratio * contact_stiffness(law, normal_stiffness(c), overlap[c]);
+  }
+  double normal_damping_now(std::size_t c) const {
+    return damping_now(law, normal_damping(c), overlap[c]);
+  }
   // |F_n| = |F - F_t|: not stored, since the step itself never needs it.
   double normal_force_magnitude(std::size_t c) const {
     const double x = fx[c] - ftx[c], y = fy[c] - fty[c], z = fz[c] - ftz[c];
@@ -76,10 +128,12 @@ struct WallContacts {
   AlignedVector<std::int32_t> wall;
   AlignedVector<double> kn, cn;                  // as for pairs: per slot, or `alike`
   std::optional<AlikeConstants> alike;
-  double tangential_ratio = 0.0;                 // k_t / k_n, as for pairs
-  bool yade_dashpot = false;                     // as for pairs
-  AlignedVector<double> ftx, fty, ftz;           // persistent tangential force on the particle
+  SlotLaw law;                                   // as for pairs
+  AlignedVector<double> ftx, fty, ftz;           // tangential force on the particle, as for pairs
   AlignedVector<float> dashpot;                  // as for pairs
+  AlignedVector<double> tdx, tdy, tdz;           // as for pairs
+  // As for pairs, with the torque on the particle.
+  AlignedVector<double> mrx, mry, mrz, rdx, rdy, rdz;
   AlignedVector<double> overlap, normal_force;
   AlignedVector<double> fx, fy, fz;              // total force on the particle
   AlignedVector<double> mx, my, mz;              // torque per lever arm, as for pairs
@@ -88,8 +142,37 @@ struct WallContacts {
   std::size_t size() const { return particle.size(); }
   double normal_stiffness(std::size_t c) const { return alike ? alike->kn : kn[c]; }
   double normal_damping(std::size_t c) const { return alike ? alike->cn : cn[c]; }
-  double tangential_stiffness(std::size_t c) const { return tangential_ratio * normal_stiffness(c); }
+  double normal_stiffness_now(std::size_t c) const {
+    return stiffness_now(law, normal_stiffness(c), overlap[c]);
+  }
+  double tangential_stiffness_now(std::size_t c) const {
+    return law.tangential_ratio * contact_stiffness(law, normal_stiffness(c), overlap[c]);
+  }
+  double normal_damping_now(std::size_t c) const {
+    return damping_now(law, normal_damping(c), overlap[c]);
+  }
   void resize(std::size_t n);
 };
+
+// The per-slot arrays a neighbour rebuild carries from a contact to its
+// successor besides F_t and the dashpot's force, as (from, to) pairs: for
+// Hertz-Mindlin the tangential dashpot's part and the last overlap (whose
+// change decides the Mindlin rescale), for rolling resistance the torques.
+// The law is `to`'s.
+template <class From, class To>
+auto carried_law_state(From& from, To& to) {
+  using Array = decltype(&from.tdx);
+  std::vector<std::pair<Array, AlignedVector<double>*>> arrays;
+  if (to.law.hertz_mindlin)
+    for (auto [f, t] : {std::pair{&from.tdx, &to.tdx}, std::pair{&from.tdy, &to.tdy},
+                        std::pair{&from.tdz, &to.tdz}, std::pair{&from.overlap, &to.overlap}})
+      arrays.emplace_back(f, t);
+  if (to.law.rolling())
+    for (auto [f, t] : {std::pair{&from.mrx, &to.mrx}, std::pair{&from.mry, &to.mry},
+                        std::pair{&from.mrz, &to.mrz}, std::pair{&from.rdx, &to.rdx},
+                        std::pair{&from.rdy, &to.rdy}, std::pair{&from.rdz, &to.rdz}})
+      arrays.emplace_back(f, t);
+  return arrays;
+}
 
 }  // namespace vt

@@ -12,7 +12,8 @@ double sum(const AlignedVector<double>& blocks) {
 
 }  // namespace
 
-void StepDissipation::fit(std::size_t particles, std::size_t pair_slots, std::size_t wall_slots) {
+void StepDissipation::fit(std::size_t particles, std::size_t pair_slots, std::size_t wall_slots,
+                          bool rolling) {
   // Zeroed when resized: a block beyond a work-share's end is never written.
   const auto fit_one = [](AlignedVector<double>& v, std::size_t n) {
     if (v.size() != blocks(n)) v.assign(blocks(n), 0.0);
@@ -22,12 +23,16 @@ void StepDissipation::fit(std::size_t particles, std::size_t pair_slots, std::si
   fit_one(wall_viscous, wall_slots);
   fit_one(wall_friction, wall_slots);
   fit_one(damping, particles);
+  fit_one(pair_rolling, rolling ? pair_slots : 0);
+  fit_one(wall_rolling, rolling ? wall_slots : 0);
 }
 
 void StepDissipation::add_to(EnergyLedger& ledger) const {
   ledger.dissipated_viscous += sum(pair_viscous) + sum(wall_viscous);
   ledger.dissipated_friction += sum(pair_friction) + sum(wall_friction);
   ledger.dissipated_damping += sum(damping);
+  if (!pair_rolling.empty() || !wall_rolling.empty())
+    ledger.dissipated_rolling += sum(pair_rolling) + sum(wall_rolling);
 }
 
 }  // namespace vt

@@ -23,6 +23,7 @@ struct EnergyLedger {
   double dissipated_viscous = 0.0;   // J, c_n v_n^2 integrated
   double dissipated_friction = 0.0;  // J, mu |F_n| times the slip, and F_t dropped on opening
   double dissipated_damping = 0.0;   // J, removed by Cundall's local damping
+  double dissipated_rolling = 0.0;   // J, by the rolling resistance's cap and dashpot
 };
 
 // A step's partial sums, one per block of kBlock consecutive slots or
@@ -32,10 +33,14 @@ struct EnergyLedger {
 struct StepDissipation {
   static constexpr std::size_t kBlock = 256;
   AlignedVector<double> pair_viscous, pair_friction, wall_viscous, wall_friction, damping;
+  // With rolling resistance only (else empty).
+  AlignedVector<double> pair_rolling, wall_rolling;
 
   static std::size_t blocks(std::size_t items) { return (items + kBlock - 1) / kBlock; }
-  // Sizes the blocks for these counts (when they changed).
-  void fit(std::size_t particles, std::size_t pair_slots, std::size_t wall_slots);
+  // Sizes the blocks for these counts (when they changed), the rolling ones
+  // only with `rolling`.
+  void fit(std::size_t particles, std::size_t pair_slots, std::size_t wall_slots,
+           bool rolling = false);
   // Adds this step's blocks, in order, to the ledger.
   void add_to(EnergyLedger& ledger) const;
 };

@@ -25,6 +25,41 @@ namespace vt {
 // not apply restrict to struct members).
 constexpr Index kUnrolled = 3;
 
+namespace {
+
+// Rolling resistance's torques, on top of the sums: +M on a pair's "a", -M on
+// its "b", each wall slot's on its particle; in slot order, as the forces.
+void add_rolling_torques(const PairContacts& pc, const WallContacts& wc, std::size_t begin,
+                         std::size_t end, ForceBlock& out) {
+  for (std::size_t i = begin; i < end; ++i) {
+    double tx = 0.0, ty = 0.0, tz = 0.0;
+    if (!pc.mrx.empty()) {
+      for (Index c = pc.a_begin[i]; c < pc.a_begin[i + 1]; ++c) {
+        tx += pc.mrx[as_size(c)];
+        ty += pc.mry[as_size(c)];
+        tz += pc.mrz[as_size(c)];
+      }
+      for (Index s = pc.b_begin[i]; s < pc.b_begin[i + 1]; ++s) {
+        const std::size_t c = as_size(pc.b_slot[as_size(s)]);
+        tx -= pc.mrx[c];
+        ty -= pc.mry[c];
+        tz -= pc.mrz[c];
+      }
+    }
+    if (!wc.mrx.empty())
+      for (Index c = wc.particle_begin[i]; c < wc.particle_begin[i + 1]; ++c) {
+        tx += wc.mrx[as_size(c)];
+        ty += wc.mry[as_size(c)];
+        tz += wc.mrz[as_size(c)];
+      }
+    out.tx[i - begin] += tx;
+    out.ty[i - begin] += ty;
+    out.tz[i - begin] += tz;
+  }
+}
+
+}  // namespace
+
 VT_PLAIN_LOOPS void sum_forces(
     const Particles& p, const PairContacts& pc, const WallContacts& wc, std::size_t begin,
     std::size_t end, ForceBlock& out) {
@@ -125,6 +160,7 @@ VT_PLAIN_LOOPS void sum_forces(
     out.ty[k] = ty;
     out.tz[k] = tz;
   }
+  if (pc.law.rolling()) add_rolling_torques(pc, wc, begin, end, out);
 }
 
 ParticleForces sum_forces(const Particles& p, const PairContacts& pc, const WallContacts& wc) {

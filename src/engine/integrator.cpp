@@ -25,6 +25,18 @@ double critical_time_step(const Particles& p, double young) {
   return dt;
 }
 
+double hertz_critical_time_step(const Particles& p, double young, double poisson) {
+  const double shear = young / (2.0 * (1.0 + poisson));
+  double dt = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double r = p.radius[i];
+    const double density = p.mass(i) / (4.0 / 3.0 * std::numbers::pi * r * r * r);
+    dt = std::min(dt, std::numbers::pi * r * std::sqrt(density / shear) /
+                          (0.1631 * poisson + 0.8766));
+  }
+  return 0.2 * dt;
+}
+
 namespace {
 
 inline double damped(double accel, double velocity, double dt, double d) {

@@ -16,6 +16,15 @@ namespace vt {
 // sphere-sphere contact, as in Yade's PWaveTimeStep.
 double critical_time_step(const Particles& p, double young);
 
+// Hertz-Mindlin's, whose stiffness grows with the overlap: a fifth of the
+// Rayleigh time step pi r sqrt(rho / G) / (0.1631 nu + 0.8766), G = E / (2 (1
+// + nu)), of the smallest sphere (LIGGGHTS's and Yade's estimate, and the
+// fraction LIGGGHTS advises), so that dt_fraction means about the same for
+// both laws (a fifth of the Rayleigh step is 1.1 r sqrt(rho / E) at nu =
+// 0.3). The test HertzContact.TheCriticalStepIsFarBelowTheMeasuredLimit
+// measures the margin.
+double hertz_critical_time_step(const Particles& p, double young, double poisson);
+
 // The cell's extent, copied before a step so that the walls may move while
 // some threads still integrate.
 struct CellBounds {

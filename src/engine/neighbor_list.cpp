@@ -147,8 +147,10 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     const SerialTimer timer(serial_seconds_);
     pairs.alike = alike_pair_constants(p, material);
     next_walls_.alike = alike_wall_constants(p, material);
+    next_pairs_.law = slot_law(material, pair_ratios(material));
+    next_walls_.law = slot_law(material, wall_ratios(material));
     build_walls(p, cell, material, next_walls_);
-    merge_tangential_forces(pairs, walls);
+    merge_carried_state(pairs, walls);
     // Only the lists were built aside (the carried state in dead storage,
     // above); the constants and the per-step results are sized in place, so
     // the spare costs 12 bytes per slot rather than a second set of arrays.
@@ -161,13 +163,13 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     std::swap(pairs.fty, next_pairs_.fty);
     std::swap(pairs.ftz, next_pairs_.ftz);
     std::swap(pairs.dashpot, next_pairs_.dashpot);
+    for (auto [mine, next] : carried_law_state(pairs, next_pairs_)) std::swap(*mine, *next);
     // ... and the old F_t storage becomes the forces F of the new slots.
     std::swap(pairs.fx, next_pairs_.ftx);
     std::swap(pairs.fy, next_pairs_.fty);
     std::swap(pairs.fz, next_pairs_.ftz);
+    pairs.law = next_pairs_.law;
     pairs.resize(pairs.a.size());
-    pairs.tangential_ratio = next_walls_.tangential_ratio = material.tangential_ratio;
-    pairs.yade_dashpot = next_walls_.yade_dashpot = material.yade_dashpot;
     std::swap(walls, next_walls_);
     // Converted to float: rounded to nearest, as LastBuild::rounding assumes.
     last_.x.assign(p.x.begin(), p.x.end());
@@ -188,11 +190,14 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
 #pragma omp barrier
 }
 
-void NeighborList::merge_tangential_forces(const PairContacts& pairs, const WallContacts& walls) {
-  // Every old slot that is still a candidate hands on its tangential force.
-  // The new slots of a particle are a short sorted range (its CSR row), so
-  // a scan finds the partner: no sort of the old slots, no key array.
+void NeighborList::merge_carried_state(const PairContacts& pairs, const WallContacts& walls) {
+  // Every old slot that is still a candidate hands on its tangential force
+  // (and what its law carries besides). The new slots of a particle are a
+  // short sorted range (its CSR row), so a scan finds the partner: no sort
+  // of the old slots, no key array.
   PairContacts& next = next_pairs_;
+  const auto pair_state = carried_law_state(pairs, next);
+  for (auto [old, fresh] : pair_state) fresh->assign(next.a.size(), 0.0);
   for (std::size_t c = 0; c < pairs.size(); ++c) {
     const Index b = pairs.b[c];
     const std::size_t a = as_size(pairs.a[c]);
@@ -202,9 +207,12 @@ void NeighborList::merge_tangential_forces(const PairContacts& pairs, const Wall
         next.fty[s] = pairs.fty[c];
         next.ftz[s] = pairs.ftz[c];
         next.dashpot[s] = pairs.dashpot[c];
+        for (auto [old, fresh] : pair_state) (*fresh)[s] = (*old)[c];
       }
   }
   WallContacts& next_walls = next_walls_;
+  const auto wall_state = carried_law_state(walls, next_walls);
+  for (auto [old, fresh] : wall_state) fresh->assign(next_walls.size(), 0.0);
   for (std::size_t c = 0; c < walls.size(); ++c) {
     const std::size_t i = as_size(walls.particle[c]);
     for (std::size_t s = as_size(next_walls.particle_begin[i]);
@@ -214,6 +222,7 @@ void NeighborList::merge_tangential_forces(const PairContacts& pairs, const Wall
         next_walls.fty[s] = walls.fty[c];
         next_walls.ftz[s] = walls.ftz[c];
         next_walls.dashpot[s] = walls.dashpot[c];
+        for (auto [old, fresh] : wall_state) (*fresh)[s] = (*old)[c];
       }
   }
 }

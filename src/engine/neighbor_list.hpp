@@ -81,7 +81,7 @@ class NeighborList {
 
  private:
   void reorder(Particles& p, PairContacts& pairs, WallContacts& walls);
-  void merge_tangential_forces(const PairContacts& pairs, const WallContacts& walls);
+  void merge_carried_state(const PairContacts& pairs, const WallContacts& walls);
   void bin(const Particles& p);
   // The sorted candidate lists, their CSR indices and zeroed tangential
   // forces (not the constants or the results).

@@ -49,7 +49,7 @@ void Simulation::advance_one_step() {
   std::size_t escaped = 0;
   const double serial_before = neighbors.serial_seconds();
   const CellBounds box = CellBounds::of(cell);
-  dissipation_.fit(particles.size(), pairs.size(), wall_contacts.size());
+  dissipation_.fit(particles.size(), pairs.size(), wall_contacts.size(), pairs.law.rolling());
   // The step's body; run by a team, or by this thread alone when one thread
   // is asked for. Every OpenMP barrier costs a futex syscall even in a team
   // of one (libgomp wakes possible sleepers unconditionally): three per step,
@@ -71,7 +71,7 @@ void Simulation::advance_one_step() {
       if (neighbors.needs_rebuild(moved, cell)) {
         neighbors.rebuild(particles, cell, material, pairs, wall_contacts);
 #pragma omp single
-        dissipation_.fit(particles.size(), pairs.size(), wall_contacts.size());
+        dissipation_.fit(particles.size(), pairs.size(), wall_contacts.size(), pairs.law.rolling());
         if (master) rebuilt = true;
       }
       if (master) lap(times.neighbor_build, t);

@@ -16,8 +16,8 @@ Observation observe(const Simulation& sim, const ProtocolState& state, const Con
   return o;
 }
 
-std::vector<SeriesColumn> series_columns() {
-  return {
+std::vector<SeriesColumn> series_columns(bool rolling) {
+  std::vector<SeriesColumn> columns{
       {"t", "s", "simulated time since the start of the run", false},
       {"step", "1", "time step index", true},
       {"phase", "1", "1 compaction, 2 shear, 3 vibration", true},
@@ -68,6 +68,13 @@ std::vector<SeriesColumn> series_columns() {
       {"energy_closure_error", "1",
        "(W - (E_kin + E_el - E_0) - D_visc - D_fric - D_damp) / W", false},
   };
+  if (rolling) {
+    columns.back().description = "(W - (E_kin + E_el - E_0) - D_visc - D_fric - D_damp - D_roll) / W";
+    columns.insert(columns.end() - 1, {"dissipated_rolling", "J",
+                                       "rolling resistance (its cap and dashpot), since the start",
+                                       false});
+  }
+  return columns;
 }
 
 std::vector<double> series_row(const Simulation& sim, const Observation& o) {
@@ -85,8 +92,10 @@ std::vector<double> series_row(const Simulation& sim, const Observation& o) {
   const EnergyBalance& e = o.energy;
   for (const double value : {e.ledger.work_boundary, e.kinetic, e.elastic,
                              e.ledger.dissipated_viscous, e.ledger.dissipated_friction,
-                             e.ledger.dissipated_damping, e.closure_error()})
+                             e.ledger.dissipated_damping})
     row.push_back(value);
+  if (sim.material.rolling_friction > 0.0) row.push_back(e.ledger.dissipated_rolling);
+  row.push_back(e.closure_error());
   return row;
 }
 

@@ -20,8 +20,8 @@ std::int64_t sample_interval(const Config& c, double dt) {
 
 namespace {
 
-std::vector<SeriesTable> result_tables() {
-  return {{"series", series_columns()}, {"periods", period_columns()}};
+std::vector<SeriesTable> result_tables(bool rolling) {
+  return {{"series", series_columns(rolling)}, {"periods", period_columns()}};
 }
 
 std::vector<std::size_t> widths_of(const std::vector<SeriesTable>& tables) {
@@ -56,9 +56,17 @@ std::vector<std::vector<double>> rows_of(const std::string& results,
 
 std::string stored_run_config(const std::string& dir) {
   const std::string journal = journal_path(dir);
-  if (fs::exists(journal))
-    return RowJournal::read(journal, widths_of(result_tables()), RowJournal::Part::header)
-        .config_toml;
+  if (fs::exists(journal)) {
+    // The tables' widths, which the header is checked against, depend on
+    // the config it holds: a run without rolling resistance, or one with.
+    try {
+      return RowJournal::read(journal, widths_of(result_tables(false)), RowJournal::Part::header)
+          .config_toml;
+    } catch (const std::runtime_error&) {
+      return RowJournal::read(journal, widths_of(result_tables(true)), RowJournal::Part::header)
+          .config_toml;
+    }
+  }
   return read_root_attribute((fs::path(dir) / "results.h5").string(), "config");
 }
 
@@ -69,7 +77,7 @@ RunOutputs::RunOutputs(const std::string& dir, const Config& config, const Simul
   const fs::path out(dir_);
   const std::string results = (out / "results.h5").string();
   const std::string journal = journal_path(dir_);
-  const std::vector<SeriesTable> tables = result_tables();
+  const std::vector<SeriesTable> tables = result_tables(sim.material.rolling_friction > 0.0);
   const std::vector<std::size_t> widths = widths_of(tables);
   const std::vector<std::pair<std::string, std::string>> attributes{
       {"config", to_toml(config)}, {"code_version", VIBROTRIAX_VERSION}};

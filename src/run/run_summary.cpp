@@ -32,7 +32,8 @@ std::vector<RunSummary::StageEnergy> stage_energies(const RunRecord& record) {
                       end.kinetic - start.kinetic, end.elastic - start.elastic,
                       end.ledger.dissipated_viscous - start.ledger.dissipated_viscous,
                       end.ledger.dissipated_friction - start.ledger.dissipated_friction,
-                      end.ledger.dissipated_damping - start.ledger.dissipated_damping});
+                      end.ledger.dissipated_damping - start.ledger.dissipated_damping,
+                      end.ledger.dissipated_rolling - start.ledger.dissipated_rolling});
     start = end;
   }
   return result;
@@ -52,6 +53,7 @@ RunSummary summarize_progress(const Config& config, const Simulation& sim,
   summary.grains = grain_statistics(sim.particles.radius);
   summary.dt = sim.dt;
   summary.threads = omp_get_max_threads();
+  summary.rolling = sim.material.rolling_friction > 0.0;
   summary.vibration = config.vibration.enabled;
   summary.stages = record.stages;
   summary.total_steps = sim.step;
@@ -101,7 +103,7 @@ RunSummary summarize_completed(const Config& config, const Simulation& sim,
 double RunSummary::StageEnergy::closure_error() const {
   if (work_boundary == 0.0) return 0.0;
   return (work_boundary - energy_kinetic - energy_elastic - dissipated_viscous -
-          dissipated_friction - dissipated_damping) /
+          dissipated_friction - dissipated_damping - dissipated_rolling) /
          work_boundary;
 }
 
@@ -157,6 +159,8 @@ Json RunSummary::to_json() const {
                             {"dissipated_friction", e.dissipated_friction},
                             {"dissipated_damping", e.dissipated_damping},
                             {"closure_error", e.closure_error()}};
+  if (rolling)
+    for (const StageEnergy& e : energy) energy_json[e.stage]["dissipated_rolling"] = e.dissipated_rolling;
   j["energy"] = energy_json;
   j["energy_closure_error_max"] = energy_closure_error_max;
   j["total_steps"] = total_steps;

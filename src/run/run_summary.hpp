@@ -40,9 +40,11 @@ struct RunSummary {
     std::string stage;
     double work_boundary = 0, energy_kinetic = 0, energy_elastic = 0;
     double dissipated_viscous = 0, dissipated_friction = 0, dissipated_damping = 0;
+    double dissipated_rolling = 0;
     double closure_error() const;  // relative to the stage's work, 0 without work
   };
   std::vector<StageEnergy> energy;
+  bool rolling = false;                 // the run has rolling resistance (its ledger term)
   double energy_closure_error_max = 0.0;  // over the stages, in size
   std::int64_t total_steps = 0;
   double wall_seconds = 0.0;

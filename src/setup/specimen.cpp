@@ -44,8 +44,20 @@ std::vector<double> cloud_radii(const Config& c) {
 }
 
 Material material_of(const Config& c) {
-  return {c.particles.young, c.particles.tangential_ratio, c.particles.damping_ratio,
-          c.cell.wall_young, c.particles.dashpot == Dashpot::yade};
+  const auto& p = c.particles;
+  Material m;
+  m.young = p.young;
+  m.tangential_ratio = p.tangential_ratio;
+  m.damping_ratio = p.restitution > 0.0 ? damping_ratio_of(p.restitution) : p.damping_ratio;
+  m.wall_young = c.cell.wall_young;
+  m.yade_dashpot = p.dashpot == Dashpot::yade;
+  m.hertz_mindlin = p.contact_law == ContactLaw::hertz_mindlin;
+  m.poisson = p.poisson;
+  m.wall_poisson = c.cell.wall_poisson;
+  m.mindlin_rescale = p.mindlin_rescale;
+  m.rolling_friction = p.rolling_friction;
+  m.rolling_damping = p.rolling_damping;
+  return m;
 }
 
 void apply_config(const Config& c, Simulation& sim) {
@@ -53,7 +65,10 @@ void apply_config(const Config& c, Simulation& sim) {
   sim.material = material_of(c);
   sim.servo = {c.servo.stress_damping, c.servo.memory, c.servo.max_velocity,
                c.servo.count_dashpots, c.servo.limit == ServoLimit::before_filter};
-  sim.dt = c.integrator.dt_fraction * critical_time_step(sim.particles, c.particles.young);
+  sim.dt = c.integrator.dt_fraction *
+           (sim.material.hertz_mindlin
+                ? hertz_critical_time_step(sim.particles, c.particles.young, c.particles.poisson)
+                : critical_time_step(sim.particles, c.particles.young));
   sim.local_damping = c.integrator.local_damping;
   sim.wall_friction = c.cell.wall_friction;
   double r_min = INFINITY;

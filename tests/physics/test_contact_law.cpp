@@ -17,6 +17,7 @@
 #include <Eigen/Geometry>
 
 #include "bits.hpp"
+#include "contact_setup.hpp"
 #include "config/config.hpp"
 #include "engine/contact_kernel.hpp"
 #include "engine/force_sum.hpp"
@@ -31,34 +32,13 @@ namespace {
 
 using vt::Vec3;
 
-constexpr double kRadius = 0.01;    // m (docs/model.md section 1)
-constexpr double kDensity = 1000;   // kg/m^3
-constexpr double kYoung = 1e8;      // Pa
+using vt_test::empty_simulation;
+using vt_test::kDensity;
+using vt_test::kRadius;
+using vt_test::kYoung;
+using vt_test::rebuild;
+using vt_test::sphere_mass;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
-
-double sphere_mass(double r) { return kDensity * 4.0 / 3.0 * std::numbers::pi * r * r * r; }
-
-// A simulation in a 1 m fixed cube whose walls are far from every sphere.
-vt::Simulation empty_simulation(std::size_t n, double beta_n, double skin) {
-  vt::Simulation sim;
-  sim.particles.resize(n);
-  sim.particles.density = kDensity;
-  for (std::size_t i = 0; i < n; ++i) sim.particles.id[i] = static_cast<std::int32_t>(i);
-  sim.cell = vt::Cell::cube(1.0, vt::WallMode::Fixed);
-  sim.material.young = kYoung;
-  sim.material.wall_young = kYoung;
-  sim.material.damping_ratio = beta_n;
-  sim.material.tangential_ratio = 0.3;
-  sim.local_damping = 0.0;
-  sim.friction = 0.0;
-  sim.wall_friction = 0.0;
-  sim.neighbors = vt::NeighborList(skin);
-  return sim;
-}
-
-void rebuild(vt::Simulation& sim) {
-  sim.neighbors.rebuild(sim.particles, sim.cell, sim.material, sim.pairs, sim.wall_contacts);
-}
 
 // ---------------------------------------------------------------------------
 // Normal law: head-on impact of two spheres, integrated by the real engine.
@@ -185,7 +165,7 @@ TEST(ContactLaw, SlidingOnWallReachesCoulombLimitExactly) {
   vt::WallContacts& wc = sim.wall_contacts;
   ASSERT_EQ(wc.size(), 1u);
   ASSERT_EQ(wc.wall[0], 4);                   // only the z-low wall is within the skin
-  const double kn = wc.normal_stiffness(0), kt = wc.tangential_stiffness(0);
+  const double kn = wc.normal_stiffness(0), kt = wc.tangential_stiffness_now(0);
   EXPECT_NEAR(kn, kYoung * kRadius, 1e-12 * kn);   // E_wall = E: k_n = E r
   EXPECT_NEAR(kt, 0.3 * kn, 1e-12 * kt);
 
@@ -337,7 +317,7 @@ TEST(ContactLaw, YadeDashpotActsOnTheIncidentVelocity) {
     rebuild(sim);
     vt::PairContacts& pc = sim.pairs;
     ASSERT_EQ(pc.size(), 1u);
-    ASSERT_EQ(pc.yade_dashpot, yade);
+    ASSERT_EQ(pc.law.yade_dashpot, yade);
     vt::compute_pair_forces(pc, sim.particles, 0.0, 1e-6);
     const double factor = yade ? (ra + rb) / (ra + rb - un) : 1.0;
     const double fn = pc.normal_stiffness(0) * pc.overlap[0] + pc.normal_damping(0) * approach * factor;
@@ -403,7 +383,7 @@ TEST(ContactLaw, SphereSphereSticksThenSlidesWithConsistentTorques) {
                     (p.velocity(0) + p.spin(0).cross(xc - xa));
   const double vn = vrel.dot(n);
   const Vec3 vt_rel = vrel - vn * n;
-  const double kn = pc.normal_stiffness(0), kt = pc.tangential_stiffness(0), cn = pc.normal_damping(0);
+  const double kn = pc.normal_stiffness(0), kt = pc.tangential_stiffness_now(0), cn = pc.normal_damping(0);
   // The overlap as the stored positions give it (the prescribed 8e-6 m less
   // the rounding of 0.5 m coordinates, ~1e-11 relative).
   const double un = s.ra + s.rb - (xb - xa).norm();
@@ -632,7 +612,7 @@ TEST(ContactLaw, BothBuildsOfThePairLoopGiveTheSameBits) {
                      (yade ? "Yade's" : "plain") + " dashpot, " +
                      (loads == vt::PairLoads::gathers ? "gathers" : "gathers and prefetch"));
         vt::PairContacts scalar = *start, gathers = *start;
-        scalar.yade_dashpot = gathers.yade_dashpot = yade;
+        scalar.law.yade_dashpot = gathers.law.yade_dashpot = yade;
         vt::StepDissipation scalar_sums, gather_sums;
         scalar_sums.fit(0, scalar.size(), 0);
         gather_sums.fit(0, gathers.size(), 0);

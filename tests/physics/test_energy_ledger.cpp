@@ -112,7 +112,7 @@ TEST(EnergyLedger, SphereSlidingBetweenWallsDissipatesMuFnTimesTheSlip) {
   ASSERT_LE(sim.particles.vx[0], 0.0) << "the sphere should have stopped sliding";
   const vt::WallContacts& wc = sim.wall_contacts;
   ASSERT_EQ(wc.size(), 2u);
-  const double fn = wc.normal_force[0], kt = wc.tangential_stiffness(0);
+  const double fn = wc.normal_force[0], kt = wc.tangential_stiffness_now(0);
   EXPECT_NEAR(wc.normal_force[1], fn, 1e-9 * fn);
   EXPECT_NEAR(fn, kYoung * kRadius * u, 1e-6 * fn);
   // Each slider sticks until its spring holds mu F_n (a displacement of

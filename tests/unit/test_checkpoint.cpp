@@ -49,7 +49,7 @@ void expect_same_state(const vt::Simulation& a, const vt::Simulation& b, const s
                  &vt::PairContacts::ftx, &vt::PairContacts::fty, &vt::PairContacts::ftz,
                  &vt::PairContacts::overlap, &vt::PairContacts::fx, &vt::PairContacts::mz})
     EXPECT_TRUE(same_bits(c.*m, d.*m)) << where;
-  EXPECT_EQ(c.tangential_ratio, d.tangential_ratio) << where;
+  EXPECT_EQ(c.law.tangential_ratio, d.law.tangential_ratio) << where;
   for (const auto& [mine, theirs] : {std::pair{&a.pairs.alike, &b.pairs.alike},
                                      std::pair{&a.wall_contacts.alike, &b.wall_contacts.alike}}) {
     ASSERT_EQ(mine->has_value(), theirs->has_value()) << where;

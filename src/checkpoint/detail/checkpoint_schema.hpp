@@ -127,6 +127,46 @@ template <class Archive, class R> void visit_stage_energies(Archive& ar, R& reco
   }
 }
 
+// What the laws besides the linear one carry, only in a checkpoint of a run
+// that has them (whose config says so; the checks hold the two together):
+// a checkpoint of the linear law without rolling resistance is field for
+// field what it was before these laws. Hertz-Mindlin: the tangential
+// dashpot's part of each slot (the last overlap is pairs/overlap). Rolling
+// resistance: each slot's torques, the ledger's term and its value at each
+// finished stage.
+template <class Archive, class S, class R> void visit_law_state(Archive& ar, S& sim, R& record) {
+  ar.optional("pairs/tdx", sim.pairs.law.hertz_mindlin, [&] {
+    ar.array("pairs/tdx", sim.pairs.tdx);
+    ar.array("pairs/tdy", sim.pairs.tdy);
+    ar.array("pairs/tdz", sim.pairs.tdz);
+    ar.array("wall_contacts/tdx", sim.wall_contacts.tdx);
+    ar.array("wall_contacts/tdy", sim.wall_contacts.tdy);
+    ar.array("wall_contacts/tdz", sim.wall_contacts.tdz);
+  });
+  ar.optional("pairs/mrx", sim.pairs.law.rolling(), [&] {
+    ar.array("pairs/mrx", sim.pairs.mrx);
+    ar.array("pairs/mry", sim.pairs.mry);
+    ar.array("pairs/mrz", sim.pairs.mrz);
+    ar.array("pairs/rdx", sim.pairs.rdx);
+    ar.array("pairs/rdy", sim.pairs.rdy);
+    ar.array("pairs/rdz", sim.pairs.rdz);
+    ar.array("wall_contacts/mrx", sim.wall_contacts.mrx);
+    ar.array("wall_contacts/mry", sim.wall_contacts.mry);
+    ar.array("wall_contacts/mrz", sim.wall_contacts.mrz);
+    ar.array("wall_contacts/rdx", sim.wall_contacts.rdx);
+    ar.array("wall_contacts/rdy", sim.wall_contacts.rdy);
+    ar.array("wall_contacts/rdz", sim.wall_contacts.rdz);
+    ar.value("energy/dissipated_rolling", sim.energy.dissipated_rolling);
+    std::vector<double> stages;
+    for (auto& stage : record.stages) stages.push_back(stage.energy.ledger.dissipated_rolling);
+    ar.array("run/stages/dissipated_rolling", stages);
+    ar.require(stages.size() == record.stages.size(), "the stage records are inconsistent");
+    if constexpr (!std::is_const_v<R>)
+      for (std::size_t k = 0; k < record.stages.size(); ++k)
+        record.stages[k].energy.ledger.dissipated_rolling = stages[k];
+  });
+}
+
 // The whole state but the neighbour list's private part. S is Simulation or
 // const Simulation (and P, R, M alike const or not).
 template <class Archive, class S, class P, class R, class M>
@@ -161,7 +201,7 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
   ar.array("pairs/a", pc.a);
   ar.array("pairs/b", pc.b);
   ar.per_slot("pairs/kn", pc.kn, pc.alike ? &pc.alike->kn : nullptr, pc.size());
-  ar.value("pairs/tangential_ratio", pc.tangential_ratio);
+  ar.value("pairs/tangential_ratio", pc.law.tangential_ratio);
   ar.per_slot("pairs/cn", pc.cn, pc.alike ? &pc.alike->cn : nullptr, pc.size());
   ar.array("pairs/ftx", pc.ftx);
   ar.array("pairs/fty", pc.fty);
@@ -181,7 +221,7 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
   ar.array("wall_contacts/particle", wc.particle);
   ar.template array_as<std::int8_t>("wall_contacts/wall", wc.wall);
   ar.per_slot("wall_contacts/kn", wc.kn, wc.alike ? &wc.alike->kn : nullptr, wc.size());
-  ar.value("wall_contacts/tangential_ratio", wc.tangential_ratio);
+  ar.value("wall_contacts/tangential_ratio", wc.law.tangential_ratio);
   ar.per_slot("wall_contacts/cn", wc.cn, wc.alike ? &wc.alike->cn : nullptr, wc.size());
   ar.array("wall_contacts/ftx", wc.ftx);
   ar.array("wall_contacts/fty", wc.fty);
@@ -274,6 +314,7 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
     ar.array("run/period/sliding_fraction", record.period.sliding_fraction);
     ar.array("run/period/fabric_anisotropy", record.period.fabric_anisotropy);
   });
+  visit_law_state(ar, sim, record);
 }
 
 // The neighbour list's private state goes through a plain struct.

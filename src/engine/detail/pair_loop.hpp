@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <type_traits>
 
 #include "base/thread_share.hpp"
@@ -86,6 +87,126 @@ inline ContactForce contact_force(double nx, double ny, double nz, double overla
           dashpot * touching, vn, friction_loss};
 }
 
+// 1 / k, or 0 without that spring or dashpot (then nothing slips, or no
+// dashpot force was stored).
+inline double inverse(double k) { return k > 0.0 ? 1.0 / k : 0.0; }
+
+// Hertz-Mindlin (docs/model.md section 2.2) once the geometry is known:
+// F_n = K u^(3/2) - c_n v_n with c_n = D u^(1/4); the tangential spring S
+// (k_t = T u^(1/2), incremental) rotated with the contact plane, scaled by
+// a / a_prev = (u / u_prev)^(1/2) on unloading (mindlin_rescale), and capped
+// at mu |F_n|; while it sticks its dashpot c_t = ratio D u^(1/4) acts too,
+// F_t = S - c_t v_t, and while it slides F_t = S (LIGGGHTS's history model:
+// then the spring alone holds the energy the ledger counts). The slot keeps
+// the applied F_t (ft) and the dashpot's part (td), next step's spring
+// being ft + td.
+struct HertzForce {
+  ContactForce f;
+  double tdx, tdy, tdz;
+  double kt;                  // the tangential stiffness now, N/m
+  double tangential_viscous;  // c_t |v_t|^2, W: the tangential dashpot's power
+};
+
+inline HertzForce hertz_force(double nx, double ny, double nz, double overlap,
+                              double overlap_before, double vrx, double vry, double vrz,
+                              double spin_n, double stiffness, double tangential_ratio,
+                              double damping, double tangential_damping_ratio, bool rescale,
+                              double friction, double dt, double ftx, double fty, double ftz,
+                              double tdx, double tdy, double tdz) {
+  const double root = std::sqrt(std::max(overlap, 0.0)), quarter = std::sqrt(root);
+  const double vn = vrx * nx + vry * ny + vrz * nz;  // positive when separating
+  const double cn = damping * quarter;
+  const double dashpot = cn * vn;
+  const double fn = stiffness * root * overlap - dashpot;
+  // The spring as the last step left it, rotated with the contact plane as
+  // the linear law's force is (contact_force), then shrunk on unloading.
+  double sx = ftx + tdx, sy = fty + tdy, sz = ftz + tdz;
+  const double s_n = sx * nx + sy * ny + sz * nz;
+  sx -= s_n * nx;
+  sy -= s_n * ny;
+  sz -= s_n * nz;
+  const double angle = 0.5 * dt * spin_n;
+  const double ux = sx + angle * (ny * sz - nz * sy), uy = sy + angle * (nz * sx - nx * sz),
+               uz = sz + angle * (nx * sy - ny * sx);
+  const double root_before = std::sqrt(std::max(overlap_before, 0.0));
+  const double shrink =
+      rescale && overlap < overlap_before && root_before > 0.0 ? root / root_before : 1.0;
+  const double kt = tangential_ratio * stiffness * root;
+  const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
+  const double tx = shrink * ux - kt * dt * vtx, ty = shrink * uy - kt * dt * vty,
+               tz = shrink * uz - kt * dt * vtz;
+  const double touching = overlap > 0.0 ? 1.0 : 0.0;
+  const double fn_touching = fn * touching;
+  const double t_sq = tx * tx + ty * ty + tz * tz;
+  const double limit = friction * std::abs(fn_touching);
+  const bool sliding = t_sq > limit * limit;
+  const double t_norm = std::sqrt(t_sq);
+  const double scale = sliding ? limit / t_norm : 1.0;
+  const double ct = sliding ? 0.0 : tangential_damping_ratio * cn;
+  const double dx = ct * vtx * touching, dy = ct * vty * touching, dz = ct * vtz * touching;
+  const double gx = tx * scale * touching - dx, gy = ty * scale * touching - dy,
+               gz = tz * scale * touching - dz;
+  // What the slider dissipates, times k_t (as contact_force's), and what
+  // the rescale takes from the spring at this stiffness, |S|^2 (1 -
+  // shrink^2) / 2 times k_t: Mindlin's microslip on unloading.
+  const double loss = (sliding ? limit * (t_norm - limit) : 0.0) +
+                      0.5 * (ux * ux + uy * uy + uz * uz) * (1.0 - shrink * shrink);
+  const ContactForce f{gx, gy, gz, fn_touching,
+                       fn_touching * nx + gx, fn_touching * ny + gy, fn_touching * nz + gz,
+                       nz * gy - ny * gz, nx * gz - nz * gx, ny * gx - nx * gy,
+                       dashpot * touching, vn, loss * touching};
+  return {f, dx, dy, dz, kt, ct * (vtx * vtx + vty * vty + vtz * vtz) * touching};
+}
+
+// Rolling resistance (docs/model.md section 2.3; Ai et al. 2011's type C,
+// the elastic-plastic spring-dashpot): a torque on "a" (minus on "b") whose
+// spring k_r = k_t R*^2 is incremented by -k_r w_r dt, w_r the relative
+// rolling velocity (w_a - w_b without its part along n), rotated with the
+// contact plane, and capped at mu_r R* |F_n|; below the cap a dashpot
+// -C_r w_r, C_r = eta_r 2 sqrt(I_r k_r), adds to it. As for F_t, the slot
+// keeps the applied torque (mr) and the dashpot's part (rd): the spring is
+// their sum.
+struct RollingTorque {
+  double mx, my, mz, dx, dy, dz;
+  double plastic;  // |M_trial| - limit, times the limit, over k_r: the cap's loss, J
+  double viscous;  // the last step's dashpot torque times its mean w_r, W
+};
+
+inline RollingTorque rolling_torque(double nx, double ny, double nz, double wrx, double wry,
+                                    double wrz, double spin_n, double kt, double r_star,
+                                    double inertia, double fn_touching, double rolling_friction,
+                                    double rolling_damping, double dt, double mrx, double mry,
+                                    double mrz, double rdx, double rdy, double rdz) {
+  const double w_n = wrx * nx + wry * ny + wrz * nz;
+  const double wx = wrx - w_n * nx, wy = wry - w_n * ny, wz = wrz - w_n * nz;
+  double sx = mrx + rdx, sy = mry + rdy, sz = mrz + rdz;
+  const double s_n = sx * nx + sy * ny + sz * nz;
+  sx -= s_n * nx;
+  sy -= s_n * ny;
+  sz -= s_n * nz;
+  const double angle = 0.5 * dt * spin_n;
+  const double kr = kt * r_star * r_star;
+  const double tx = sx + angle * (ny * sz - nz * sy) - kr * dt * wx;
+  const double ty = sy + angle * (nz * sx - nx * sz) - kr * dt * wy;
+  const double tz = sz + angle * (nx * sy - ny * sx) - kr * dt * wz;
+  const double t_sq = tx * tx + ty * ty + tz * tz;
+  const double limit = rolling_friction * r_star * std::abs(fn_touching);
+  const bool capped = t_sq > limit * limit;
+  const double t_norm = std::sqrt(t_sq);
+  const double scale = capped ? limit / t_norm : 1.0;
+  const double c_free = rolling_damping * 2.0 * std::sqrt(inertia * kr);
+  const double cr = capped ? 0.0 : c_free;
+  const double dx = -cr * wx, dy = -cr * wy, dz = -cr * wz;
+  // The last step's dashpot torque against w_r centred on that step, as
+  // dashpot_work does for the normal dashpot: the mean of its w_r (the
+  // stored torque over C_r, at this step's k_r) and this step's.
+  const double viscous = 0.5 * (rdx * std::fma(rdx, inverse(c_free), wx) +
+                                rdy * std::fma(rdy, inverse(c_free), wy) +
+                                rdz * std::fma(rdz, inverse(c_free), wz));
+  return {tx * scale + dx, ty * scale + dy, tz * scale + dz, -dx, -dy, -dz,
+          capped ? limit * (t_norm - limit) * inverse(kr) : 0.0, viscous};
+}
+
 // The last step's dashpot force against v_n centred on that step, the mean
 // of its v_n (the stored force over c_n) and this step's, times 2: the
 // dashpot's work in leapfrog's own terms (energy_ledger.hpp), summed per
@@ -93,10 +214,6 @@ inline ContactForce contact_force(double nx, double ny, double nz, double overla
 inline double dashpot_work(double previous, double inv_cn, double vn) {
   return previous * std::fma(previous, inv_cn, vn);
 }
-
-// 1 / k, or 0 without that spring or dashpot (then nothing slips, or no
-// dashpot force was stored).
-inline double inverse(double k) { return k > 0.0 ? 1.0 / k : 0.0; }
 
 // GCC deletes calls to a function it finds pure, and to GCC a function of
 // prefetches is pure: noipa keeps it from looking (clang keeps the calls).
@@ -133,17 +250,34 @@ VT_KEEP_CALLS void prefetch_farthest_partners(const PairContacts& pc, std::size_
 // slots (10 to 40 particles measured the same at 10^6).
 constexpr std::size_t kPrefetchAhead = 21;
 
+// The laws a loop is built for (one instantiation each): the linear law,
+// the linear law with Yade's dashpot, Hertz-Mindlin.
+enum class LawKind { linear, yade_linear, hertz_mindlin };
+
+// The 4/3 pi of a sphere's volume, for the rolling dashpot's inertia.
+constexpr double kSphereVolume = 4.0 / 3.0 * std::numbers::pi;
+
+// Ai et al.'s rolling inertia of a pair, 1 / (1/(I_a + m_a r_a^2) + 1/(I_b +
+// m_b r_b^2)) = 1.4 rho 4/3 pi r_a^5 r_b^5 / (r_a^5 + r_b^5); against a wall
+// (r_b infinite), 1.4 rho 4/3 pi r^5.
+inline double rolling_inertia(double density, double ra, double rb) {
+  const double a5 = ra * ra * ra * ra * ra, b5 = rb * rb * rb * rb * rb;
+  return 1.4 * density * kSphereVolume * (a5 * b5 / (a5 + b5));
+}
+
 // AllAlike: the spheres share one radius and the slots one set of
 // constants (contacts.hpp), read as scalars instead of per slot.
-// YadeDashpot: the dashpot acts on Yade's incident velocity, v_n scaled by
+// yade_linear: the dashpot acts on Yade's incident velocity, v_n scaled by
 // (R_a + R_b) / (R_a + R_b - u_n) (ScGeom::getIncidentVel with
 // avoidGranularRatcheting, Yade's default). The ledger still reads the
 // stored force over c_n as v_n: a bias of that factor minus 1 (below 2 %
 // in a fast compaction) on the dashpot's work, in that mode only.
-template <bool AllAlike, bool YadeDashpot>
+// Rolling: rolling resistance, with its state and its losses.
+template <bool AllAlike, LawKind Law, bool Rolling>
 void pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
                  ItemRange slots, bool prefetch, double* viscous_blocks,
-                 double* friction_blocks) {
+                 double* friction_blocks, double* rolling_blocks) {
+  constexpr bool kHertz = Law == LawKind::hertz_mindlin;
   const Index* __restrict a = pc.a.data();
   const Index* __restrict b = pc.b.data();
   const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
@@ -170,25 +304,32 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
   using AEnd = std::conditional_t<kSortedGatherPermutes, std::size_t, Index>;
   const double *__restrict kn = pc.kn.data(), *__restrict cn = pc.cn.data();
   const AlikeConstants alike = pc.alike.value_or(AlikeConstants{});
-  const double kt_per_kn = pc.tangential_ratio;
+  const double kt_per_kn = pc.law.tangential_ratio;
   const double inv_kt = inverse(kt_per_kn * alike.kn);
   const double inv_cn = inverse(alike.cn);
   float* __restrict dashpot = pc.dashpot.data();
   double *__restrict ftx = pc.ftx.data(), *__restrict fty = pc.fty.data(),
          *__restrict ftz = pc.ftz.data();
+  double *__restrict tdx = pc.tdx.data(), *__restrict tdy = pc.tdy.data(),
+         *__restrict tdz = pc.tdz.data();
+  double *__restrict mrx = pc.mrx.data(), *__restrict mry = pc.mry.data(),
+         *__restrict mrz = pc.mrz.data();
+  double *__restrict rdx = pc.rdx.data(), *__restrict rdy = pc.rdy.data(),
+         *__restrict rdz = pc.rdz.data();
+  const SlotLaw law = pc.law;
   double* __restrict overlap_out = pc.overlap.data();
   double *__restrict fx = pc.fx.data(), *__restrict fy = pc.fy.data(), *__restrict fz = pc.fz.data();
   double *__restrict mx_out = pc.mx.data(), *__restrict my_out = pc.my.data(),
          *__restrict mz_out = pc.mz.data();
   for (std::size_t first = slots.begin; first < slots.end; first += block) {
     const std::size_t last = std::min(slots.end, first + block);
-    double viscous = 0.0, friction_loss = 0.0;
+    double viscous = 0.0, friction_loss = 0.0, rolling_loss = 0.0;
     if (prefetch)
       prefetch_farthest_partners<a_members>(pc, p.size(), a_values,
                                             as_size(a[first]) + kPrefetchAhead,
                                             as_size(a[last - 1]) + 1 + kPrefetchAhead);
     if constexpr (kSortedGatherPermutes) gather_sorted(a, first, last, p.size(), a_values, a_end);
-#pragma omp simd reduction(+ : viscous, friction_loss)
+#pragma omp simd reduction(+ : viscous, friction_loss, rolling_loss)
     for (std::size_t c = first; c < last; ++c) {
       const AEnd i = kSortedGatherPermutes ? static_cast<AEnd>(c - first) : static_cast<AEnd>(a[c]);
       const Index j = b[c];
@@ -211,10 +352,47 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
       const double vrz = (vz[j] - lb * cbz) - (vza[i] + la * caz);
       const double spin_n = (wxa[i] + wx[j]) * nx + (wya[i] + wy[j]) * ny + (wza[i] + wz[j]) * nz;
 
-      const double kt_c = kt_per_kn * kn_c;
-      const double cn_v = YadeDashpot ? cn_c * ((ra + rb) / (ra + rb - overlap)) : cn_c;
-      const ContactForce f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c,
-                                           kt_c, cn_v, friction, dt, ftx[c], fty[c], ftz[c]);
+      ContactForce f;
+      double kt_c;
+      if constexpr (kHertz) {
+        const double before = overlap_out[c];
+        const HertzForce h =
+            hertz_force(nx, ny, nz, overlap, before, vrx, vry, vrz, spin_n, kn_c, kt_per_kn, cn_c,
+                        law.tangential_damping_ratio, law.mindlin_rescale, friction, dt, ftx[c],
+                        fty[c], ftz[c], tdx[c], tdy[c], tdz[c]);
+        f = h.f;
+        kt_c = h.kt;
+        tdx[c] = h.tdx;
+        tdy[c] = h.tdy;
+        tdz[c] = h.tdz;
+        // The last step's dashpot force over its c_n (at the last overlap).
+        viscous += dashpot_work(dashpot[c], inverse(damping_now(law, cn_c, before)), f.vn) +
+                   2.0 * h.tangential_viscous;
+        friction_loss += f.friction * inverse(kt_c);
+      } else {
+        kt_c = kt_per_kn * kn_c;
+        const double cn_v =
+            Law == LawKind::yade_linear ? cn_c * ((ra + rb) / (ra + rb - overlap)) : cn_c;
+        f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c, kt_c, cn_v, friction,
+                          dt, ftx[c], fty[c], ftz[c]);
+        viscous += dashpot_work(dashpot[c], AllAlike ? inv_cn : inverse(cn_c), f.vn);
+        // Alike slots share k_t: divided once per block.
+        friction_loss += AllAlike ? f.friction : f.friction * inverse(kt_c);
+      }
+      if constexpr (Rolling) {
+        const double r_star = ra * rb / (ra + rb);
+        const RollingTorque m = rolling_torque(
+            nx, ny, nz, wxa[i] - wx[j], wya[i] - wy[j], wza[i] - wz[j], spin_n, kt_c, r_star,
+            rolling_inertia(p.density, ra, rb), f.fn, law.rolling_friction, law.rolling_damping,
+            dt, mrx[c], mry[c], mrz[c], rdx[c], rdy[c], rdz[c]);
+        mrx[c] = m.mx;
+        mry[c] = m.my;
+        mrz[c] = m.mz;
+        rdx[c] = m.dx;
+        rdy[c] = m.dy;
+        rdz[c] = m.dz;
+        rolling_loss += m.plastic + m.viscous * dt;
+      }
       ftx[c] = f.ftx;
       fty[c] = f.fty;
       ftz[c] = f.ftz;
@@ -225,22 +403,28 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
       mx_out[c] = f.mx;
       my_out[c] = f.my;
       mz_out[c] = f.mz;
-      viscous += dashpot_work(dashpot[c], AllAlike ? inv_cn : inverse(cn_c), f.vn);
       dashpot[c] = static_cast<float>(f.dashpot);
-      // Alike slots share k_t: divided once per block.
-      friction_loss += AllAlike ? f.friction : f.friction * inverse(kt_c);
     }
     viscous_blocks[first / block] = 0.5 * dt * viscous;
-    friction_blocks[first / block] = AllAlike ? friction_loss * inv_kt : friction_loss;
+    friction_blocks[first / block] =
+        AllAlike && !kHertz ? friction_loss * inv_kt : friction_loss;
+    if constexpr (Rolling) rolling_blocks[first / block] = rolling_loss;
   }
 }
 
 // The pair loop for these slots, with the template arguments the slots ask for.
 void pair_loop(PairContacts& pc, const Particles& p, double friction, double dt, ItemRange slots,
-               bool prefetch, double* viscous_blocks, double* friction_blocks) {
-  const auto loop = pc.yade_dashpot ? (pc.alike ? pair_forces<true, true> : pair_forces<false, true>)
-                                    : (pc.alike ? pair_forces<true, false> : pair_forces<false, false>);
-  loop(pc, p, friction, dt, slots, prefetch, viscous_blocks, friction_blocks);
+               bool prefetch, double* viscous_blocks, double* friction_blocks,
+               double* rolling_blocks) {
+  const auto pick = [&]<LawKind Law>() {
+    return pc.law.rolling()
+               ? (pc.alike ? pair_forces<true, Law, true> : pair_forces<false, Law, true>)
+               : (pc.alike ? pair_forces<true, Law, false> : pair_forces<false, Law, false>);
+  };
+  const auto loop = pc.law.hertz_mindlin ? pick.template operator()<LawKind::hertz_mindlin>()
+                    : pc.law.yade_dashpot ? pick.template operator()<LawKind::yade_linear>()
+                                          : pick.template operator()<LawKind::linear>();
+  loop(pc, p, friction, dt, slots, prefetch, viscous_blocks, friction_blocks, rolling_blocks);
 }
 
 }  // namespace
@@ -248,6 +432,6 @@ void pair_loop(PairContacts& pc, const Particles& p, double friction, double dt,
 // The same loop built with hardware gathers (pair_loop_gathers.cpp).
 void pair_loop_with_gathers(PairContacts& pc, const Particles& p, double friction, double dt,
                             ItemRange slots, bool prefetch, double* viscous_blocks,
-                            double* friction_blocks);
+                            double* friction_blocks, double* rolling_blocks);
 
 }  // namespace vt

@@ -31,8 +31,10 @@ struct Observation {
 Observation observe(const Simulation& sim, const ProtocolState& state, const Config& config,
                     double initial_energy);
 
-std::vector<SeriesColumn> series_columns();
-// One row in the order of series_columns().
+// With `rolling` (a run with rolling resistance), the ledger's rolling term
+// too.
+std::vector<SeriesColumn> series_columns(bool rolling);
+// One row in the order of series_columns() for this run.
 std::vector<double> series_row(const Simulation& sim, const Observation& o);
 
 std::vector<SeriesColumn> period_columns();
