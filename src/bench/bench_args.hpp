@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace vt::cli {
 
@@ -14,6 +15,9 @@ struct BenchArgs {
   int repeat = 1;
   int threads = 0;
   std::string json;
+  // Config keys set as `run --set` does, e.g. particles.contact_law=hertz_mindlin:
+  // on the built-in config for the lattice, on --config for the reference.
+  std::vector<std::string> overrides;
   // Reference workload only: the config whose point A is timed (default: the
   // built-in reference config, configs/paper.toml), the cache directory of
   // point-A states, or a run's point-A checkpoint instead of either.

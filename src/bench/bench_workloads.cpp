@@ -66,7 +66,8 @@ PointA point_a_from_checkpoint(const std::string& file_or_dir) {
 PointA point_a_cached(const BenchArgs& args) {
   PointA a;
   try {
-    if (!args.config.empty()) a.config = load_run_config(args.config);
+    a.config = args.config.empty() ? parse_config("", "--set", args.overrides)
+                                   : load_run_config(args.config, args.overrides);
   } catch (const std::exception& e) {  // ConfigError
     throw std::invalid_argument(e.what());
   }
@@ -122,7 +123,13 @@ BenchResult bench_lattice(const BenchArgs& args) {
   r.workload = "lattice";
   r.lattice_side = lattice_side_for(args.particles);
   r.baseline_rss = peak_rss_bytes();
-  Simulation sim = lattice_pack(r.lattice_side);
+  Config config;
+  try {
+    config = parse_config("", "--set", args.overrides);
+  } catch (const std::exception& e) {  // ConfigError
+    throw std::invalid_argument(e.what());
+  }
+  Simulation sim = lattice_pack(r.lattice_side, config);
   if (args.reorder_every >= 0) sim.neighbors = NeighborList(sim.neighbors.skin(), args.reorder_every);
   if (args.shuffle) {
     // A fixed random permutation: neighbours in space far apart in memory,
@@ -142,6 +149,7 @@ BenchResult bench_lattice(const BenchArgs& args) {
                                   ? fmt::format("renumbered in cell order every {} builds",
                                                 r.reorder_every)
                                   : std::string("never renumbered"));
+  for (const std::string& set : args.overrides) r.description += ", " + set;
   r.dt = sim.dt;
   r.m = fastest_run(sim, [&] { sim.advance_one_step(); }, args);
   count_contacts(sim, r);
@@ -170,6 +178,7 @@ BenchResult bench_reference(const BenchArgs& args) {
   r.particles = static_cast<std::int64_t>(sim.particles.size());
   r.description = fmt::format("{} from point A, {}", a.origin,
                               config.vibration.enabled ? "vibration" : "shear past A");
+  for (const std::string& set : args.overrides) r.description += ", " + set;
   r.point_a_source = a.source;
   r.point_a_file = a.file;
   r.config_hash = config_hash(config);

@@ -74,6 +74,10 @@ Command add_bench_command(CLI::App& app) {
                   "OpenMP threads (default: the CPUs this process may use)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--json", args->json, "Also write the results to this JSON file");
+  CLI::Option* sets = cmd->add_option(
+      "--set", args->overrides,
+      "Override a config key, e.g. --set particles.contact_law=hertz_mindlin (repeatable): "
+      "of the built-in config for the lattice, of --config for the reference");
   CLI::Option* shuffle =
       cmd->add_flag("--shuffle", args->shuffle,
                     "Lattice: store the particles in random order (to measure the reordering)");
@@ -94,7 +98,7 @@ Command add_bench_command(CLI::App& app) {
       cmd->add_option("--from-checkpoint", args->from_checkpoint,
                       "Reference workload: time from a run's point A instead, given as the "
                       "run directory or its checkpoints/point-A.h5 (its config comes with it)");
-  from_checkpoint->excludes(config)->excludes(cache);
+  from_checkpoint->excludes(config)->excludes(cache)->excludes(sets);
   // The reference specimen has the size of its config; a --particles there
   // would silently measure something else than asked, and the options of
   // the reference workload would be silently ignored by the lattice.

@@ -207,10 +207,6 @@ std::optional<std::string> range_problem(const KeyInfo& key, const LengthOrAuto&
   return value.automatic ? std::nullopt : range_problem(key, value.value);
 }
 
-// Where each key's value came from ("file.toml:12", "--set key=value"), so a
-// range error can point at the line that set it.
-using Origins = std::map<std::string, std::string, std::less<>>;
-
 void check_ranges(const Config& config, const Origins& origins) {
   for_each_key(config, [&](const KeyInfo& key, const auto& field) {
     if (const auto problem = range_problem(key, field)) {
@@ -263,7 +259,8 @@ void resolve_paths(Config& config, const fs::path& base_dir) {
 // Everything but the checks of keys against each other; `base_dir` (the config file's
 // directory) is null for text that did not come from a file.
 Config read_config(const std::string& toml_text, const std::string& source_name,
-                   const std::vector<std::string>& overrides, const fs::path* base_dir) {
+                   const std::vector<std::string>& overrides, const fs::path* base_dir,
+                   Origins& origins) {
   toml::table root;
   try {
     root = toml::parse(toml_text, std::string_view(source_name));
@@ -274,7 +271,6 @@ Config read_config(const std::string& toml_text, const std::string& source_name,
   }
 
   Config config;
-  Origins origins;
   for (auto&& [section_key, section_node] : root) {
     const std::string section(section_key.str());
     const std::string where = fmt::format("{}:{}", source_name, section_key.source().begin.line);
@@ -322,14 +318,15 @@ Config apply_settings(const Config& base, const std::vector<Setting>& settings) 
   Origins origins;
   for (const Setting& s : settings) apply_setting(config, s, origins);
   check_ranges(config, origins);
-  validate_config(config, "");
+  validate_config(config, "", origins);
   return config;
 }
 
 Config parse_config(const std::string& toml_text, const std::string& source_name,
                     const std::vector<std::string>& overrides) {
-  Config config = read_config(toml_text, source_name, overrides, nullptr);
-  validate_config(config, source_name);
+  Origins origins;
+  Config config = read_config(toml_text, source_name, overrides, nullptr, origins);
+  validate_config(config, source_name, origins);
   return config;
 }
 
@@ -344,8 +341,9 @@ Config load_config(const std::string& path, const std::vector<std::string>& over
   // Absolute, so the resolved path still holds when the config is saved with
   // the results and read from another directory.
   const fs::path base_dir = fs::absolute(path).parent_path();
-  Config config = read_config(text.str(), path, overrides, &base_dir);
-  validate_config(config, path);
+  Origins origins;
+  Config config = read_config(text.str(), path, overrides, &base_dir, origins);
+  validate_config(config, path, origins);
   return config;
 }
 

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -212,8 +213,15 @@ std::string range_text(const Range& range);
 // Every key's value in its range (ConfigError naming the key).
 void check_key_ranges(const Config& config);
 
-// The checks of keys against each other (config_checks.cpp); `source`, where
-// the config came from, begins the messages ("file: ").
-void validate_config(const Config& config, const std::string& source);
+// Where each key's value came from ("file.toml:12", "--set key=value"), so an
+// error can point at the line that set it.
+using Origins = std::map<std::string, std::string, std::less<>>;
+
+// The checks of keys against each other (config_checks.cpp). A message
+// begins with where the key it is about was set (`origins`), else with
+// `source`, where the config came from ("file: "), and names where the
+// other keys were set.
+void validate_config(const Config& config, const std::string& source,
+                     const Origins& origins = {});
 
 }  // namespace vt::config_keys

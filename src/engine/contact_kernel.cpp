@@ -96,11 +96,10 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
       double kt_c;
       if constexpr (kHertz) {
         const double before = overlap_out[c];
-        const HertzForce h =
-            hertz_force(nx, ny, nz, overlap, before, vrx, vry, vrz, spin_n, kn_c, kt_per_kn, cn_c,
+        HertzExtras h;
+        f = hertz_force(nx, ny, nz, overlap, before, vrx, vry, vrz, spin_n, kn_c, kt_per_kn, cn_c,
                         law.tangential_damping_ratio, law.mindlin_rescale, friction, dt, ftx[c],
-                        fty[c], ftz[c], tdx[c], tdy[c], tdz[c]);
-        f = h.f;
+                        fty[c], ftz[c], tdx[c], tdy[c], tdz[c], h);
         kt_c = h.kt;
         tdx[c] = h.tdx;
         tdy[c] = h.tdy;
@@ -199,12 +198,19 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
 void sum_wall_forces(const WallContacts& wc, Cell& cell) {
   // In slot order, so the sums do not depend on anything else.
   for (Wall& w : cell.walls) w.normal_force = w.stiffness = w.damping = 0.0;
+  const bool hertz = wc.law.hertz_mindlin;
   for (std::size_t c = 0; c < wc.size(); ++c)
-    if (wc.overlap[c] > 0.0) {
+    if (const double u = wc.overlap[c]; u > 0.0) {
       Wall& w = cell.wall(wc.wall[c]);
       w.normal_force += wc.normal_force[c];
-      w.stiffness += wc.normal_stiffness_now(c);
-      w.damping += wc.normal_damping_now(c);
+      if (hertz) {  // normal_stiffness_now and normal_damping_now, one root shared
+        const double root = std::sqrt(u);
+        w.stiffness += 1.5 * (wc.normal_stiffness(c) * root);
+        w.damping += wc.normal_damping(c) * std::sqrt(root);
+      } else {
+        w.stiffness += wc.normal_stiffness(c);
+        w.damping += wc.normal_damping(c);
+      }
     }
 }
 

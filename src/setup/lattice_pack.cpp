@@ -32,7 +32,9 @@ double lattice_wall_overlap(const Config& c) {
   const double wall_kn = wall_constants(r, 1.0, material).normal_stiffness;
   // A static outer sphere: k_n(wall) u_wall = k_n(pair) u_pair along the
   // axis; with E_wall = E, both k_n are E r and u_wall = u_pair exactly.
-  return lattice_pair_overlap * pair_kn / wall_kn;
+  // Hertz-Mindlin's K u^(3/2) the same with the ratio to the power 2/3.
+  const double ratio = pair_kn / wall_kn;
+  return lattice_pair_overlap * (material.hertz_mindlin ? std::cbrt(ratio * ratio) : ratio);
 }
 
 Simulation lattice_pack(int per_side, const Config& c) {

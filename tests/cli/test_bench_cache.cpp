@@ -303,6 +303,33 @@ TEST(BenchOptions, LatticeTableHasNoOutputRow) {
   EXPECT_FALSE(contains(r.out, "  output ")) << r;
 }
 
+// --set times another law on the same lattice, named in the report; a bad
+// value is bad input naming its key; a checkpoint brings its own config.
+TEST(BenchOptions, SetTimesAnotherContactLaw) {
+  ScratchDir scratch;
+  const std::vector<std::string> lattice{"bench", "--particles", "27", "--steps", "10",
+                                         "--warmup", "2", "--threads", "1"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = lattice;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return run_cli_bounded(scratch, args, kSeconds);
+  };
+  const CliResult hertz = with({"--set", "particles.contact_law=hertz_mindlin", "--set",
+                                "particles.rolling_friction=0.1"});
+  ASSERT_EQ(hertz.code, 0) << hertz;
+  EXPECT_TRUE(contains(hertz.out, "particles.contact_law=hertz_mindlin, "
+                                  "particles.rolling_friction=0.1)"))
+      << hertz;
+  const CliResult bad = with({"--set", "particles.restitution=2"});
+  EXPECT_EQ(bad.code, 2) << bad;
+  EXPECT_TRUE(contains(bad.err, "particles.restitution")) << bad;
+  const CliResult refused = run_cli_bounded(
+      scratch, {"bench", "--workload", "reference", "--from-checkpoint", "x.h5", "--set",
+                "particles.rolling_friction=0.1"},
+      kSeconds);
+  EXPECT_EQ(refused.code, 2) << refused;
+}
+
 // With a team, the step is one parallel region; the bench reports its
 // barriers (three a step, a rebuild adds vt::Simulation::kBarriersPerRebuild)
 // and the share of the step spent on one thread. Two threads: the shares are

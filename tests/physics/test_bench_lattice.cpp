@@ -75,4 +75,14 @@ TEST(BenchLattice, StartsInEquilibriumWithStifferWalls) {
   expect_equilibrium(c, 4);
 }
 
+// Hertz-Mindlin's K differ between a pair and a wall contact (R* = r/2
+// against r, so K_pair = K_wall / sqrt 2), and the wall overlap is smaller
+// than the pair's: the forces balance all the same.
+TEST(BenchLattice, StartsInEquilibriumWithHertzMindlin) {
+  Config c;
+  c.particles.contact_law = vt::ContactLaw::hertz_mindlin;
+  expect_equilibrium(c, 5);
+  EXPECT_LT(vt::lattice_wall_overlap(c), vt::lattice_pair_overlap);
+}
+
 }  // namespace

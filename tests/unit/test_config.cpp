@@ -280,7 +280,9 @@ TEST(ConfigErrors, EachBadInputIsReportedWithItsKey) {
        "[vibration]\nmode = \"axial_stress\"\nstress_amplitude = 5e4\n", {},
        {"vibration.stress_amplitude = 50000.0 Pa must be below compaction.pressure = 40000.0 Pa"}},
       {"axial stress on another axis", "[vibration]\nmode = \"axial_stress\"\naxis = \"x\"\n"
-       "stress_amplitude = 1e4\n", {}, {"vibration.axis = \"x\" must be \"z\""}},
+       "stress_amplitude = 1e4\n",
+       {},
+       {"test.toml:2: vibration.mode", "vibration.axis = \"x\" (test.toml:3) must be \"z\""}},
       {"automatic cell for a packing file",
        "[particles]\ninitial_file = \"" VT_SOURCE_DIR "/configs/small.toml\"\n[cell]\nsize = \"auto\"\n",
        {}, {"cell.size = \"auto\" sizes the cell of a random cloud"}},
@@ -360,7 +362,7 @@ TEST(ConfigLimits, RunsThatWouldNeverEndAreRefused) {
   EXPECT_NE(message.find("vibration.duration = 1000000.0"), std::string::npos) << message;
 }
 
-TEST(ConfigLimits, CrossFieldErrorsNameTheFile) {
+TEST(ConfigLimits, CrossFieldErrorsNameTheFileAndTheLines) {
   const ScratchDir dir;
   const fs::path file = dir.write("crowded.toml", "[particles]\ncount = 5000\n");
   try {
@@ -370,7 +372,15 @@ TEST(ConfigLimits, CrossFieldErrorsNameTheFile) {
     const std::string message = e.what();
     EXPECT_EQ(message.rfind(file.string() + ": particles.count = 5000", 0), 0u) << message;
   }
-  EXPECT_EQ(parse_error("[vibration]\nwindow_periods = 100\n").rfind("test.toml: vibration.", 0), 0u);
+  // A check across keys begins at the line of the key it is about, and
+  // names the lines of the others.
+  const std::string window = parse_error("[vibration]\nfrequency = 40.0\nwindow_periods = 100\n");
+  EXPECT_EQ(window.rfind("test.toml:3: vibration.window_periods = 100", 0), 0u) << window;
+  EXPECT_NE(window.find("40.0 Hz (test.toml:2)"), std::string::npos) << window;
+  // A key left at its default has no line: the file then begins the message.
+  EXPECT_EQ(parse_error("[particles]\nsize_distribution = \"gradation\"\n")
+                .rfind("test.toml:2: particles.gradation_file", 0),
+            0u);
 }
 
 TEST(ConfigErrors, NoVibrationNoWindowCheck) {

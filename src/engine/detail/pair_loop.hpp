@@ -99,20 +99,21 @@ inline double inverse(double k) { return k > 0.0 ? 1.0 / k : 0.0; }
 // F_t = S - c_t v_t, and while it slides F_t = S (LIGGGHTS's history model:
 // then the spring alone holds the energy the ledger counts). The slot keeps
 // the applied F_t (ft) and the dashpot's part (td), next step's spring
-// being ft + td.
-struct HertzForce {
-  ContactForce f;
+// being ft + td. What it needs besides the ContactForce comes back in
+// HertzExtras: as a member of a returned struct, the ContactForce would be
+// copied out of it, and GCC then leaves the loop unvectorised.
+struct HertzExtras {
   double tdx, tdy, tdz;
   double kt;                  // the tangential stiffness now, N/m
   double tangential_viscous;  // c_t |v_t|^2, W: the tangential dashpot's power
 };
 
-inline HertzForce hertz_force(double nx, double ny, double nz, double overlap,
+inline ContactForce hertz_force(double nx, double ny, double nz, double overlap,
                               double overlap_before, double vrx, double vry, double vrz,
                               double spin_n, double stiffness, double tangential_ratio,
                               double damping, double tangential_damping_ratio, bool rescale,
                               double friction, double dt, double ftx, double fty, double ftz,
-                              double tdx, double tdy, double tdz) {
+                              double tdx, double tdy, double tdz, HertzExtras& extras) {
   const double root = std::sqrt(std::max(overlap, 0.0)), quarter = std::sqrt(root);
   const double vn = vrx * nx + vry * ny + vrz * nz;  // positive when separating
   const double cn = damping * quarter;
@@ -151,11 +152,11 @@ inline HertzForce hertz_force(double nx, double ny, double nz, double overlap,
   // shrink^2) / 2 times k_t: Mindlin's microslip on unloading.
   const double loss = (sliding ? limit * (t_norm - limit) : 0.0) +
                       0.5 * (ux * ux + uy * uy + uz * uz) * (1.0 - shrink * shrink);
-  const ContactForce f{gx, gy, gz, fn_touching,
-                       fn_touching * nx + gx, fn_touching * ny + gy, fn_touching * nz + gz,
-                       nz * gy - ny * gz, nx * gz - nz * gx, ny * gx - nx * gy,
-                       dashpot * touching, vn, loss * touching};
-  return {f, dx, dy, dz, kt, ct * (vtx * vtx + vty * vty + vtz * vtz) * touching};
+  extras = {dx, dy, dz, kt, ct * (vtx * vtx + vty * vty + vtz * vtz) * touching};
+  return {gx, gy, gz, fn_touching,
+          fn_touching * nx + gx, fn_touching * ny + gy, fn_touching * nz + gz,
+          nz * gy - ny * gz, nx * gz - nz * gx, ny * gx - nx * gy,
+          dashpot * touching, vn, loss * touching};
 }
 
 // Rolling resistance (docs/model.md section 2.3; Ai et al. 2011's type C,
@@ -356,11 +357,10 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
       double kt_c;
       if constexpr (kHertz) {
         const double before = overlap_out[c];
-        const HertzForce h =
-            hertz_force(nx, ny, nz, overlap, before, vrx, vry, vrz, spin_n, kn_c, kt_per_kn, cn_c,
+        HertzExtras h;
+        f = hertz_force(nx, ny, nz, overlap, before, vrx, vry, vrz, spin_n, kn_c, kt_per_kn, cn_c,
                         law.tangential_damping_ratio, law.mindlin_rescale, friction, dt, ftx[c],
-                        fty[c], ftz[c], tdx[c], tdy[c], tdz[c]);
-        f = h.f;
+                        fty[c], ftz[c], tdx[c], tdy[c], tdz[c], h);
         kt_c = h.kt;
         tdx[c] = h.tdx;
         tdy[c] = h.tdy;
