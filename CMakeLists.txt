@@ -149,13 +149,14 @@ if(VIBROTRIAX_TESTS)
   list(JOIN vt_slow_filters ":" vt_slow_filter)
   # For running a test executable by hand without them (scripts/sanitize.sh).
   file(WRITE ${CMAKE_BINARY_DIR}/slow-suites.gtest-filter "${vt_slow_filter}\n")
-  # The kinds, and the folder of each: yade's tests (tests/external/yade/)
-  # run the real Yade, as those of tests/external/paraview and slurm below
-  # run ParaView and Slurm.
-  foreach(kind unit physics cli robustness yade)
+  # The kinds, and the folder of each: yade's and lammps's tests
+  # (tests/external/yade/, tests/external/lammps/) run the real Yade and
+  # LAMMPS, as those of tests/external/paraview and slurm below run ParaView
+  # and Slurm.
+  foreach(kind unit physics cli robustness yade lammps)
     set(vt_kind_dir tests/${kind})
-    if(kind STREQUAL "yade")
-      set(vt_kind_dir tests/external/yade)
+    if(kind STREQUAL "yade" OR kind STREQUAL "lammps")
+      set(vt_kind_dir tests/external/${kind})
     endif()
     file(GLOB vt_kind_sources CONFIGURE_DEPENDS ${vt_kind_dir}/*.cpp)
     set(target vibrotriax_${kind}_tests)
@@ -235,7 +236,7 @@ endif()
 if(VIBROTRIAX_SANITIZE AND VIBROTRIAX_TESTS AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # GCC 12 with -fsanitize=address warns "may be used uninitialized" inside
   # libstdc++'s <regex> (std::function in _StateT), a known false positive.
-  foreach(kind unit physics cli robustness yade)
+  foreach(kind unit physics cli robustness yade lammps)
     target_compile_options(vibrotriax_${kind}_tests PRIVATE -Wno-maybe-uninitialized)
   endforeach()
 endif()

@@ -16,7 +16,7 @@ if [[ ${1:-} == --fast ]]; then
 fi
 ./scripts/build.sh
 # The tests of the real programs our users run (ctest labels paraview,
-# slurm, yade) need those programs, which the scripts named below install
+# slurm, yade, lammps) need those programs, which the scripts named below install
 # (as root; CI runs them first, in steps of their own). Without one, its
 # tests are left out here with a note saying so; with
 # VT_REQUIRE_EXTERNAL=1 (what .ci/run sets) a missing program is a failure
@@ -35,6 +35,7 @@ missing() {
 missing paraview pvbatch scripts/install-paraview.sh
 missing slurm sinfo scripts/slurm/local-cluster.sh
 missing yade yade scripts/install-yade.sh
+missing lammps lmp scripts/install-lammps.sh
 excluded=()
 ((${#exclude[@]})) && excluded=(-LE "^($(IFS='|'; echo "${exclude[*]}"))\$")
 cd "${BUILD_DIR:-build}"

@@ -27,48 +27,12 @@ constexpr Index kUnrolled = 3;
 
 namespace {
 
-// Rolling resistance's torques, on top of the sums: +M on a pair's "a", -M on
-// its "b", each wall slot's on its particle; in slot order, as the forces.
-void add_rolling_torques(const PairContacts& pc, const WallContacts& wc, std::size_t begin,
-                         std::size_t end, ForceBlock& out) {
-  for (std::size_t i = begin; i < end; ++i) {
-    double tx = 0.0, ty = 0.0, tz = 0.0;
-    if (!pc.mrx.empty()) {
-      for (Index c = pc.a_begin[i]; c < pc.a_begin[i + 1]; ++c) {
-        tx += pc.mrx[as_size(c)];
-        ty += pc.mry[as_size(c)];
-        tz += pc.mrz[as_size(c)];
-      }
-      for (Index s = pc.b_begin[i]; s < pc.b_begin[i + 1]; ++s) {
-        const std::size_t c = as_size(pc.b_slot[as_size(s)]);
-        tx -= pc.mrx[c];
-        ty -= pc.mry[c];
-        tz -= pc.mrz[c];
-      }
-    }
-    if (!wc.mrx.empty())
-      for (Index c = wc.particle_begin[i]; c < wc.particle_begin[i + 1]; ++c) {
-        tx += wc.mrx[as_size(c)];
-        ty += wc.mry[as_size(c)];
-        tz += wc.mrz[as_size(c)];
-      }
-    out.tx[i - begin] += tx;
-    out.ty[i - begin] += ty;
-    out.tz[i - begin] += tz;
-  }
-}
-
-}  // namespace
-
-VT_PLAIN_LOOPS void sum_forces(
-    const Particles& p, const PairContacts& pc, const WallContacts& wc, std::size_t begin,
-    std::size_t end, ForceBlock& out) {
-  // Before the first neighbour build there are no slots, so no forces.
-  if (pc.a_begin.size() != p.size() + 1 || wc.particle_begin.size() != p.size() + 1) {
-    for (double* f : {out.fx, out.fy, out.fz, out.tx, out.ty, out.tz})
-      std::fill(f, f + (end - begin), 0.0);
-    return;
-  }
+// Rolling: the slots' rolling torques too (docs/model.md section 2.3), +M on
+// a pair's "a", -M on its "b", a wall slot's on its particle, each added
+// after that slot's own torque.
+template <bool Rolling>
+VT_PLAIN_LOOPS void sum_range(const Particles& p, const PairContacts& pc, const WallContacts& wc,
+                              std::size_t begin, std::size_t end, ForceBlock& out) {
   // Raw restrict pointers, so the compiler keeps them in registers.
   const Index *__restrict a_begin = pc.a_begin.data(), *__restrict b_begin = pc.b_begin.data(),
               *__restrict w_begin = wc.particle_begin.data();
@@ -88,6 +52,12 @@ VT_PLAIN_LOOPS void sum_forces(
                *__restrict wfz = wc.fz.data();
   const double *__restrict wmx = wc.mx.data(), *__restrict wmy = wc.my.data(),
                *__restrict wmz = wc.mz.data(), *__restrict wall_overlap = wc.overlap.data();
+  const double *__restrict rx = Rolling ? slots(pc.mrx) : nullptr,
+               *__restrict ry = Rolling ? slots(pc.mry) : nullptr,
+               *__restrict rz = Rolling ? slots(pc.mrz) : nullptr;
+  const double *__restrict wrx = Rolling ? wc.mrx.data() : nullptr,
+               *__restrict wry = Rolling ? wc.mry.data() : nullptr,
+               *__restrict wrz = Rolling ? wc.mrz.data() : nullptr;
   const double* __restrict radius = p.radius.data();
   for (std::size_t i = begin; i < end; ++i) {
     const double r = radius[i];
@@ -111,6 +81,11 @@ VT_PLAIN_LOOPS void sum_forces(
       tx = present ? std::fma(l, cmx[c], tx) : tx;
       ty = present ? std::fma(l, cmy[c], ty) : ty;
       tz = present ? std::fma(l, cmz[c], tz) : tz;
+      if constexpr (Rolling) {
+        tx = present ? tx + rx[c] : tx;
+        ty = present ? ty + ry[c] : ty;
+        tz = present ? tz + rz[c] : tz;
+      }
     }
     for (Index c = a_first + kUnrolled; c < a_end; ++c) {
       const double l = std::fma(-0.5, pair_overlap[c], r);
@@ -120,6 +95,11 @@ VT_PLAIN_LOOPS void sum_forces(
       tx = std::fma(l, cmx[c], tx);
       ty = std::fma(l, cmy[c], ty);
       tz = std::fma(l, cmz[c], tz);
+      if constexpr (Rolling) {
+        tx += rx[c];
+        ty += ry[c];
+        tz += rz[c];
+      }
     }
     const Index b_first = b_begin[i], b_end = b_begin[i + 1];
     for (Index k = 0; k < kUnrolled; ++k) {
@@ -132,6 +112,11 @@ VT_PLAIN_LOOPS void sum_forces(
       tx = present ? std::fma(l, cmx[c], tx) : tx;
       ty = present ? std::fma(l, cmy[c], ty) : ty;
       tz = present ? std::fma(l, cmz[c], tz) : tz;
+      if constexpr (Rolling) {
+        tx = present ? tx - rx[c] : tx;
+        ty = present ? ty - ry[c] : ty;
+        tz = present ? tz - rz[c] : tz;
+      }
     }
     for (Index s = b_first + kUnrolled; s < b_end; ++s) {
       const Index c = b_slot[s];
@@ -142,6 +127,11 @@ VT_PLAIN_LOOPS void sum_forces(
       tx = std::fma(l, cmx[c], tx);
       ty = std::fma(l, cmy[c], ty);
       tz = std::fma(l, cmz[c], tz);
+      if constexpr (Rolling) {
+        tx -= rx[c];
+        ty -= ry[c];
+        tz -= rz[c];
+      }
     }
     for (Index c = w_begin[i]; c < w_begin[i + 1]; ++c) {
       const double l = std::fma(-0.5, wall_overlap[c], r);
@@ -151,6 +141,11 @@ VT_PLAIN_LOOPS void sum_forces(
       tx = std::fma(l, wmx[c], tx);
       ty = std::fma(l, wmy[c], ty);
       tz = std::fma(l, wmz[c], tz);
+      if constexpr (Rolling) {
+        tx += wrx[c];
+        ty += wry[c];
+        tz += wrz[c];
+      }
     }
     const std::size_t k = i - begin;
     out.fx[k] = fx;
@@ -160,7 +155,22 @@ VT_PLAIN_LOOPS void sum_forces(
     out.ty[k] = ty;
     out.tz[k] = tz;
   }
-  if (pc.law.rolling()) add_rolling_torques(pc, wc, begin, end, out);
+}
+
+}  // namespace
+
+void sum_forces(const Particles& p, const PairContacts& pc, const WallContacts& wc,
+                std::size_t begin, std::size_t end, ForceBlock& out) {
+  // Before the first neighbour build there are no slots, so no forces.
+  if (pc.a_begin.size() != p.size() + 1 || wc.particle_begin.size() != p.size() + 1) {
+    for (double* f : {out.fx, out.fy, out.fz, out.tx, out.ty, out.tz})
+      std::fill(f, f + (end - begin), 0.0);
+    return;
+  }
+  if (pc.law.rolling())
+    sum_range<true>(p, pc, wc, begin, end, out);
+  else
+    sum_range<false>(p, pc, wc, begin, end, out);
 }
 
 ParticleForces sum_forces(const Particles& p, const PairContacts& pc, const WallContacts& wc) {

@@ -204,6 +204,17 @@ const ReferenceRun& amplitude_reference() {
   return *ref;
 }
 
+// configs/small.toml with Hertz-Mindlin and rolling resistance, its dashpot
+// too: every array of the laws' state goes through the checkpoints.
+const ReferenceRun& hertz_rolling_reference() {
+  static const std::unique_ptr<ReferenceRun> ref = make_reference(
+      "hertz",
+      {"particles.contact_law=hertz_mindlin", "particles.restitution=0.37",
+       "particles.rolling_friction=0.1", "particles.rolling_damping=0.3"},
+      "2000steps");
+  return *ref;
+}
+
 #define ASSERT_REFERENCE_OK(ref)                                                     \
   do {                                                                               \
     ASSERT_EQ((ref).result.code, 0) << "the reference run failed\n" << (ref).result; \
@@ -588,6 +599,30 @@ TEST(CheckpointCliRestartThreads, TwoThreadsFromMidShearEqualTheOneThreadRun) {
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_EQ(read_json(dir + "/summary.json").at("threads").text, "2");
   expect_same_outputs(ref, dir, {"point-A.h5", "final.h5"});
+}
+
+// Resumed from the middle of each stage, on two threads, the Hertz-Mindlin
+// run with rolling resistance writes what it wrote uninterrupted, bit for
+// bit: results, summary and every later checkpoint, the laws' arrays
+// (pairs/tdx, pairs/mrx, ...) and the rolling losses among them.
+TEST(CheckpointCliRestartLaws, HertzMindlinWithRollingResumesBitwiseFromEachStage) {
+  const ReferenceRun& ref = hertz_rolling_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const H5Contents point_a = read_h5_contents(ref.out + "/checkpoints/point-A.h5");
+  for (const char* law_state : {"pairs/tdx", "pairs/mrx", "pairs/rdx", "wall_contacts/mry",
+                                "energy/dissipated_rolling"})
+    EXPECT_TRUE(point_a.shapes.count(law_state)) << "point-A.h5 lacks " << law_state;
+  for (const Stage stage : {Stage::Compaction, Stage::Shear, Stage::Vibration}) {
+    SCOPED_TRACE(stage_name(stage));
+    const auto chosen = ref.mid_stage_checkpoint(stage);
+    ASSERT_TRUE(chosen.has_value());
+    const ScratchDir scratch;
+    const std::string dir = scratch.file("run");
+    const std::vector<std::string> removed = copy_run_as_of(ref, chosen->first, dir);
+    const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every, "2"), kRunSeconds);
+    ASSERT_EQ(r.code, 0) << r;
+    expect_same_outputs(ref, dir, removed);
+  }
 }
 
 TEST(CheckpointCliRestartChain, ResumeInterruptedAndResumedAgainEqualsTheUninterruptedRun) {

@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "cli_test_support.hpp"
+#include "config/config.hpp"
+#include "engine/contact_law.hpp"
 #include "protocol/fork_points.hpp"
 #include "setup/grain_sizes.hpp"
 #include "setup/specimen.hpp"
@@ -58,6 +60,12 @@ TEST(SweepForkLevel, EachKeyStartsToMatterAtItsStage) {
   EXPECT_EQ(vt::shared_fork_point({"compaction.pressure"}), ProtocolPoint::Start);
   EXPECT_EQ(vt::shared_fork_point({"particles.young", "vibration.amplitude"}), ProtocolPoint::Start);
   EXPECT_EQ(vt::shared_fork_point({"particles.count"}), ProtocolPoint::Start);
+  // The contact laws act from the first contact: their sweeps fork from the
+  // start (the packing itself depends on them).
+  for (const char* key : {"particles.contact_law", "particles.restitution", "particles.poisson",
+                          "particles.rolling_friction", "particles.rolling_damping",
+                          "particles.mindlin_rescale", "cell.wall_poisson"})
+    EXPECT_EQ(vt::shared_fork_point({key, "vibration.amplitude"}), ProtocolPoint::Start) << key;
 }
 
 TEST(SweepForkLevel, AFrictionSweepSharesTheCompactionAndReRunsTheShear) {
@@ -215,6 +223,9 @@ TEST(ShippedSweeps, EachListsItsCasesForkedAtItsKeysStage) {
       {"sweep-pressure.toml", "15 cases, forked from the start"},
       {"sweep-stiffness.toml", "15 cases, forked from the start"},
       {"sweep-size.toml", "15 cases, forked from the start"},
+      {"sweep-contact-law.toml", "6 cases, forked from the start"},
+      {"sweep-rolling.toml", "15 cases, forked from the start"},
+      {"sweep-frequency-hertz.toml", "24 cases, forked from point A"},
   };
   for (const auto& [file, header] : files) {
     SCOPED_TRACE(file);
@@ -227,6 +238,28 @@ TEST(ShippedSweeps, EachListsItsCasesForkedAtItsKeysStage) {
   ASSERT_EQ(study.code, 0) << study;
   EXPECT_TRUE(contains(study.out, "27 cases, forked from point A")) << study;
   EXPECT_TRUE(contains(study.out, "24 cases, forked from point A")) << study;
+  const CliResult laws =
+      run_cli(dir, {"study", std::string(VT_SOURCE_DIR) + "/configs/study-contact-laws.toml", "--list"});
+  ASSERT_EQ(laws.code, 0) << laws;
+  for (const char* line : {"6 cases, forked from the start", "15 cases, forked from the start",
+                           "24 cases, forked from point A"})
+    EXPECT_TRUE(contains(laws.out, line)) << laws;
+}
+
+// configs/hertz.toml is the reference with only the law changed: every key
+// but the law's own has the reference's value, and the restitution is the
+// linear law's beta_n = 0.3 to two digits.
+TEST(ShippedSamples, TheHertzConfigChangesOnlyTheLaw) {
+  const std::string dir = std::string(VT_SOURCE_DIR) + "/configs/";
+  const auto hertz = vt::key_values(vt::load_config(dir + "hertz.toml"));
+  const auto paper = vt::key_values(vt::load_config(dir + "paper.toml"));
+  ASSERT_EQ(hertz.size(), paper.size());
+  std::vector<std::string> differing;
+  for (std::size_t k = 0; k < hertz.size(); ++k)
+    if (hertz[k].second != paper[k].second) differing.push_back(hertz[k].first);
+  EXPECT_EQ(differing, (std::vector<std::string>{"particles.contact_law", "particles.restitution"}));
+  const vt::Config c = vt::load_config(dir + "hertz.toml");
+  EXPECT_NEAR(vt::damping_ratio_of(c.particles.restitution), 0.3, 0.005);
 }
 
 // The graded sample we ship is the curve of its file, within the sampling.

@@ -23,12 +23,10 @@ struct ThreadCount {
   int saved;
 };
 
-}  // namespace
-
-TEST(Determinism, BitwiseEqualStateWithOneToFourThreadsAndAChangingCount) {
-  // Start from a dense, sheared state with thousands of contacts (the
-  // beginning of compaction is a dilute gas and would prove little).
-  vt::Config config;
+// From a dense, sheared state with thousands of contacts (the beginning of
+// compaction is a dilute gas and would prove little), 2000 steps of
+// `config` with each thread count give the same bits.
+void expect_thread_independent(const vt::Config& config) {
   vt::Simulation start = vt::build_simulation(config);
   vt::Protocol protocol(config, start);
   while (protocol.state.stage == vt::Stage::Compaction) protocol.advance();
@@ -63,6 +61,11 @@ TEST(Determinism, BitwiseEqualStateWithOneToFourThreadsAndAChangingCount) {
     EXPECT_TRUE(same_bits(p.wx, q.wx) && same_bits(p.wy, q.wy) && same_bits(p.wz, q.wz))
         << threads << " threads";
     EXPECT_TRUE(same_bits(one.pairs.ftx, other.pairs.ftx)) << threads << " threads";
+    // The law's own state (empty arrays for the linear law).
+    EXPECT_TRUE(same_bits(one.pairs.tdx, other.pairs.tdx)) << threads << " threads";
+    EXPECT_TRUE(same_bits(one.pairs.mry, other.pairs.mry)) << threads << " threads";
+    EXPECT_TRUE(same_bits(one.wall_contacts.rdz, other.wall_contacts.rdz)) << threads << " threads";
+    EXPECT_EQ(one.energy.dissipated_rolling, other.energy.dissipated_rolling);
     const vt::ParticleForces f = vt::sum_forces(p, one.pairs, one.wall_contacts),
                              g = vt::sum_forces(q, other.pairs, other.wall_contacts);
     EXPECT_TRUE(same_bits(f.fx, g.fx) && same_bits(f.tz, g.tz)) << threads << " threads";
@@ -70,4 +73,21 @@ TEST(Determinism, BitwiseEqualStateWithOneToFourThreadsAndAChangingCount) {
     for (int w = 0; w < 6; ++w)
       EXPECT_EQ(one.cell.walls[w].position, other.cell.walls[w].position);
   }
+}
+
+}  // namespace
+
+TEST(Determinism, BitwiseEqualStateWithOneToFourThreadsAndAChangingCount) {
+  expect_thread_independent(vt::Config{});
+}
+
+// Hertz-Mindlin with rolling resistance and its dashpot: every array of
+// their state is work-shared the same way.
+TEST(Determinism, HertzMindlinWithRollingResistanceToo) {
+  vt::Config config;
+  config.particles.contact_law = vt::ContactLaw::hertz_mindlin;
+  config.particles.restitution = 0.37;
+  config.particles.rolling_friction = 0.1;
+  config.particles.rolling_damping = 0.3;
+  expect_thread_independent(config);
 }
