@@ -154,6 +154,7 @@ void set_law_from_config(Checkpoint& c, const std::string& path) {
   const Material m = material_of(c.config);
   Material& own = c.sim.material;
   own.yade_dashpot = m.yade_dashpot;
+  own.yade_shear = m.yade_shear;
   own.hertz_mindlin = m.hertz_mindlin;
   own.poisson = m.poisson;
   own.wall_poisson = m.wall_poisson;
@@ -171,6 +172,8 @@ void set_law_from_config(Checkpoint& c, const std::string& path) {
           corrupt(path, fmt::format("the {} slots' law state does not match its config's law", what));
     };
     sized({&contacts.tdx, &contacts.tdy, &contacts.tdz}, own.hertz_mindlin);
+    if constexpr (requires { contacts.nox; })
+      sized({&contacts.nox, &contacts.noy, &contacts.noz}, own.yade_shear);
     sized({&contacts.mrx, &contacts.mry, &contacts.mrz, &contacts.rdx, &contacts.rdy, &contacts.rdz},
           contacts.law.rolling());
   };
@@ -193,10 +196,11 @@ Checkpoint checked_checkpoint(CheckpointParts& parts, const std::string& path) {
   NeighborState& n = parts.neighbors;
   c.sim.neighbors.restore(n.skin, n.reorder_every, std::move(n.last));
   // Set by the config, and not stored (a state of a version before them
-  // has none): Yade's servo limit and dashpot, the contact law beyond the
+  // has none): Yade's servo limit, stiffness interval and dashpot, the contact law beyond the
   // linear one's constants, rolling resistance.
   c.sim.particles.density = c.config.particles.density;
   c.sim.servo.limit_before_filter = c.config.servo.limit == ServoLimit::before_filter;
+  c.sim.servo.stiffness_interval = c.config.servo.stiffness_interval;
   set_law_from_config(c, path);
   check_consistency(c, parts.masses, path);
   share_alike_constants(c, path);

@@ -16,6 +16,11 @@ enum class SizeDistribution { mono, uniform, gradation };
 // The normal dashpot on v_n (docs/model.md section 2), or Yade's on
 // v_n (R_a + R_b) / (R_a + R_b - u_n).
 enum class Dashpot { linear, yade };
+// The tangential spring's kinematics (docs/model.md section 2.1): the
+// contact point's velocity and the stored force projected onto the new
+// contact plane, or Yade's ScGeom (its shear increment with
+// avoidGranularRatcheting and its first-order rotation, unprojected).
+enum class ShearGeometry { contact_point, yade };
 // The servo's velocity limit on the filtered motion, or (Yade's) on the raw
 // correction.
 enum class ServoLimit { after_filter, before_filter };
@@ -35,6 +40,10 @@ struct ChoiceNames<SizeDistribution> {
 template <>
 struct ChoiceNames<Dashpot> {
   static constexpr std::array<std::string_view, 2> names{"linear", "yade"};
+};
+template <>
+struct ChoiceNames<ShearGeometry> {
+  static constexpr std::array<std::string_view, 2> names{"contact_point", "yade"};
 };
 template <>
 struct ChoiceNames<ServoLimit> {

@@ -49,6 +49,13 @@ struct Config {
     // v_n (R_a + R_b) / (R_a + R_b - u_n), as Yade's ScGeom::getIncidentVel
     // does by default (avoidGranularRatcheting; 2r / (2r - u_n) at a wall).
     Dashpot dashpot = Dashpot::linear;
+    // "contact_point": the tangential increment from the contact point's
+    // velocity, the stored force projected onto the new contact plane and
+    // turned by the pair's spin; "yade": Yade's ScGeom, the increment from
+    // alpha (v_b - v_a) and the spins at the full radii, the force turned
+    // about n_old x n and the old normal, never projected (needs dashpot
+    // "yade": the two are one Yade function).
+    ShearGeometry shear_geometry = ShearGeometry::contact_point;
     // "linear": the study's spring-dashpot; "hertz_mindlin": Hertz normal
     // force, Mindlin's no-slip tangential stiffness (the stored force
     // rescaled on unloading unless mindlin_rescale is false), damping from
@@ -82,6 +89,11 @@ struct Config {
     double unbalanced_tolerance = 0.01;
     double max_time = 5.0;              // s of simulated time before giving up
     double max_velocity = 0.0;          // m/s, the servo's limit here; 0: servo.max_velocity
+    // A Yade script's second cap: from the step at which every axis is
+    // within approach_within P of P, the limit is approach_max_velocity
+    // (0: no second cap), to the end of the compaction.
+    double approach_max_velocity = 0.0;  // m/s
+    double approach_within = 0.1;       // of P
     bool operator==(const Compaction&) const = default;
   } compaction;
 
@@ -97,6 +109,10 @@ struct Config {
     // l_z) times the limit, the filtered motion unlimited (Yade's
     // TriaxialStressController: up to 3.75 times the limit in steady motion).
     ServoLimit limit = ServoLimit::after_filter;
+    // Steps between refreshes of the wall stiffness the servo divides by
+    // (Yade's stiffnessUpdateInterval, 10 there; every step also in the
+    // first 100, as Yade does); 1: every step.
+    std::int64_t stiffness_interval = 1;
     bool operator==(const Servo&) const = default;
   } servo;
 

@@ -62,6 +62,13 @@ void check_contact_law(const Config& config, const Where& where) {
         "{}particles.dashpot = \"yade\" is Yade's linear law's: with particles.contact_law = "
         "\"hertz_mindlin\"{} it must be \"linear\"",
         where("particles.dashpot"), where.beside("particles.contact_law")));
+  // One Yade function gives both (ScGeom::getIncidentVel): its shear
+  // geometry without its dashpot is no code's law.
+  if (p.shear_geometry == ShearGeometry::yade && p.dashpot != Dashpot::yade)
+    throw ConfigError(fmt::format(
+        "{}particles.shear_geometry = \"yade\" needs particles.dashpot = \"yade\"{} (both are "
+        "Yade's ScGeom::getIncidentVel)",
+        where("particles.shear_geometry"), where.beside("particles.dashpot")));
 }
 
 void check_vibration(const Config& config, const Where& where) {

@@ -38,6 +38,7 @@ constexpr Range kOpenFraction{0.0, true, 1.0, true};   // (0, 1)
 constexpr Range kClosedFraction{0.0, false, 1.0, false};  // [0, 1]
 // A stable isotropic solid's: -1 < nu < 1/2.
 constexpr Range kPoisson{-1.0, true, 0.5, true};
+constexpr Range kAtLeastOne{1.0, false};
 
 struct KeyInfo {
   std::string_view name;         // "section.field"
@@ -74,6 +75,9 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
          "CSV packing of x,y,z,r rows; empty: random cloud");
   VT_KEY(particles, dashpot, "", kAnyValue,
          "\"linear\": c_n v_n; \"yade\": c_n v_n (R_a + R_b) / (R_a + R_b - u_n), Yade's default");
+  VT_KEY(particles, shear_geometry, "", kAnyValue,
+         "\"contact_point\" or \"yade\": ScGeom's shear increment and rotation (with dashpot "
+         "\"yade\")");
   VT_KEY(particles, contact_law, "", kAnyValue,
          "\"linear\" (spring-dashpot) or \"hertz_mindlin\" (Hertz, Mindlin, restitution damping)");
   VT_KEY(particles, poisson, "1", kPoisson, "Poisson ratio nu of the spheres (hertz_mindlin)");
@@ -98,6 +102,10 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
   VT_KEY(compaction, max_time, "s", kPositive, "simulated time before compaction gives up");
   VT_KEY(compaction, max_velocity, "m/s", kNonNegative,
          "the servo's velocity limit in compaction; 0: servo.max_velocity");
+  VT_KEY(compaction, approach_max_velocity, "m/s", kNonNegative,
+         "the limit once every axis is within approach_within P of P; 0: none");
+  VT_KEY(compaction, approach_within, "1", kOpenFraction,
+         "|sigma_i - P| / P on every axis from which approach_max_velocity applies");
   // Both filter weights below 1: stress_damping = 1 would freeze the walls,
   // memory >= 1 makes the filter T = (1 - s) delta + m T_prev diverge.
   VT_KEY(servo, stress_damping, "1", kFraction, "T = (1 - stress_damping) delta + memory T_prev");
@@ -106,6 +114,8 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
   VT_KEY(servo, count_dashpots, "", kAnyValue, "wall stiffness K_w + C_w / dt counts the dashpots");
   VT_KEY(servo, limit, "", kAnyValue,
          "\"after_filter\" (the filtered motion) or \"before_filter\" (the raw correction, Yade's)");
+  VT_KEY(servo, stiffness_interval, "steps", kAtLeastOne,
+         "steps between refreshes of the wall stiffness (and in the first 100), Yade's 10; 1: every step");
   VT_KEY(integrator, dt_fraction, "1", kOpenFraction, "time step as a fraction of dt_cr");
   VT_KEY(integrator, local_damping, "1", kFraction, "Cundall local damping d; 0 disables it");
   VT_KEY(integrator, skin, "1", kPositive, "Verlet skin, in units of the smallest radius");

@@ -15,6 +15,11 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
                  double dt, double* viscous_blocks, double* friction_blocks,
                  double* rolling_blocks) {
   constexpr bool kHertz = Law == LawKind::hertz_mindlin;
+  // Yade's wall contact (Ig2_Box_Sphere_ScGeom) takes its shear increment at
+  // the contact point, as ours does; of ScGeom's rotation only the twist
+  // about the fixed normal is left, unprojected.
+  constexpr bool kScGeom = Law == LawKind::yade_scgeom;
+  constexpr bool kYadeDashpot = Law == LawKind::yade_linear || kScGeom;
   // The six walls as scalars: the loop picks its wall's with two-way
   // selects, which vectorise. Indexing a small array would be a gather, and
   // without hardware gathers that stops the loop from vectorising at all.
@@ -110,9 +115,18 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
       } else {
         kt_c = kt_per_kn * kn_c;
         // Yade's wall contact has both radii r.
-        const double cn_v = Law == LawKind::yade_linear ? cn_c * ((r + r) / (r + r - overlap)) : cn_c;
-        f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c, kt_c, cn_v, friction,
-                          dt, ftx[c], fty[c], ftz[c]);
+        const double cn_v = kYadeDashpot ? cn_c * ((r + r) / (r + r - overlap)) : cn_c;
+        double tfx = ftx[c], tfy = fty[c], tfz = ftz[c];
+        if constexpr (kScGeom) {
+          const double angle = dt * 0.5 * spin_n;
+          const Turned t =
+              scgeom_turn(tfx, tfy, tfz, 0.0, 0.0, 0.0, angle * nx, angle * ny, angle * nz);
+          tfx = t.x;
+          tfy = t.y;
+          tfz = t.z;
+        }
+        f = contact_force<kScGeom>(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c, kt_c, cn_v,
+                                   friction, dt, tfx, tfy, tfz);
         viscous += dashpot_work(dashpot[c], AllAlike ? inv_cn : inverse(cn_c), f.vn);
         // Alike slots share k_t: divided once per block.
         friction_loss += AllAlike ? f.friction : f.friction * inverse(kt_c);
@@ -176,6 +190,7 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
                : (wc.alike ? wall_forces<true, Law, false> : wall_forces<false, Law, false>);
   };
   const auto loop = wc.law.hertz_mindlin ? pick.template operator()<LawKind::hertz_mindlin>()
+                    : wc.law.yade_shear   ? pick.template operator()<LawKind::yade_scgeom>()
                     : wc.law.yade_dashpot ? pick.template operator()<LawKind::yade_linear>()
                                           : pick.template operator()<LawKind::linear>();
   loop(wc, p, cell, friction, dt, dissipation.wall_viscous.data(),
@@ -195,14 +210,18 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
   compute_wall_forces(wc, p, cell, friction, dt, unused);
 }
 
-void sum_wall_forces(const WallContacts& wc, Cell& cell) {
+void sum_wall_forces(const WallContacts& wc, Cell& cell, bool stiffness) {
   // In slot order, so the sums do not depend on anything else.
-  for (Wall& w : cell.walls) w.normal_force = w.stiffness = w.damping = 0.0;
+  for (Wall& w : cell.walls) {
+    w.normal_force = 0.0;
+    if (stiffness) w.stiffness = w.damping = 0.0;
+  }
   const bool hertz = wc.law.hertz_mindlin;
   for (std::size_t c = 0; c < wc.size(); ++c)
     if (const double u = wc.overlap[c]; u > 0.0) {
       Wall& w = cell.wall(wc.wall[c]);
       w.normal_force += wc.normal_force[c];
+      if (!stiffness) continue;
       if (hertz) {  // normal_stiffness_now and normal_damping_now, one root shared
         const double root = std::sqrt(u);
         w.stiffness += 1.5 * (wc.normal_stiffness(c) * root);

@@ -47,7 +47,9 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
                          double friction, double dt);
 
 // Each wall's normal force, stiffness and damping sums over its touching
-// slots (what the servo reads); serial, after compute_wall_forces.
-void sum_wall_forces(const WallContacts& wc, Cell& cell);
+// slots (what the servo reads); serial, after compute_wall_forces. Without
+// `stiffness`, the stiffness and damping are left as they were (the
+// servo's stiffness_interval).
+void sum_wall_forces(const WallContacts& wc, Cell& cell, bool stiffness = true);
 
 }  // namespace vt

@@ -23,6 +23,11 @@ struct Material {
   // The dashpot on v_n (R_a + R_b) / (R_a + R_b - u_n), Yade's incident
   // velocity (particles.dashpot = "yade"); false: on v_n (linear law only).
   bool yade_dashpot = false;
+  // Yade's ScGeom for the tangential spring (particles.shear_geometry =
+  // "yade", with its dashpot): the increment from alpha (v_b - v_a) and the
+  // spins at the full radii, the stored force turned about n_old x n and the
+  // old normal, unprojected (docs/model.md section 2.1).
+  bool yade_shear = false;
   // Hertz-Mindlin (particles.contact_law), with its Poisson ratios and
   // whether the stored tangential force shrinks with the contact on unloading.
   bool hertz_mindlin = false;

@@ -33,6 +33,7 @@ void PairContacts::resize(std::size_t n) {
   dashpot.resize(n, 0.0f);
   for (auto* v : {&tdx, &tdy, &tdz}) size_or_free(*v, law.hertz_mindlin, n);
   for (auto* v : {&mrx, &mry, &mrz, &rdx, &rdy, &rdz}) size_or_free(*v, law.rolling(), n);
+  for (auto* v : {&nox, &noy, &noz}) size_or_free(*v, law.yade_shear, n);
 }
 
 void WallContacts::resize(std::size_t n) {

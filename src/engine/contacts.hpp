@@ -40,6 +40,7 @@ struct SlotLaw {
   double tangential_ratio = 0.0;          // k_t / k_n (Hertz-Mindlin: T / K)
   double tangential_damping_ratio = 0.0;  // Hertz-Mindlin's c_t / c_n
   bool yade_dashpot = false;              // Material::yade_dashpot
+  bool yade_shear = false;                // Material::yade_shear
   bool hertz_mindlin = false;
   bool mindlin_rescale = true;
   double rolling_friction = 0.0, rolling_damping = 0.0;
@@ -47,8 +48,8 @@ struct SlotLaw {
 };
 
 inline SlotLaw slot_law(const Material& m, const SlotRatios& ratios) {
-  return {ratios.tangential, ratios.tangential_damping, m.yade_dashpot, m.hertz_mindlin,
-          m.mindlin_rescale,  m.rolling_friction,       m.rolling_damping};
+  return {ratios.tangential, ratios.tangential_damping, m.yade_dashpot, m.yade_shear,
+          m.hertz_mindlin,    m.mindlin_rescale,        m.rolling_friction, m.rolling_damping};
 }
 
 // A Hertz-Mindlin slot's constants times the powers of its overlap u that
@@ -85,6 +86,10 @@ struct PairContacts {
   // Rolling resistance only (else empty): the rolling torque on a as applied
   // (on b: minus), N m, and its viscous part, so that the spring is mr + rd.
   AlignedVector<double> mrx, mry, mrz, rdx, rdy, rdz;
+  // Yade's shear geometry only (else empty): the last step's unit normal,
+  // about whose change ScGeom turns the stored force. (A wall's normal
+  // never turns: wall slots have none.)
+  AlignedVector<double> nox, noy, noz;
   // Results of the current step (zero where the pair is not touching).
   AlignedVector<double> overlap;                 // u_n, m (negative: open)
   AlignedVector<double> fx, fy, fz;              // total force on b (on a: minus), N
@@ -157,7 +162,8 @@ struct WallContacts {
 // The per-slot arrays a neighbour rebuild carries from a contact to its
 // successor besides F_t and the dashpot's force, as (from, to) pairs: for
 // Hertz-Mindlin the tangential dashpot's part and the last overlap (whose
-// change decides the Mindlin rescale), for rolling resistance the torques.
+// change decides the Mindlin rescale), for rolling resistance the torques,
+// for Yade's shear geometry the last normal.
 // The law is `to`'s.
 template <class From, class To>
 auto carried_law_state(From& from, To& to) {
@@ -172,6 +178,11 @@ auto carried_law_state(From& from, To& to) {
                         std::pair{&from.mrz, &to.mrz}, std::pair{&from.rdx, &to.rdx},
                         std::pair{&from.rdy, &to.rdy}, std::pair{&from.rdz, &to.rdz}})
       arrays.emplace_back(f, t);
+  if constexpr (requires { to.nox; })
+    if (to.law.yade_shear)
+      for (auto [f, t] : {std::pair{&from.nox, &to.nox}, std::pair{&from.noy, &to.noy},
+                          std::pair{&from.noz, &to.noz}})
+        arrays.emplace_back(f, t);
   return arrays;
 }
 

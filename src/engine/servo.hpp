@@ -1,6 +1,8 @@
 // Wall motion: the stress servo (docs/model.md section 4) and the imposed axial strain rate.
 #pragma once
 
+#include <cstdint>
+
 #include "engine/walls.hpp"
 
 namespace vt {
@@ -13,6 +15,13 @@ struct ServoParams {
   // Yade's TriaxialStressController: the limit on the raw correction, per
   // axis, and none on the filtered motion (servo.limit = "before_filter").
   bool limit_before_filter = false;
+  // Steps between refreshes of the wall stiffness and damping the servo
+  // reads (Yade's stiffnessUpdateInterval; Yade refreshes them at every step
+  // of the first 100 too): 1, every step.
+  std::int64_t stiffness_interval = 1;
+  bool refreshes_stiffness(std::int64_t step) const {
+    return stiffness_interval <= 1 || step < 100 || step % stiffness_interval == 0;
+  }
 };
 
 // Moves a stress-controlled wall one step. The raw correction divides the

@@ -115,7 +115,7 @@ void Simulation::advance_one_step() {
 }
 
 void Simulation::move_walls() {
-  sum_wall_forces(wall_contacts, cell);
+  sum_wall_forces(wall_contacts, cell, servo.refreshes_stiffness(step));
   // Where the walls stood a step ago (they have moved at `velocity` since).
   std::array<double, 6> before{};
   for (int w = 0; w < 6; ++w) {

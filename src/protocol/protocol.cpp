@@ -144,7 +144,8 @@ bool Protocol::advance() {
 }
 
 double Protocol::stage_max_velocity() const {
-  double stage = config_.compaction.max_velocity;
+  double stage = state.approaching ? config_.compaction.approach_max_velocity
+                                   : config_.compaction.max_velocity;
   if (state.stage == Stage::Shear) stage = config_.shear.max_velocity;
   if (state.stage == Stage::Vibration) stage = config_.vibration.max_velocity;
   return stage > 0.0 ? stage : config_.servo.max_velocity;
@@ -176,6 +177,9 @@ bool Protocol::compaction_ended() {
   for (int k = 0; k < 3; ++k)
     error = std::max(error, std::abs(sim_.cell.stress(k) - pressure) / pressure);
   last_stress_error_ = error;
+  // Latched, as a script's second stage: the cap stays low to the end.
+  if (config_.compaction.approach_max_velocity > 0.0 && error < config_.compaction.approach_within)
+    state.approaching = true;
   if (error < config_.compaction.stress_tolerance) {
     const double unbalanced = unbalanced_force(sim_);
     if (unbalanced < config_.compaction.unbalanced_tolerance) {

@@ -27,6 +27,9 @@ struct ProtocolState {
   bool next_stage_pending = false;
   std::int64_t stage_start_step = 0;         // step at which the current stage began
   std::array<double, 3> reference_length{};  // L_i, strains are ln(l_i / L_i)
+  // Every axis has come within compaction.approach_within of P: the
+  // compaction's second cap applies (compaction.approach_max_velocity).
+  bool approaching = false;
   // Compaction's end.
   double compaction_stress_error = 0.0;      // max_i |sigma_i - P| / P
   double compaction_unbalanced = 0.0;

@@ -51,6 +51,7 @@ Material material_of(const Config& c) {
   m.damping_ratio = p.restitution > 0.0 ? damping_ratio_of(p.restitution) : p.damping_ratio;
   m.wall_young = c.cell.wall_young;
   m.yade_dashpot = p.dashpot == Dashpot::yade;
+  m.yade_shear = p.shear_geometry == ShearGeometry::yade;
   m.hertz_mindlin = p.contact_law == ContactLaw::hertz_mindlin;
   m.poisson = p.poisson;
   m.wall_poisson = c.cell.wall_poisson;
@@ -64,7 +65,8 @@ void apply_config(const Config& c, Simulation& sim) {
   sim.particles.density = c.particles.density;
   sim.material = material_of(c);
   sim.servo = {c.servo.stress_damping, c.servo.memory, c.servo.max_velocity,
-               c.servo.count_dashpots, c.servo.limit == ServoLimit::before_filter};
+               c.servo.count_dashpots, c.servo.limit == ServoLimit::before_filter,
+               c.servo.stiffness_interval};
   sim.dt = c.integrator.dt_fraction *
            (sim.material.hertz_mindlin
                 ? hertz_critical_time_step(sim.particles, c.particles.young, c.particles.poisson)

@@ -133,7 +133,7 @@ template <class Archive, class R> void visit_stage_energies(Archive& ar, R& reco
 // field what it was before these laws. Hertz-Mindlin: the tangential
 // dashpot's part of each slot (the last overlap is pairs/overlap). Rolling
 // resistance: each slot's torques, the ledger's term and its value at each
-// finished stage.
+// finished stage. Yade's shear geometry: each pair slot's last normal.
 template <class Archive, class S, class R> void visit_law_state(Archive& ar, S& sim, R& record) {
   ar.optional("pairs/tdx", sim.pairs.law.hertz_mindlin, [&] {
     ar.array("pairs/tdx", sim.pairs.tdx);
@@ -164,6 +164,11 @@ template <class Archive, class S, class R> void visit_law_state(Archive& ar, S& 
     if constexpr (!std::is_const_v<R>)
       for (std::size_t k = 0; k < record.stages.size(); ++k)
         record.stages[k].energy.ledger.dissipated_rolling = stages[k];
+  });
+  ar.optional("pairs/nox", sim.pairs.law.yade_shear, [&] {
+    ar.array("pairs/nox", sim.pairs.nox);
+    ar.array("pairs/noy", sim.pairs.noy);
+    ar.array("pairs/noz", sim.pairs.noz);
   });
 }
 
@@ -270,6 +275,10 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
   ar.value("protocol/finished", protocol.finished);
   ar.value("protocol/past_point_a", protocol.past_point_a);
   ar.value("protocol/next_stage_pending", protocol.next_stage_pending);
+  // Only once set (compaction.approach_max_velocity): a state without it
+  // reads as not approaching, and is field for field what it was before.
+  ar.optional("protocol/approaching", protocol.approaching,
+              [&] { ar.value("protocol/approaching", protocol.approaching); });
   ar.value("protocol/phase_start_step", protocol.stage_start_step);
   ar.array("protocol/reference_length", protocol.reference_length);
   ar.value("protocol/compaction_stress_error", protocol.compaction_stress_error);

@@ -37,7 +37,10 @@ struct ContactForce {
 // wall slots: the relative velocity at the contact point of "b" with
 // respect to "a", the unit normal n from a to b, the overlap. Straight-line
 // scalar code with selects instead of branches, so that the compiler
-// vectorises the loops that call it.
+// vectorises the loops that call it. YadeTurned: the stored force comes
+// already turned by Yade's rotation (scgeom_turn; spin_n is not read), and
+// the increment is taken in Yade's order, k_t (v_t dt).
+template <bool YadeTurned = false>
 inline ContactForce contact_force(double nx, double ny, double nz, double overlap,
                                   double vrx, double vry, double vrz, double spin_n,
                                   double kn, double kt, double cn, double friction, double dt,
@@ -45,22 +48,28 @@ inline ContactForce contact_force(double nx, double ny, double nz, double overla
   const double vn = vrx * nx + vry * ny + vrz * nz;     // positive when separating
   const double dashpot = cn * vn;
   const double fn = kn * overlap - dashpot;
-  // Rotate the stored force with the contact plane: drop its normal part,
-  // then turn it by the pair's mean spin about n over the step (Yade's
-  // ScGeom::rotate, first order).
-  const double ft_n = ftx * nx + fty * ny + ftz * nz;
-  ftx -= ft_n * nx;
-  fty -= ft_n * ny;
-  ftz -= ft_n * nz;
-  const double angle = 0.5 * dt * spin_n;
-  const double rx = ftx + angle * (ny * ftz - nz * fty);
-  const double ry = fty + angle * (nz * ftx - nx * ftz);
-  const double rz = ftz + angle * (nx * fty - ny * ftx);
-  // Increment by the tangential displacement at the contact point.
   const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
-  ftx = rx - kt * dt * vtx;
-  fty = ry - kt * dt * vty;
-  ftz = rz - kt * dt * vtz;
+  if constexpr (YadeTurned) {
+    ftx -= kt * (vtx * dt);
+    fty -= kt * (vty * dt);
+    ftz -= kt * (vtz * dt);
+  } else {
+    // Rotate the stored force with the contact plane: drop its normal part,
+    // then turn it by the pair's mean spin about n over the step (Yade's
+    // ScGeom::rotate, first order).
+    const double ft_n = ftx * nx + fty * ny + ftz * nz;
+    ftx -= ft_n * nx;
+    fty -= ft_n * ny;
+    ftz -= ft_n * nz;
+    const double angle = 0.5 * dt * spin_n;
+    const double rx = ftx + angle * (ny * ftz - nz * fty);
+    const double ry = fty + angle * (nz * ftx - nx * ftz);
+    const double rz = ftz + angle * (nx * fty - ny * ftx);
+    // Increment by the tangential displacement at the contact point.
+    ftx = rx - kt * dt * vtx;
+    fty = ry - kt * dt * vty;
+    ftz = rz - kt * dt * vtz;
+  }
   // Coulomb: scale back onto mu |F_n| when exceeded (an open slot's F_n is
   // zero, and so its limit: its F_t is dropped below anyway).
   const double touching = overlap > 0.0 ? 1.0 : 0.0;
@@ -85,6 +94,21 @@ inline ContactForce contact_force(double nx, double ny, double nz, double overla
           fn_touching * nx + gx, fn_touching * ny + gy, fn_touching * nz + gz,
           nz * gy - ny * gz, nx * gz - nz * gx, ny * gx - nx * gy,
           dashpot * touching, vn, friction_loss};
+}
+
+// Yade's ScGeom::rotate of a stored force F, in its order of operations:
+// F - F x o, then that minus itself x t, with o = n_old x n (the plane's
+// tilt over the step, first order) and t = (dt / 2) (n_old . (w_a + w_b))
+// n_old (the twist about the old normal); never projected onto the new
+// plane. A new contact (n_old = 0) is not turned; a wall's o is 0.
+struct Turned {
+  double x, y, z;
+};
+inline Turned scgeom_turn(double fx, double fy, double fz, double ox, double oy, double oz,
+                          double tx, double ty, double tz) {
+  const double gx = fx - (fy * oz - fz * oy), gy = fy - (fz * ox - fx * oz),
+               gz = fz - (fx * oy - fy * ox);
+  return {gx - (gy * tz - gz * ty), gy - (gz * tx - gx * tz), gz - (gx * ty - gy * tx)};
 }
 
 // 1 / k, or 0 without that spring or dashpot (then nothing slips, or no
@@ -252,8 +276,9 @@ VT_KEEP_CALLS void prefetch_farthest_partners(const PairContacts& pc, std::size_
 constexpr std::size_t kPrefetchAhead = 21;
 
 // The laws a loop is built for (one instantiation each): the linear law,
-// the linear law with Yade's dashpot, Hertz-Mindlin.
-enum class LawKind { linear, yade_linear, hertz_mindlin };
+// the linear law with Yade's dashpot, with Yade's dashpot and shear
+// geometry (ScGeom), Hertz-Mindlin.
+enum class LawKind { linear, yade_linear, yade_scgeom, hertz_mindlin };
 
 // The 4/3 pi of a sphere's volume, for the rolling dashpot's inertia.
 constexpr double kSphereVolume = 4.0 / 3.0 * std::numbers::pi;
@@ -273,12 +298,16 @@ inline double rolling_inertia(double density, double ra, double rb) {
 // avoidGranularRatcheting, Yade's default). The ledger still reads the
 // stored force over c_n as v_n: a bias of that factor minus 1 (below 2 %
 // in a fast compaction) on the dashpot's work, in that mode only.
+// yade_scgeom: that incident velocity for the tangential spring too, alpha
+// (v_b - v_a) with the spins at the full radii, and the stored force turned
+// as ScGeom::rotate does (scgeom_turn) about the last step's normal.
 // Rolling: rolling resistance, with its state and its losses.
 template <bool AllAlike, LawKind Law, bool Rolling>
 void pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
                  ItemRange slots, bool prefetch, double* viscous_blocks,
                  double* friction_blocks, double* rolling_blocks) {
   constexpr bool kHertz = Law == LawKind::hertz_mindlin;
+  constexpr bool kScGeom = Law == LawKind::yade_scgeom;
   const Index* __restrict a = pc.a.data();
   const Index* __restrict b = pc.b.data();
   const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
@@ -317,6 +346,8 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
          *__restrict mrz = pc.mrz.data();
   double *__restrict rdx = pc.rdx.data(), *__restrict rdy = pc.rdy.data(),
          *__restrict rdz = pc.rdz.data();
+  double *__restrict nox = pc.nox.data(), *__restrict noy = pc.noy.data(),
+         *__restrict noz = pc.noz.data();
   const SlotLaw law = pc.law;
   double* __restrict overlap_out = pc.overlap.data();
   double *__restrict fx = pc.fx.data(), *__restrict fy = pc.fy.data(), *__restrict fz = pc.fz.data();
@@ -348,10 +379,32 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
                    caz = wxa[i] * ny - wya[i] * nx;
       const double cbx = wy[j] * nz - wz[j] * ny, cby = wz[j] * nx - wx[j] * nz,
                    cbz = wx[j] * ny - wy[j] * nx;
-      const double vrx = (vx[j] - lb * cbx) - (vxa[i] + la * cax);
-      const double vry = (vy[j] - lb * cby) - (vya[i] + la * cay);
-      const double vrz = (vz[j] - lb * cbz) - (vza[i] + la * caz);
+      double vrx = (vx[j] - lb * cbx) - (vxa[i] + la * cax);
+      double vry = (vy[j] - lb * cby) - (vya[i] + la * cay);
+      double vrz = (vz[j] - lb * cbz) - (vza[i] + la * caz);
       const double spin_n = (wxa[i] + wx[j]) * nx + (wya[i] + wy[j]) * ny + (wza[i] + wz[j]) * nz;
+      double tfx = ftx[c], tfy = fty[c], tfz = ftz[c];  // the stored force, turned
+      if constexpr (kScGeom) {
+        // Yade's incident velocity, alpha (v_b - v_a) + w_b x (-r_b n) - w_a x (r_a n),
+        // in its order of operations.
+        const double alpha = (ra + rb) / (ra + rb - overlap);
+        const double sbx = -rb * nx, sby = -rb * ny, sbz = -rb * nz;
+        const double sax = ra * nx, say = ra * ny, saz = ra * nz;
+        vrx = (vx[j] - vxa[i]) * alpha + (wy[j] * sbz - wz[j] * sby) - (wya[i] * saz - wza[i] * say);
+        vry = (vy[j] - vya[i]) * alpha + (wz[j] * sbx - wx[j] * sbz) - (wza[i] * sax - wxa[i] * saz);
+        vrz = (vz[j] - vza[i]) * alpha + (wx[j] * sby - wy[j] * sbx) - (wxa[i] * say - wya[i] * sax);
+        const double n0x = nox[c], n0y = noy[c], n0z = noz[c];  // last step's normal
+        const double angle =
+            dt * 0.5 * (n0x * (wxa[i] + wx[j]) + n0y * (wya[i] + wy[j]) + n0z * (wza[i] + wz[j]));
+        const Turned t = scgeom_turn(tfx, tfy, tfz, n0y * nz - n0z * ny, n0z * nx - n0x * nz,
+                                     n0x * ny - n0y * nx, angle * n0x, angle * n0y, angle * n0z);
+        tfx = t.x;
+        tfy = t.y;
+        tfz = t.z;
+        nox[c] = nx;
+        noy[c] = ny;
+        noz[c] = nz;
+      }
 
       ContactForce f;
       double kt_c;
@@ -373,8 +426,8 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
         kt_c = kt_per_kn * kn_c;
         const double cn_v =
             Law == LawKind::yade_linear ? cn_c * ((ra + rb) / (ra + rb - overlap)) : cn_c;
-        f = contact_force(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c, kt_c, cn_v, friction,
-                          dt, ftx[c], fty[c], ftz[c]);
+        f = contact_force<kScGeom>(nx, ny, nz, overlap, vrx, vry, vrz, spin_n, kn_c, kt_c, cn_v,
+                                   friction, dt, tfx, tfy, tfz);
         viscous += dashpot_work(dashpot[c], AllAlike ? inv_cn : inverse(cn_c), f.vn);
         // Alike slots share k_t: divided once per block.
         friction_loss += AllAlike ? f.friction : f.friction * inverse(kt_c);
@@ -422,6 +475,7 @@ void pair_loop(PairContacts& pc, const Particles& p, double friction, double dt,
                : (pc.alike ? pair_forces<true, Law, false> : pair_forces<false, Law, false>);
   };
   const auto loop = pc.law.hertz_mindlin ? pick.template operator()<LawKind::hertz_mindlin>()
+                    : pc.law.yade_shear   ? pick.template operator()<LawKind::yade_scgeom>()
                     : pc.law.yade_dashpot ? pick.template operator()<LawKind::yade_linear>()
                                           : pick.template operator()<LawKind::linear>();
   loop(pc, p, friction, dt, slots, prefetch, viscous_blocks, friction_blocks, rolling_blocks);
