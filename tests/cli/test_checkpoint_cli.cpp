@@ -215,6 +215,21 @@ const ReferenceRun& hertz_rolling_reference() {
   return *ref;
 }
 
+// configs/small.toml with Yade's law and servo (configs/yade-compatible.toml's
+// keys and the two caps): the pairs' last normals, a stale wall stiffness
+// and the second cap's latch go through the checkpoints.
+const ReferenceRun& yade_reference() {
+  static const std::unique_ptr<ReferenceRun> ref = make_reference(
+      "yade",
+      {"particles.dashpot=\"yade\"", "particles.shear_geometry=\"yade\"",
+       "servo.stiffness_interval=10", "servo.limit=\"before_filter\"",
+       "servo.count_dashpots=false", "compaction.max_velocity=0.1",
+       "compaction.approach_max_velocity=0.01", "compaction.stress_tolerance=0.02",
+       "compaction.unbalanced_tolerance=0.05"},
+      "2000steps");
+  return *ref;
+}
+
 #define ASSERT_REFERENCE_OK(ref)                                                     \
   do {                                                                               \
     ASSERT_EQ((ref).result.code, 0) << "the reference run failed\n" << (ref).result; \
@@ -619,6 +634,38 @@ TEST(CheckpointCliRestartLaws, HertzMindlinWithRollingResumesBitwiseFromEachStag
     const ScratchDir scratch;
     const std::string dir = scratch.file("run");
     const std::vector<std::string> removed = copy_run_as_of(ref, chosen->first, dir);
+    const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every, "2"), kRunSeconds);
+    ASSERT_EQ(r.code, 0) << r;
+    expect_same_outputs(ref, dir, removed);
+  }
+}
+
+TEST(CheckpointCliRestartLaws, YadeLawAndServoResumeBitwiseFromEachStage) {
+  const ReferenceRun& ref = yade_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const H5Contents point_a = read_h5_contents(ref.out + "/checkpoints/point-A.h5");
+  for (const char* state : {"pairs/nox", "pairs/noy", "pairs/noz", "protocol/approaching"})
+    EXPECT_TRUE(point_a.shapes.count(state)) << "point-A.h5 lacks " << state;
+  // Each stage's middle, and the compaction's last periodic checkpoint: by
+  // then its second cap has latched (asserted), which the resume must keep.
+  std::vector<std::pair<std::int64_t, fs::path>> chosen;
+  for (const Stage stage : {Stage::Compaction, Stage::Shear, Stage::Vibration}) {
+    const auto middle = ref.mid_stage_checkpoint(stage);
+    ASSERT_TRUE(middle.has_value()) << stage_name(stage);
+    chosen.push_back(*middle);
+  }
+  std::pair<std::int64_t, fs::path> last_compaction{-1, {}};
+  for (const auto& [step, path] : periodic_checkpoints(ref.out))
+    if (step < ref.end_compaction_step && step > last_compaction.first) last_compaction = {step, path};
+  ASSERT_GT(last_compaction.first, chosen.front().first);
+  ASSERT_TRUE(read_h5_contents(last_compaction.second.string()).shapes.count("protocol/approaching"))
+      << last_compaction.second << ": the second cap has not latched by then";
+  chosen.push_back(last_compaction);
+  for (const auto& [step, path] : chosen) {
+    SCOPED_TRACE(path.filename().string());
+    const ScratchDir scratch;
+    const std::string dir = scratch.file("run");
+    const std::vector<std::string> removed = copy_run_as_of(ref, step, dir);
     const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every, "2"), kRunSeconds);
     ASSERT_EQ(r.code, 0) << r;
     expect_same_outputs(ref, dir, removed);

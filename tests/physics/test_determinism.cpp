@@ -65,6 +65,7 @@ void expect_thread_independent(const vt::Config& config) {
     EXPECT_TRUE(same_bits(one.pairs.tdx, other.pairs.tdx)) << threads << " threads";
     EXPECT_TRUE(same_bits(one.pairs.mry, other.pairs.mry)) << threads << " threads";
     EXPECT_TRUE(same_bits(one.wall_contacts.rdz, other.wall_contacts.rdz)) << threads << " threads";
+    EXPECT_TRUE(same_bits(one.pairs.noz, other.pairs.noz)) << threads << " threads";
     EXPECT_EQ(one.energy.dissipated_rolling, other.energy.dissipated_rolling);
     const vt::ParticleForces f = vt::sum_forces(p, one.pairs, one.wall_contacts),
                              g = vt::sum_forces(q, other.pairs, other.wall_contacts);
@@ -89,5 +90,15 @@ TEST(Determinism, HertzMindlinWithRollingResistanceToo) {
   config.particles.restitution = 0.37;
   config.particles.rolling_friction = 0.1;
   config.particles.rolling_damping = 0.3;
+  expect_thread_independent(config);
+}
+
+// Yade's shear geometry, whose slots keep last step's normal, and Yade's
+// stiffness interval.
+TEST(Determinism, YadeShearGeometryToo) {
+  vt::Config config;
+  config.particles.dashpot = vt::Dashpot::yade;
+  config.particles.shear_geometry = vt::ShearGeometry::yade;
+  config.servo.stiffness_interval = 10;
   expect_thread_independent(config);
 }

@@ -1,16 +1,24 @@
 // The stress servo of the walls (docs/model.md section 4) against a
 // synthetic spring-dashpot specimen: counting the dashpots converges where
 // Yade's rule chatters, the velocity limit holds on the filtered motion, and
-// Yade's variant (the limit before the filter) behaves as Yade's does.
+// Yade's variant (the limit before the filter) behaves as Yade's does; and,
+// in the engine, the stiffness refreshed at Yade's interval.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
+#include <string>
 
+#include "config/config.hpp"
 #include "engine/contact_law.hpp"
 #include "engine/servo.hpp"
 #include "engine/walls.hpp"
+#include "one_thread.hpp"
+#include "protocol/protocol.hpp"
+#include "setup/specimen.hpp"
 
 namespace {
 
@@ -246,3 +254,48 @@ TEST(Servo, YadeAxisLimitIsTheAxisShareOfTheCell) {
 }
 
 }  // namespace
+
+// servo.stiffness_interval = 10 (Yade's stiffnessUpdateInterval default):
+// the wall stiffness and damping the servo divides by are the sums over the
+// wall's touching contacts at every step of the first 100 and at every 10th
+// step after, and held in between; the force is always this step's. The
+// small experiment's compaction, stepped through the engine.
+TEST(Servo, StiffnessIsRefreshedEveryIntervalAsYadeDoes) {
+  const vt_test::OneThread one_thread;
+  const vt::Config config = vt::load_config(std::string(VT_SOURCE_DIR) + "/configs/small.toml",
+                                            {"servo.stiffness_interval = 10"});
+  vt::Simulation sim = vt::build_simulation(config);
+  vt::Protocol protocol(config, sim);
+  int held = 0, stale = 0;
+  std::array<double, 6> last_refresh{};
+  while (sim.step < 3000) {
+    const std::int64_t step = sim.step;  // Yade's O.iter while this step runs
+    protocol.advance();
+    for (int w = 0; w < 6; ++w) {
+      double force = 0.0, stiffness = 0.0, damping = 0.0;
+      const vt::WallContacts& wc = sim.wall_contacts;
+      for (std::size_t c = 0; c < wc.size(); ++c)
+        if (wc.wall[c] == w && wc.overlap[c] > 0.0) {
+          force += wc.normal_force[c];
+          stiffness += wc.normal_stiffness(c);
+          damping += wc.normal_damping(c);
+        }
+      const vt::Wall& wall = sim.cell.wall(w);
+      EXPECT_EQ(wall.normal_force, force);
+      const bool refresh = step < 100 || step % 10 == 0;
+      if (refresh) {
+        ASSERT_EQ(wall.stiffness, stiffness) << "step " << step << " wall " << w;
+        ASSERT_EQ(wall.damping, damping);
+        last_refresh[static_cast<std::size_t>(w)] = stiffness;
+      } else {
+        ASSERT_EQ(wall.stiffness, last_refresh[static_cast<std::size_t>(w)]) << "step " << step;
+        ++held;
+        if (wall.stiffness != stiffness) ++stale;
+      }
+    }
+  }
+  // Not vacuous: the held value often differed from the current sum.
+  EXPECT_GT(held, 10000);
+  EXPECT_GT(stale, 100);
+  std::printf("[ measured ] %d wall-steps held the last refresh, %d of them stale\n", held, stale);
+}

@@ -1,12 +1,13 @@
 // Stage-wise servo velocity limits (compaction., shear., vibration.
 // max_velocity; 0: servo.max_velocity), as Yade scripts change max_vel
-// between stages: the small experiment stepped through the protocol, the
-// fastest stress-controlled wall of each stage measured.
+// between stages, and the compaction's second cap: the small experiment
+// stepped through the protocol, the fastest stress-controlled wall measured.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -77,3 +78,48 @@ TEST(StageVelocity, UnsetStageLimitsAreTheServoLimitBitForBit) {
 }
 
 }  // namespace
+
+// compaction.approach_max_velocity: a Yade script's second cap. Fast (0.4
+// m/s) until every axis is within approach_within = 10 % of P, then 0.003
+// m/s to the end of the compaction: latched at the first step whose stresses
+// are all within it, and never released (not even when the error grows
+// again, as it does while the walls slow down).
+TEST(StageVelocity, SecondCapLatchesWhenEveryAxisIsWithinReach) {
+  const vt_test::OneThread one_thread;
+  const vt::Config config = vt::load_config(
+      kSmall, {"compaction.max_velocity = 0.4", "compaction.approach_max_velocity = 0.003",
+               "compaction.approach_within = 0.1"});
+  vt::Simulation sim = vt::build_simulation(config);
+  vt::Protocol protocol(config, sim);
+  const double pressure = config.compaction.pressure;
+  std::int64_t latched_at = -1;
+  double fastest_before = 0.0, fastest_after = 0.0, error_after = 0.0;
+  while (protocol.state.stage == vt::Stage::Compaction && !protocol.state.next_stage_pending) {
+    const bool was_approaching = protocol.state.approaching;
+    protocol.advance();
+    double error = 0.0;
+    for (int k = 0; k < 3; ++k) error = std::max(error, std::abs(sim.cell.stress(k) - pressure) / pressure);
+    double fastest = 0.0;
+    for (int w = 0; w < 6; ++w) fastest = std::max(fastest, std::abs(sim.cell.wall(w).velocity));
+    if (was_approaching) {
+      ASSERT_TRUE(protocol.state.approaching) << "released at step " << sim.step;
+      fastest_after = std::max(fastest_after, fastest);
+      error_after = std::max(error_after, error);
+    } else {
+      fastest_before = std::max(fastest_before, fastest);
+      if (protocol.state.approaching) {
+        latched_at = sim.step;
+        EXPECT_LT(error, 0.1);
+      } else {
+        EXPECT_GE(error, 0.1) << "not latched at step " << sim.step;
+      }
+    }
+  }
+  std::printf("[ measured ] second cap latched at step %lld; fastest wall before %.4g m/s, after "
+              "%.4g m/s; largest stress error after %.3g\n",
+              static_cast<long long>(latched_at), fastest_before, fastest_after, error_after);
+  ASSERT_GT(latched_at, 0);
+  EXPECT_DOUBLE_EQ(fastest_before, 0.4);
+  EXPECT_LE(fastest_after, 0.003 * (1 + 1e-12));
+  EXPECT_GT(fastest_after, 0.5 * 0.003);  // the low cap binds
+}
