@@ -24,6 +24,10 @@ enum class ShearGeometry { contact_point, yade };
 // The servo's velocity limit on the filtered motion, or (Yade's) on the raw
 // correction.
 enum class ServoLimit { after_filter, before_filter };
+// How a strain-controlled wall pair moves: the length changed by the exact
+// exponential of the step's strain, or (Yade's TriaxialStressController) by
+// the rate times the length at the step's start, forward Euler.
+enum class StrainRule { exact, yade };
 // A coordinate axis; its value is the axis' index.
 enum class Axis { x, y, z };
 enum class VibrationMode { strain_rate, axial_stress };
@@ -48,6 +52,10 @@ struct ChoiceNames<ShearGeometry> {
 template <>
 struct ChoiceNames<ServoLimit> {
   static constexpr std::array<std::string_view, 2> names{"after_filter", "before_filter"};
+};
+template <>
+struct ChoiceNames<StrainRule> {
+  static constexpr std::array<std::string_view, 2> names{"exact", "yade"};
 };
 template <>
 struct ChoiceNames<Axis> {

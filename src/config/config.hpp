@@ -113,6 +113,10 @@ struct Config {
     // (Yade's stiffnessUpdateInterval, 10 there; every step also in the
     // first 100, as Yade does); 1: every step.
     std::int64_t stiffness_interval = 1;
+    // The strain-controlled walls (shear, vibration): "exact", l(t + dt) =
+    // l(t) exp(-strain over the step); "yade", l(t + dt) = l(t) (1 - strain),
+    // each wall at half the rate times the length, as Yade moves them.
+    StrainRule strain_rule = StrainRule::exact;
     bool operator==(const Servo&) const = default;
   } servo;
 

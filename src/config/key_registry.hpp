@@ -116,6 +116,8 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
          "\"after_filter\" (the filtered motion) or \"before_filter\" (the raw correction, Yade's)");
   VT_KEY(servo, stiffness_interval, "steps", kAtLeastOne,
          "steps between refreshes of the wall stiffness (and in the first 100), Yade's 10; 1: every step");
+  VT_KEY(servo, strain_rule, "", kAnyValue,
+         "strain-controlled walls: \"exact\" (exp of the strain) or \"yade\" (rate x length, forward Euler)");
   VT_KEY(integrator, dt_fraction, "1", kOpenFraction, "time step as a fraction of dt_cr");
   VT_KEY(integrator, local_damping, "1", kFraction, "Cundall local damping d; 0 disables it");
   VT_KEY(integrator, skin, "1", kPositive, "Verlet skin, in units of the smallest radius");

@@ -37,11 +37,14 @@ double yade_axis_limit(const Cell& cell, int axis, double max_velocity) {
   return 3.0 * cell.length(axis) / sum * max_velocity;
 }
 
-void strain_step(Cell& cell, int axis, double strain_increment, double lag, double dt) {
+void strain_step(Cell& cell, int axis, double strain_increment, double lag, double dt,
+                 bool yade_rule) {
   Wall& lo = cell.walls[Cell::low_wall(axis)];
   Wall& hi = cell.walls[Cell::high_wall(axis)];
   const double length = hi.position - lo.position;
-  const double target = length * std::expm1(-strain_increment);  // exact length change
+  // The exact length change, or Yade's first-order one.
+  const double target =
+      yade_rule ? -(length * strain_increment) : length * std::expm1(-strain_increment);
   const double previous = (hi.velocity - lo.velocity) * dt;
   const double change = lag > 0.0 ? previous + (target - previous) * (1.0 - lag) : target;
   lo.position -= 0.5 * change;

@@ -19,6 +19,8 @@ struct ServoParams {
   // reads (Yade's stiffnessUpdateInterval; Yade refreshes them at every step
   // of the first 100 too): 1, every step.
   std::int64_t stiffness_interval = 1;
+  // The strain-controlled walls by Yade's forward-Euler rule (strain_step).
+  bool yade_strain_rule = false;
   bool refreshes_stiffness(std::int64_t step) const {
     return stiffness_interval <= 1 || step < 100 || step % stiffness_interval == 0;
   }
@@ -47,9 +49,11 @@ double yade_axis_limit(const Cell& cell, int axis, double max_velocity);
 
 // Moves the two walls of `axis` symmetrically so that the cell length changes
 // by the factor exp(-strain_increment) over the step (strain_increment is the
-// integral of the compression-positive strain rate over the step). With
-// lag > 0 the length rate relaxes towards that target as in Yade
-// (v += (v_target - v)(1 - lag)); lag = 0 follows it exactly.
-void strain_step(Cell& cell, int axis, double strain_increment, double lag, double dt);
+// integral of the compression-positive strain rate over the step), or with
+// `yade_rule` by 1 - strain_increment (Yade's walls move at half the rate
+// times the length). With lag > 0 the length rate relaxes towards that
+// target as in Yade (v += (v_target - v)(1 - lag)); lag = 0 follows it exactly.
+void strain_step(Cell& cell, int axis, double strain_increment, double lag, double dt,
+                 bool yade_rule = false);
 
 }  // namespace vt

@@ -137,7 +137,8 @@ void Simulation::move_walls() {
   }
   for (int axis = 0; axis < 3; ++axis)
     if (cell.walls[Cell::low_wall(axis)].mode == WallMode::StrainRate)
-      strain_step(cell, axis, strain_increment[static_cast<std::size_t>(axis)], strain_lag, dt);
+      strain_step(cell, axis, strain_increment[static_cast<std::size_t>(axis)], strain_lag, dt,
+                  servo.yade_strain_rule);
   // The walls' work on the spheres: this step's force against the wall's
   // displacement centred on the step, (x(t+dt) - x(t-dt)) / 2, inward.
   for (int w = 0; w < 6; ++w) {

@@ -66,7 +66,7 @@ void apply_config(const Config& c, Simulation& sim) {
   sim.material = material_of(c);
   sim.servo = {c.servo.stress_damping, c.servo.memory, c.servo.max_velocity,
                c.servo.count_dashpots, c.servo.limit == ServoLimit::before_filter,
-               c.servo.stiffness_interval};
+               c.servo.stiffness_interval, c.servo.strain_rule == StrainRule::yade};
   sim.dt = c.integrator.dt_fraction *
            (sim.material.hertz_mindlin
                 ? hertz_critical_time_step(sim.particles, c.particles.young, c.particles.poisson)

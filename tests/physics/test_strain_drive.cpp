@@ -1,5 +1,5 @@
-// The imposed strain rate of the walls (docs/model.md section 4): exact, and
-// with Yade's optional lag.
+// The imposed strain rate of the walls (docs/model.md section 4): exact, with
+// Yade's optional lag, and by Yade's forward-Euler rule.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -153,3 +153,32 @@ TEST(StrainDrive, YadeLagDeliversAbout63PercentAt125Hz) {
 }
 
 }  // namespace
+
+// servo.strain_rule = "yade": Yade's TriaxialStressController moves each
+// strain-controlled wall at half the rate times the current length, so the
+// length shrinks by the factor 1 - eps_dot dt per step (forward Euler), and
+// after n steps by (1 - eps_dot dt)^n, not exp(-n eps_dot dt). The shear's
+// rate and step: their difference is 1.3e-10 of the length after 63,000
+// steps (1 % strain), many ulps; the walls stay symmetric.
+TEST(StrainDrive, YadeRuleIsForwardEulerOnTheLength) {
+  constexpr double rate = 0.01, increment = rate * kDt;
+  constexpr int steps = 63'000;
+  vt::Cell exact = strain_cell(), yade = strain_cell();
+  const double l0 = exact.length(2);
+  for (int k = 0; k < steps; ++k) {
+    const double before = yade.length(2);
+    vt::strain_step(exact, 2, increment, 0.0, kDt);
+    vt::strain_step(yade, 2, increment, 0.0, kDt, true);
+    if (k == 0) EXPECT_NEAR(yade.length(2), before * (1.0 - increment), 1e-17);
+    ASSERT_NEAR(yade.walls[5].velocity, -yade.walls[4].velocity, 1e-18);
+  }
+  // (1 - e dt)^n through log1p: 1 - e dt itself would round e dt by 7e-10.
+  const double euler = l0 * std::exp(steps * std::log1p(-increment));
+  const double exponential = l0 * std::exp(-increment * steps);
+  std::printf("[ measured ] after %d steps: exact rule %.17g m (exp %.17g), Yade's %.17g m "
+              "((1 - e dt)^n %.17g)\n", steps, exact.length(2), exponential, yade.length(2), euler);
+  EXPECT_NEAR(exact.length(2), exponential, 1e-13 * l0);
+  EXPECT_NEAR(yade.length(2), euler, 1e-13 * l0);
+  // Not vacuous: the two rules part by far more than the tolerance.
+  EXPECT_GT(std::abs(euler - exponential), 100e-13 * l0);
+}
