@@ -1,8 +1,10 @@
-# Reference run for issue 17: the first steps of isotropic compaction in
-# Yade (Debian 12's yade 2023.02a), logged so that vibrotriax can be compared
-# with it step for step.
+# A triaxial cell in Yade (Debian 12's yade 2023.02a), logged so that
+# vibrotriax can be compared with it step for step: the first steps of an
+# isotropic compaction of a makeCloud packing, or (--packing, --box,
+# --strain-rate) a frictional shear at a constant axial strain rate from a
+# given packing at rest, the lateral walls holding the pressure.
 #
-#   yade -n -x tests/external/yade/triaxial_compaction.py --out DIR [options]
+#   yade -n -x tests/external/yade/triaxial_cell.py --out DIR [options]
 #
 # (-n: no GUI, -x: exit when the script ends; --help lists the options.)
 # Every option can also come from the environment as VT_YADE_<OPTION>, e.g.
@@ -73,6 +75,7 @@ COLUMNS = [
     ("porosity", "1, the controller's"),
     ("contacts_pair", "real sphere-sphere interactions"),
     ("contacts_wall", "real sphere-wall interactions"),
+    ("shear_force", "N, sum of |shearForce| over the real sphere-sphere interactions"),
     ("kinetic_energy", "J, translational + rotational, spheres"),
     ("unbalanced_force", "1, utils.unbalancedForce() (NaN without contacts)"),
 ]
@@ -101,13 +104,20 @@ OPTIONS = [
     # the faces at 0 and to the last bit for the others.
     ("thickness", float, 2.0 ** -8, "m, wall box thickness"),
     ("gap", float, 0.0, "m, the cloud fills [gap, size - gap]^3 (spheres at least gap from the walls)"),
+    # The shear from a given state at rest.
+    ("packing", str, "", "x,y,z,r CSV to start from instead of makeCloud"),
+    ("box", str, "", "the walls' inner faces x0,x1,y0,y1,z0,z1 (default: [0, size]^3)"),
+    ("friction", float, 0.0, "tan of the spheres' friction angle (the walls': 0)"),
+    ("strain_rate", float, 0.0, "1/s, compression rate of the z walls (0: z stress-controlled too)"),
+    ("strain_damping", float, 0.0, "TriaxialStressController.strainDamping (its default: 0.99)"),
+    ("perturb_ulp", int, 0, "move the first sphere that touches another along x by this many ulps"),
 ]
 
 
 def parse_arguments(argv):
     parser = argparse.ArgumentParser(
-        prog="yade -n -x triaxial_compaction.py",
-        description="Isotropic compaction in Yade, logged for comparison with vibrotriax.")
+        prog="yade -n -x triaxial_cell.py",
+        description="A triaxial cell in Yade, logged for comparison with vibrotriax.")
     for name, kind, default, text in OPTIONS:
         env = os.environ.get("VT_YADE_" + name.upper())
         value = kind(env) if env is not None else default
@@ -124,23 +134,45 @@ def build(a):
     """The scene; returns the wall ids in TriaxialStressController order."""
     O.reset()
     sphere_mat = O.materials.append(FrictViscoMat(
-        young=a.young, poisson=a.poisson, density=a.density, frictionAngle=0.0,
-        betan=a.betan, label="spheres"))
+        young=a.young, poisson=a.poisson, density=a.density,
+        frictionAngle=math.atan(a.friction), betan=a.betan, label="spheres"))
     wall_mat = O.materials.append(FrictViscoMat(
         young=a.young, poisson=a.poisson, density=a.density, frictionAngle=0.0,
         betan=a.betan, label="walls"))
     # Walls first: ids 0..5 are x-, x+, y-, y+, z-, z+, which are the
     # controller's default left, right, bottom, top, back, front ids.
     lo, hi = Vector3(0, 0, 0), Vector3(a.size, a.size, a.size)
+    if a.box:
+        faces = [float(v) for v in a.box.split(",")]
+        lo, hi = Vector3(faces[0], faces[2], faces[4]), Vector3(faces[1], faces[3], faces[5])
     walls = utils.aabbWalls([lo, hi], thickness=a.thickness, material=wall_mat)
     wall_ids = O.bodies.append(walls)
-    cloud = pack.SpherePack()
-    g = Vector3(a.gap, a.gap, a.gap)
-    made = cloud.makeCloud(lo + g, hi - g, rMean=a.radius, rRelFuzz=0.0, num=a.n, seed=a.seed)
-    if made != a.n:
-        raise RuntimeError("makeCloud placed %d of %d spheres: lower --n or raise --size"
-                           % (made, a.n))
-    cloud.toSimulation(material=sphere_mat)
+    if a.packing:
+        with open(a.packing) as f:
+            next(f)
+            for line in f:
+                x, y, z, r = (float(v) for v in line.split(","))
+                O.bodies.append(utils.sphere((x, y, z), r, material=sphere_mat))
+    else:
+        cloud = pack.SpherePack()
+        g = Vector3(a.gap, a.gap, a.gap)
+        made = cloud.makeCloud(lo + g, hi - g, rMean=a.radius, rRelFuzz=0.0, num=a.n, seed=a.seed)
+        if made != a.n:
+            raise RuntimeError("makeCloud placed %d of %d spheres: lower --n or raise --size"
+                               % (made, a.n))
+        cloud.toSimulation(material=sphere_mat)
+    if a.perturb_ulp:
+        # The first sphere touching another: a rattler at rest would carry
+        # the change nowhere.
+        spheres = [b for b in O.bodies if b.id not in wall_ids]
+        touching = next(b for b in spheres if any(
+            o is not b and (o.state.pos - b.state.pos).norm() < o.shape.radius + b.shape.radius
+            for o in spheres))
+        first = touching.state
+        x = first.pos[0]
+        for _ in range(abs(a.perturb_ulp)):
+            x = math.nextafter(x, math.inf if a.perturb_ulp > 0 else -math.inf)
+        first.pos = Vector3(x, first.pos[1], first.pos[2])
 
     O.engines = [
         ForceResetter(),
@@ -149,9 +181,13 @@ def build(a):
             [Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
             [Ip2_FrictViscoMat_FrictViscoMat_FrictViscoPhys()],
             [Law2_ScGeom_FrictViscoPhys_CundallStrackVisco()]),
+        # z strain-controlled (stressMask bit 4 off) at goal3 = -rate: Yade's
+        # back wall moves at -normal 0.5 goal3 depth, inward.
         TriaxialStressController(
-            label="triax", internalCompaction=False, stressMask=7,
-            goal1=-a.pressure, goal2=-a.pressure, goal3=-a.pressure,
+            label="triax", internalCompaction=False, stressMask=3 if a.strain_rate else 7,
+            goal1=-a.pressure, goal2=-a.pressure,
+            goal3=-a.strain_rate if a.strain_rate else -a.pressure,
+            strainDamping=a.strain_damping,
             max_vel=a.max_vel, stressDamping=a.stress_damping, thickness=a.thickness,
             stiffnessUpdateInterval=a.stiffness_interval,
             computeStressStrainInterval=a.stress_interval),
@@ -183,11 +219,13 @@ def row(a, wall_ids, triax):
         forces.append(f if high else -f)
     stiffness = [0.0] * 6
     pairs = wall_contacts = 0
+    shear_force = 0.0
     where = {wid: w for w, wid in enumerate(wall_ids)}
     for i in real_interactions():
         w = where.get(i.id1, where.get(i.id2))
         if w is None:
             pairs += 1
+            shear_force += i.phys.shearForce.norm()
             continue
         wall_contacts += 1
         if i.phys.normalForce.norm() != 0.0:
@@ -204,7 +242,8 @@ def row(a, wall_ids, triax):
                     s.inertia[2] * s.angVel[2]))
     unbalanced = utils.unbalancedForce() if pairs + wall_contacts > 0 else float("nan")
     return ([O.iter, O.time] + faces + vels + forces + stiffness + sigma +
-            [-triax.meanStress, triax.porosity, pairs, wall_contacts, kinetic, unbalanced])
+            [-triax.meanStress, triax.porosity, pairs, wall_contacts, shear_force, kinetic,
+             unbalanced])
 
 
 def contact_constants(wall_ids):
@@ -245,6 +284,7 @@ def main(argv):
         "dt": O.dt,
         "pwave_time_step": utils.PWaveTimeStep(),
         "sphere_mass": O.bodies[len(wall_ids)].state.mass,
+        "friction": math.tan(math.atan(a.friction)),
         "expected": {
             "kn": a.young * a.radius,
             "ks": a.poisson * a.young * a.radius,
@@ -258,7 +298,7 @@ def main(argv):
         "triax": {k: triax.dict()[k] for k in (
             "stiffnessUpdateInterval", "computeStressStrainInterval", "stressDamping",
             "max_vel", "goal1", "goal2", "goal3", "stressMask", "internalCompaction",
-            "thickness")},
+            "thickness", "strainDamping")},
         "collider_verletDist": O.engines[1].verletDist,
         "columns": dict(COLUMNS),
         "steps_done": O.iter,
@@ -266,7 +306,7 @@ def main(argv):
     }
     with open(os.path.join(a.out, "params.json"), "w") as f:
         json.dump(params, f, indent=1, sort_keys=True)
-    print("triaxial_compaction: %d spheres, %d steps, dt = %.6g s, %.1f s wall; wrote %s"
+    print("triaxial_cell: %d spheres, %d steps, dt = %.6g s, %.1f s wall; wrote %s"
           % (a.n, O.iter, O.dt, elapsed, a.out))
 
 
