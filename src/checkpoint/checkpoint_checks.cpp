@@ -196,8 +196,9 @@ Checkpoint checked_checkpoint(CheckpointParts& parts, const std::string& path) {
   NeighborState& n = parts.neighbors;
   c.sim.neighbors.restore(n.skin, n.reorder_every, std::move(n.last));
   // Set by the config, and not stored (a state of a version before them
-  // has none): Yade's servo limit, stiffness interval, strain rule and dashpot, the contact law beyond the
-  // linear one's constants, rolling resistance.
+  // has none): Yade's servo limit, stiffness interval, strain rule and
+  // dashpot, the contact law beyond the linear one's constants, rolling
+  // resistance.
   c.sim.particles.density = c.config.particles.density;
   c.sim.servo.limit_before_filter = c.config.servo.limit == ServoLimit::before_filter;
   c.sim.servo.stiffness_interval = c.config.servo.stiffness_interval;

@@ -226,6 +226,8 @@ TEST(ShippedSweeps, EachListsItsCasesForkedAtItsKeysStage) {
       {"sweep-contact-law.toml", "6 cases, forked from the start"},
       {"sweep-rolling.toml", "15 cases, forked from the start"},
       {"sweep-frequency-hertz.toml", "24 cases, forked from point A"},
+      {"sweep-compaction.toml", "15 cases, forked from the start"},
+      {"sweep-compaction-yade.toml", "12 cases, forked from the start"},
   };
   for (const auto& [file, header] : files) {
     SCOPED_TRACE(file);

@@ -593,8 +593,9 @@ TEST(ContactLaw, SharedConstantsGiveTheSameBitsAsPerSlotConstants) {
 // and hardware gathers, the latter with and without prefetching, read the
 // same values and do the same arithmetic, so every result, the carried
 // state and the dissipation sums must have the same bits, in each of the
-// loop's variants (shared or per-slot constants, plain or Yade's dashpot),
-// and for any thread count. On a sheared sample, from the same state.
+// loop's variants (shared or per-slot constants, plain, Yade's dashpot or
+// its shear geometry), and for any thread count. On a sheared sample, from
+// the same state.
 TEST(ContactLaw, BothBuildsOfThePairLoopGiveTheSameBits) {
   const vt_test::OneThread one_thread;
   vt::Simulation sim = sheared_small_sample();
@@ -606,13 +607,16 @@ TEST(ContactLaw, BothBuildsOfThePairLoopGiveTheSameBits) {
     return !a.empty() && vt_test::same_bits(a, b);
   };
   for (const vt::PairLoads loads : {vt::PairLoads::gathers, vt::PairLoads::gathers_prefetching})
-    for (const bool yade : {false, true})
+    for (const int yade : {0, 1, 2})  // plain, Yade's dashpot, and its shear geometry too
       for (const vt::PairContacts* start : {&sim.pairs, &per_slot}) {
         SCOPED_TRACE(std::string(start->alike ? "shared" : "per-slot") + " constants, " +
-                     (yade ? "Yade's" : "plain") + " dashpot, " +
+                     (yade == 0 ? "plain" : yade == 1 ? "Yade's dashpot" : "Yade's ScGeom") + ", " +
                      (loads == vt::PairLoads::gathers ? "gathers" : "gathers and prefetch"));
         vt::PairContacts scalar = *start, gathers = *start;
-        scalar.law.yade_dashpot = gathers.law.yade_dashpot = yade;
+        scalar.law.yade_dashpot = gathers.law.yade_dashpot = yade > 0;
+        scalar.law.yade_shear = gathers.law.yade_shear = yade == 2;
+        scalar.resize(scalar.size());  // the last normals (zero: every slot new)
+        gathers.resize(gathers.size());
         vt::StepDissipation scalar_sums, gather_sums;
         scalar_sums.fit(0, scalar.size(), 0);
         gather_sums.fit(0, gathers.size(), 0);
@@ -631,6 +635,7 @@ TEST(ContactLaw, BothBuildsOfThePairLoopGiveTheSameBits) {
                        &vt::PairContacts::mz})
           EXPECT_TRUE(same_bits(scalar.*m, gathers.*m));
         EXPECT_TRUE(same_bits(scalar.dashpot, gathers.dashpot));
+        if (yade == 2) EXPECT_TRUE(same_bits(scalar.noz, gathers.noz));
         EXPECT_TRUE(same_bits(scalar_sums.pair_viscous, gather_sums.pair_viscous));
         EXPECT_TRUE(same_bits(scalar_sums.pair_friction, gather_sums.pair_friction));
         // Not vacuous: the second call had dissipation to count.
