@@ -28,6 +28,10 @@ enum class ServoLimit { after_filter, before_filter };
 // exponential of the step's strain, or (Yade's TriaxialStressController) by
 // the rate times the length at the step's start, forward Euler.
 enum class StrainRule { exact, yade };
+// The friction of a sphere-wall contact: the wall's own coefficient in
+// every stage, or (Yade's Ip2, updated by setContactFriction) the smaller
+// of it and the spheres' coefficient of the stage.
+enum class WallFrictionRule { wall, yade };
 // A coordinate axis; its value is the axis' index.
 enum class Axis { x, y, z };
 enum class VibrationMode { strain_rate, axial_stress };
@@ -56,6 +60,10 @@ struct ChoiceNames<ServoLimit> {
 template <>
 struct ChoiceNames<StrainRule> {
   static constexpr std::array<std::string_view, 2> names{"exact", "yade"};
+};
+template <>
+struct ChoiceNames<WallFrictionRule> {
+  static constexpr std::array<std::string_view, 2> names{"wall", "yade"};
 };
 template <>
 struct ChoiceNames<Axis> {

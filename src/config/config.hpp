@@ -78,6 +78,10 @@ struct Config {
     // reference's initial solid fraction (docs/model.md section 7).
     LengthOrAuto size = 0.3;
     double wall_friction = 0.0;
+    // "wall": wall_friction in every stage; "yade": the smaller of it and
+    // the stage's sphere friction (compaction_friction, then friction), as
+    // Yade's contacts take the smaller of their materials' angles.
+    WallFrictionRule wall_friction_rule = WallFrictionRule::wall;
     double wall_young = 1e8;            // Pa
     double wall_poisson = 0.3;          // Poisson ratio of the walls (Hertz-Mindlin)
     bool operator==(const Cell&) const = default;

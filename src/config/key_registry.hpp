@@ -92,6 +92,8 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
   VT_KEY(cell, size, "m", kPositive,
          "initial cube side L0, or \"auto\": the reference's initial solid fraction 0.1862");
   VT_KEY(cell, wall_friction, "1", kNonNegative, "wall friction coefficient");
+  VT_KEY(cell, wall_friction_rule, "", kAnyValue,
+         "\"wall\" (wall_friction in every stage) or \"yade\" (the smaller of it and the stage's sphere friction)");
   VT_KEY(cell, wall_young, "Pa", kPositive, "Young modulus of the walls");
   VT_KEY(cell, wall_poisson, "1", kPoisson, "Poisson ratio of the walls (hertz_mindlin)");
   VT_KEY(compaction, pressure, "Pa", kPositive, "confining stress P, all phases");

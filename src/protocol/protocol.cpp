@@ -38,10 +38,17 @@ Protocol::Protocol(const Config& config, Simulation& sim, const ProtocolState& s
       axial_rate_(shear_strain_rate(config, inertial_radius(config, sim.particles))),
       vibration_axis_(axis_index(config.vibration.axis)) {}
 
+// The spheres' friction of a stage, and the walls' with it under Yade's rule.
+void Protocol::set_friction(double spheres) {
+  sim_.friction = spheres;
+  if (config_.cell.wall_friction_rule == WallFrictionRule::yade)
+    sim_.wall_friction = std::min(spheres, config_.cell.wall_friction);
+}
+
 void Protocol::begin_compaction() {
   state.stage = Stage::Compaction;
   state.stage_start_step = sim_.step;
-  sim_.friction = config_.particles.compaction_friction;
+  set_friction(config_.particles.compaction_friction);
   for (Wall& w : sim_.cell.walls) w.mode = WallMode::Stress;
   sim_.target_stress.fill(config_.compaction.pressure);
   sim_.strain_increment.fill(0.0);
@@ -54,7 +61,7 @@ void Protocol::begin_shear() {
     state.reference_length[static_cast<std::size_t>(axis)] = sim_.cell.length(axis);
   // Friction switches on for the existing contacts too: the kernel applies
   // the current coefficient to every slot.
-  sim_.friction = config_.particles.friction;
+  set_friction(config_.particles.friction);
   for (const std::size_t w : {Cell::low_wall(2), Cell::high_wall(2)}) {
     sim_.cell.walls[w].mode = WallMode::StrainRate;
     sim_.cell.walls[w].translation = 0.0;

@@ -74,6 +74,7 @@ class Protocol {
   ProtocolState state;
 
  private:
+  void set_friction(double spheres);
   void begin_compaction();
   void begin_shear();
   void begin_final_stage();   // vibration, or shear past point A

@@ -328,6 +328,7 @@ TEST(CliDryRun, PrintsEveryKeyWithItsUnitAndRunsNothing) {
       {"particles.rolling_damping", "1"},
       {"cell.size", "m"},
       {"cell.wall_friction", "1"},
+      {"cell.wall_friction_rule", ""},
       {"cell.wall_young", "Pa"},
       {"cell.wall_poisson", "1"},
       {"compaction.pressure", "Pa"},
