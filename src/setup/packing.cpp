@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -45,20 +46,19 @@ class PlacedSpheres {
 
   // Whether a sphere at `x` of `radius` overlaps none placed.
   bool is_free(const Eigen::Vector3d& x, double radius) const {
-    const Eigen::Vector3i c = cell_of(x);
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const Eigen::Vector3i n = c + Eigen::Vector3i(dx, dy, dz);
-          if ((n.array() < 0).any() || (n.array() >= cells_).any()) continue;
-          const auto it = grid_.find(key(n));
-          if (it == grid_.end()) continue;
-          for (const std::size_t j : it->second) {
-            const double contact = radius + spheres_[j].radius;
-            if ((spheres_[j].position - x).squaredNorm() < contact * contact) return false;
-          }
-        }
-    return true;
+    return !first_placed(x, [&](const Sphere& s) {
+      const double contact = radius + s.radius;
+      return (s.position - x).squaredNorm() < contact * contact;
+    });
+  }
+
+  // The first placed sphere that a sphere at `x` of `radius` overlaps by
+  // more than `fraction` of the smaller radius.
+  std::optional<std::size_t> overlapped_beyond(const Eigen::Vector3d& x, double radius,
+                                               double fraction) const {
+    return first_placed(x, [&](const Sphere& s) {
+      return radius + s.radius - (s.position - x).norm() > fraction * std::min(radius, s.radius);
+    });
   }
 
   void place(const Eigen::Vector3d& x, double radius) {
@@ -70,6 +70,24 @@ class PlacedSpheres {
   std::vector<Sphere> take() { return std::move(spheres_); }
 
  private:
+  // The first placed sphere near `x` (in the 27 cells around it) for which
+  // `hit` holds.
+  template <class Hit>
+  std::optional<std::size_t> first_placed(const Eigen::Vector3d& x, Hit&& hit) const {
+    const Eigen::Vector3i c = cell_of(x);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const Eigen::Vector3i n = c + Eigen::Vector3i(dx, dy, dz);
+          if ((n.array() < 0).any() || (n.array() >= cells_).any()) continue;
+          const auto it = grid_.find(key(n));
+          if (it == grid_.end()) continue;
+          for (const std::size_t j : it->second)
+            if (hit(spheres_[j])) return j;
+        }
+    return std::nullopt;
+  }
+
   Eigen::Vector3i cell_of(const Eigen::Vector3d& x) const {
     Eigen::Vector3i c;
     for (int k = 0; k < 3; ++k) {
@@ -143,12 +161,41 @@ bool parse_numbers(const std::string& line, std::vector<double>& out) {
   return out.size() == 4;
 }
 
+// Two spheres whose overlap passes this fraction of the smaller radius are
+// refused: rows written twice or misplaced, whose spring would fling them
+// apart at the first step (the run blew up with NaN positions). A compacted
+// packing overlaps far less: about 0.1 % of a radius at the reference's 40
+// kPa (linear law), 2 % with Hertz-Mindlin, some 4 % at 1 MPa.
+constexpr double kDeepOverlap = 0.5;
+
+// Every pair of spheres of a packing file, against kDeepOverlap; `rows` are
+// the spheres' lines in the file.
+void refuse_deep_overlaps(const std::vector<Sphere>& spheres, const std::vector<int>& rows,
+                          double size, const std::string& path) {
+  double r_max = 0.0;
+  for (const Sphere& s : spheres) r_max = std::max(r_max, s.radius);
+  PlacedSpheres placed(size, r_max, spheres.size());
+  for (std::size_t i = 0; i < spheres.size(); ++i) {
+    const Sphere& s = spheres[i];
+    if (const auto j = placed.overlapped_beyond(s.position, s.radius, kDeepOverlap)) {
+      const Sphere& o = spheres[*j];
+      throw std::runtime_error(fmt::format(
+          "{}:{} and {}:{}: the spheres overlap by {:.3g} m, more than {} of the smaller radius "
+          "({} m): a row written twice or misplaced?",
+          path, rows[*j], path, rows[i], s.radius + o.radius - (s.position - o.position).norm(),
+          kDeepOverlap, std::min(s.radius, o.radius)));
+    }
+    placed.place(s.position, s.radius);
+  }
+}
+
 }  // namespace
 
 std::vector<Sphere> read_packing_csv(const std::string& path, double size) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(fmt::format("{}: cannot open the packing file", path));
   std::vector<Sphere> spheres;
+  std::vector<int> rows;
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
     const auto first = line.find_first_not_of(" \t\r");
@@ -170,11 +217,13 @@ std::vector<Sphere> read_packing_csv(const std::string& path, double size) {
             "{}:{}: sphere ({}, {}, {}) r={} is not inside the cell [0, {}]^3 (cell.size)", path,
             number, s.position[0], s.position[1], s.position[2], s.radius, size));
     spheres.push_back(s);
+    rows.push_back(number);
     if (static_cast<std::int64_t>(spheres.size()) > kMaxParticles)
       throw std::runtime_error(fmt::format("{}:{}: more than {} spheres (base/limits.hpp)",
                                            path, number, kMaxParticles));
   }
   if (spheres.empty()) throw std::runtime_error(fmt::format("{}: no spheres in the file", path));
+  refuse_deep_overlaps(spheres, rows, size, path);
   return spheres;
 }
 

@@ -28,7 +28,9 @@ std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
                                  std::uint64_t seed);
 
 // Reads x,y,z,r rows (a header line and '#' comments are allowed). Errors
-// name the file and the line. Every sphere must lie inside [0, size]^3.
+// name the file and the line. Every sphere must lie inside [0, size]^3, and
+// no two may overlap by more than half the smaller radius (coincident or
+// misplaced rows; both lines are named).
 std::vector<Sphere> read_packing_csv(const std::string& path, double size);
 
 }  // namespace vt

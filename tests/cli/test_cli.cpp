@@ -579,7 +579,11 @@ INSTANTIATE_TEST_SUITE_P(
                  {{"outside.csv", std::string(kGoodCsvHead) + "0.1,0.1,0.165,0.01\n"}}},
         BadInput{"csv_non_positive_radius", "", {"particles.initial_file=@DIR@/neg.csv"},
                  {"@DIR@/neg.csv:3"},
-                 {{"neg.csv", std::string(kGoodCsvHead) + "0.1,0.1,0.1,0\n"}}}),
+                 {{"neg.csv", std::string(kGoodCsvHead) + "0.1,0.1,0.1,0\n"}}},
+        // Two coincident spheres: once "the run blew up at step 0" with NaN.
+        BadInput{"csv_coincident_spheres", "", {"particles.initial_file=@DIR@/twice.csv"},
+                 {"@DIR@/twice.csv:2 and @DIR@/twice.csv:4", "overlap"},
+                 {{"twice.csv", std::string(kGoodCsvHead) + "0.1,0.1,0.1,0.01\n0.05,0.05,0.05,0.01\n"}}}),
     [](const ::testing::TestParamInfo<BadInput>& param_info) { return param_info.param.name; });
 
 TEST(CliBadInputFile, MissingConfigFileIsNamed) {

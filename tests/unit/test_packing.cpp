@@ -2,6 +2,7 @@
 #include "base/limits.hpp"
 #include "setup/packing.hpp"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -231,3 +232,24 @@ TEST(Packing, CsvMissingOrEmptyFileNamesThePath) {
 }
 
 }  // namespace
+
+// Spheres overlapping by more than half the smaller radius are refused with
+// both lines named (coincident rows once blew the run up at step 0); the
+// overlaps of a compacted packing, and one just below the limit, are not.
+TEST(Packing, CsvRefusesDeeplyOverlappingSpheresNamingBothLines) {
+  const PackingDir dir;
+  const std::string twice = dir.write(
+      "twice.csv", "x,y,z,r\n0.05,0.05,0.05,0.01\n0.1,0.1,0.1,0.01\n# the first again\n0.05,0.05,0.05,0.01\n");
+  const std::string message = error_of([&] { vt::read_packing_csv(twice, 0.2); });
+  EXPECT_TRUE(contains(message, twice + ":2 and " + twice + ":5")) << message;
+  // Unequal spheres: the limit is half the smaller radius (0.005 m here).
+  const auto with_overlap = [&](double u) {
+    return dir.write("pair.csv", fmt::format("0.05,0.1,0.1,0.01\n{:.17g},0.1,0.1,0.02\n",
+                                             0.05 + 0.03 - u));
+  };
+  EXPECT_EQ(vt::read_packing_csv(with_overlap(0.0049), 0.2).size(), 2u);
+  EXPECT_TRUE(contains(error_of([&] { vt::read_packing_csv(with_overlap(0.0051), 0.2); }),
+                       "pair.csv:1 and"));
+  // A compacted packing's overlaps (1e-3 of a radius) are kept.
+  EXPECT_EQ(vt::read_packing_csv(with_overlap(1e-5), 0.2).size(), 2u);
+}
