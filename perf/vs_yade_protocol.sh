@@ -10,13 +10,13 @@
 # and coordination at the end of compaction, phi_A, phi_B and delta_phi, and
 # each code's mean and standard deviation over the five runs of seed 1.
 #
-#   perf/vs_yade_protocol.sh [--out DIR] [--jobs 2] [--n 1200]
+#   perf/vs_yade_protocol.sh [--out DIR (runs/vs-yade-protocol)] [--jobs 2] [--n 1200]
 #
 # Takes about 3 minutes of Yade per run at 1200 spheres (28 runs of each
 # code: some 40 minutes on two cores). Not a timing benchmark.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=perf/results/vs-yade-protocol jobs=2 n=1200
+out=runs/vs-yade-protocol jobs=2 n=1200
 while (($#)); do
   case $1 in
     --out) out=$2; shift ;;
