@@ -297,7 +297,7 @@ inline double rolling_inertia(double density, double ra, double rb) {
 // (R_a + R_b) / (R_a + R_b - u_n) (ScGeom::getIncidentVel with
 // avoidGranularRatcheting, Yade's default). The ledger still reads the
 // stored force over c_n as v_n: a bias of that factor minus 1 (below 2 %
-// in a fast compaction) on the dashpot's work, in that mode only.
+// in a fast compaction) on the dashpot's work, in Yade's modes only.
 // yade_scgeom: that incident velocity for the tangential spring too, alpha
 // (v_b - v_a) with the spins at the full radii, and the stored force turned
 // as ScGeom::rotate does (scgeom_turn) about the last step's normal.
