@@ -71,7 +71,7 @@ def functions(path):
     return found
 
 def short(name):
-    name = name.replace("(anonymous namespace)::", "")
+    name = re.sub(r"^(void|double|bool|float|int) ", "", name.replace("(anonymous namespace)::", ""))
     return re.sub(r"[<(].*", "", name)
 
 level = last.upper()
