@@ -616,6 +616,17 @@ TEST(CheckpointCliRestartThreads, TwoThreadsFromMidShearEqualTheOneThreadRun) {
   expect_same_outputs(ref, dir, {"point-A.h5", "final.h5"});
 }
 
+// The reference's run directory as of the checkpoint at `step`, resumed on
+// two threads: every output equals the uninterrupted run's, bit for bit.
+void expect_resume_equals_reference(const ReferenceRun& ref, std::int64_t step) {
+  const ScratchDir scratch;
+  const std::string dir = scratch.file("run");
+  const std::vector<std::string> removed = copy_run_as_of(ref, step, dir);
+  const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every, "2"), kRunSeconds);
+  ASSERT_EQ(r.code, 0) << r;
+  expect_same_outputs(ref, dir, removed);
+}
+
 // Resumed from the middle of each stage, on two threads, the Hertz-Mindlin
 // run with rolling resistance writes what it wrote uninterrupted, bit for
 // bit: results, summary and every later checkpoint, the laws' arrays
@@ -631,12 +642,7 @@ TEST(CheckpointCliRestartLaws, HertzMindlinWithRollingResumesBitwiseFromEachStag
     SCOPED_TRACE(stage_name(stage));
     const auto chosen = ref.mid_stage_checkpoint(stage);
     ASSERT_TRUE(chosen.has_value());
-    const ScratchDir scratch;
-    const std::string dir = scratch.file("run");
-    const std::vector<std::string> removed = copy_run_as_of(ref, chosen->first, dir);
-    const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every, "2"), kRunSeconds);
-    ASSERT_EQ(r.code, 0) << r;
-    expect_same_outputs(ref, dir, removed);
+    expect_resume_equals_reference(ref, chosen->first);
   }
 }
 
@@ -663,12 +669,7 @@ TEST(CheckpointCliRestartLaws, YadeLawAndServoResumeBitwiseFromEachStage) {
   chosen.push_back(last_compaction);
   for (const auto& [step, path] : chosen) {
     SCOPED_TRACE(path.filename().string());
-    const ScratchDir scratch;
-    const std::string dir = scratch.file("run");
-    const std::vector<std::string> removed = copy_run_as_of(ref, step, dir);
-    const CliResult r = run_cli_bounded(scratch, resume_args(dir, ref.every, "2"), kRunSeconds);
-    ASSERT_EQ(r.code, 0) << r;
-    expect_same_outputs(ref, dir, removed);
+    expect_resume_equals_reference(ref, step);
   }
 }
 
