@@ -66,7 +66,37 @@ inline double damping_now(const SlotLaw& law, double c, double u) {
   return law.hertz_mindlin ? c * std::sqrt(std::sqrt(std::max(u, 0.0))) : c;
 }
 
-struct PairContacts {
+// What both kinds of slot read of their constants and their law, for the
+// observers and tests (the kernels read the arrays directly): a slot's
+// constants, per slot or shared (`alike`), and its stiffnesses and damping
+// now, at its overlap (the linear law's are constants; Hertz-Mindlin's grow
+// with the overlap): the normal spring's dF/du, the tangential spring, c_n.
+template <class Slots>
+struct SlotConstants {
+  double normal_stiffness(std::size_t c) const {
+    const Slots& s = slots();
+    return s.alike ? s.alike->kn : s.kn[c];
+  }
+  double normal_damping(std::size_t c) const {
+    const Slots& s = slots();
+    return s.alike ? s.alike->cn : s.cn[c];
+  }
+  double normal_stiffness_now(std::size_t c) const {
+    return stiffness_now(slots().law, normal_stiffness(c), slots().overlap[c]);
+  }
+  double tangential_stiffness_now(std::size_t c) const {
+    const Slots& s = slots();
+    return s.law.tangential_ratio * contact_stiffness(s.law, normal_stiffness(c), s.overlap[c]);
+  }
+  double normal_damping_now(std::size_t c) const {
+    return damping_now(slots().law, normal_damping(c), slots().overlap[c]);
+  }
+
+ private:
+  const Slots& slots() const { return static_cast<const Slots&>(*this); }
+};
+
+struct PairContacts : SlotConstants<PairContacts> {
   AlignedVector<Index> a, b;                     // particle storage indices, a < b
   // Contact constants (Ip2): one per slot, or none when all spheres are alike.
   AlignedVector<double> kn, cn;
@@ -102,20 +132,6 @@ struct PairContacts {
   AlignedVector<Index> a_begin, b_begin, b_slot;
 
   std::size_t size() const { return a.size(); }
-  double normal_stiffness(std::size_t c) const { return alike ? alike->kn : kn[c]; }
-  double normal_damping(std::size_t c) const { return alike ? alike->cn : cn[c]; }
-  // The stiffnesses and the damping now, at the slot's overlap (the linear
-  // law's are constants; Hertz-Mindlin's grow with the overlap): the normal
-  // spring's dF/du, the tangential spring, c_n.
-  double normal_stiffness_now(std::size_t c) const {
-    return stiffness_now(law, normal_stiffness(c), overlap[c]);
-  }
-  double tangential_stiffness_now(std::size_t c) const {
-    return law.tangential_ratio * contact_stiffness(law, normal_stiffness(c), overlap[c]);
-  }
-  double normal_damping_now(std::size_t c) const {
-    return damping_now(law, normal_damping(c), overlap[c]);
-  }
   // |F_n| = |F - F_t|: not stored, since the step itself never needs it.
   double normal_force_magnitude(std::size_t c) const {
     const double x = fx[c] - ftx[c], y = fy[c] - fty[c], z = fz[c] - ftz[c];
@@ -126,7 +142,7 @@ struct PairContacts {
 };
 
 // Candidate (particle, wall) slots, sorted by particle then wall.
-struct WallContacts {
+struct WallContacts : SlotConstants<WallContacts> {
   AlignedVector<Index> particle;
   // Wall number 0..5. Int32, not int8 (as in checkpoints): with int8 lanes
   // GCC vectorises the wall kernel 64 slots at a time and spills.
@@ -145,17 +161,6 @@ struct WallContacts {
   AlignedVector<Index> particle_begin;           // CSR by particle
 
   std::size_t size() const { return particle.size(); }
-  double normal_stiffness(std::size_t c) const { return alike ? alike->kn : kn[c]; }
-  double normal_damping(std::size_t c) const { return alike ? alike->cn : cn[c]; }
-  double normal_stiffness_now(std::size_t c) const {
-    return stiffness_now(law, normal_stiffness(c), overlap[c]);
-  }
-  double tangential_stiffness_now(std::size_t c) const {
-    return law.tangential_ratio * contact_stiffness(law, normal_stiffness(c), overlap[c]);
-  }
-  double normal_damping_now(std::size_t c) const {
-    return damping_now(law, normal_damping(c), overlap[c]);
-  }
   void resize(std::size_t n);
 };
 
