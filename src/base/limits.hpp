@@ -14,6 +14,11 @@ namespace vt {
 // 10 pair slots per particle).
 inline constexpr std::int64_t kMaxParticles = 100'000'000;
 
+// A periodic cell's neighbour search packs a partner's index and its
+// image's shift (27 cases) into one 32-bit key, j * 32 + shift
+// (engine/neighbor_list.hpp): 2^26, some 67 million spheres.
+inline constexpr std::int64_t kMaxPeriodicParticles = std::int64_t{1} << 26;
+
 // The broad phase's bins: one 32-bit offset per bin, scanned at every
 // neighbour build. 2^30 bins is 4 GB of offsets alone; a box that needs
 // more is a box far larger than its particles (a radius too small for

@@ -179,6 +179,16 @@ void set_law_from_config(Checkpoint& c, const std::string& path) {
   };
   set(c.sim.pairs, pair_ratios(own), "pair");
   set(c.sim.wall_contacts, wall_ratios(own), "wall");
+  // The boundary too: a periodic cell's slots have their image shifts and
+  // touch no face.
+  const bool periodic = c.config.cell.boundary == Boundary::periodic;
+  c.sim.cell.periodic = c.sim.pairs.periodic = periodic;
+  c.sim.max_strain_rate = c.config.servo.max_strain_rate;
+  for (const auto* shift : {&c.sim.pairs.sx, &c.sim.pairs.sy, &c.sim.pairs.sz})
+    if (shift->size() != (periodic ? c.sim.pairs.size() : 0))
+      corrupt(path, "the pair slots' image shifts do not match its config's cell.boundary");
+  if (periodic && c.sim.wall_contacts.size() != 0)
+    corrupt(path, "a periodic cell's spheres touch walls");
 }
 
 Checkpoint checked_checkpoint(CheckpointParts& parts, const std::string& path) {
@@ -194,7 +204,8 @@ Checkpoint checked_checkpoint(CheckpointParts& parts, const std::string& path) {
   stored.add(parts.labels.config.data(), parts.labels.config.size());
   if (stored.hex() != parts.labels.config_hash) corrupt(path, "the config does not match its hash");
   NeighborState& n = parts.neighbors;
-  c.sim.neighbors.restore(n.skin, n.reorder_every, std::move(n.last));
+  c.sim.neighbors.restore(n.skin, n.reorder_every, std::move(n.last),
+                          largest_radius(c.sim.particles));
   // Set by the config, and not stored (a state of a version before them
   // has none): Yade's servo limit, stiffness interval, strain rule and
   // dashpot, the contact law beyond the linear one's constants, rolling

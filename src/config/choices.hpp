@@ -38,6 +38,8 @@ enum class VibrationMode { strain_rate, axial_stress };
 // The contact law (docs/model.md section 2): the linear spring-dashpot of
 // the study, or Hertz-Mindlin with restitution damping.
 enum class ContactLaw { linear, hertz_mindlin };
+// The specimen's boundary: six walls, or a periodic cell (docs/model.md section 8).
+enum class Boundary { walls, periodic };
 
 template <class T>
 struct ChoiceNames;
@@ -72,6 +74,10 @@ struct ChoiceNames<Axis> {
 template <>
 struct ChoiceNames<VibrationMode> {
   static constexpr std::array<std::string_view, 2> names{"strain_rate", "axial_stress"};
+};
+template <>
+struct ChoiceNames<Boundary> {
+  static constexpr std::array<std::string_view, 2> names{"walls", "periodic"};
 };
 template <>
 struct ChoiceNames<ContactLaw> {

@@ -74,6 +74,9 @@ struct Config {
   } particles;
 
   struct Cell {
+    // "walls": six servo-controlled walls; "periodic": a periodic box whose
+    // faces the same servo and strains drive (docs/model.md section 8).
+    Boundary boundary = Boundary::walls;
     // m, initial cube side L0; "auto": the one that holds the cloud at the
     // reference's initial solid fraction (docs/model.md section 7).
     LengthOrAuto size = 0.3;
@@ -121,6 +124,9 @@ struct Config {
     // l(t) exp(-strain over the step); "yade", l(t + dt) = l(t) (1 - strain),
     // each wall at half the rate times the length, as Yade moves them.
     StrainRule strain_rule = StrainRule::exact;
+    // Periodic cell: a cap on the stress-controlled axes' strain rate |L_kk|,
+    // 1/s, besides the faces' velocity limit; 0: that limit alone.
+    double max_strain_rate = 0.0;
     bool operator==(const Servo&) const = default;
   } servo;
 

@@ -71,6 +71,22 @@ void check_contact_law(const Config& config, const Where& where) {
         where("particles.shear_geometry"), where.beside("particles.dashpot")));
 }
 
+// A periodic cell has no walls: their keys would be silently unused.
+void check_boundary(const Config& config, const Where& where) {
+  if (config.cell.boundary != Boundary::periodic) return;
+  for (const std::string_view key : {"cell.wall_friction", "cell.wall_friction_rule",
+                                     "cell.wall_young", "cell.wall_poisson"})
+    if (where.origins.contains(key))
+      throw ConfigError(fmt::format(
+          "{}{} is a wall's: with cell.boundary = \"periodic\"{} there are no walls (remove it)",
+          where(key), key, where.beside("cell.boundary")));
+  if (config.particles.initial_file.empty() && config.particles.count > kMaxPeriodicParticles)
+    throw ConfigError(fmt::format(
+        "{}particles.count = {} is more than a periodic cell holds ({}, base/limits.hpp){}",
+        where("particles.count"), config.particles.count, kMaxPeriodicParticles,
+        where.beside("cell.boundary")));
+}
+
 void check_vibration(const Config& config, const Where& where) {
   const auto& vibration = config.vibration;
   const double window = vibration.window_periods / vibration.frequency;
@@ -110,6 +126,7 @@ void validate_config(const Config& config, const std::string& source, const Orig
         "give the cell's side in m",
         where("cell.size"), where.beside("particles.initial_file")));
   check_contact_law(config, where);
+  check_boundary(config, where);
   check_vibration(config, where);
 }
 

@@ -89,6 +89,8 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
          "rolling resistance coefficient mu_r (torque cap mu_r R* |F_n|); 0: none");
   VT_KEY(particles, rolling_damping, "1", kNonNegative,
          "damping ratio of the rolling resistance's viscous part");
+  VT_KEY(cell, boundary, "", kAnyValue,
+         "\"walls\" (six servo-controlled walls) or \"periodic\" (a periodic box, no walls)");
   VT_KEY(cell, size, "m", kPositive,
          "initial cube side L0, or \"auto\": the reference's initial solid fraction 0.1862");
   VT_KEY(cell, wall_friction, "1", kNonNegative, "wall friction coefficient");
@@ -120,6 +122,8 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
          "steps between refreshes of the wall stiffness (and in the first 100), Yade's 10; 1: every step");
   VT_KEY(servo, strain_rule, "", kAnyValue,
          "strain-controlled walls: \"exact\" (exp of the strain) or \"yade\" (rate x length, forward Euler)");
+  VT_KEY(servo, max_strain_rate, "1/s", kNonNegative,
+         "periodic cell: a cap on |L_kk| of the stress-controlled axes; 0: the face velocity limit alone");
   VT_KEY(integrator, dt_fraction, "1", kOpenFraction, "time step as a fraction of dt_cr");
   VT_KEY(integrator, local_damping, "1", kFraction, "Cundall local damping d; 0 disables it");
   VT_KEY(integrator, skin, "1", kPositive, "Verlet skin, in units of the smallest radius");

@@ -14,6 +14,7 @@ vt_module(engine
     neighbor_list.cpp
     pair_loop_gathers.cpp
     particles.cpp
+    periodic_cell.cpp
     servo.cpp
     simulation.cpp
     walls.cpp

@@ -170,7 +170,8 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
 }  // namespace
 
 void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
-                         StepDissipation& dissipation, PairLoads loads) {
+                         StepDissipation& dissipation, PairLoads loads,
+                         const PeriodicImages& images) {
   const ItemRange mine = thread_share(pc.size(), StepDissipation::kBlock);
   if (loads == PairLoads::by_size)
     loads = pc.size() >= kPrefetchSlots ? PairLoads::gathers_prefetching
@@ -178,8 +179,9 @@ void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, 
                                         : PairLoads::scalar;
   (loads == PairLoads::scalar ? pair_loop : pair_loop_with_gathers)(
       pc, p, friction, dt, mine, loads == PairLoads::gathers_prefetching,
-      dissipation.pair_viscous.data(), dissipation.pair_friction.data(),
-      dissipation.pair_rolling.data());
+      PairLoopSums{dissipation.pair_viscous.data(), dissipation.pair_friction.data(),
+                   dissipation.pair_rolling.data(), dissipation.pair_stress.data()},
+      images);
 }
 
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
@@ -197,10 +199,11 @@ void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
        dissipation.wall_friction.data(), dissipation.wall_rolling.data());
 }
 
-void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt) {
+void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
+                         const PeriodicImages& images) {
   StepDissipation unused;
-  unused.fit(0, pc.size(), 0, pc.law.rolling());
-  compute_pair_forces(pc, p, friction, dt, unused);
+  unused.fit(0, pc.size(), 0, pc.law.rolling(), pc.periodic);
+  compute_pair_forces(pc, p, friction, dt, unused, PairLoads::by_size, images);
 }
 
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,

@@ -1,6 +1,7 @@
 // The force law applied every step (Yade's Law2) over the dense slot arrays.
 #pragma once
 
+#include <array>
 #include <cstddef>
 
 #include "engine/contacts.hpp"
@@ -29,20 +30,34 @@ enum class PairLoads { by_size, scalar, gathers, gathers_prefetching };
 constexpr std::size_t kGatherSlots = 196'608;    // 3 x 2^16: ~65,000 spheres
 constexpr std::size_t kPrefetchSlots = 393'216;  // 6 x 2^16: ~130,000 spheres
 
+// A periodic cell as the pair loop reads it (PairContacts::periodic): the
+// box lengths, by which the image shifts move a partner, and the velocity
+// gradient, whose affine velocity L d adds to each contact's.
+struct PeriodicImages {
+  std::array<double, 3> length{}, rate{};
+};
+
+// Where the pair loop writes its block sums (StepDissipation's arrays).
+struct PairLoopSums {
+  double *viscous, *friction, *rolling, *stress;
+};
+
 // Sphere-sphere slots: overlap, normal force k_n u_n - c_n v_n (unclipped),
 // tangential force rotated with the contact plane, incremented by -k_t v_t dt
 // and capped at mu |F_n|; open slots get zero force and drop their state.
 // The energy the slots dissipate goes into `dissipation`'s pair blocks
 // (energy_ledger.hpp), fitted to the slots before the call.
 void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
-                         StepDissipation& dissipation, PairLoads loads = PairLoads::by_size);
+                         StepDissipation& dissipation, PairLoads loads = PairLoads::by_size,
+                         const PeriodicImages& images = {});
 
 // Sphere-wall slots, the same law against a moving plane.
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
                          double friction, double dt, StepDissipation& dissipation);
 
 // The same outside a parallel region, the dissipation discarded (tests).
-void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt);
+void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
+                         const PeriodicImages& images = {});
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,
                          double friction, double dt);
 

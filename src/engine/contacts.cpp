@@ -16,11 +16,12 @@ void size_constants(AlignedVector<double>& kn, AlignedVector<double>& cn, std::s
 }
 
 // An array of the state only some laws have: sized with the slots, or freed.
-void size_or_free(AlignedVector<double>& v, bool kept, std::size_t n) {
+template <class T>
+void size_or_free(AlignedVector<T>& v, bool kept, std::size_t n) {
   if (kept)
-    v.resize(n, 0.0);
+    v.resize(n, T{});
   else
-    v = AlignedVector<double>();
+    v = AlignedVector<T>();
 }
 
 }  // namespace
@@ -34,6 +35,7 @@ void PairContacts::resize(std::size_t n) {
   for (auto* v : {&tdx, &tdy, &tdz}) size_or_free(*v, law.hertz_mindlin, n);
   for (auto* v : {&mrx, &mry, &mrz, &rdx, &rdy, &rdz}) size_or_free(*v, law.rolling(), n);
   for (auto* v : {&nox, &noy, &noz}) size_or_free(*v, law.yade_shear, n);
+  for (auto* v : {&sx, &sy, &sz}) size_or_free(*v, periodic, n);
 }
 
 void WallContacts::resize(std::size_t n) {

@@ -98,6 +98,13 @@ struct SlotConstants {
 
 struct PairContacts : SlotConstants<PairContacts> {
   AlignedVector<Index> a, b;                     // particle storage indices, a < b
+  // In a periodic cell (else empty): the image of b that a touches, as the
+  // integer shift s (-1, 0 or 1 per axis, in floats: the loop converts them
+  // as it does its other single-precision stream), so that the branch
+  // vector is x_b + H s - x_a. A pair may hold two slots of two images in
+  // a cell less than twice the cutoff wide; slots are sorted by (a, b, s).
+  bool periodic = false;
+  AlignedVector<float> sx, sy, sz;
   // Contact constants (Ip2): one per slot, or none when all spheres are alike.
   AlignedVector<double> kn, cn;
   std::optional<AlikeConstants> alike;

@@ -13,7 +13,7 @@ double sum(const AlignedVector<double>& blocks) {
 }  // namespace
 
 void StepDissipation::fit(std::size_t particles, std::size_t pair_slots, std::size_t wall_slots,
-                          bool rolling) {
+                          bool rolling, bool periodic) {
   // Zeroed when resized: a block beyond a work-share's end is never written.
   const auto fit_one = [](AlignedVector<double>& v, std::size_t n) {
     if (v.size() != blocks(n)) v.assign(blocks(n), 0.0);
@@ -25,6 +25,11 @@ void StepDissipation::fit(std::size_t particles, std::size_t pair_slots, std::si
   fit_one(damping, particles);
   fit_one(pair_rolling, rolling ? pair_slots : 0);
   fit_one(wall_rolling, rolling ? wall_slots : 0);
+  const auto fit_sums = [](AlignedVector<double>& v, std::size_t n, std::size_t per_block) {
+    if (v.size() != per_block * blocks(n)) v.assign(per_block * blocks(n), 0.0);
+  };
+  fit_sums(pair_stress, periodic ? pair_slots : 0, kStressSums);
+  fit_sums(kinetic, periodic ? particles : 0, 3);
 }
 
 void StepDissipation::add_to(EnergyLedger& ledger) const {

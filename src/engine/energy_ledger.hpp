@@ -26,6 +26,9 @@ struct EnergyLedger {
   double dissipated_rolling = 0.0;   // J, by the rolling resistance's cap and dashpot
 };
 
+// The stress sums of a pair block: f_k d_k, the stiffness and the damping, per axis.
+constexpr std::size_t kStressSums = 9;
+
 // A step's partial sums, one per block of kBlock consecutive slots or
 // particles. The blocks do not depend on the thread count (each thread's
 // share is whole blocks), and the step adds them in block order: the ledger
@@ -35,12 +38,17 @@ struct StepDissipation {
   AlignedVector<double> pair_viscous, pair_friction, wall_viscous, wall_friction, damping;
   // With rolling resistance only (else empty).
   AlignedVector<double> pair_rolling, wall_rolling;
+  // In a periodic cell only (else empty), not dissipation but the same
+  // kind of block sums: per pair block kStressSums (the contact stress's
+  // sum f_k d_k, the affine stiffness and damping sums, per axis:
+  // periodic_cell.hpp), per particle block the kinetic sums m u_k^2.
+  AlignedVector<double> pair_stress, kinetic;
 
   static std::size_t blocks(std::size_t items) { return (items + kBlock - 1) / kBlock; }
   // Sizes the blocks for these counts (when they changed), the rolling ones
   // only with `rolling`.
   void fit(std::size_t particles, std::size_t pair_slots, std::size_t wall_slots,
-           bool rolling = false);
+           bool rolling = false, bool periodic = false);
   // Adds this step's blocks, in order, to the ledger.
   void add_to(EnergyLedger& ledger) const;
 };

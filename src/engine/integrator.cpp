@@ -60,8 +60,13 @@ inline double kick(double& velocity, double accel, double dt, double d) {
 // `f` (particle i at f.fx[i - begin]). Counts the particles that are not
 // finite or outside the cell into `bad`; returns the work local damping took
 // out, J.
+// Periodic: the centres are also carried by the box's affine field over the
+// step, x += dt L (x - centre), as the faces are (periodic_cell.cpp), the
+// stored velocities being the fluctuations; no bound but finiteness is
+// checked, and the block's kinetic sums m u_k^2 go to kinetic[0..2].
+template <bool Periodic>
 double integrate(Particles& p, const ForceBlock& f, const CellBounds& box, double dt, double d,
-                 std::size_t begin, std::size_t end, std::size_t& bad) {
+                 std::size_t begin, std::size_t end, std::size_t& bad, double* kinetic) {
   // Raw restrict pointers, offset to the block: through the vectors the
   // compiler cannot prove the arrays distinct and falls back to gathers and
   // scatters.
@@ -77,9 +82,11 @@ double integrate(Particles& p, const ForceBlock& f, const CellBounds& box, doubl
   const double density = p.density;
   const double xlo = box.low[0], xhi = box.high[0], ylo = box.low[1], yhi = box.high[1],
                zlo = box.low[2], zhi = box.high[2];
+  const double gx = box.stretch[0], gy = box.stretch[1], gz = box.stretch[2];
+  const double cx = box.centre[0], cy = box.centre[1], cz = box.centre[2];
   const std::size_t count = end - begin;
-  double outside = 0.0, damping = 0.0;
-#pragma omp simd reduction(+ : outside, damping)
+  double outside = 0.0, damping = 0.0, kinetic_x = 0.0, kinetic_y = 0.0, kinetic_z = 0.0;
+#pragma omp simd reduction(+ : outside, damping, kinetic_x, kinetic_y, kinetic_z)
   for (std::size_t i = 0; i < count; ++i) {
     const double mass = sphere_mass(density, radius[i]);
     const double inertia = sphere_inertia(mass, radius[i]);
@@ -90,13 +97,30 @@ double integrate(Particles& p, const ForceBlock& f, const CellBounds& box, doubl
     const double rotation = kick(wx[i], tx[i] * inv_i, dt, d) + kick(wy[i], ty[i] * inv_i, dt, d) +
                             kick(wz[i], tz[i] * inv_i, dt, d);
     damping += mass * translation + inertia * rotation;
-    x[i] += dt * vx[i];
-    y[i] += dt * vy[i];
-    z[i] += dt * vz[i];
-    // Written so that NaN fails the test too.
-    const bool inside = x[i] >= xlo && x[i] <= xhi && y[i] >= ylo && y[i] <= yhi &&
-                        z[i] >= zlo && z[i] <= zhi && std::isfinite(wx[i] + wy[i] + wz[i]);
-    outside += inside ? 0.0 : 1.0;
+    if constexpr (Periodic) {
+      const double ox = x[i], oy = y[i], oz = z[i];
+      x[i] = ox + dt * vx[i] + gx * (ox - cx);
+      y[i] = oy + dt * vy[i] + gy * (oy - cy);
+      z[i] = oz + dt * vz[i] + gz * (oz - cz);
+      kinetic_x += mass * (vx[i] * vx[i]);
+      kinetic_y += mass * (vy[i] * vy[i]);
+      kinetic_z += mass * (vz[i] * vz[i]);
+      const bool finite = std::isfinite(x[i] + y[i] + z[i]) && std::isfinite(wx[i] + wy[i] + wz[i]);
+      outside += finite ? 0.0 : 1.0;
+    } else {
+      x[i] += dt * vx[i];
+      y[i] += dt * vy[i];
+      z[i] += dt * vz[i];
+      // Written so that NaN fails the test too.
+      const bool inside = x[i] >= xlo && x[i] <= xhi && y[i] >= ylo && y[i] <= yhi &&
+                          z[i] >= zlo && z[i] <= zhi && std::isfinite(wx[i] + wy[i] + wz[i]);
+      outside += inside ? 0.0 : 1.0;
+    }
+  }
+  if constexpr (Periodic) {
+    kinetic[0] = kinetic_x;
+    kinetic[1] = kinetic_y;
+    kinetic[2] = kinetic_z;
   }
   bad += static_cast<std::size_t>(outside);
   return 0.5 * dt * damping;
@@ -104,21 +128,35 @@ double integrate(Particles& p, const ForceBlock& f, const CellBounds& box, doubl
 
 }  // namespace
 
-CellBounds CellBounds::of(const Cell& cell) {
-  return {{cell.low(0), cell.low(1), cell.low(2)}, {cell.high(0), cell.high(1), cell.high(2)}};
+CellBounds CellBounds::of(const Cell& cell, double dt) {
+  CellBounds box{{cell.low(0), cell.low(1), cell.low(2)},
+                 {cell.high(0), cell.high(1), cell.high(2)}};
+  box.periodic = cell.periodic;
+  if (cell.periodic)
+    for (int k = 0; k < 3; ++k) {
+      const auto axis = static_cast<std::size_t>(k);
+      box.stretch[axis] = dt * cell.velocity_gradient[axis];
+      box.centre[axis] = cell.centre(k);
+    }
+  return box;
 }
 
 std::size_t sum_and_integrate(Particles& p, const PairContacts& pc, const WallContacts& wc,
                               const CellBounds& box, double dt, double local_damping,
-                              double* damping_blocks) {
+                              double* damping_blocks, double* kinetic_blocks) {
   // Block by block, so the forces are still in L1 when the integration reads
   // them; the buffer is this thread's own, on its stack.
   const ItemRange mine = thread_share(p.size(), ForceBlock::capacity);
   std::size_t bad = 0;
   for_each_force_block(p, pc, wc, mine.begin, mine.end,
                        [&](std::size_t first, std::size_t last, const ForceBlock& f) {
-                         damping_blocks[first / ForceBlock::capacity] =
-                             integrate(p, f, box, dt, local_damping, first, last, bad);
+                         const std::size_t k = first / ForceBlock::capacity;
+                         damping_blocks[k] =
+                             box.periodic
+                                 ? integrate<true>(p, f, box, dt, local_damping, first, last,
+                                                   bad, kinetic_blocks + 3 * k)
+                                 : integrate<false>(p, f, box, dt, local_damping, first, last,
+                                                    bad, nullptr);
                        });
   return bad;
 }
@@ -132,7 +170,7 @@ BadParticle find_bad_particle(const Particles& p, const ParticleForces& f, const
     const char* labels[] = {"x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "fx", "fy", "fz"};
     for (int q = 0; q < 12; ++q)
       if (!std::isfinite(values[q])) return {i, labels[q], values[q]};
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < 3 && !cell.periodic; ++k) {
       const double v = (*pos[k])[i];
       if (v < cell.low(k) || v > cell.high(k)) return {i, names[k], v};
     }

@@ -26,10 +26,13 @@ double critical_time_step(const Particles& p, double young);
 double hertz_critical_time_step(const Particles& p, double young, double poisson);
 
 // The cell's extent, copied before a step so that the walls may move while
-// some threads still integrate.
+// some threads still integrate; in a periodic cell, the affine field of the
+// step: dt L_kk and the box's centre.
 struct CellBounds {
   std::array<double, 3> low, high;
-  static CellBounds of(const Cell& cell);
+  bool periodic = false;
+  std::array<double, 3> stretch{}, centre{};
+  static CellBounds of(const Cell& cell, double dt = 0.0);
 };
 
 // Sums each particle's contact forces and torques (force_sum.hpp), then
@@ -42,9 +45,12 @@ struct CellBounds {
 // the particles and returns its part of the count. The work local damping
 // takes out goes into damping_blocks[k], one per ForceBlock of 256
 // particles (the blocks of StepDissipation::damping).
+// Periodic (box.periodic): x(t+dt) = x(t) + v dt + dt L (x(t) - centre),
+// v the fluctuating velocity, and kinetic_blocks[3k..3k+2] get block k's
+// sums m v_k^2 (StepDissipation::kinetic).
 std::size_t sum_and_integrate(Particles& p, const PairContacts& pc, const WallContacts& wc,
                               const CellBounds& box, double dt, double local_damping,
-                              double* damping_blocks);
+                              double* damping_blocks, double* kinetic_blocks = nullptr);
 
 // The first particle (storage index) that is not finite or has left the cell,
 // with the offending quantity's name; for the blow-up report.

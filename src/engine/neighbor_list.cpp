@@ -39,18 +39,46 @@ void build_b_index(PairContacts& pc, std::size_t n, AlignedVector<Index>& cursor
 }  // namespace
 
 double NeighborList::max_displacement(const Particles& p) const {
+  return displacement_bound<false>(p, {1.0, 1.0, 1.0}, {0.0, 0.0, 0.0});
+}
+
+double NeighborList::max_displacement(const Particles& p, const Cell& cell) const {
+  if (!cell.periodic) return max_displacement(p);
+  // In a periodic cell, the displacement from where the affine field has
+  // carried the stored position since the build: the affine part of a
+  // pair's approach is bounded separately (needs_rebuild).
+  std::array<double, 3> stretch, centre;
+  for (int k = 0; k < 3; ++k) {
+    const auto axis = static_cast<std::size_t>(k);
+    stretch[axis] = cell.length(k) / built_length(k);
+    centre[axis] = cell.centre(k);
+  }
+  return displacement_bound<true>(p, stretch, centre);
+}
+
+template <bool Affine>
+double NeighborList::displacement_bound(const Particles& p, const std::array<double, 3>& stretch,
+                                        const std::array<double, 3>& centre) const {
   if (last_.builds == 0 || last_.x.size() != p.size()) return INFINITY;
   double max_sq = 0.0, not_finite = 0.0;
   const ItemRange mine = thread_share(p.size());
   const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
   const float *__restrict x0 = last_.x.data(), *__restrict y0 = last_.y.data(),
               *__restrict z0 = last_.z.data();
+  const double sx = stretch[0], sy = stretch[1], sz = stretch[2];
+  const double cx = centre[0], cy = centre[1], cz = centre[2];
   // Both reductions in doubles: with a `bool &&` reduction GCC vectorised
   // the loop but ran its scalar version.
 #pragma omp simd reduction(max : max_sq) reduction(+ : not_finite)
   for (std::size_t i = mine.begin; i < mine.end; ++i) {
-    const double dx = x[i] - static_cast<double>(x0[i]), dy = y[i] - static_cast<double>(y0[i]),
-                 dz = z[i] - static_cast<double>(z0[i]);
+    double ex = static_cast<double>(x0[i]), ey = static_cast<double>(y0[i]),
+           ez = static_cast<double>(z0[i]);
+    if constexpr (Affine) {
+      ex = cx + sx * (ex - cx);
+      ey = cy + sy * (ey - cy);
+      ez = cz + sz * (ez - cz);
+    }
+    const double dx = x[i] - ex, dy = y[i] - ey, dz = z[i] - ez;
     const double d2 = dx * dx + dy * dy + dz * dz;
     // std::max would drop a NaN; count it separately.
     not_finite += std::isfinite(d2) ? 0.0 : 1.0;
@@ -69,15 +97,28 @@ void NeighborList::LastBuild::set_rounding() {
   rounding = 0.5 * std::sqrt(3.0) * spacing;
 }
 
+double NeighborList::built_length(int axis) const {
+  return last_.walls[Cell::high_wall(axis)] - last_.walls[Cell::low_wall(axis)];
+}
+
 bool NeighborList::needs_rebuild(double max_particle, const Cell& cell) const {
   if (!(max_particle <= skin_)) return true;  // also infinite (never built) and NaN
+  if (cell.periodic) {
+    // A branch d (at most the cutoff long, through its image) has changed
+    // by its two ends' own displacements and by the affine stretch's
+    // (stretch - 1) d; with the stretch in the stored positions' rounding.
+    double strain = 0.0;
+    for (int k = 0; k < 3; ++k)
+      strain = std::max(strain, std::abs(cell.length(k) / built_length(k) - 1.0));
+    return 2.0 * max_particle + strain * (2.0 * max_radius_ + skin_) > skin_;
+  }
   double max_wall = 0.0;
   for (std::size_t w = 0; w < 6; ++w)
     max_wall = std::max(max_wall, std::abs(cell.walls[w].position - last_.walls[w]));
   return 2.0 * max_particle > skin_ || max_particle + max_wall > skin_;
 }
 
-void NeighborList::bin(const Particles& p) {
+void NeighborList::bin(const Particles& p, const Cell* periodic) {
   const std::size_t n = p.size();
   double r_max = 0.0;
   std::array<double, 3> lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
@@ -90,13 +131,21 @@ void NeighborList::bin(const Particles& p) {
     }
   }
   if (n == 0) lo = hi = {0.0, 0.0, 0.0};
+  max_radius_ = r_max;
+  // A periodic cell's bins tile its box exactly, so that the bins across a
+  // face are the neighbours of those along it.
+  if (periodic)
+    for (int k = 0; k < 3; ++k) {
+      lo[static_cast<std::size_t>(k)] = periodic->low(k);
+      hi[static_cast<std::size_t>(k)] = periodic->high(k);
+    }
   bins_.build(p, lo, hi, 2.0 * r_max + skin_);
 }
 
 void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& walls) {
   // Bin order: the bins' scatter already lists the particles bin by bin.
   // New particle k is old particle bins_.sorted[k].
-  bin(p);
+  bin(p, nullptr);
   const std::size_t n = p.size();
   AlignedVector<Index> new_index(n);
   for (std::size_t k = 0; k < n; ++k) new_index[as_size(bins_.sorted[k])] = static_cast<Index>(k);
@@ -116,11 +165,42 @@ void NeighborList::reorder(Particles& p, PairContacts& pairs, WallContacts& wall
       pairs.ftx[c] = -pairs.ftx[c];
       pairs.fty[c] = -pairs.fty[c];
       pairs.ftz[c] = -pairs.ftz[c];
+      // ... and b's image of a is a's of b, the other way.
+      if (pairs.periodic) {
+        pairs.sx[c] = -pairs.sx[c];
+        pairs.sy[c] = -pairs.sy[c];
+        pairs.sz[c] = -pairs.sz[c];
+      }
     }
     pairs.a[c] = a;
     pairs.b[c] = b;
   }
   for (std::size_t c = 0; c < walls.size(); ++c) walls.particle[c] = new_index[as_size(walls.particle[c])];
+}
+
+void NeighborList::wrap_into_box(Particles& p, const Cell& cell, PairContacts& pairs) {
+  // Every centre back into [low, high) by whole box lengths; a slot keeps
+  // its branch x_b + H s - x_a, so its shift takes the two moves.
+  const std::size_t n = p.size();
+  AlignedVector<std::int8_t> moved[3];
+  double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
+  for (int k = 0; k < 3; ++k) {
+    const auto axis = static_cast<std::size_t>(k);
+    const double low = cell.low(k), length = cell.length(k);
+    moved[axis].assign(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      // A centre strays at most a skin beyond the box between builds.
+      const double images = std::floor((pos[axis][i] - low) / length);
+      if (images == 0.0 || !std::isfinite(images)) continue;
+      pos[axis][i] -= images * length;
+      moved[axis][i] = static_cast<std::int8_t>(std::clamp(images, -100.0, 100.0));
+    }
+  }
+  if (!pairs.periodic) return;
+  float* shift[3] = {pairs.sx.data(), pairs.sy.data(), pairs.sz.data()};
+  for (std::size_t c = 0; c < pairs.size(); ++c)
+    for (std::size_t k = 0; k < 3; ++k)
+      shift[k][c] += static_cast<float>(moved[k][as_size(pairs.b[c])] - moved[k][as_size(pairs.a[c])]);
 }
 
 void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& material,
@@ -132,6 +212,8 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
 #pragma omp single
   {
     const SerialTimer timer(serial_seconds_);
+    if (cell.periodic) wrap_into_box(p, cell, pairs);
+    next_pairs_.periodic = cell.periodic;
     if (reorder_every_ > 0 && last_.builds % reorder_every_ == 0) reorder(p, pairs, walls);
     // The new lists' tangential forces are built in the storage of the
     // slots' forces F: those are results of the last step, dead until this
@@ -141,7 +223,7 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     std::swap(next_pairs_.fty, pairs.fy);
     std::swap(next_pairs_.ftz, pairs.fz);
   }
-  build_pairs(p, next_pairs_);
+  build_pairs(p, cell, next_pairs_);
 #pragma omp single
   {
     const SerialTimer timer(serial_seconds_);
@@ -149,7 +231,11 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     next_walls_.alike = alike_wall_constants(p, material);
     next_pairs_.law = slot_law(material, pair_ratios(material));
     next_walls_.law = slot_law(material, wall_ratios(material));
-    build_walls(p, cell, material, next_walls_);
+    if (cell.periodic) {  // no sphere touches a face
+      next_walls_.resize(0);
+      next_walls_.particle_begin.assign(p.size() + 1, 0);
+    } else
+      build_walls(p, cell, material, next_walls_);
     merge_carried_state(pairs, walls);
     // Only the lists were built aside (the carried state in dead storage,
     // above); the constants and the per-step results are sized in place, so
@@ -159,6 +245,10 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     std::swap(pairs.a_begin, next_pairs_.a_begin);
     std::swap(pairs.b_begin, next_pairs_.b_begin);
     std::swap(pairs.b_slot, next_pairs_.b_slot);
+    pairs.periodic = next_pairs_.periodic;
+    std::swap(pairs.sx, next_pairs_.sx);
+    std::swap(pairs.sy, next_pairs_.sy);
+    std::swap(pairs.sz, next_pairs_.sz);
     std::swap(pairs.ftx, next_pairs_.ftx);
     std::swap(pairs.fty, next_pairs_.fty);
     std::swap(pairs.ftz, next_pairs_.ftz);
@@ -202,7 +292,9 @@ void NeighborList::merge_carried_state(const PairContacts& pairs, const WallCont
     const Index b = pairs.b[c];
     const std::size_t a = as_size(pairs.a[c]);
     for (std::size_t s = as_size(next.a_begin[a]); s < as_size(next.a_begin[a + 1]) && next.b[s] <= b; ++s)
-      if (next.b[s] == b) {
+      if (next.b[s] == b && (!next.periodic || (next.sx[s] == pairs.sx[c] &&
+                                                next.sy[s] == pairs.sy[c] &&
+                                                next.sz[s] == pairs.sz[c]))) {
         next.ftx[s] = pairs.ftx[c];
         next.fty[s] = pairs.fty[c];
         next.ftz[s] = pairs.ftz[c];
@@ -227,12 +319,13 @@ void NeighborList::merge_carried_state(const PairContacts& pairs, const WallCont
   }
 }
 
-void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
+void NeighborList::build_pairs(const Particles& p, const Cell& cell, PairContacts& out) {
   const std::size_t n = p.size();
+  const bool periodic = cell.periodic;
 #pragma omp single
   {
     const SerialTimer timer(serial_seconds_);
-    bin(p);
+    bin(p, periodic ? &cell : nullptr);
     count_.resize(n + 1);
     found_.resize(static_cast<std::size_t>(omp_get_num_threads()));
   }
@@ -240,19 +333,36 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
   // One search: each thread lists the partners of its own (contiguous)
   // particles in its own buffer, sorted per particle; after the prefix sum
   // its slots are one contiguous range, copied in one go. The list is the
-  // same for any thread count.
+  // same for any thread count. In a periodic cell the bins wrap across the
+  // faces, and a partner is found as an image: its index and the image's
+  // shift s travel as one key j * 32 + code(s) (kPeriodicImages), so the
+  // same sort orders the slots by (b, s).
+  const std::array<double, 3> box{cell.length(0), cell.length(1), cell.length(2)};
   auto visit = [&](std::size_t i, auto&& on_pair) {
     const auto c = bins_.bin_coords(bins_.bin_of[i]);
+    // The neighbouring bin along an axis, and the image shift it lies in.
+    const auto neighbour = [&](int axis, int d, int& shift) {
+      const int dims = bins_.dims[static_cast<std::size_t>(axis)];
+      int bin = c[static_cast<std::size_t>(axis)] + d;
+      shift = 0;
+      if (periodic && bin < 0) bin += dims, shift = -1;
+      if (periodic && bin >= dims) bin -= dims, shift = 1;
+      return bin >= 0 && bin < dims ? bin : -1;
+    };
     for (int dz = -1; dz <= 1; ++dz) {
-      const int cz = c[2] + dz;
-      if (cz < 0 || cz >= bins_.dims[2]) continue;
+      int sz = 0;
+      const int cz = neighbour(2, dz, sz);
+      if (cz < 0) continue;
       for (int dy = -1; dy <= 1; ++dy) {
-        const int cy = c[1] + dy;
-        if (cy < 0 || cy >= bins_.dims[1]) continue;
+        int sy = 0;
+        const int cy = neighbour(1, dy, sy);
+        if (cy < 0) continue;
         for (int dx = -1; dx <= 1; ++dx) {
-          const int cx = c[0] + dx;
-          if (cx < 0 || cx >= bins_.dims[0]) continue;
+          int sx = 0;
+          const int cx = neighbour(0, dx, sx);
+          if (cx < 0) continue;
           const auto bin = static_cast<std::size_t>(bins_.bin_index(cx, cy, cz));
+          const double ox = sx * box[0], oy = sy * box[1], oz = sz * box[2];
           for (std::size_t s = as_size(bins_.bin_begin[bin]);
                s < as_size(bins_.bin_begin[bin + 1]); ++s) {
             const Index j = bins_.sorted[s];
@@ -260,7 +370,13 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
             const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data(), *r = p.radius.data();
             const double ex = x[j] - x[i], ey = y[j] - y[i], ez = z[j] - z[i];
             const double cutoff = r[i] + r[j] + skin_;
-            if (ex * ex + ey * ey + ez * ez < cutoff * cutoff) on_pair(j);
+            if (!periodic) {
+              if (ex * ex + ey * ey + ez * ez < cutoff * cutoff) on_pair(j);
+              continue;
+            }
+            const double fx = ex + ox, fy = ey + oy, fz = ez + oz;
+            if (fx * fx + fy * fy + fz * fz < cutoff * cutoff)
+              on_pair(static_cast<Index>(j * kPeriodicImages + image_code(sx, sy, sz)));
           }
         }
       }
@@ -288,8 +404,24 @@ void NeighborList::build_pairs(const Particles& p, PairContacts& out) {
     for (auto* v : {&out.a, &out.b}) v->resize(m);
     for (auto* v : {&out.ftx, &out.fty, &out.ftz}) v->resize(m);
     out.dashpot.resize(m);
+    for (auto* v : {&out.sx, &out.sy, &out.sz})
+      if (periodic)
+        v->resize(m);
+      else
+        *v = AlignedVector<float>();
   }
-  std::copy(found.begin(), found.end(), out.b.begin() + out.a_begin[mine.begin]);
+  const std::size_t offset = as_size(out.a_begin[mine.begin]);
+  if (periodic)
+    for (std::size_t k = 0; k < found.size(); ++k) {
+      const Index key = found[k];
+      const int code = key % kPeriodicImages;
+      out.b[offset + k] = key / kPeriodicImages;
+      out.sx[offset + k] = static_cast<float>(code % 3 - 1);
+      out.sy[offset + k] = static_cast<float>(code / 3 % 3 - 1);
+      out.sz[offset + k] = static_cast<float>(code / 9 - 1);
+    }
+  else
+    std::copy(found.begin(), found.end(), out.b.begin() + static_cast<std::ptrdiff_t>(offset));
   // Freed, not kept for the next build: 4 bytes per slot for the rest of
   // the run against a few reallocations while the next search grows it.
   found = AlignedVector<Index>();

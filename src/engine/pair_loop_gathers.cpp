@@ -6,10 +6,9 @@
 namespace vt {
 
 void pair_loop_with_gathers(PairContacts& pc, const Particles& p, double friction, double dt,
-                            ItemRange slots, bool prefetch, double* viscous_blocks,
-                            double* friction_blocks, double* rolling_blocks) {
-  pair_loop(pc, p, friction, dt, slots, prefetch, viscous_blocks, friction_blocks,
-            rolling_blocks);
+                            ItemRange slots, bool prefetch, const PairLoopSums& sums,
+                            const PeriodicImages& images) {
+  pair_loop(pc, p, friction, dt, slots, prefetch, sums, images);
 }
 
 }  // namespace vt

@@ -57,4 +57,11 @@ struct Particles {
   }
 };
 
+// The largest radius (0 without particles).
+inline double largest_radius(const Particles& p) {
+  double r = 0.0;
+  for (const double ri : p.radius) r = ri > r ? ri : r;
+  return r;
+}
+
 }  // namespace vt

@@ -9,6 +9,7 @@
 
 #include "engine/contact_kernel.hpp"
 #include "engine/integrator.hpp"
+#include "engine/periodic_cell.hpp"
 
 namespace vt {
 
@@ -48,8 +49,16 @@ void Simulation::advance_one_step() {
   bool moved_is_nan = false, rebuilt = false;
   std::size_t escaped = 0;
   const double serial_before = neighbors.serial_seconds();
-  const CellBounds box = CellBounds::of(cell);
-  dissipation_.fit(particles.size(), pairs.size(), wall_contacts.size(), pairs.law.rolling());
+  if (cell.periodic) {
+    check_periodic_box();
+    set_strain_rates(cell, strain_increment, strain_lag, dt, servo.yade_strain_rule);
+  }
+  // A periodic cell's stretch for the step is decided after its forces
+  // (below); the walls' bounds are the cell as it is.
+  CellBounds box = CellBounds::of(cell, dt);
+  const PeriodicImages images = cell.periodic ? periodic_images(cell) : PeriodicImages{};
+  dissipation_.fit(particles.size(), pairs.size(), wall_contacts.size(), pairs.law.rolling(),
+                   cell.periodic);
   // The step's body; run by a team, or by this thread alone when one thread
   // is asked for. Every OpenMP barrier costs a futex syscall even in a team
   // of one (libgomp wakes possible sleepers unconditionally): three per step,
@@ -58,7 +67,7 @@ void Simulation::advance_one_step() {
   const auto body = [&] {
     const bool master = omp_get_thread_num() == 0;
     auto t = Clock::now();
-    const double mine = neighbors.max_displacement(particles);
+    const double mine = neighbors.max_displacement(particles, cell);
 #pragma omp critical(vt_displacement)
     {
       moved_is_nan = moved_is_nan || std::isnan(mine);
@@ -71,16 +80,28 @@ void Simulation::advance_one_step() {
       if (neighbors.needs_rebuild(moved, cell)) {
         neighbors.rebuild(particles, cell, material, pairs, wall_contacts);
 #pragma omp single
-        dissipation_.fit(particles.size(), pairs.size(), wall_contacts.size(), pairs.law.rolling());
+        dissipation_.fit(particles.size(), pairs.size(), wall_contacts.size(), pairs.law.rolling(),
+                         cell.periodic);
         if (master) rebuilt = true;
       }
       if (master) lap(times.neighbor_build, t);
-      compute_pair_forces(pairs, particles, friction, dt, dissipation_);
+      compute_pair_forces(pairs, particles, friction, dt, dissipation_, PairLoads::by_size, images);
       compute_wall_forces(wall_contacts, particles, cell, wall_friction, dt, dissipation_);
 #pragma omp barrier
       if (master) lap(times.contact_kernel, t);
-      const std::size_t bad = sum_and_integrate(particles, pairs, wall_contacts, box, dt,
-                                                local_damping, dissipation_.damping.data());
+      // A periodic cell reacts to this step's stress within the step, before
+      // the spheres move: its faces and the spheres' affine motion then land
+      // at t + dt together, as a wall's servo lands its move at t + dt.
+      if (cell.periodic) {
+#pragma omp single
+        {
+          steer_periodic_cell();
+          box = CellBounds::of(cell, dt);
+        }
+      }
+      const std::size_t bad =
+          sum_and_integrate(particles, pairs, wall_contacts, box, dt, local_damping,
+                            dissipation_.damping.data(), dissipation_.kinetic.data());
 #pragma omp atomic
       escaped += bad;
       if (master) lap(times.sum_and_integration, t);
@@ -114,8 +135,39 @@ void Simulation::advance_one_step() {
   ++step;
 }
 
+void Simulation::check_periodic_box() const {
+  // Below the cutoff a sphere would meet its own image, or one two boxes
+  // away: neither is searched for.
+  const double cutoff = 2.0 * neighbors.max_radius() + neighbors.skin();
+  for (int axis = 0; axis < 3; ++axis)
+    if (!(cell.length(axis) > cutoff))
+      throw std::runtime_error(fmt::format(
+          "the periodic cell has shrunk to L_{} = {} m at step {}, no longer than the largest "
+          "sphere's diameter plus the skin ({} m): start from a larger cell (cell.size)",
+          "xyz"[axis], cell.length(axis), step, cutoff));
+}
+
+// The servo's velocity limit per axis: the stage's, or Yade's share of it.
+std::array<double, 3> Simulation::servo_limits() const {
+  std::array<double, 3> limit{servo.max_velocity, servo.max_velocity, servo.max_velocity};
+  if (servo.limit_before_filter)
+    for (int axis = 0; axis < 3; ++axis)
+      limit[static_cast<std::size_t>(axis)] = yade_axis_limit(cell, axis, servo.max_velocity);
+  return limit;
+}
+
+void Simulation::steer_periodic_cell() {
+  const double seconds_before = times.walls;
+  const auto w0 = Clock::now();
+  measure_contact_stress(cell, dissipation_, servo.refreshes_stiffness(step));
+  steer_stress_axes(cell, target_stress, servo_limits(), max_strain_rate, servo, dt);
+  const double seconds = std::chrono::duration<double>(Clock::now() - w0).count();
+  times.walls = seconds_before + seconds;
+  times.serial += seconds;
+}
+
 void Simulation::move_walls() {
-  sum_wall_forces(wall_contacts, cell, servo.refreshes_stiffness(step));
+  if (!cell.periodic) sum_wall_forces(wall_contacts, cell, servo.refreshes_stiffness(step));
   // Where the walls stood a step ago (they have moved at `velocity` since).
   std::array<double, 6> before{};
   for (int w = 0; w < 6; ++w) {
@@ -124,12 +176,26 @@ void Simulation::move_walls() {
     // last step, which `before` has counted; from now on it does not.
     if (cell.wall(w).mode == WallMode::Fixed) cell.wall(w).velocity = 0.0;
   }
-  // Targets from the faces as they are now, before any wall moves.
-  const std::array<double, 3> area{cell.area(0), cell.area(1), cell.area(2)};
-  std::array<double, 3> limit{servo.max_velocity, servo.max_velocity, servo.max_velocity};
-  if (servo.limit_before_filter)
-    for (int axis = 0; axis < 3; ++axis)
-      limit[static_cast<std::size_t>(axis)] = yade_axis_limit(cell, axis, servo.max_velocity);
+  if (cell.periodic) {
+    move_periodic_faces(cell, dt);
+    measure_kinetic_stress(cell, dissipation_);
+  } else {
+    // Targets from the faces as they are now, before any wall moves.
+    move_walls_by_servo(servo_limits(), {cell.area(0), cell.area(1), cell.area(2)});
+  }
+  // The walls' work on the spheres: this step's force against the wall's
+  // displacement centred on the step, (x(t+dt) - x(t-dt)) / 2, inward. (A
+  // periodic face's force is the contact stress's, whose work this is:
+  // sum over contacts f . (L d) dt = V sigma_c : L dt.)
+  for (int w = 0; w < 6; ++w) {
+    const auto k = static_cast<std::size_t>(w);
+    energy.work_boundary += cell.wall(w).normal_force * Cell::inward_sign(w) * 0.5 *
+                            (cell.wall(w).position - before[k]);
+  }
+}
+
+void Simulation::move_walls_by_servo(const std::array<double, 3>& limit,
+                                     const std::array<double, 3>& area) {
   for (int w = 0; w < 6; ++w) {
     const auto axis = static_cast<std::size_t>(Cell::axis_of(w));
     if (cell.wall(w).mode == WallMode::Stress)
@@ -139,13 +205,6 @@ void Simulation::move_walls() {
     if (cell.walls[Cell::low_wall(axis)].mode == WallMode::StrainRate)
       strain_step(cell, axis, strain_increment[static_cast<std::size_t>(axis)], strain_lag, dt,
                   servo.yade_strain_rule);
-  // The walls' work on the spheres: this step's force against the wall's
-  // displacement centred on the step, (x(t+dt) - x(t-dt)) / 2, inward.
-  for (int w = 0; w < 6; ++w) {
-    const auto k = static_cast<std::size_t>(w);
-    energy.work_boundary += cell.wall(w).normal_force * Cell::inward_sign(w) * 0.5 *
-                            (cell.wall(w).position - before[k]);
-  }
 }
 
 }  // namespace vt

@@ -73,6 +73,9 @@ struct Simulation {
   // by the protocol before each step, and Yade's optional lag.
   std::array<double, 3> strain_increment{};
   double strain_lag = 0.0;
+  // Periodic cell: a cap on |L_kk| of the stress-controlled axes, 1/s (0:
+  // only the faces' velocity limit, servo.max_velocity).
+  double max_strain_rate = 0.0;
 
   std::int64_t step = 0;
   // Cumulative work and dissipation (energy_ledger.hpp); part of the state.
@@ -89,6 +92,15 @@ struct Simulation {
 
  private:
   void move_walls();
+  // The walls' motion: the servo on stress-controlled walls, the imposed
+  // strain on the others.
+  void move_walls_by_servo(const std::array<double, 3>& limit, const std::array<double, 3>& area);
+  // A periodic cell must stay longer than the search's cutoff on every axis.
+  void check_periodic_box() const;
+  // The periodic cell's servo, from this step's contact stress: the stress
+  // axes' rates of this step (periodic_cell.hpp).
+  void steer_periodic_cell();
+  std::array<double, 3> servo_limits() const;
   [[noreturn]] void blow_up() const;
   StepDissipation dissipation_;   // the step's partial sums (scratch)
 };

@@ -1,5 +1,13 @@
 // The triaxial cell: six frictionless axis-aligned planar walls, as data.
 // Wall w sits on axis w / 2, on the low (w even) or high (w odd) side.
+//
+// Or a periodic cell (docs/model.md section 8): then the six "walls" are the
+// faces of the orthogonal box H = diag(L_x, L_y, L_z), touched by no
+// sphere. A face's normal force is the force the contacts transmit across
+// it (the contact stress times the face's area), its stiffness and damping
+// the contact network's affine ones (periodic_cell.hpp); the modes, the
+// servo memory and the positions mean what they mean for walls, so the
+// protocol drives both boundaries alike.
 #pragma once
 
 #include <array>
@@ -28,6 +36,14 @@ struct Wall {
 
 struct Cell {
   std::array<Wall, 6> walls;
+  bool periodic = false;
+  // Periodic only: the box's velocity gradient over the coming step, L_kk
+  // (1/s): H(t + dt) = (1 + dt L) H(t), and every sphere is carried by the
+  // affine field L (x - centre) besides its own (fluctuating) velocity.
+  std::array<double, 3> velocity_gradient{};
+  // Periodic only: the kinetic part of the stress, sum m u_k^2 / V (Pa),
+  // from the fluctuating velocities; stress() includes it.
+  std::array<double, 3> kinetic_stress{};
   // Wall w (0..5: x low, x high, y low, ...), for code that numbers them by int.
   Wall& wall(int w) { return walls[static_cast<std::size_t>(w)]; }
   const Wall& wall(int w) const { return walls[static_cast<std::size_t>(w)]; }
@@ -46,10 +62,14 @@ struct Cell {
   // Area of the faces normal to `axis`: the product of the other two lengths.
   double area(int axis) const { return length((axis + 1) % 3) * length((axis + 2) % 3); }
   double volume() const { return length(0) * length(1) * length(2); }
-  // Compression-positive stress on an axis: mean wall force over face area.
+  double centre(int axis) const { return 0.5 * (low(axis) + high(axis)); }
+  // Compression-positive stress on an axis: mean wall force over face area
+  // (periodic: the contact stress and the kinetic one).
   double stress(int axis) const {
-    return 0.5 * (walls[low_wall(axis)].normal_force + walls[high_wall(axis)].normal_force) /
-           area(axis);
+    const double contact =
+        0.5 * (walls[low_wall(axis)].normal_force + walls[high_wall(axis)].normal_force) /
+        area(axis);
+    return periodic ? contact + kinetic_stress[static_cast<std::size_t>(axis)] : contact;
   }
 
   // A cube [0, size]^3 with every wall in `mode`.

@@ -169,29 +169,41 @@ bool parse_numbers(const std::string& line, std::vector<double>& out) {
 constexpr double kDeepOverlap = 0.5;
 
 // Every pair of spheres of a packing file, against kDeepOverlap; `rows` are
-// the spheres' lines in the file.
+// the spheres' lines in the file. In a periodic cell of side `size`, also
+// each sphere's images across the faces it is near.
 void refuse_deep_overlaps(const std::vector<Sphere>& spheres, const std::vector<int>& rows,
-                          double size, const std::string& path) {
+                          double size, const std::string& path, bool periodic) {
   double r_max = 0.0;
   for (const Sphere& s : spheres) r_max = std::max(r_max, s.radius);
   PlacedSpheres placed(size, r_max, spheres.size());
+  const int reach = periodic ? 1 : 0;
   for (std::size_t i = 0; i < spheres.size(); ++i) {
     const Sphere& s = spheres[i];
-    if (const auto j = placed.overlapped_beyond(s.position, s.radius, kDeepOverlap)) {
-      const Sphere& o = spheres[*j];
-      throw std::runtime_error(fmt::format(
-          "{}:{} and {}:{}: the spheres overlap by {:.3g} m, more than {} of the smaller radius "
-          "({} m): a row written twice or misplaced?",
-          path, rows[*j], path, rows[i], s.radius + o.radius - (s.position - o.position).norm(),
-          kDeepOverlap, std::min(s.radius, o.radius)));
-    }
+    for (int sz = -reach; sz <= reach; ++sz)
+      for (int sy = -reach; sy <= reach; ++sy)
+        for (int sx = -reach; sx <= reach; ++sx) {
+          const Eigen::Vector3d shift(sx, sy, sz);
+          const Eigen::Vector3d image = s.position + size * shift;
+          // Only images within a diameter of the box can touch a sphere in it.
+          if (((image.array() < -2.0 * r_max) || (image.array() > size + 2.0 * r_max)).any())
+            continue;
+          const auto j = placed.overlapped_beyond(image, s.radius, kDeepOverlap);
+          if (!j) continue;
+          const Sphere& o = spheres[*j];
+          throw std::runtime_error(fmt::format(
+              "{}:{} and {}:{}: the spheres overlap by {:.3g} m{}, more than {} of the smaller "
+              "radius ({} m): a row written twice or misplaced?",
+              path, rows[*j], path, rows[i], s.radius + o.radius - (image - o.position).norm(),
+              shift.isZero() ? "" : " across a periodic face", kDeepOverlap,
+              std::min(s.radius, o.radius)));
+        }
     placed.place(s.position, s.radius);
   }
 }
 
 }  // namespace
 
-std::vector<Sphere> read_packing_csv(const std::string& path, double size) {
+std::vector<Sphere> read_packing_csv(const std::string& path, double size, bool periodic) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(fmt::format("{}: cannot open the packing file", path));
   std::vector<Sphere> spheres;
@@ -206,13 +218,18 @@ std::vector<Sphere> read_packing_csv(const std::string& path, double size) {
       throw std::runtime_error(fmt::format("{}:{}: expected four numbers x,y,z,r, got '{}'",
                                            path, number, line));
     }
-    const Sphere s{{v[0], v[1], v[2]}, v[3]};
+    Sphere s{{v[0], v[1], v[2]}, v[3]};
     if (!std::isfinite(s.radius) || !(s.radius > 0.0))
       throw std::runtime_error(fmt::format("{}:{}: radius must be positive, got {}", path,
                                            number, s.radius));
+    // A periodic packing (another code's, unwrapped) may place centres in
+    // any image of the box: each is wrapped into it.
+    if (periodic)
+      for (int k = 0; k < 3; ++k)
+        if (std::isfinite(s.position[k])) s.position[k] -= size * std::floor(s.position[k] / size);
     for (int k = 0; k < 3; ++k)
-      if (!std::isfinite(s.position[k]) || s.position[k] - s.radius < 0.0 ||
-          s.position[k] + s.radius > size)
+      if (!std::isfinite(s.position[k]) ||
+          (!periodic && (s.position[k] - s.radius < 0.0 || s.position[k] + s.radius > size)))
         throw std::runtime_error(fmt::format(
             "{}:{}: sphere ({}, {}, {}) r={} is not inside the cell [0, {}]^3 (cell.size)", path,
             number, s.position[0], s.position[1], s.position[2], s.radius, size));
@@ -223,7 +240,7 @@ std::vector<Sphere> read_packing_csv(const std::string& path, double size) {
                                            path, number, kMaxParticles));
   }
   if (spheres.empty()) throw std::runtime_error(fmt::format("{}: no spheres in the file", path));
-  refuse_deep_overlaps(spheres, rows, size, path);
+  refuse_deep_overlaps(spheres, rows, size, path, periodic);
   return spheres;
 }
 

@@ -30,7 +30,9 @@ std::vector<Sphere> random_cloud(std::int64_t count, double radius, double size,
 // Reads x,y,z,r rows (a header line and '#' comments are allowed). Errors
 // name the file and the line. Every sphere must lie inside [0, size]^3, and
 // no two may overlap by more than half the smaller radius (coincident or
-// misplaced rows; both lines are named).
-std::vector<Sphere> read_packing_csv(const std::string& path, double size);
+// misplaced rows; both lines are named). In a `periodic` cell the centres
+// are wrapped into [0, size)^3 instead, and the overlaps are also checked
+// across the faces.
+std::vector<Sphere> read_packing_csv(const std::string& path, double size, bool periodic = false);
 
 }  // namespace vt

@@ -73,10 +73,29 @@ void apply_config(const Config& c, Simulation& sim) {
                 : critical_time_step(sim.particles, c.particles.young));
   sim.local_damping = c.integrator.local_damping;
   sim.wall_friction = c.cell.wall_friction;
+  sim.max_strain_rate = c.servo.max_strain_rate;
+  sim.cell.periodic = c.cell.boundary == Boundary::periodic;
   double r_min = INFINITY;
   for (const double r : sim.particles.radius) r_min = std::min(r_min, r);
   sim.neighbors = NeighborList(c.integrator.skin * r_min, c.integrator.reorder_every);
 }
+
+namespace {
+
+// A periodic cell must stay wider than a sphere and its image's reach
+// through the compaction: 2.1 largest diameters at the start.
+constexpr double kPeriodicCellDiameters = 2.1;
+
+void refuse_small_periodic_cell(const Simulation& sim) {
+  const double diameter = 2.0 * largest_radius(sim.particles);
+  if (!(sim.cell.length(0) >= kPeriodicCellDiameters * diameter))
+    throw ConfigError(fmt::format(
+        "cell.size = {} m: a periodic cell must be at least {} times the largest sphere "
+        "diameter ({} m) on every axis, so that no sphere meets its own image",
+        sim.cell.length(0), kPeriodicCellDiameters, diameter));
+}
+
+}  // namespace
 
 Simulation build_simulation(const Config& c) {
   std::vector<Sphere> spheres;
@@ -91,7 +110,8 @@ Simulation build_simulation(const Config& c) {
       }
       spheres = random_cloud(radii, size, static_cast<std::uint64_t>(c.random.seed));
     } else {
-      spheres = read_packing_csv(c.particles.initial_file, size);
+      spheres = read_packing_csv(c.particles.initial_file, size,
+                                 c.cell.boundary == Boundary::periodic);
     }
   } catch (const std::runtime_error& e) {
     throw ConfigError(fmt::format("{}: {}",
@@ -108,6 +128,7 @@ Simulation build_simulation(const Config& c) {
   }
   sim.cell = Cell::cube(size, WallMode::Stress);
   apply_config(c, sim);
+  if (sim.cell.periodic) refuse_small_periodic_cell(sim);
   return sim;
 }
 

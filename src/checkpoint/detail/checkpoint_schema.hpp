@@ -133,7 +133,8 @@ template <class Archive, class R> void visit_stage_energies(Archive& ar, R& reco
 // field what it was before these laws. Hertz-Mindlin: the tangential
 // dashpot's part of each slot (the last overlap is pairs/overlap). Rolling
 // resistance: each slot's torques, the ledger's term and its value at each
-// finished stage. Yade's shear geometry: each pair slot's last normal.
+// finished stage. Yade's shear geometry: each pair slot's last normal. (And
+// so, alike, a periodic cell's state.)
 template <class Archive, class S, class R> void visit_law_state(Archive& ar, S& sim, R& record) {
   ar.optional("pairs/tdx", sim.pairs.law.hertz_mindlin, [&] {
     ar.array("pairs/tdx", sim.pairs.tdx);
@@ -169,6 +170,14 @@ template <class Archive, class S, class R> void visit_law_state(Archive& ar, S& 
     ar.array("pairs/nox", sim.pairs.nox);
     ar.array("pairs/noy", sim.pairs.noy);
     ar.array("pairs/noz", sim.pairs.noz);
+  });
+  // A periodic cell: the box's velocity gradient over the coming step and
+  // each pair slot's image shift (the faces are the walls above).
+  ar.optional("cell/velocity_gradient", sim.cell.periodic, [&] {
+    ar.array("cell/velocity_gradient", sim.cell.velocity_gradient);
+    ar.template array_as<double>("pairs/sx", sim.pairs.sx);
+    ar.template array_as<double>("pairs/sy", sim.pairs.sy);
+    ar.template array_as<double>("pairs/sz", sim.pairs.sz);
   });
 }
 

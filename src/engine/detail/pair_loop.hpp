@@ -302,11 +302,22 @@ inline double rolling_inertia(double density, double ra, double rb) {
 // (v_b - v_a) with the spins at the full radii, and the stored force turned
 // as ScGeom::rotate does (scgeom_turn) about the last step's normal.
 // Rolling: rolling resistance, with its state and its losses.
-template <bool AllAlike, LawKind Law, bool Rolling>
+// Periodic: the slots touch images (PairContacts::sx), the branch is x_b +
+// H s - x_a, the relative velocity has the affine field's L d besides the
+// fluctuations', and each block sums the contact stress and the network's
+// affine stiffness and damping (StepDissipation::pair_stress).
+template <bool AllAlike, LawKind Law, bool Rolling, bool Periodic>
 void pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
-                 ItemRange slots, bool prefetch, double* viscous_blocks,
-                 double* friction_blocks, double* rolling_blocks) {
+                 ItemRange slots, bool prefetch, const PairLoopSums& sums,
+                 const PeriodicImages& images) {
   constexpr bool kHertz = Law == LawKind::hertz_mindlin;
+  double* const viscous_blocks = sums.viscous;
+  double* const friction_blocks = sums.friction;
+  double* const rolling_blocks = sums.rolling;
+  const float *__restrict sxs = pc.sx.data(), *__restrict sys = pc.sy.data(),
+              *__restrict szs = pc.sz.data();
+  const double box_x = images.length[0], box_y = images.length[1], box_z = images.length[2];
+  const double rate_x = images.rate[0], rate_y = images.rate[1], rate_z = images.rate[2];
   constexpr bool kScGeom = Law == LawKind::yade_scgeom;
   const Index* __restrict a = pc.a.data();
   const Index* __restrict b = pc.b.data();
@@ -356,18 +367,26 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
   for (std::size_t first = slots.begin; first < slots.end; first += block) {
     const std::size_t last = std::min(slots.end, first + block);
     double viscous = 0.0, friction_loss = 0.0, rolling_loss = 0.0;
+    double stress_x = 0.0, stress_y = 0.0, stress_z = 0.0, stiff_x = 0.0, stiff_y = 0.0,
+           stiff_z = 0.0, damp_x = 0.0, damp_y = 0.0, damp_z = 0.0;
     if (prefetch)
       prefetch_farthest_partners<a_members>(pc, p.size(), a_values,
                                             as_size(a[first]) + kPrefetchAhead,
                                             as_size(a[last - 1]) + 1 + kPrefetchAhead);
     if constexpr (kSortedGatherPermutes) gather_sorted(a, first, last, p.size(), a_values, a_end);
-#pragma omp simd reduction(+ : viscous, friction_loss, rolling_loss)
+#pragma omp simd reduction(+ : viscous, friction_loss, rolling_loss, stress_x, stress_y, \
+                               stress_z, stiff_x, stiff_y, stiff_z, damp_x, damp_y, damp_z)
     for (std::size_t c = first; c < last; ++c) {
       const AEnd i = kSortedGatherPermutes ? static_cast<AEnd>(c - first) : static_cast<AEnd>(a[c]);
       const Index j = b[c];
       const double ra = AllAlike ? alike.radius : radius_a[i], rb = AllAlike ? alike.radius : radius[j];
       const double kn_c = AllAlike ? alike.kn : kn[c], cn_c = AllAlike ? alike.cn : cn[c];
-      const double dx = x[j] - xa[i], dy = y[j] - ya[i], dz = z[j] - za[i];
+      double dx = x[j] - xa[i], dy = y[j] - ya[i], dz = z[j] - za[i];
+      if constexpr (Periodic) {
+        dx += static_cast<double>(sxs[c]) * box_x;
+        dy += static_cast<double>(sys[c]) * box_y;
+        dz += static_cast<double>(szs[c]) * box_z;
+      }
       const double distance = std::sqrt(dx * dx + dy * dy + dz * dz);
       const double inv = 1.0 / distance;
       const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
@@ -382,6 +401,14 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
       double vrx = (vx[j] - lb * cbx) - (vxa[i] + la * cax);
       double vry = (vy[j] - lb * cby) - (vya[i] + la * cay);
       double vrz = (vz[j] - lb * cbz) - (vza[i] + la * caz);
+      // The affine field's velocity difference across the branch.
+      const double affine_x = Periodic ? rate_x * dx : 0.0, affine_y = Periodic ? rate_y * dy : 0.0,
+                   affine_z = Periodic ? rate_z * dz : 0.0;
+      if constexpr (Periodic) {
+        vrx += affine_x;
+        vry += affine_y;
+        vrz += affine_z;
+      }
       const double spin_n = (wxa[i] + wx[j]) * nx + (wya[i] + wy[j]) * ny + (wza[i] + wz[j]) * nz;
       double tfx = ftx[c], tfy = fty[c], tfz = ftz[c];  // the stored force, turned
       if constexpr (kScGeom) {
@@ -390,9 +417,12 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
         const double alpha = (ra + rb) / (ra + rb - overlap);
         const double sbx = -rb * nx, sby = -rb * ny, sbz = -rb * nz;
         const double sax = ra * nx, say = ra * ny, saz = ra * nz;
-        vrx = (vx[j] - vxa[i]) * alpha + (wy[j] * sbz - wz[j] * sby) - (wya[i] * saz - wza[i] * say);
-        vry = (vy[j] - vya[i]) * alpha + (wz[j] * sbx - wx[j] * sbz) - (wza[i] * sax - wxa[i] * saz);
-        vrz = (vz[j] - vza[i]) * alpha + (wx[j] * sby - wy[j] * sbx) - (wxa[i] * say - wya[i] * sax);
+        const double relx = Periodic ? (vx[j] - vxa[i]) + affine_x : vx[j] - vxa[i];
+        const double rely = Periodic ? (vy[j] - vya[i]) + affine_y : vy[j] - vya[i];
+        const double relz = Periodic ? (vz[j] - vza[i]) + affine_z : vz[j] - vza[i];
+        vrx = relx * alpha + (wy[j] * sbz - wz[j] * sby) - (wya[i] * saz - wza[i] * say);
+        vry = rely * alpha + (wz[j] * sbx - wx[j] * sbz) - (wza[i] * sax - wxa[i] * saz);
+        vrz = relz * alpha + (wx[j] * sby - wy[j] * sbx) - (wxa[i] * say - wya[i] * sax);
         const double n0x = nox[c], n0y = noy[c], n0z = noz[c];  // last step's normal
         const double angle =
             dt * 0.5 * (n0x * (wxa[i] + wx[j]) + n0y * (wya[i] + wy[j]) + n0z * (wza[i] + wz[j]));
@@ -446,6 +476,27 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
         rdz[c] = m.dz;
         rolling_loss += m.plastic + m.viscous * dt;
       }
+      if constexpr (Periodic) {
+        // Love-Weber's f_k d_k, and the stress's stiffness against an
+        // affine strain of axis k, (k_n n_k^4 + k_t n_k^2 (1 - n_k^2)) |d|^2,
+        // and its damping c_n n_k^4 |d|^2 (periodic_cell.hpp).
+        const double touching = overlap > 0.0 ? 1.0 : 0.0;
+        const double kn_now = kHertz ? 1.5 * kn_c * std::sqrt(std::max(overlap, 0.0)) : kn_c;
+        const double cn_now = kHertz ? damping_now(law, cn_c, overlap) : cn_c;
+        const double d2 = distance * distance;
+        const double qx = dx * dx, qy = dy * dy, qz = dz * dz;
+        const double kt_now = touching * kt_c / d2, kn_d = touching * kn_now / d2,
+                     cn_d = touching * cn_now / d2;
+        stress_x += f.fx * dx;
+        stress_y += f.fy * dy;
+        stress_z += f.fz * dz;
+        stiff_x += kn_d * qx * qx + kt_now * qx * (d2 - qx);
+        stiff_y += kn_d * qy * qy + kt_now * qy * (d2 - qy);
+        stiff_z += kn_d * qz * qz + kt_now * qz * (d2 - qz);
+        damp_x += cn_d * qx * qx;
+        damp_y += cn_d * qy * qy;
+        damp_z += cn_d * qz * qz;
+      }
       ftx[c] = f.ftx;
       fty[c] = f.fty;
       ftz[c] = f.ftz;
@@ -462,30 +513,41 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
     friction_blocks[first / block] =
         AllAlike && !kHertz ? friction_loss * inv_kt : friction_loss;
     if constexpr (Rolling) rolling_blocks[first / block] = rolling_loss;
+    if constexpr (Periodic) {
+      double* out = sums.stress + kStressSums * (first / block);
+      const double block_sums[kStressSums] = {stress_x, stress_y, stress_z, stiff_x, stiff_y,
+                                              stiff_z,  damp_x,   damp_y,   damp_z};
+      std::copy(block_sums, block_sums + kStressSums, out);
+    }
   }
 }
 
 // The pair loop for these slots, with the template arguments the slots ask for.
 void pair_loop(PairContacts& pc, const Particles& p, double friction, double dt, ItemRange slots,
-               bool prefetch, double* viscous_blocks, double* friction_blocks,
-               double* rolling_blocks) {
+               bool prefetch, const PairLoopSums& sums, const PeriodicImages& images) {
+  const auto pick_images = [&]<LawKind Law, bool Rolling>() {
+    return pc.periodic
+               ? (pc.alike ? pair_forces<true, Law, Rolling, true>
+                           : pair_forces<false, Law, Rolling, true>)
+               : (pc.alike ? pair_forces<true, Law, Rolling, false>
+                           : pair_forces<false, Law, Rolling, false>);
+  };
   const auto pick = [&]<LawKind Law>() {
-    return pc.law.rolling()
-               ? (pc.alike ? pair_forces<true, Law, true> : pair_forces<false, Law, true>)
-               : (pc.alike ? pair_forces<true, Law, false> : pair_forces<false, Law, false>);
+    return pc.law.rolling() ? pick_images.template operator()<Law, true>()
+                            : pick_images.template operator()<Law, false>();
   };
   const auto loop = pc.law.hertz_mindlin ? pick.template operator()<LawKind::hertz_mindlin>()
                     : pc.law.yade_shear   ? pick.template operator()<LawKind::yade_scgeom>()
                     : pc.law.yade_dashpot ? pick.template operator()<LawKind::yade_linear>()
                                           : pick.template operator()<LawKind::linear>();
-  loop(pc, p, friction, dt, slots, prefetch, viscous_blocks, friction_blocks, rolling_blocks);
+  loop(pc, p, friction, dt, slots, prefetch, sums, images);
 }
 
 }  // namespace
 
 // The same loop built with hardware gathers (pair_loop_gathers.cpp).
 void pair_loop_with_gathers(PairContacts& pc, const Particles& p, double friction, double dt,
-                            ItemRange slots, bool prefetch, double* viscous_blocks,
-                            double* friction_blocks, double* rolling_blocks);
+                            ItemRange slots, bool prefetch, const PairLoopSums& sums,
+                            const PeriodicImages& images);
 
 }  // namespace vt
