@@ -131,6 +131,8 @@ void Simulation::advance_one_step() {
   }
   ++times.steps;
   if (moved_is_nan || escaped != 0) blow_up();
+  // Once every thread has integrated (move_walls may run before).
+  if (cell.periodic) measure_kinetic_stress(cell, dissipation_);
   dissipation_.add_to(energy);
   ++step;
 }
@@ -178,7 +180,6 @@ void Simulation::move_walls() {
   }
   if (cell.periodic) {
     move_periodic_faces(cell, dt);
-    measure_kinetic_stress(cell, dissipation_);
   } else {
     // Targets from the faces as they are now, before any wall moves.
     move_walls_by_servo(servo_limits(), {cell.area(0), cell.area(1), cell.area(2)});

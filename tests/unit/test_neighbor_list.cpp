@@ -202,7 +202,7 @@ TEST(NeighborList, ReorderingRenumbersInCellOrderAndKeepsEveryContactState) {
   const std::vector<std::int32_t> ids_before(p.id.begin(), p.id.end());
   const std::size_t slots = pairs.size();
 
-  built.neighbors.restore(0.01, 1, built.neighbors.last_build());  // reorder at the next build
+  built.neighbors.restore(0.01, 1, built.neighbors.last_build(), largest_radius(p));  // reorder at the next build
   built.rebuild(p);
 
   EXPECT_NE(std::vector<std::int32_t>(p.id.begin(), p.id.end()), ids_before);
