@@ -71,12 +71,20 @@ void check_contact_law(const Config& config, const Where& where) {
         where("particles.shear_geometry"), where.beside("particles.dashpot")));
 }
 
-// A periodic cell has no walls: their keys would be silently unused.
+// A periodic cell has no walls: their keys would be silently unused. Set
+// to their defaults they are not refused, since every config that to_toml
+// writes (results, checkpoints, sweep cases) lists every key.
 void check_boundary(const Config& config, const Where& where) {
   if (config.cell.boundary != Boundary::periodic) return;
-  for (const std::string_view key : {"cell.wall_friction", "cell.wall_friction_rule",
-                                     "cell.wall_young", "cell.wall_poisson"})
-    if (where.origins.contains(key))
+  const Config::Cell defaults;
+  const auto& c = config.cell;
+  const std::pair<std::string_view, bool> wall_keys[] = {
+      {"cell.wall_friction", c.wall_friction != defaults.wall_friction},
+      {"cell.wall_friction_rule", c.wall_friction_rule != defaults.wall_friction_rule},
+      {"cell.wall_young", c.wall_young != defaults.wall_young},
+      {"cell.wall_poisson", c.wall_poisson != defaults.wall_poisson}};
+  for (const auto& [key, set] : wall_keys)
+    if (set)
       throw ConfigError(fmt::format(
           "{}{} is a wall's: with cell.boundary = \"periodic\"{} there are no walls (remove it)",
           where(key), key, where.beside("cell.boundary")));

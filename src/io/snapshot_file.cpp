@@ -115,12 +115,17 @@ void write_walls(const h5::Group& frame, const Cell& cell) {
   write_table(group, "stress", stress, 1);
 }
 
-// Touching sphere pairs as lines between the particles' positions.
+// Touching sphere pairs as lines between the particles' positions. In a
+// periodic cell a pair touching across a face is left out: the line between
+// its two centres would cross the box.
 std::int64_t write_contacts(const h5::Group& frame, const PairContacts& pc) {
   std::vector<std::int32_t> pairs;
   std::vector<double> normal, tangential;
+  const auto across_a_face = [&](std::size_t c) {
+    return pc.periodic && (pc.sx[c] != 0.0f || pc.sy[c] != 0.0f || pc.sz[c] != 0.0f);
+  };
   for (std::size_t c = 0; c < pc.size(); ++c)
-    if (pc.overlap[c] > 0.0) {
+    if (pc.overlap[c] > 0.0 && !across_a_face(c)) {
       pairs.push_back(pc.a[c]);
       pairs.push_back(pc.b[c]);
       normal.push_back(pc.normal_force_magnitude(c));

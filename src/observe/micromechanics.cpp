@@ -63,7 +63,12 @@ Network analyze_network(const Simulation& sim, double friction) {
     ++contacts[b];
     // The normal of the positions now; the slot's forces are those of the
     // last step, a step's motion earlier (the direction moves by ~1e-9).
-    const double dx = p.x[b] - p.x[a], dy = p.y[b] - p.y[a], dz = p.z[b] - p.z[a];
+    double dx = p.x[b] - p.x[a], dy = p.y[b] - p.y[a], dz = p.z[b] - p.z[a];
+    if (pc.periodic) {  // to b's image that a touches
+      dx += static_cast<double>(pc.sx[c]) * sim.cell.length(0);
+      dy += static_cast<double>(pc.sy[c]) * sim.cell.length(1);
+      dz += static_cast<double>(pc.sz[c]) * sim.cell.length(2);
+    }
     const double inv = 1.0 / std::sqrt(dx * dx + dy * dy + dz * dz);
     const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
     const double fnx = pc.fx[c] - pc.ftx[c], fny = pc.fy[c] - pc.fty[c], fnz = pc.fz[c] - pc.ftz[c];

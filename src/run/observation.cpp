@@ -16,7 +16,7 @@ Observation observe(const Simulation& sim, const ProtocolState& state, const Con
   return o;
 }
 
-std::vector<SeriesColumn> series_columns(bool rolling) {
+std::vector<SeriesColumn> series_columns(bool rolling, bool periodic) {
   std::vector<SeriesColumn> columns{
       {"t", "s", "simulated time since the start of the run", false},
       {"step", "1", "time step index", true},
@@ -68,6 +68,15 @@ std::vector<SeriesColumn> series_columns(bool rolling) {
       {"energy_closure_error", "1",
        "(W - (E_kin + E_el - E_0) - D_visc - D_fric - D_damp) / W", false},
   };
+  if (periodic) {
+    // After sigma_z: a periodic cell's sigma_* is Love-Weber's contact
+    // stress plus this kinetic part.
+    const auto after_sigma_z = columns.begin() + 6;
+    columns.insert(after_sigma_z,
+                   {{"sigma_x_kinetic", "Pa", "periodic cell: the kinetic part sum m u_x^2 / V of sigma_x", false},
+                    {"sigma_y_kinetic", "Pa", "periodic cell: the kinetic part of sigma_y", false},
+                    {"sigma_z_kinetic", "Pa", "periodic cell: the kinetic part of sigma_z", false}});
+  }
   if (rolling) {
     columns.back().description = "(W - (E_kin + E_el - E_0) - D_visc - D_fric - D_damp - D_roll) / W";
     columns.insert(columns.end() - 1, {"dissipated_rolling", "J",
@@ -81,12 +90,15 @@ std::vector<double> series_row(const Simulation& sim, const Observation& o) {
   const Macroscopic& d = o.macro;
   std::vector<double> row{o.t, static_cast<double>(o.step),
                           static_cast<double>(static_cast<int>(o.stage)),
-                          d.stress[0], d.stress[1], d.stress[2],
-                          d.strain[0], d.strain[1], d.strain[2], d.volumetric_strain,
+                          d.stress[0], d.stress[1], d.stress[2]};
+  if (sim.cell.periodic)
+    for (const double kinetic : sim.cell.kinetic_stress) row.push_back(kinetic);
+  for (const double value : {d.strain[0], d.strain[1], d.strain[2], d.volumetric_strain,
                           d.deviatoric_stress, d.mean_stress,
                           d.friction_angle * 180.0 / std::numbers::pi,
                           d.unbalanced_force, d.coordination_number, d.porosity,
-                          d.kinetic_energy};
+                          d.kinetic_energy})
+    row.push_back(value);
   for (const Wall& w : sim.cell.walls) row.push_back(w.position);
   for (const auto& [name, value] : network_values(o.network)) row.push_back(value);
   const EnergyBalance& e = o.energy;

@@ -20,8 +20,8 @@ std::int64_t sample_interval(const Config& c, double dt) {
 
 namespace {
 
-std::vector<SeriesTable> result_tables(bool rolling) {
-  return {{"series", series_columns(rolling)}, {"periods", period_columns()}};
+std::vector<SeriesTable> result_tables(bool rolling, bool periodic) {
+  return {{"series", series_columns(rolling, periodic)}, {"periods", period_columns()}};
 }
 
 std::vector<std::size_t> widths_of(const std::vector<SeriesTable>& tables) {
@@ -58,14 +58,18 @@ std::string stored_run_config(const std::string& dir) {
   const std::string journal = journal_path(dir);
   if (fs::exists(journal)) {
     // The tables' widths, which the header is checked against, depend on
-    // the config it holds: a run without rolling resistance, or one with.
-    try {
-      return RowJournal::read(journal, widths_of(result_tables(false)), RowJournal::Part::header)
-          .config_toml;
-    } catch (const std::runtime_error&) {
-      return RowJournal::read(journal, widths_of(result_tables(true)), RowJournal::Part::header)
-          .config_toml;
-    }
+    // the config it holds: with or without rolling resistance, walls or a
+    // periodic cell. The plain layout's error is the one reported.
+    for (const bool rolling : {true, false})
+      for (const bool periodic : {true, false}) {
+        try {
+          return RowJournal::read(journal, widths_of(result_tables(rolling, periodic)),
+                                  RowJournal::Part::header)
+              .config_toml;
+        } catch (const std::runtime_error&) {
+          if (!rolling && !periodic) throw;
+        }
+      }
   }
   return read_root_attribute((fs::path(dir) / "results.h5").string(), "config");
 }
@@ -77,7 +81,8 @@ RunOutputs::RunOutputs(const std::string& dir, const Config& config, const Simul
   const fs::path out(dir_);
   const std::string results = (out / "results.h5").string();
   const std::string journal = journal_path(dir_);
-  const std::vector<SeriesTable> tables = result_tables(sim.material.rolling_friction > 0.0);
+  const std::vector<SeriesTable> tables =
+      result_tables(sim.material.rolling_friction > 0.0, sim.cell.periodic);
   const std::vector<std::size_t> widths = widths_of(tables);
   const std::vector<std::pair<std::string, std::string>> attributes{
       {"config", to_toml(config)}, {"code_version", VIBROTRIAX_VERSION}};

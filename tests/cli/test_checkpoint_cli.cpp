@@ -230,6 +230,14 @@ const ReferenceRun& yade_reference() {
   return *ref;
 }
 
+// configs/small.toml in a periodic cell: the box's velocity gradient and
+// the slots' image shifts go through the checkpoints.
+const ReferenceRun& periodic_reference() {
+  static const std::unique_ptr<ReferenceRun> ref =
+      make_reference("periodic", {"cell.boundary=\"periodic\""}, "2000steps");
+  return *ref;
+}
+
 #define ASSERT_REFERENCE_OK(ref)                                                     \
   do {                                                                               \
     ASSERT_EQ((ref).result.code, 0) << "the reference run failed\n" << (ref).result; \
@@ -670,6 +678,20 @@ TEST(CheckpointCliRestartLaws, YadeLawAndServoResumeBitwiseFromEachStage) {
   for (const auto& [step, path] : chosen) {
     SCOPED_TRACE(path.filename().string());
     expect_resume_equals_reference(ref, step);
+  }
+}
+
+TEST(CheckpointCliRestartLaws, PeriodicCellResumesBitwiseFromEachStage) {
+  const ReferenceRun& ref = periodic_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const H5Contents point_a = read_h5_contents(ref.out + "/checkpoints/point-A.h5");
+  for (const char* state : {"cell/velocity_gradient", "pairs/sx", "pairs/sy", "pairs/sz"})
+    EXPECT_TRUE(point_a.shapes.count(state)) << "point-A.h5 lacks " << state;
+  for (const Stage stage : {Stage::Compaction, Stage::Shear, Stage::Vibration}) {
+    SCOPED_TRACE(stage_name(stage));
+    const auto chosen = ref.mid_stage_checkpoint(stage);
+    ASSERT_TRUE(chosen.has_value());
+    expect_resume_equals_reference(ref, chosen->first);
   }
 }
 

@@ -253,3 +253,28 @@ TEST(Packing, CsvRefusesDeeplyOverlappingSpheresNamingBothLines) {
   // A compacted packing's overlaps (1e-3 of a radius) are kept.
   EXPECT_EQ(vt::read_packing_csv(with_overlap(1e-5), 0.2).size(), 2u);
 }
+
+// A periodic cell takes a packing in any image of its box (another code's,
+// unwrapped): each centre is wrapped into [0, size)^3.
+TEST(Packing, APeriodicCellWrapsCentresOutsideItsBox) {
+  const PackingDir dir;
+  const std::string path = dir.write("pack.csv", "x,y,z,r\n0.25,-0.05,0.1,0.01\n0.1,0.1,0.399,0.01\n");
+  const std::vector<vt::Sphere> spheres = vt::read_packing_csv(path, 0.2, true);
+  ASSERT_EQ(spheres.size(), 2u);
+  EXPECT_NEAR(spheres[0].position.x(), 0.05, 1e-15);
+  EXPECT_NEAR(spheres[0].position.y(), 0.15, 1e-15);
+  EXPECT_NEAR(spheres[1].position.z(), 0.199, 1e-15);
+  // The walls' cell refuses the same file, naming the row.
+  EXPECT_TRUE(contains(error_of([&] { vt::read_packing_csv(path, 0.2); }), path + ":2:"));
+}
+
+// Two spheres that overlap deeply only through a face, a row written twice
+// in another image: refused with both rows named.
+TEST(Packing, DeepOverlapsAcrossAPeriodicFaceNameBothRows) {
+  const PackingDir dir;
+  const std::string path =
+      dir.write("pack.csv", "x,y,z,r\n0.1,0.1,0.1,0.01\n0.003,0.1,0.1,0.01\n0.196,0.1,0.1,0.01\n");
+  const std::string message = error_of([&] { vt::read_packing_csv(path, 0.2, true); });
+  EXPECT_TRUE(contains(message, path + ":3 and " + path + ":4")) << message;
+  EXPECT_TRUE(contains(message, "across a periodic face")) << message;
+}

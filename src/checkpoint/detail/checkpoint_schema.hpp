@@ -171,10 +171,12 @@ template <class Archive, class S, class R> void visit_law_state(Archive& ar, S& 
     ar.array("pairs/noy", sim.pairs.noy);
     ar.array("pairs/noz", sim.pairs.noz);
   });
-  // A periodic cell: the box's velocity gradient over the coming step and
-  // each pair slot's image shift (the faces are the walls above).
+  // A periodic cell: the box's velocity gradient over the coming step, the
+  // kinetic stress the servo weighs next, and each pair slot's image shift
+  // (the faces are the walls above).
   ar.optional("cell/velocity_gradient", sim.cell.periodic, [&] {
     ar.array("cell/velocity_gradient", sim.cell.velocity_gradient);
+    ar.array("cell/kinetic_stress", sim.cell.kinetic_stress);
     ar.template array_as<double>("pairs/sx", sim.pairs.sx);
     ar.template array_as<double>("pairs/sy", sim.pairs.sy);
     ar.template array_as<double>("pairs/sz", sim.pairs.sz);

@@ -32,8 +32,8 @@ Observation observe(const Simulation& sim, const ProtocolState& state, const Con
                     double initial_energy);
 
 // With `rolling` (a run with rolling resistance), the ledger's rolling term
-// too.
-std::vector<SeriesColumn> series_columns(bool rolling);
+// too; with `periodic` (a periodic cell), the kinetic part of the stresses.
+std::vector<SeriesColumn> series_columns(bool rolling, bool periodic = false);
 // One row in the order of series_columns() for this run.
 std::vector<double> series_row(const Simulation& sim, const Observation& o);
 
