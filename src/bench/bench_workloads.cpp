@@ -143,7 +143,8 @@ BenchResult bench_lattice(const BenchArgs& args) {
   r.particles = static_cast<std::int64_t>(sim.particles.size());
   r.reorder_every = sim.neighbors.reorder_every();
   r.shuffled = args.shuffle;
-  r.description = fmt::format("simple-cubic {}^3, fixed walls{}, {}", r.lattice_side,
+  r.description = fmt::format("simple-cubic {}^3, {}{}, {}", r.lattice_side,
+                              sim.cell.periodic ? "periodic cell" : "fixed walls",
                               args.shuffle ? ", stored in random order" : "",
                               r.reorder_every > 0
                                   ? fmt::format("renumbered in cell order every {} builds",

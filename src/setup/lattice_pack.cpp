@@ -43,8 +43,11 @@ Simulation lattice_pack(int per_side, const Config& c) {
   const double r = c.particles.radius;
   const double spacing = 2.0 * r - lattice_pair_overlap;
   // Outer centres from the low walls; the high walls the same distance past
-  // the last centres, so every wall contact carries the pair force.
-  const double first = r - lattice_wall_overlap(c);
+  // the last centres, so every wall contact carries the pair force. In a
+  // periodic cell, half a spacing from each face: the outer spheres touch
+  // the other side's images at the pair overlap.
+  const bool periodic = c.cell.boundary == Boundary::periodic;
+  const double first = periodic ? 0.5 * spacing : r - lattice_wall_overlap(c);
   const std::size_t n = static_cast<std::size_t>(per_side);
 
   Simulation sim;
@@ -69,7 +72,9 @@ Simulation lattice_pack(int per_side, const Config& c) {
         sim.particles.set_velocity(i, Vec3(vx, vy, vz));
       }
 
-  sim.cell = Cell::cube(2.0 * first + static_cast<double>(n - 1) * spacing, WallMode::Fixed);
+  sim.cell = Cell::cube(periodic ? static_cast<double>(n) * spacing
+                                 : 2.0 * first + static_cast<double>(n - 1) * spacing,
+                        WallMode::Fixed);
   apply_config(c, sim);
   // The law of the shear and the vibration, which the benchmarks time.
   sim.friction = c.particles.friction;

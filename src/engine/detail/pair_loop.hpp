@@ -478,24 +478,23 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
       }
       if constexpr (Periodic) {
         // Love-Weber's f_k d_k, and the stress's stiffness against an
-        // affine strain of axis k, (k_n n_k^4 + k_t n_k^2 (1 - n_k^2)) |d|^2,
-        // and its damping c_n n_k^4 |d|^2 (periodic_cell.hpp).
+        // affine strain of axis k, |d|^2 n_k^2 ((k_n - k_t) n_k^2 + k_t),
+        // and its damping |d|^2 c_n n_k^4 (periodic_cell.hpp).
         const double touching = overlap > 0.0 ? 1.0 : 0.0;
         const double kn_now = kHertz ? 1.5 * kn_c * std::sqrt(std::max(overlap, 0.0)) : kn_c;
         const double cn_now = kHertz ? damping_now(law, cn_c, overlap) : cn_c;
-        const double d2 = distance * distance;
-        const double qx = dx * dx, qy = dy * dy, qz = dz * dz;
-        const double kt_now = touching * kt_c / d2, kn_d = touching * kn_now / d2,
-                     cn_d = touching * cn_now / d2;
+        const double d2 = touching * (distance * distance);
+        const double qx = nx * nx, qy = ny * ny, qz = nz * nz;
+        const double k_spread = kn_now - kt_c;
         stress_x += f.fx * dx;
         stress_y += f.fy * dy;
         stress_z += f.fz * dz;
-        stiff_x += kn_d * qx * qx + kt_now * qx * (d2 - qx);
-        stiff_y += kn_d * qy * qy + kt_now * qy * (d2 - qy);
-        stiff_z += kn_d * qz * qz + kt_now * qz * (d2 - qz);
-        damp_x += cn_d * qx * qx;
-        damp_y += cn_d * qy * qy;
-        damp_z += cn_d * qz * qz;
+        stiff_x += d2 * qx * (k_spread * qx + kt_c);
+        stiff_y += d2 * qy * (k_spread * qy + kt_c);
+        stiff_z += d2 * qz * (k_spread * qz + kt_c);
+        damp_x += d2 * cn_now * (qx * qx);
+        damp_y += d2 * cn_now * (qy * qy);
+        damp_z += d2 * cn_now * (qz * qz);
       }
       ftx[c] = f.ftx;
       fty[c] = f.fty;
