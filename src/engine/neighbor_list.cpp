@@ -104,9 +104,10 @@ double NeighborList::built_length(int axis) const {
 bool NeighborList::needs_rebuild(double max_particle, const Cell& cell) const {
   if (!(max_particle <= skin_)) return true;  // also infinite (never built) and NaN
   if (cell.periodic) {
-    // A branch d (at most the cutoff long, through its image) has changed
-    // by its two ends' own displacements and by the affine stretch's
-    // (stretch - 1) d; with the stretch in the stored positions' rounding.
+    // A branch d has changed by its two ends' own displacements and by the
+    // stretch's (S - 1) d. A pair left out of the lists was at least the
+    // cutoff apart, and must close by the skin to touch: the closest of
+    // them, at the cutoff, is the one the stretch brings nearest.
     double strain = 0.0;
     for (int k = 0; k < 3; ++k)
       strain = std::max(strain, std::abs(cell.length(k) / built_length(k) - 1.0));

@@ -43,7 +43,8 @@ void Simulation::advance_one_step() {
   // work-shared with static ownership (thread_share.hpp), and there are three
   // barriers: after the displacement check (the rebuild decision needs all of
   // it), after the contact kernels (the sums read every slot), and the
-  // region's end. A rebuild adds its own. Stage times are the master
+  // region's end. A rebuild adds its own, and a periodic cell one, the end
+  // of its servo's section (which must see every slot's stress first). Stage times are the master
   // thread's view.
   double moved = 0.0;
   bool moved_is_nan = false, rebuilt = false;
@@ -127,7 +128,8 @@ void Simulation::advance_one_step() {
   times.serial += neighbors.serial_seconds() - serial_before;
   if (team) {
     ++times.parallel_regions;
-    times.barriers += kBarriersPerStep + (rebuilt ? kBarriersPerRebuild : 0);
+    times.barriers +=
+        kBarriersPerStep + (cell.periodic ? 1 : 0) + (rebuilt ? kBarriersPerRebuild : 0);
   }
   ++times.steps;
   if (moved_is_nan || escaped != 0) blow_up();
@@ -159,12 +161,11 @@ std::array<double, 3> Simulation::servo_limits() const {
 }
 
 void Simulation::steer_periodic_cell() {
-  const double seconds_before = times.walls;
   const auto w0 = Clock::now();
   measure_contact_stress(cell, dissipation_, servo.refreshes_stiffness(step));
   steer_stress_axes(cell, target_stress, servo_limits(), max_strain_rate, servo, dt);
   const double seconds = std::chrono::duration<double>(Clock::now() - w0).count();
-  times.walls = seconds_before + seconds;
+  times.walls += seconds;
   times.serial += seconds;
 }
 
