@@ -28,6 +28,7 @@ import os, sys
 import xml.etree.ElementTree as ET
 import h5py, numpy as np
 xdmf, run_dir = sys.argv[1], sys.argv[2]
+periodic = len(sys.argv) > 3 and sys.argv[3] == "periodic"
 root = ET.parse(xdmf).getroot()
 assert root.tag == "Xdmf", root.tag
 domain = root.find("Domain")
@@ -84,7 +85,18 @@ with h5py.File(os.path.join(os.path.dirname(xdmf), "snapshots.h5"), "r") as h5:
         coordination = frame["particles/coordination_number"][:]
         n = coordination.size
         assert coordination.sum() / n == s["coordination_number"][-1], "coordination number"
-        assert frame["contacts/pairs"].shape[0] * 2 == coordination.sum(), "contact count"
+        lines = frame["contacts/pairs"][:]
+        if periodic:
+            # The pairs that touch across a face are not drawn: fewer lines
+            # than contacts, and every line shorter than half the box.
+            assert 0 < lines.shape[0] * 2 < coordination.sum(), "contact count"
+            position = frame["particles/position"][:]
+            corners = frame["walls/corners"][:]
+            box = corners.max(axis=0) - corners.min(axis=0)
+            span = np.abs(position[lines[:, 0]] - position[lines[:, 1]])
+            assert (span < 0.5 * box).all(), "a line across the box"
+        else:
+            assert lines.shape[0] * 2 == coordination.sum(), "contact count"
         corners = frame["walls/corners"][:]
         for k, axis in enumerate("xyz"):
             assert corners[:, k].min() == s["wall_%s_low" % axis][-1], axis
@@ -121,6 +133,22 @@ TEST(SnapshotXdmf, IndexNamesDatasetsOfTheRightShapesAtTheRequestedSteps) {
   EXPECT_EQ(checked, "OK particles=" + std::to_string(steps.size()) +
                          " walls=" + std::to_string(steps.size()) +
                          " contacts=" + std::to_string(steps.size() - 1) + "\n");
+}
+
+// A periodic cell's snapshots: the box drawn as the walls are, the series'
+// faces at its corners, and no contact line across the box.
+TEST(SnapshotXdmf, APeriodicCellDrawsItsBoxAndNoLineAcrossIt) {
+  ASSERT_TRUE(python_has("h5py, numpy")) << "no h5py for /usr/bin/python3 (scripts/install-deps.sh)";
+  const ScratchDir dir;
+  const std::string out = dir.file("out");
+  const CliResult r = run_cli(
+      dir, {"run", kSmallConfig, "--out", out, "--quiet", "--threads", "1", "--set",
+            "cell.boundary=\"periodic\"", "--set", "output.snapshot_stage_ends=true", "--set",
+            "output.snapshot_contacts=true"});
+  ASSERT_EQ(r.code, 0) << r;
+  const std::string checked =
+      run_python(dir.path(), kCheckXdmf, {out + "/snapshots.xdmf", out, "periodic"});
+  EXPECT_EQ(checked, "OK particles=4 walls=4 contacts=3\n");
 }
 
 TEST(SnapshotXdmf, OffByDefault) {
