@@ -66,6 +66,10 @@ TEST(SweepForkLevel, EachKeyStartsToMatterAtItsStage) {
                           "particles.rolling_friction", "particles.rolling_damping",
                           "particles.mindlin_rescale", "cell.wall_poisson"})
     EXPECT_EQ(vt::shared_fork_point({key, "vibration.amplitude"}), ProtocolPoint::Start) << key;
+  // So does the boundary, and the periodic servo's cap (the compaction
+  // reads it).
+  for (const char* key : {"cell.boundary", "servo.max_strain_rate"})
+    EXPECT_EQ(vt::shared_fork_point({key}), ProtocolPoint::Start) << key;
 }
 
 TEST(SweepForkLevel, AFrictionSweepSharesTheCompactionAndReRunsTheShear) {
@@ -228,6 +232,7 @@ TEST(ShippedSweeps, EachListsItsCasesForkedAtItsKeysStage) {
       {"sweep-frequency-hertz.toml", "24 cases, forked from point A"},
       {"sweep-compaction.toml", "15 cases, forked from the start"},
       {"sweep-compaction-yade.toml", "12 cases, forked from the start"},
+      {"sweep-boundary.toml", "12 cases, forked from the start"},
   };
   for (const auto& [file, header] : files) {
     SCOPED_TRACE(file);
