@@ -144,6 +144,8 @@ bool Protocol::advance() {
   sim_.servo.max_velocity = stage_max_velocity();
   sim_.advance_one_step();
   if (state.stage == Stage::Compaction) return compaction_ended();
+  if (state.stage == Stage::Vibration && config_.vibration.mode == VibrationMode::axial_stress)
+    track_stress_amplitude();
   state.lateral_sum += 0.5 * (sim_.cell.stress(0) + sim_.cell.stress(1));
   ++state.lateral_steps;
   return state.stage == Stage::Vibration || state.past_point_a ? final_stage_ended()
@@ -169,13 +171,44 @@ void Protocol::set_strain_increment() {
     if (config_.vibration.mode == VibrationMode::axial_stress) {
       // The target at the step's start, where its forces are measured.
       sim_.target_stress[2] =
-          state.sigma_z_a + config_.vibration.stress_amplitude * std::sin(omega * t0);
+          state.sigma_z_a + state.stress_amplitude.gain * config_.vibration.stress_amplitude *
+                                std::sin(omega * t0);
     } else {
       sim_.strain_increment[static_cast<std::size_t>(vibration_axis_)] =
           config_.vibration.amplitude / omega *
           (std::cos(omega * t0) - std::cos(omega * (t0 + dt)));
     }
   }
+}
+
+// The stress servo follows a moving target with a lag that shrinks its
+// swing (about 0.87 of it at 125 Hz on the reference): each period's
+// delivered first harmonic, the discrete Fourier coefficient of sigma_z -
+// sigma_z,A at f_v over the period's steps (its forces at the step's start,
+// as the target), scales the commanded amplitude for the next period by
+// asked / delivered. A per-period correction rather than a feed-forward of
+// the target's rate: the servo's gain is the walls' contact stiffness, not
+// the specimen's, so the rate a target needs is not known ahead.
+void Protocol::track_stress_amplitude() {
+  ProtocolState::StressAmplitude& a = state.stress_amplitude;
+  const double frequency = config_.vibration.frequency;
+  const double t0 = stage_time() - sim_.dt;  // the step's start
+  const auto period = static_cast<std::int64_t>(std::floor(t0 * frequency + 1e-9));
+  if (period != a.period) {
+    const double n = static_cast<double>(a.steps);
+    const double delivered = n > 0.0 ? 2.0 / n * std::hypot(a.sin_sum, a.cos_sum) : 0.0;
+    const double asked = config_.vibration.stress_amplitude;
+    if (delivered > 0.0 && asked > 0.0)
+      a.gain = std::clamp(a.gain * asked / delivered, 0.5, 3.0);
+    a.period = period;
+    a.sin_sum = a.cos_sum = 0.0;
+    a.steps = 0;
+  }
+  const double phase = 2.0 * std::numbers::pi * frequency * t0;
+  const double swing = sim_.cell.stress(2) - state.sigma_z_a;
+  a.sin_sum += swing * std::sin(phase);
+  a.cos_sum += swing * std::cos(phase);
+  ++a.steps;
 }
 
 bool Protocol::compaction_ended() {

@@ -44,6 +44,16 @@ struct ProtocolState {
   double lateral_sum = 0.0;
   std::int64_t lateral_steps = 0;
   double lateral_mean_shear = 0.0;
+  // vibration.mode = "axial_stress": the factor on the commanded amplitude
+  // that makes the delivered first harmonic the asked one, corrected after
+  // each period, and the sums of the period in progress (StressAmplitude).
+  struct StressAmplitude {
+    double gain = 1.0;
+    std::int64_t period = 0;
+    double sin_sum = 0.0, cos_sum = 0.0;
+    std::int64_t steps = 0;
+    bool operator==(const StressAmplitude&) const = default;
+  } stress_amplitude;
 };
 
 class Protocol {
@@ -80,6 +90,9 @@ class Protocol {
   void begin_final_stage();   // vibration, or shear past point A
   void begin_vibration();
   void set_strain_increment();
+  // After an axial_stress vibration step: the first harmonic of sigma_z -
+  // sigma_z,A over each period, and the gain corrected from it.
+  void track_stress_amplitude();
   // The servo's velocity limit in the current stage (compaction.,
   // shear. or vibration.max_velocity; 0 there: servo.max_velocity).
   double stage_max_velocity() const;

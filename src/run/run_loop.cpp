@@ -135,11 +135,14 @@ Observation RunLoop::sample() {
     for (std::size_t k = 0; k < values.size(); ++k) record_.network_window_sum[k] += values[k].second;
     ++record_.network_window_samples;
   }
+  // The periods table reads the vibrated axis (vibration.axis), whose
+  // stress and strain the columns named after z then hold.
+  const auto axis = static_cast<std::size_t>(protocol_.vibration_axis());
   if (st.stage == Stage::Vibration)
     if (const auto period = add_period_sample(
             record_.period, config_.vibration.frequency,
-            static_cast<double>(st.stage_start_step) * sim_.dt, o.t, o.macro.stress[2],
-            o.macro.strain[2], o.macro.volumetric_strain, o.network.sliding_fraction,
+            static_cast<double>(st.stage_start_step) * sim_.dt, o.t, o.macro.stress[axis],
+            o.macro.strain[axis], o.macro.volumetric_strain, o.network.sliding_fraction,
             o.network.contacts.anisotropy))
       outputs_.period(*period);
   return o;

@@ -238,6 +238,14 @@ const ReferenceRun& periodic_reference() {
   return *ref;
 }
 
+// configs/small.toml cycled by stress: the amplitude's gain and the period
+// in progress go through the checkpoints.
+const ReferenceRun& axial_stress_reference() {
+  static const std::unique_ptr<ReferenceRun> ref = make_reference(
+      "axial", {"vibration.mode=\"axial_stress\"", "vibration.stress_amplitude=1e4"}, "1000steps");
+  return *ref;
+}
+
 #define ASSERT_REFERENCE_OK(ref)                                                     \
   do {                                                                               \
     ASSERT_EQ((ref).result.code, 0) << "the reference run failed\n" << (ref).result; \
@@ -693,6 +701,16 @@ TEST(CheckpointCliRestartLaws, PeriodicCellResumesBitwiseFromEachStage) {
     ASSERT_TRUE(chosen.has_value());
     expect_resume_equals_reference(ref, chosen->first);
   }
+}
+
+TEST(CheckpointCliRestartLaws, AxialStressCyclingResumesBitwiseMidVibration) {
+  const ReferenceRun& ref = axial_stress_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const auto chosen = ref.mid_stage_checkpoint(Stage::Vibration);
+  ASSERT_TRUE(chosen.has_value());
+  EXPECT_TRUE(read_h5_contents(chosen->second.string()).shapes.count("protocol/stress_gain"))
+      << chosen->second;
+  expect_resume_equals_reference(ref, chosen->first);
 }
 
 TEST(CheckpointCliRestartChain, ResumeInterruptedAndResumedAgainEqualsTheUninterruptedRun) {

@@ -5,12 +5,20 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include <algorithm>
 #include <string>
 
+#include <numbers>
+#include <vector>
+
 #include "config/config.hpp"
+#include "observe/dynamic_response.hpp"
+#include "one_thread.hpp"
+#include "protocol/protocol.hpp"
 #include "run/experiment.hpp"
+#include "setup/specimen.hpp"
 
 namespace {
 
@@ -98,4 +106,50 @@ TEST(ReferenceExperiment, MeetsTheProtocolCriteriaAndLosesStrengthUnderVibration
   EXPECT_GT(value(s.network_a, "fabric_zz"), 1.0 / 3.0);
   EXPECT_GT(value(s.network_a, "sliding_fraction"), 0.0);
   EXPECT_LT(value(s.network_b, "fabric_anisotropy"), value(s.network_a, "fabric_anisotropy"));
+}
+
+// vibration.mode = "axial_stress" on the reference specimen, 20 kPa about
+// sigma_z,A: the servo's lag alone delivers about 0.87 of the swing at
+// 125 Hz; the per-period gain brings each period's first harmonic of
+// sigma_z to the asked amplitude within 2 % from the third period on, at
+// 50, 125 and 250 Hz (one point A, three vibrations from it).
+TEST(ReferenceExperiment, AxialStressDeliversItsAmplitudeFromTheThirdPeriodOn) {
+  const vt_test::OneThread one_thread;
+  const double s = 2e4;
+  const vt::Config base = vt::load_config(
+      std::string(VT_SOURCE_DIR) + "/configs/paper.toml",
+      {"vibration.mode=\"axial_stress\"", "vibration.stress_amplitude=2e4"});
+  vt::Simulation at_a = vt::build_simulation(base);
+  vt::Protocol to_a(base, at_a);
+  while (!(to_a.state.stage == vt::Stage::Shear && to_a.state.next_stage_pending)) to_a.advance();
+  for (const double f : {50.0, 125.0, 250.0}) {
+    SCOPED_TRACE(f);
+    const int periods = 6;
+    vt::Config config = base;
+    config.vibration.frequency = f;
+    config.vibration.duration = periods / f;
+    config.vibration.window_periods = 1.0;
+    vt::Simulation sim = at_a;
+    vt::Protocol protocol(config, sim, to_a.state);
+    // Each vibration step's sigma_z, at the time its forces were measured.
+    std::vector<double> t, sigma;
+    while (!protocol.finished()) {
+      protocol.advance();
+      if (protocol.state.stage != vt::Stage::Vibration) continue;
+      t.push_back(protocol.stage_time() - sim.dt);
+      sigma.push_back(sim.cell.stress(2));
+    }
+    const double omega = 2.0 * std::numbers::pi * f;
+    for (int k = 2; k < periods; ++k) {
+      std::vector<double> tk, sk;
+      for (std::size_t i = 0; i < t.size(); ++i)
+        if (t[i] >= k / f && t[i] < (k + 1) / f) tk.push_back(t[i]), sk.push_back(sigma[i]);
+      ASSERT_GT(tk.size(), 100u) << "period " << k;
+      EXPECT_NEAR(vt::first_harmonic(tk, sk, omega).amplitude, s, 0.02 * s) << "period " << k;
+    }
+    // It had to correct: the gain is well above 1.
+    EXPECT_GT(protocol.state.stress_amplitude.gain, 1.05);
+    std::printf("axial_stress at %g Hz: the commanded amplitude's gain %.4f\n", f,
+                protocol.state.stress_amplitude.gain);
+  }
 }

@@ -290,6 +290,18 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
   // reads as not approaching, and is field for field what it was before.
   ar.optional("protocol/approaching", protocol.approaching,
               [&] { ar.value("protocol/approaching", protocol.approaching); });
+  // Only once an axial_stress vibration has begun: its amplitude's gain and
+  // the period in progress (a state without them is field for field what
+  // it was before).
+  ar.optional("protocol/stress_gain",
+              protocol.stress_amplitude != ProtocolState::StressAmplitude{}, [&] {
+                auto& a = protocol.stress_amplitude;
+                ar.value("protocol/stress_gain", a.gain);
+                ar.value("protocol/stress_gain_period", a.period);
+                ar.value("protocol/stress_gain_sin_sum", a.sin_sum);
+                ar.value("protocol/stress_gain_cos_sum", a.cos_sum);
+                ar.value("protocol/stress_gain_steps", a.steps);
+              });
   ar.value("protocol/phase_start_step", protocol.stage_start_step);
   ar.array("protocol/reference_length", protocol.reference_length);
   ar.value("protocol/compaction_stress_error", protocol.compaction_stress_error);
