@@ -5,10 +5,11 @@
 // face equal to the same collision inside the box, the fluctuations'
 // momentum, and the protocol on the periodic cell: the lateral axes at P
 // through a 125 Hz vibration, the ledger closed, the same bits on any
-// thread count.
+// thread count, the vibration along x and by stress.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include <omp.h>
@@ -18,6 +19,7 @@
 #include "contact_setup.hpp"
 #include "engine/contact_kernel.hpp"
 #include "engine/integrator.hpp"
+#include "observe/dynamic_response.hpp"
 #include "observe/energy_balance.hpp"
 #include "observe/macroscopic.hpp"
 #include "one_thread.hpp"
@@ -279,5 +281,58 @@ TEST(PeriodicCell, TheStateIsBitwiseTheSameOnAnyThreadCount) {
     for (int w = 0; w < 6; ++w) EXPECT_EQ(one.cell.wall(w).position, other.cell.wall(w).position);
     EXPECT_EQ(one.cell.velocity_gradient, other.cell.velocity_gradient);
     EXPECT_EQ(one.energy.work_boundary, other.energy.work_boundary);
+  }
+}
+
+// The vibration's other modes on the periodic cell: along x the x faces
+// follow the imposed strain exactly while z holds its point-A length and y
+// keeps P; cycled by stress, sigma_z swings by the asked amplitude.
+TEST(PeriodicCell, VibrationAlongXAndByStressDriveTheFacesAsTheyDriveWalls) {
+  const vt_test::OneThread one_thread;
+  {
+    vt::Config config = small_periodic();
+    config.vibration.axis = vt::Axis::x;
+    vt::Simulation sim = vt::build_simulation(config);
+    vt::Protocol protocol(config, sim);
+    double z_at_a = 0.0, x_at_a = 0.0, y_sum = 0.0, worst_law = 0.0;
+    std::size_t steps = 0;
+    const double omega = 2.0 * std::numbers::pi * config.vibration.frequency;
+    const double a_d = config.vibration.amplitude / omega;
+    while (!protocol.finished()) {
+      protocol.advance();
+      if (protocol.state.stage == vt::Stage::Shear && protocol.state.next_stage_pending) {
+        z_at_a = sim.cell.length(2);
+        x_at_a = sim.cell.length(0);
+      }
+      if (protocol.state.stage != vt::Stage::Vibration) continue;
+      ASSERT_EQ(sim.cell.length(2), z_at_a) << "the z faces moved";
+      // eps_dot = A_v sin(omega t) compression positive: ln(l / l_A) =
+      // -A_d (1 - cos omega t).
+      const double t = protocol.stage_time();
+      worst_law = std::max(worst_law, std::abs(std::log(sim.cell.length(0) / x_at_a) +
+                                               a_d * (1.0 - std::cos(omega * t))));
+      y_sum += sim.cell.stress(1);
+      ++steps;
+    }
+    ASSERT_GT(steps, 1000u);
+    EXPECT_LT(worst_law, 1e-12);
+    EXPECT_NEAR(y_sum / static_cast<double>(steps), config.compaction.pressure,
+                0.01 * config.compaction.pressure);
+  }
+  {
+    vt::Config config = small_periodic();
+    config.vibration.mode = vt::VibrationMode::axial_stress;
+    config.vibration.stress_amplitude = 1e4;
+    vt::Simulation sim = vt::build_simulation(config);
+    vt::Protocol protocol(config, sim);
+    std::vector<double> t, sigma;
+    while (!protocol.finished()) {
+      protocol.advance();
+      if (protocol.state.stage != vt::Stage::Vibration) continue;
+      t.push_back(protocol.stage_time() - sim.dt);
+      sigma.push_back(sim.cell.stress(2));
+    }
+    const double omega = 2.0 * std::numbers::pi * config.vibration.frequency;
+    EXPECT_NEAR(vt::first_harmonic(t, sigma, omega).amplitude, 1e4, 0.05 * 1e4);
   }
 }
