@@ -416,10 +416,11 @@ void NeighborList::build_pairs(const Particles& p, const Cell& cell, PairContact
     for (std::size_t k = 0; k < found.size(); ++k) {
       const Index key = found[k];
       const int code = key % kPeriodicImages;
+      const int sx = code % 3 - 1, sy = (code / 3) % 3 - 1, sz = code / 9 - 1;  // image_code's inverse
       out.b[offset + k] = key / kPeriodicImages;
-      out.sx[offset + k] = static_cast<float>(code % 3 - 1);
-      out.sy[offset + k] = static_cast<float>(code / 3 % 3 - 1);
-      out.sz[offset + k] = static_cast<float>(code / 9 - 1);
+      out.sx[offset + k] = static_cast<float>(sx);
+      out.sy[offset + k] = static_cast<float>(sy);
+      out.sz[offset + k] = static_cast<float>(sz);
     }
   else
     std::copy(found.begin(), found.end(), out.b.begin() + static_cast<std::ptrdiff_t>(offset));
