@@ -31,10 +31,12 @@ constexpr std::size_t kGatherSlots = 196'608;    // 3 x 2^16: ~65,000 spheres
 constexpr std::size_t kPrefetchSlots = 393'216;  // 6 x 2^16: ~130,000 spheres
 
 // A periodic cell as the pair loop reads it (PairContacts::periodic): the
-// box lengths, by which the image shifts move a partner, and the velocity
-// gradient, whose affine velocity L d adds to each contact's.
+// box lengths, by which the image shifts move a partner, the velocity
+// gradient, whose affine velocity L d adds to each contact's, and the
+// weight of the dashpots in the servo's stiffness (1/dt, or 0).
 struct PeriodicImages {
   std::array<double, 3> length{}, rate{};
+  double dashpot_weight = 0.0;
 };
 
 // Where the pair loop writes its block sums (StepDissipation's arrays).

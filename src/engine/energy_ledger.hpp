@@ -26,8 +26,8 @@ struct EnergyLedger {
   double dissipated_rolling = 0.0;   // J, by the rolling resistance's cap and dashpot
 };
 
-// The stress sums of a pair block: f_k d_k, the stiffness and the damping, per axis.
-constexpr std::size_t kStressSums = 9;
+// The stress sums of a pair block: f_k d_k and the stiffness, per axis.
+constexpr std::size_t kStressSums = 6;
 
 // A step's partial sums, one per block of kBlock consecutive slots or
 // particles. The blocks do not depend on the thread count (each thread's
@@ -40,8 +40,8 @@ struct StepDissipation {
   AlignedVector<double> pair_rolling, wall_rolling;
   // In a periodic cell only (else empty), not dissipation but the same
   // kind of block sums: per pair block kStressSums (the contact stress's
-  // sum f_k d_k, the affine stiffness and damping sums, per axis:
-  // periodic_cell.hpp), per particle block the kinetic sums m u_k^2.
+  // sum f_k d_k and the affine stiffness sum, per axis: periodic_cell.hpp),
+  // per particle block the kinetic sums m u_k^2.
   AlignedVector<double> pair_stress, kinetic;
 
   static std::size_t blocks(std::size_t items) { return (items + kBlock - 1) / kBlock; }

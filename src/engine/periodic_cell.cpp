@@ -5,8 +5,9 @@
 
 namespace vt {
 
-PeriodicImages periodic_images(const Cell& cell) {
+PeriodicImages periodic_images(const Cell& cell, const ServoParams& servo, double dt) {
   PeriodicImages images;
+  images.dashpot_weight = servo.count_dashpots ? 1.0 / dt : 0.0;
   for (int axis = 0; axis < 3; ++axis) {
     const auto k = static_cast<std::size_t>(axis);
     images.length[k] = cell.length(axis);
@@ -50,7 +51,7 @@ void measure_contact_stress(Cell& cell, const StepDissipation& sums, bool stiffn
       face.normal_force = total[k] / length;  // sigma_c V / L = sigma_c times the area
       if (!stiffness) continue;
       face.stiffness = 2.0 * total[3 + k] / (length * length);
-      face.damping = 2.0 * total[6 + k] / (length * length);
+      face.damping = 0.0;  // in the stiffness already, divided by dt
     }
   }
 }

@@ -24,9 +24,9 @@
 
 namespace vt {
 
-// What the pair loop reads of the box this step: its lengths, and the rate
-// of its last step's motion.
-PeriodicImages periodic_images(const Cell& cell);
+// What the pair loop reads of the box this step: its lengths, the rate of
+// its last step's motion, and the dashpots' weight in the stiffness.
+PeriodicImages periodic_images(const Cell& cell, const ServoParams& servo, double dt);
 
 // The strain-controlled axes' L_kk over the coming step, from its imposed
 // compression-positive strain increment: the length exactly exp(-strain)
@@ -38,10 +38,11 @@ void set_strain_rates(Cell& cell, const std::array<double, 3>& strain_increment,
 
 // From the step's pair block sums (StepDissipation::pair_stress): each
 // face's normal force, the contact stress sum f_k d_k / V times its area
-// (what crosses it); with `stiffness` its affine stiffness and damping,
-// those of the stress against a strain of the axis moving both faces, 2
-// sum (k_n n_k^4 + k_t n_k^2 (1 - n_k^2)) |d|^2 / L_k^2 and 2 sum c_n n_k^4
-// |d|^2 / L_k^2 (the units of a wall's: N/m, N s/m).
+// (what crosses it); with `stiffness` its affine stiffness, that of the
+// stress against a strain of the axis moving both faces, 2 sum (k_n n_k^4 +
+// k_t n_k^2 (1 - n_k^2)) |d|^2 / L_k^2 (N/m, a wall's units), with the
+// dashpots' 2 sum c_n n_k^4 |d|^2 / L_k^2 / dt in it when the servo counts
+// them (the face's damping is then 0: summed once, not twice).
 void measure_contact_stress(Cell& cell, const StepDissipation& sums, bool stiffness);
 
 // The kinetic stress sum m u_k^2 / V from the step's particle block sums

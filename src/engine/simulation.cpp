@@ -57,7 +57,7 @@ void Simulation::advance_one_step() {
   // A periodic cell's stretch for the step is decided after its forces
   // (below); the walls' bounds are the cell as it is.
   CellBounds box = CellBounds::of(cell, dt);
-  const PeriodicImages images = cell.periodic ? periodic_images(cell) : PeriodicImages{};
+  const PeriodicImages images = cell.periodic ? periodic_images(cell, servo, dt) : PeriodicImages{};
   dissipation_.fit(particles.size(), pairs.size(), wall_contacts.size(), pairs.law.rolling(),
                    cell.periodic);
   // The step's body; run by a team, or by this thread alone when one thread

@@ -305,7 +305,7 @@ inline double rolling_inertia(double density, double ra, double rb) {
 // Periodic: the slots touch images (PairContacts::sx), the branch is x_b +
 // H s - x_a, the relative velocity has the affine field's L d besides the
 // fluctuations', and each block sums the contact stress and the network's
-// affine stiffness and damping (StepDissipation::pair_stress).
+// affine stiffness (StepDissipation::pair_stress).
 template <bool AllAlike, LawKind Law, bool Rolling, bool Periodic>
 void pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
                  ItemRange slots, bool prefetch, const PairLoopSums& sums,
@@ -318,6 +318,7 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
               *__restrict szs = pc.sz.data();
   const double box_x = images.length[0], box_y = images.length[1], box_z = images.length[2];
   const double rate_x = images.rate[0], rate_y = images.rate[1], rate_z = images.rate[2];
+  const double dashpot_weight = images.dashpot_weight;
   constexpr bool kScGeom = Law == LawKind::yade_scgeom;
   const Index* __restrict a = pc.a.data();
   const Index* __restrict b = pc.b.data();
@@ -368,14 +369,14 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
     const std::size_t last = std::min(slots.end, first + block);
     double viscous = 0.0, friction_loss = 0.0, rolling_loss = 0.0;
     double stress_x = 0.0, stress_y = 0.0, stress_z = 0.0, stiff_x = 0.0, stiff_y = 0.0,
-           stiff_z = 0.0, damp_x = 0.0, damp_y = 0.0, damp_z = 0.0;
+           stiff_z = 0.0;
     if (prefetch)
       prefetch_farthest_partners<a_members>(pc, p.size(), a_values,
                                             as_size(a[first]) + kPrefetchAhead,
                                             as_size(a[last - 1]) + 1 + kPrefetchAhead);
     if constexpr (kSortedGatherPermutes) gather_sorted(a, first, last, p.size(), a_values, a_end);
 #pragma omp simd reduction(+ : viscous, friction_loss, rolling_loss, stress_x, stress_y, \
-                               stress_z, stiff_x, stiff_y, stiff_z, damp_x, damp_y, damp_z)
+                               stress_z, stiff_x, stiff_y, stiff_z)
     for (std::size_t c = first; c < last; ++c) {
       const AEnd i = kSortedGatherPermutes ? static_cast<AEnd>(c - first) : static_cast<AEnd>(a[c]);
       const Index j = b[c];
@@ -477,24 +478,22 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
         rolling_loss += m.plastic + m.viscous * dt;
       }
       if constexpr (Periodic) {
-        // Love-Weber's f_k d_k, and the stress's stiffness against an
-        // affine strain of axis k, |d|^2 n_k^2 ((k_n - k_t) n_k^2 + k_t),
-        // and its damping |d|^2 c_n n_k^4 (periodic_cell.hpp).
+        // Love-Weber's f_k d_k, and the stress's effective stiffness against
+        // an affine strain of axis k, |d|^2 n_k^2 ((k_n - k_t + w c_n) n_k^2 +
+        // k_t): the springs' and, weighted by w (1/dt when the servo counts
+        // them), the dashpots' (periodic_cell.hpp).
         const double touching = overlap > 0.0 ? 1.0 : 0.0;
         const double kn_now = kHertz ? 1.5 * kn_c * std::sqrt(std::max(overlap, 0.0)) : kn_c;
         const double cn_now = kHertz ? damping_now(law, cn_c, overlap) : cn_c;
         const double d2 = touching * (distance * distance);
         const double qx = nx * nx, qy = ny * ny, qz = nz * nz;
-        const double k_spread = kn_now - kt_c;
+        const double spread = kn_now - kt_c + dashpot_weight * cn_now;
         stress_x += f.fx * dx;
         stress_y += f.fy * dy;
         stress_z += f.fz * dz;
-        stiff_x += d2 * qx * (k_spread * qx + kt_c);
-        stiff_y += d2 * qy * (k_spread * qy + kt_c);
-        stiff_z += d2 * qz * (k_spread * qz + kt_c);
-        damp_x += d2 * cn_now * (qx * qx);
-        damp_y += d2 * cn_now * (qy * qy);
-        damp_z += d2 * cn_now * (qz * qz);
+        stiff_x += d2 * qx * (spread * qx + kt_c);
+        stiff_y += d2 * qy * (spread * qy + kt_c);
+        stiff_z += d2 * qz * (spread * qz + kt_c);
       }
       ftx[c] = f.ftx;
       fty[c] = f.fty;
@@ -514,8 +513,8 @@ void pair_forces(PairContacts& pc, const Particles& p, double friction, double d
     if constexpr (Rolling) rolling_blocks[first / block] = rolling_loss;
     if constexpr (Periodic) {
       double* out = sums.stress + kStressSums * (first / block);
-      const double block_sums[kStressSums] = {stress_x, stress_y, stress_z, stiff_x, stiff_y,
-                                              stiff_z,  damp_x,   damp_y,   damp_z};
+      const double block_sums[kStressSums] = {stress_x, stress_y, stress_z,
+                                              stiff_x,  stiff_y,  stiff_z};
       std::copy(block_sums, block_sums + kStressSums, out);
     }
   }
