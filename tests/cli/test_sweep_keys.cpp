@@ -233,6 +233,7 @@ TEST(ShippedSweeps, EachListsItsCasesForkedAtItsKeysStage) {
       {"sweep-compaction.toml", "15 cases, forked from the start"},
       {"sweep-compaction-yade.toml", "12 cases, forked from the start"},
       {"sweep-boundary.toml", "12 cases, forked from the start"},
+      {"sweep-amplitude-periodic.toml", "27 cases, forked from point A"},
   };
   for (const auto& [file, header] : files) {
     SCOPED_TRACE(file);
@@ -251,6 +252,11 @@ TEST(ShippedSweeps, EachListsItsCasesForkedAtItsKeysStage) {
   for (const char* line : {"6 cases, forked from the start", "15 cases, forked from the start",
                            "24 cases, forked from point A"})
     EXPECT_TRUE(contains(laws.out, line)) << laws;
+  const CliResult boundary =
+      run_cli(dir, {"study", std::string(VT_SOURCE_DIR) + "/configs/study-boundary.toml", "--list"});
+  ASSERT_EQ(boundary.code, 0) << boundary;
+  for (const char* line : {"12 cases, forked from the start", "27 cases, forked from point A"})
+    EXPECT_TRUE(contains(boundary.out, line)) << boundary;
 }
 
 // configs/hertz.toml is the reference with only the law changed: every key
