@@ -25,6 +25,7 @@
 #include "one_thread.hpp"
 #include "protocol/protocol.hpp"
 #include "setup/specimen.hpp"
+#include "vibration_series.hpp"
 
 namespace {
 
@@ -325,14 +326,8 @@ TEST(PeriodicCell, VibrationAlongXAndByStressDriveTheFacesAsTheyDriveWalls) {
     config.vibration.stress_amplitude = 1e4;
     vt::Simulation sim = vt::build_simulation(config);
     vt::Protocol protocol(config, sim);
-    std::vector<double> t, sigma;
-    while (!protocol.finished()) {
-      protocol.advance();
-      if (protocol.state.stage != vt::Stage::Vibration) continue;
-      t.push_back(protocol.stage_time() - sim.dt);
-      sigma.push_back(sim.cell.stress(2));
-    }
+    const vt_test::StressSeries z = vt_test::vibration_sigma_z(protocol, sim);
     const double omega = 2.0 * std::numbers::pi * config.vibration.frequency;
-    EXPECT_NEAR(vt::first_harmonic(t, sigma, omega).amplitude, 1e4, 0.05 * 1e4);
+    EXPECT_NEAR(vt::first_harmonic(z.t, z.sigma_z, omega).amplitude, 1e4, 0.05 * 1e4);
   }
 }

@@ -19,6 +19,7 @@
 #include "protocol/protocol.hpp"
 #include "run/experiment.hpp"
 #include "setup/specimen.hpp"
+#include "vibration_series.hpp"
 
 namespace {
 
@@ -131,14 +132,9 @@ TEST(ReferenceExperiment, AxialStressDeliversItsAmplitudeFromTheThirdPeriodOn) {
     config.vibration.window_periods = 1.0;
     vt::Simulation sim = at_a;
     vt::Protocol protocol(config, sim, to_a.state);
-    // Each vibration step's sigma_z, at the time its forces were measured.
-    std::vector<double> t, sigma;
-    while (!protocol.finished()) {
-      protocol.advance();
-      if (protocol.state.stage != vt::Stage::Vibration) continue;
-      t.push_back(protocol.stage_time() - sim.dt);
-      sigma.push_back(sim.cell.stress(2));
-    }
+    const vt_test::StressSeries z = vt_test::vibration_sigma_z(protocol, sim);
+    const std::vector<double>& t = z.t;
+    const std::vector<double>& sigma = z.sigma_z;
     const double omega = 2.0 * std::numbers::pi * f;
     for (int k = 2; k < periods; ++k) {
       std::vector<double> tk, sk;
