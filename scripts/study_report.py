@@ -7,8 +7,9 @@ DIR/study.json names the title, the config, the sweeps ({name, dir, title},
 dir relative to DIR, each a normal sweep directory), the reference run pair
 ({vibrated, novib}, paths relative to DIR), the seeds, the wall time and the
 number of parallel jobs. Writes into DIR/figures the reference run's figures
-(as plot.py names them) and each sweep's (prefixed "<name>_"), and DIR/report.md
-with the figures inline by relative path. A partial study (cases missing or
+(as plot.py names them) and each sweep's (prefixed "<name>_"), the collapse
+figure of every case against the field's variables (collapse.py), and
+DIR/report.md with the figures inline by relative path. A partial study (cases missing or
 still running) is reported as far as it goes, naming what is missing.
 """
 
@@ -22,6 +23,7 @@ import urllib.parse
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plot  # noqa: E402 - plot.py lives beside this file
+import collapse  # noqa: E402 - beside this file too
 
 import numpy as np  # noqa: E402
 
@@ -34,6 +36,7 @@ CAPTIONS = {
     "dynamic_response": "Dynamic modulus, loss factor and mean axial stress per vibration period",
     "delta_phi_vs_amplitude": "Δφ against the strain-rate amplitude A_v",
     "delta_phi_vs_frequency": "Δφ against the frequency f_v",
+    "collapse": "Δφ of every case against each candidate variable, with the one-curve fit and its scatter",
 }
 
 # The results of the reference table: (label, summary key, scale).
@@ -253,6 +256,27 @@ def sweep_section(result):
     return lines + figure_links(result.out, result.out.names(), caption)
 
 
+def collapse_section(sweeps, out):
+    """Which variable collapses delta_phi of every case onto one curve
+    (collapse.py): the ranking, the seeds' own scatter, the figure."""
+    analysis = collapse.analyse(sweeps, out)
+    if analysis is None:
+        return []
+    cases, ranked, floor = analysis
+    names = ", ".join(f"`{n}`" for n in dict.fromkeys(cases["sweep"]))
+    floor_text = "n/a" if math.isnan(floor) else f"{floor:.2f}°"
+    lines = ["## What controls the weakening", "",
+             f"Δφ of all {len(cases['delta_phi_deg'])} cases ({names}) against each candidate variable, "
+             f"fitted by one cubic in log10 of the variable over all of them. The scatter about that "
+             f"curve (RMS of the residuals) is the collapse measure; the seeds' own scatter at a "
+             f"parameter point, which no variable can go below, is {floor_text}.", ""]
+    rows = [[label, description, f"{rms:.2f}", f"{rms / floor:.2f}" if floor > 0 else "n/a", n]
+            for _, label, description, rms, n in ranked]
+    lines += table(["variable", "what", "scatter (°)", "scatter / seeds' scatter", "cases"], rows)
+    lines += ["", f"Best collapse: {ranked[0][1]} ({ranked[0][2]}).", ""]
+    return lines + figure_links(out, [n for n in out.names() if n == "collapse"], CAPTIONS.get)
+
+
 def what_was_run(study, sweeps):
     """One paragraph: the config, the seeds, the cases and the cost."""
     counts = "; ".join(f"`{r.entry['name']}` {len(r.finished_cases())} of {r.case_count()}"
@@ -289,6 +313,7 @@ def build_report(study_dir):
     lines += reference_section(study, vibrated, novib, spreads, out)
     for result in sweeps:
         lines += sweep_section(result)
+    lines += collapse_section([(r.entry["name"], r.sweep) for r in sweeps if r.sweep is not None], out)
     report = os.path.join(study_dir, "report.md")
     with open(report, "w") as f:
         f.write("\n".join(lines).rstrip("\n") + "\n")

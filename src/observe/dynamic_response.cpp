@@ -35,7 +35,9 @@ Harmonic first_harmonic(std::span<const double> t, std::span<const double> y, do
 }
 
 void PeriodSamples::clear() {
-  for (auto* v : {&t, &sigma_z, &eps_z, &eps_v, &sliding_fraction, &fabric_anisotropy}) v->clear();
+  for (auto* v : {&t, &sigma_z, &eps_z, &eps_v, &sliding_fraction, &fabric_anisotropy,
+                  &granular_temperature, &inertial_number})
+    v->clear();
 }
 
 namespace {
@@ -44,6 +46,11 @@ double mean(const std::vector<double>& v) {
   double s = 0.0;
   for (const double x : v) s += x;
   return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
+
+// The mean of a quantity the period's first samples may lack.
+double mean_of_all(const std::vector<double>& v, std::size_t samples) {
+  return v.size() == samples ? mean(v) : NAN;
 }
 
 PeriodResponse respond(const PeriodSamples& s, double frequency, double t0) {
@@ -71,6 +78,8 @@ PeriodResponse respond(const PeriodSamples& s, double frequency, double t0) {
   r.eps_v_mean = mean(s.eps_v);
   r.sliding_fraction_mean = mean(s.sliding_fraction);
   r.fabric_anisotropy_mean = mean(s.fabric_anisotropy);
+  r.granular_temperature_mean = mean_of_all(s.granular_temperature, s.size());
+  r.inertial_number_mean = mean_of_all(s.inertial_number, s.size());
   r.samples = static_cast<std::int64_t>(s.size());
   return r;
 }
@@ -78,13 +87,11 @@ PeriodResponse respond(const PeriodSamples& s, double frequency, double t0) {
 }  // namespace
 
 std::optional<PeriodResponse> add_period_sample(PeriodSamples& samples, double frequency,
-                                                double t0, double t, double sigma_z,
-                                                double eps_z, double eps_v, double sliding,
-                                                double fabric) {
+                                                double t0, const PeriodSample& sample) {
   // The period a sample falls in, from its time: [t0 + k T, t0 + (k+1) T),
   // where a sample within a thousandth of a period of k T (the step count
   // of the stage rounds its length) starts period k.
-  const double phase = (t - t0) * frequency;
+  const double phase = (sample.t - t0) * frequency;
   const auto period = static_cast<std::int64_t>(std::floor(phase + 1e-3));
   std::optional<PeriodResponse> done;
   if (period != samples.period) {
@@ -92,19 +99,15 @@ std::optional<PeriodResponse> add_period_sample(PeriodSamples& samples, double f
     samples.clear();
     samples.period = period;
   }
-  samples.t.push_back(t);
-  samples.sigma_z.push_back(sigma_z);
-  samples.eps_z.push_back(eps_z);
-  samples.eps_v.push_back(eps_v);
-  samples.sliding_fraction.push_back(sliding);
-  samples.fabric_anisotropy.push_back(fabric);
+  samples.t.push_back(sample.t);
+  samples.sigma_z.push_back(sample.sigma_z);
+  samples.eps_z.push_back(sample.eps_z);
+  samples.eps_v.push_back(sample.eps_v);
+  samples.sliding_fraction.push_back(sample.sliding_fraction);
+  samples.fabric_anisotropy.push_back(sample.fabric_anisotropy);
+  samples.granular_temperature.push_back(sample.granular_temperature);
+  samples.inertial_number.push_back(sample.inertial_number);
   return done;
-}
-
-std::vector<double> period_row(const PeriodResponse& r) {
-  return {static_cast<double>(r.period), r.t_start, r.sigma_z_mean, r.sigma_z_amplitude,
-          r.eps_z_amplitude, r.phase_lag_deg, r.dynamic_modulus, r.loss_factor, r.eps_z_mean, r.eps_v_mean,
-          r.sliding_fraction_mean, r.fabric_anisotropy_mean, static_cast<double>(r.samples)};
 }
 
 }  // namespace vt

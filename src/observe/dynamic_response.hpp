@@ -35,6 +35,7 @@ struct PeriodResponse {
   double loss_factor = 0.0;         // tan(phase lag)
   double eps_z_mean = 0.0;          // 1, mean axial strain: what a cyclic test accumulates
   double eps_v_mean = 0.0, sliding_fraction_mean = 0.0, fabric_anisotropy_mean = 0.0;
+  double granular_temperature_mean = 0.0, inertial_number_mean = 0.0;
   std::int64_t samples = 0;
 };
 
@@ -43,18 +44,24 @@ struct PeriodResponse {
 struct PeriodSamples {
   std::int64_t period = 0;
   std::vector<double> t, sigma_z, eps_z, eps_v, sliding_fraction, fabric_anisotropy;
+  // Empty in a period a checkpoint of an older version began: NaN means.
+  std::vector<double> granular_temperature, inertial_number;
   void clear();
   std::size_t size() const { return t.size(); }
+};
+
+// What one sample of the vibration adds to its period (sigma_z and eps_z:
+// the vibrated axis's).
+struct PeriodSample {
+  double t = 0.0, sigma_z = 0.0, eps_z = 0.0, eps_v = 0.0;
+  double sliding_fraction = 0.0, fabric_anisotropy = 0.0;
+  double granular_temperature = 0.0, inertial_number = 0.0;
 };
 
 // One sample of the vibration, with `t0` the time the vibration started:
 // when it is the first of a new period, the period before it is complete
 // and its response is returned.
 std::optional<PeriodResponse> add_period_sample(PeriodSamples& samples, double frequency,
-                                                double t0, double t, double sigma_z,
-                                                double eps_z, double eps_v, double sliding,
-                                                double fabric);
-
-std::vector<double> period_row(const PeriodResponse& r);
+                                                double t0, const PeriodSample& sample);
 
 }  // namespace vt

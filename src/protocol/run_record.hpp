@@ -31,6 +31,14 @@ struct RunRecord {
   // samples in point B's window.
   std::vector<double> network_at_a, network_window_sum;
   std::int64_t network_window_samples = 0;
+  // The same for the field's variables (field_values), over the same
+  // samples; empty in a checkpoint of a version before them.
+  std::vector<double> field_at_a, field_window_sum;
+  // The vibrated axis's strain amplitude (the periods' first harmonic)
+  // summed over the whole periods from the third on, once the servo has
+  // settled: what an axial_stress vibration delivers.
+  double strain_amplitude_sum = 0.0;
+  std::int64_t strain_amplitude_periods = 0;
   PeriodSamples period;                  // the vibration period in progress
 };
 

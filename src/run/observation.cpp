@@ -12,11 +12,12 @@ Observation observe(const Simulation& sim, const ProtocolState& state, const Con
   o.stage = state.stage;
   o.macro = measure(sim, state.reference_length, config.compaction.pressure);
   o.network = analyze_network(sim, sim.friction);
+  o.field = measure_field_variables(sim, config.compaction.pressure, o.macro.mean_stress);
   o.energy = {sim.energy, o.macro.kinetic_energy, elastic_energy(sim), initial_energy};
   return o;
 }
 
-std::vector<SeriesColumn> series_columns(bool rolling, bool periodic) {
+std::vector<SeriesColumn> series_columns(const TableLayout& layout) {
   std::vector<SeriesColumn> columns{
       {"t", "s", "simulated time since the start of the run", false},
       {"step", "1", "time step index", true},
@@ -68,7 +69,7 @@ std::vector<SeriesColumn> series_columns(bool rolling, bool periodic) {
       {"energy_closure_error", "1",
        "(W - (E_kin + E_el - E_0) - D_visc - D_fric - D_damp) / W", false},
   };
-  if (periodic) {
+  if (layout.periodic) {
     // After sigma_z: a periodic cell's sigma_* is Love-Weber's contact
     // stress plus this kinetic part.
     const auto after_sigma_z = columns.begin() + 6;
@@ -77,21 +78,30 @@ std::vector<SeriesColumn> series_columns(bool rolling, bool periodic) {
                     {"sigma_y_kinetic", "Pa", "periodic cell: the kinetic part of sigma_y", false},
                     {"sigma_z_kinetic", "Pa", "periodic cell: the kinetic part of sigma_z", false}});
   }
-  if (rolling) {
+  if (layout.rolling) {
     columns.back().description = "(W - (E_kin + E_el - E_0) - D_visc - D_fric - D_damp - D_roll) / W";
     columns.insert(columns.end() - 1, {"dissipated_rolling", "J",
                                        "rolling resistance (its cap and dashpot), since the start",
                                        false});
   }
+  if (layout.field)
+    columns.insert(
+        columns.end(),
+        {{"granular_temperature", "1",
+          "rho <|v - v_affine|^2> / P: the spheres' agitation about the cell's affine motion", false},
+         {"inertial_number", "1",
+          "the cell's equivalent strain rate x mean diameter / sqrt(p / rho)", false},
+         {"contact_strain", "1", "mean overlap / (r_a + r_b) of the touching pairs", false}});
   return columns;
 }
 
-std::vector<double> series_row(const Simulation& sim, const Observation& o) {
+std::vector<double> series_row(const Simulation& sim, const Observation& o,
+                               const TableLayout& layout) {
   const Macroscopic& d = o.macro;
   std::vector<double> row{o.t, static_cast<double>(o.step),
                           static_cast<double>(static_cast<int>(o.stage)),
                           d.stress[0], d.stress[1], d.stress[2]};
-  if (sim.cell.periodic)
+  if (layout.periodic)
     for (const double kinetic : sim.cell.kinetic_stress) row.push_back(kinetic);
   for (const double value : {d.strain[0], d.strain[1], d.strain[2], d.volumetric_strain,
                           d.deviatoric_stress, d.mean_stress,
@@ -106,13 +116,15 @@ std::vector<double> series_row(const Simulation& sim, const Observation& o) {
                              e.ledger.dissipated_viscous, e.ledger.dissipated_friction,
                              e.ledger.dissipated_damping})
     row.push_back(value);
-  if (sim.material.rolling_friction > 0.0) row.push_back(e.ledger.dissipated_rolling);
+  if (layout.rolling) row.push_back(e.ledger.dissipated_rolling);
   row.push_back(e.closure_error());
+  if (layout.field)
+    for (const auto& [name, value] : field_values(o.field)) row.push_back(value);
   return row;
 }
 
-std::vector<SeriesColumn> period_columns() {
-  return {
+std::vector<SeriesColumn> period_columns(const TableLayout& layout) {
+  std::vector<SeriesColumn> columns{
       {"period", "1", "vibration period, 0 for the first", true},
       {"t_start", "s", "time at the start of the period", false},
       {"sigma_z_mean", "Pa", "mean axial stress over the period", false},
@@ -128,6 +140,25 @@ std::vector<SeriesColumn> period_columns() {
       {"fabric_anisotropy_mean", "1", "mean fabric anisotropy over the period", false},
       {"samples", "1", "samples in the period", true},
   };
+  if (layout.field)
+    columns.insert(columns.end(),
+                   {{"granular_temperature_mean", "1", "mean granular temperature over the period",
+                     false},
+                    {"inertial_number_mean", "1", "mean inertial number over the period", false}});
+  return columns;
+}
+
+std::vector<double> period_row(const PeriodResponse& r, const TableLayout& layout) {
+  std::vector<double> row{static_cast<double>(r.period), r.t_start, r.sigma_z_mean,
+                          r.sigma_z_amplitude, r.eps_z_amplitude, r.phase_lag_deg,
+                          r.dynamic_modulus, r.loss_factor, r.eps_z_mean, r.eps_v_mean,
+                          r.sliding_fraction_mean, r.fabric_anisotropy_mean,
+                          static_cast<double>(r.samples)};
+  if (layout.field) {
+    row.push_back(r.granular_temperature_mean);
+    row.push_back(r.inertial_number_mean);
+  }
+  return row;
 }
 
 std::vector<std::pair<std::string, double>> network_values(const Network& n) {
@@ -144,6 +175,12 @@ std::vector<std::pair<std::string, double>> network_values(const Network& n) {
           {"fabric_zz", n.contacts.zz},
           {"fabric_zz_strong", n.contacts_strong.zz},
           {"fabric_zz_weak", n.contacts_weak.zz}};
+}
+
+std::vector<std::pair<std::string, double>> field_values(const FieldVariables& f) {
+  return {{"granular_temperature", f.granular_temperature},
+          {"inertial_number", f.inertial_number},
+          {"contact_strain", f.contact_strain}};
 }
 
 }  // namespace vt

@@ -126,13 +126,20 @@ Observation RunLoop::sample() {
   Observation o = observe(sim_, st, config_, record_.initial_energy);
   outputs_.sample(sim_, o);
   const auto values = network_values(o.network);
+  const auto field = field_values(o.field);
   if (st.stage == Stage::Shear && st.next_stage_pending && !st.past_point_a) {
     record_.network_at_a.clear();
     for (const auto& [name, value] : values) record_.network_at_a.push_back(value);
+    record_.field_at_a.clear();
+    for (const auto& [name, value] : field) record_.field_at_a.push_back(value);
   }
   if (protocol_.in_point_b_window()) {
     record_.network_window_sum.resize(values.size(), 0.0);
     for (std::size_t k = 0; k < values.size(); ++k) record_.network_window_sum[k] += values[k].second;
+    // A window begun by a version without the field's variables has no mean of them.
+    if (record_.field_window_sum.size() != field.size())
+      record_.field_window_sum.assign(field.size(), record_.network_window_samples > 0 ? NAN : 0.0);
+    for (std::size_t k = 0; k < field.size(); ++k) record_.field_window_sum[k] += field[k].second;
     ++record_.network_window_samples;
   }
   // The periods table reads the vibrated axis (vibration.axis), whose
@@ -141,10 +148,16 @@ Observation RunLoop::sample() {
   if (st.stage == Stage::Vibration)
     if (const auto period = add_period_sample(
             record_.period, config_.vibration.frequency,
-            static_cast<double>(st.stage_start_step) * sim_.dt, o.t, o.macro.stress[axis],
-            o.macro.strain[axis], o.macro.volumetric_strain, o.network.sliding_fraction,
-            o.network.contacts.anisotropy))
+            static_cast<double>(st.stage_start_step) * sim_.dt,
+            {o.t, o.macro.stress[axis], o.macro.strain[axis], o.macro.volumetric_strain,
+             o.network.sliding_fraction, o.network.contacts.anisotropy,
+             o.field.granular_temperature, o.field.inertial_number})) {
       outputs_.period(*period);
+      if (period->period >= 2) {
+        record_.strain_amplitude_sum += period->eps_z_amplitude;
+        ++record_.strain_amplitude_periods;
+      }
+    }
   return o;
 }
 

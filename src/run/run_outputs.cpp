@@ -20,8 +20,8 @@ std::int64_t sample_interval(const Config& c, double dt) {
 
 namespace {
 
-std::vector<SeriesTable> result_tables(bool rolling, bool periodic) {
-  return {{"series", series_columns(rolling, periodic)}, {"periods", period_columns()}};
+std::vector<SeriesTable> result_tables(const TableLayout& layout) {
+  return {{"series", series_columns(layout)}, {"periods", period_columns(layout)}};
 }
 
 std::vector<std::size_t> widths_of(const std::vector<SeriesTable>& tables) {
@@ -58,31 +58,65 @@ std::string stored_run_config(const std::string& dir) {
   const std::string journal = journal_path(dir);
   if (fs::exists(journal)) {
     // The tables' widths, which the header is checked against, depend on
-    // the config it holds: with or without rolling resistance, walls or a
-    // periodic cell. The plain layout's error is the one reported.
-    for (const bool rolling : {true, false})
-      for (const bool periodic : {true, false}) {
-        try {
-          return RowJournal::read(journal, widths_of(result_tables(rolling, periodic)),
-                                  RowJournal::Part::header)
-              .config_toml;
-        } catch (const std::runtime_error&) {
-          if (!rolling && !periodic) throw;
+    // the config it holds and the version that began it (the layouts). The
+    // plain layout's error is the one reported.
+    for (const bool field : {false, true})
+      for (const bool rolling : {true, false})
+        for (const bool periodic : {true, false}) {
+          try {
+            return RowJournal::read(journal, widths_of(result_tables({rolling, periodic, field})),
+                                    RowJournal::Part::header)
+                .config_toml;
+          } catch (const std::runtime_error&) {
+            if (!rolling && !periodic && field) throw;
+          }
         }
-      }
   }
   return read_root_attribute((fs::path(dir) / "results.h5").string(), "config");
 }
 
+namespace {
+
+// A continued run keeps its tables' columns: a run begun by a version
+// before the field's variables (its journal's widths, or results.h5's
+// columns for one before the journal) goes on without them.
+TableLayout continued_layout(const std::string& dir, TableLayout layout) {
+  const std::string journal = journal_path(dir);
+  if (fs::exists(journal)) {
+    const auto fits = [&](const TableLayout& l) {
+      try {
+        RowJournal::read(journal, widths_of(result_tables(l)), RowJournal::Part::header);
+        return true;
+      } catch (const std::runtime_error&) {
+        return false;
+      }
+    };
+    // A journal that fits neither is reported by the read of the current layout.
+    if (!fits(layout) && fits({layout.rolling, layout.periodic, false})) layout.field = false;
+    return layout;
+  }
+  try {
+    read_series_column((fs::path(dir) / "results.h5").string(), "granular_temperature", "series");
+  } catch (const std::exception&) {
+    layout.field = false;
+  }
+  return layout;
+}
+
+}  // namespace
+
 RunOutputs::RunOutputs(const std::string& dir, const Config& config, const Simulation& sim,
                        Start start, const RunRecord& record, int keep_checkpoints)
-    : dir_(dir), config_(config), every_(sample_interval(config, sim.dt)) {
+    : dir_(dir),
+      config_(config),
+      every_(sample_interval(config, sim.dt)),
+      layout_{sim.material.rolling_friction > 0.0, sim.cell.periodic, true} {
   if (dir_.empty()) return;
   const fs::path out(dir_);
   const std::string results = (out / "results.h5").string();
   const std::string journal = journal_path(dir_);
-  const std::vector<SeriesTable> tables =
-      result_tables(sim.material.rolling_friction > 0.0, sim.cell.periodic);
+  if (start != Start::Fresh) layout_ = continued_layout(dir_, layout_);
+  const std::vector<SeriesTable> tables = result_tables(layout_);
   const std::vector<std::size_t> widths = widths_of(tables);
   const std::vector<std::pair<std::string, std::string>> attributes{
       {"config", to_toml(config)}, {"code_version", VIBROTRIAX_VERSION}};
@@ -131,14 +165,14 @@ RunOutputs::RunOutputs(const std::string& dir, const Config& config, const Simul
 
 void RunOutputs::sample(const Simulation& sim, const Observation& observation) {
   if (!series_) return;
-  const std::vector<double> row = series_row(sim, observation);
+  const std::vector<double> row = series_row(sim, observation, layout_);
   series_->append(kSeries, row);
   journal_->append(kSeries, row);
 }
 
 void RunOutputs::period(const PeriodResponse& response) {
   if (!series_) return;
-  const std::vector<double> row = period_row(response);
+  const std::vector<double> row = period_row(response, layout_);
   series_->append(kPeriods, row);
   journal_->append(kPeriods, row);
 }

@@ -39,6 +39,39 @@ std::vector<RunSummary::StageEnergy> stage_energies(const RunRecord& record) {
   return result;
 }
 
+// The vibrated pair's walls move apart by l eps(t) about their distance l
+// at A, half of it each: a wall's amplitudes are l eps_a / 2 in
+// displacement, omega times that in velocity, omega^2 in acceleration. l
+// is read at the end of the run, within the strain amplitude of its value
+// at A; d is the spheres' mean diameter, rho their density, P the
+// confinement.
+RunSummary::VibrationVariables vibration_variables(const Config& config, const Simulation& sim,
+                                                   const RunRecord& record) {
+  RunSummary::VibrationVariables v;
+  const Config::Vibration& vib = config.vibration;
+  const double omega = 2.0 * std::numbers::pi * vib.frequency;
+  if (vib.mode == VibrationMode::axial_stress)
+    v.strain_amplitude = record.strain_amplitude_periods > 0
+                             ? record.strain_amplitude_sum /
+                                   static_cast<double>(record.strain_amplitude_periods)
+                             : NAN;
+  else
+    v.strain_amplitude = vib.amplitude / omega;
+  const Particles& p = sim.particles;
+  double diameters = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) diameters += 2.0 * p.radius[i];
+  const double d = diameters / static_cast<double>(std::max<std::size_t>(1, p.size()));
+  const double pressure = config.compaction.pressure;
+  const double rho = config.particles.density;
+  const double displacement = 0.5 * sim.cell.length(static_cast<int>(vib.axis)) * v.strain_amplitude;
+  v.displacement = displacement / d;
+  v.velocity = omega * displacement / std::sqrt(pressure / rho);
+  v.acceleration = rho * d * omega * omega * displacement / pressure;
+  const double contact_strain = record.field_at_a.size() > 2 ? record.field_at_a[2] : NAN;
+  v.over_contact_strain = v.strain_amplitude / contact_strain;
+  return v;
+}
+
 }  // namespace
 
 RunSummary summarize_progress(const Config& config, const Simulation& sim,
@@ -86,17 +119,25 @@ RunSummary summarize_completed(const Config& config, const Simulation& sim,
   summary.lateral_stress_shear = st.lateral_mean_shear;
   summary.lateral_stress_final =
       st.lateral_steps > 0 ? st.lateral_sum / static_cast<double>(st.lateral_steps) : 0.0;
+  const double per_sample =
+      1.0 / static_cast<double>(std::max<std::int64_t>(1, record.network_window_samples));
   const auto names = network_values(Network{});
   for (std::size_t k = 0; k < names.size(); ++k) {
     const auto at = [&](const std::vector<double>& v, double scale) {
       return k < v.size() ? v[k] * scale : 0.0;
     };
     summary.network_a.emplace_back(names[k].first, at(record.network_at_a, 1.0));
-    summary.network_b.emplace_back(
-        names[k].first,
-        at(record.network_window_sum,
-           1.0 / static_cast<double>(std::max<std::int64_t>(1, record.network_window_samples))));
+    summary.network_b.emplace_back(names[k].first, at(record.network_window_sum, per_sample));
   }
+  const auto field_names = field_values(FieldVariables{});
+  for (std::size_t k = 0; k < field_names.size(); ++k) {
+    const auto at = [&](const std::vector<double>& v, double scale) {
+      return k < v.size() ? v[k] * scale : NAN;
+    };
+    summary.field_a.emplace_back(field_names[k].first, at(record.field_at_a, 1.0));
+    summary.field_b.emplace_back(field_names[k].first, at(record.field_window_sum, per_sample));
+  }
+  if (config.vibration.enabled) summary.vibrated = vibration_variables(config, sim, record);
   return summary;
 }
 
@@ -148,8 +189,15 @@ Json RunSummary::to_json() const {
   j["lateral_stress_mean_shear"] = lateral_stress_shear;
   j["lateral_stress_mean_final"] = lateral_stress_final;
   j["stages"] = stages_json;
-  for (const auto& [point, values] : {std::pair{"_A", &network_a}, std::pair{"_B", &network_b}})
+  for (const auto& [point, values] : {std::pair{"_A", &network_a}, std::pair{"_B", &network_b},
+                                      std::pair{"_A", &field_a}, std::pair{"_B", &field_b}})
     for (const auto& [name, value] : *values) j[name + point] = value;
+  if (vibration && status == "completed")
+    j["vibration_variables"] = {{"strain_amplitude", vibrated.strain_amplitude},
+                                {"velocity", vibrated.velocity},
+                                {"acceleration", vibrated.acceleration},
+                                {"displacement", vibrated.displacement},
+                                {"strain_over_contact_strain", vibrated.over_contact_strain}};
   Json energy_json = Json::object();
   for (const StageEnergy& e : energy)
     energy_json[e.stage] = {{"work_boundary", e.work_boundary},

@@ -2,6 +2,7 @@
 // points A and B, the compaction's end, the stages, the speed.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <utility>
 #include <string>
@@ -33,8 +34,20 @@ struct RunSummary {
   double permanent_axial_strain = 0, permanent_volumetric_strain = 0;
   GrainStatistics grains;               // of the spheres made
   std::vector<StageRecord> stages;
-  // The contact network at A and as window means at B (network_values).
-  std::vector<std::pair<std::string, double>> network_a, network_b;
+  // The contact network at A and as window means at B (network_values),
+  // and the field's variables (field_values; NaN where a checkpoint of an
+  // older version did not record them).
+  std::vector<std::pair<std::string, double>> network_a, network_b, field_a, field_b;
+  // The vibration in the field's dimensionless variables (docs/studies.md,
+  // "What controls the weakening"); with vibration only.
+  struct VibrationVariables {
+    double strain_amplitude = NAN;      // A_v / omega, or the delivered one (axial_stress)
+    double velocity = NAN;              // peak wall velocity / sqrt(P / rho)
+    double acceleration = NAN;          // rho d peak wall acceleration / P
+    double displacement = NAN;          // wall displacement amplitude / d
+    double over_contact_strain = NAN;   // strain amplitude / contact strain at A
+  };
+  VibrationVariables vibrated;
   // Each stage's change of every ledger term, J, and its closure error.
   struct StageEnergy {
     std::string stage;

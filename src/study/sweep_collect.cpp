@@ -19,9 +19,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-double number_or_nan(const Json& summary, const char* key) {
+double number_or_nan(const Json& summary, std::initializer_list<std::string_view> path) {
   try {
-    return number_at(summary, {key});
+    return number_at(summary, path);
   } catch (const JsonError&) {
     return NAN;
   }
@@ -94,6 +94,22 @@ const std::vector<Quantity>& quantities() {
        &SweepRow::permanent_axial_strain},
       {"permanent_volumetric_strain", "1", "window mean of eps_v at B minus eps_v at A",
        &SweepRow::permanent_volumetric_strain},
+      {"granular_temperature_A", "1", "rho <|v - v_affine|^2> / P at point A",
+       &SweepRow::granular_temperature_a},
+      {"granular_temperature_B", "1", "the same, window mean at point B",
+       &SweepRow::granular_temperature_b},
+      {"contact_strain_A", "1", "mean overlap / (r_a + r_b) of the touching pairs at point A",
+       &SweepRow::contact_strain_a},
+      {"strain_amplitude", "1",
+       "the vibrated axis's strain amplitude: A_v / omega, or the one delivered (axial_stress)",
+       &SweepRow::strain_amplitude},
+      {"velocity_scaled", "1", "peak wall velocity / sqrt(P / rho)", &SweepRow::velocity_scaled},
+      {"acceleration_scaled", "1", "rho d (peak wall acceleration) / P, d the mean diameter",
+       &SweepRow::acceleration_scaled},
+      {"displacement_scaled", "1", "wall displacement amplitude / d",
+       &SweepRow::displacement_scaled},
+      {"strain_over_contact_strain", "1", "strain_amplitude / contact_strain_A",
+       &SweepRow::strain_over_contact_strain},
   };
   return list;
 }
@@ -268,8 +284,17 @@ SweepCollection collect_sweep(const std::string& out) {
       row.eps_v_b = number_at(summary, {"eps_v_B"});
       row.delta_eps_v = number_at(summary, {"delta_eps_v"});
       // Absent from summaries of an older version: NaN, not a made-up 0.
-      row.permanent_axial_strain = number_or_nan(summary, "permanent_axial_strain");
-      row.permanent_volumetric_strain = number_or_nan(summary, "permanent_volumetric_strain");
+      row.permanent_axial_strain = number_or_nan(summary, {"permanent_axial_strain"});
+      row.permanent_volumetric_strain = number_or_nan(summary, {"permanent_volumetric_strain"});
+      row.granular_temperature_a = number_or_nan(summary, {"granular_temperature_A"});
+      row.granular_temperature_b = number_or_nan(summary, {"granular_temperature_B"});
+      row.contact_strain_a = number_or_nan(summary, {"contact_strain_A"});
+      row.strain_amplitude = number_or_nan(summary, {"vibration_variables", "strain_amplitude"});
+      row.velocity_scaled = number_or_nan(summary, {"vibration_variables", "velocity"});
+      row.acceleration_scaled = number_or_nan(summary, {"vibration_variables", "acceleration"});
+      row.displacement_scaled = number_or_nan(summary, {"vibration_variables", "displacement"});
+      row.strain_over_contact_strain =
+          number_or_nan(summary, {"vibration_variables", "strain_over_contact_strain"});
       // The case's own stage (a case forks before it); a case without
       // vibration continues the shear past A instead.
       try {

@@ -3,6 +3,7 @@
 // CSV tables and as an HDF5 file.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,11 @@ struct SweepRow {
   double phi_a_deg = 0, phi_b_deg = 0, delta_phi_deg = 0;
   double eps_v_a = 0, eps_v_b = 0, delta_eps_v = 0;
   double permanent_axial_strain = 0, permanent_volumetric_strain = 0;
+  // The field's variables at A and B, and the vibration in dimensionless
+  // form (summary.json's vibration_variables); NaN from an older version.
+  double granular_temperature_a = NAN, granular_temperature_b = NAN, contact_strain_a = NAN;
+  double strain_amplitude = NAN, velocity_scaled = NAN, acceleration_scaled = NAN;
+  double displacement_scaled = NAN, strain_over_contact_strain = NAN;
   double wall_seconds = 0;  // the case's own (vibration stage) wall time
 };
 

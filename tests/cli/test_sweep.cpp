@@ -210,6 +210,24 @@ TEST(SweepEndToEnd, TwoSeedsThreeAmplitudesGiveRowsStatsAndStandaloneBits) {
     EXPECT_EQ(rows[k].at("phi_A_deg"), rows[k - k % 3].at("phi_A_deg"));
   }
   EXPECT_NE(rows[0].at("phi_A_deg"), rows[3].at("phi_A_deg")) << "two seeds, two packings";
+  // The field's variables: the contact strain at A is the seed's; the
+  // vibration's dimensionless velocity grows as A_v (the same walls, the
+  // same grains), and the strain amplitude over the contact strain is
+  // the two columns' ratio.
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    SCOPED_TRACE(k);
+    for (const char* key : {"granular_temperature_A", "granular_temperature_B", "contact_strain_A",
+                            "strain_amplitude", "velocity_scaled", "acceleration_scaled",
+                            "displacement_scaled", "strain_over_contact_strain"})
+      EXPECT_GT(number(rows[k].at(key)), 0.0) << key;
+    const std::size_t first = k - k % 3;
+    EXPECT_EQ(rows[k].at("contact_strain_A"), rows[first].at("contact_strain_A"));
+    EXPECT_NEAR(number(rows[k].at("velocity_scaled")) / number(rows[k].at("A_v")),
+                number(rows[first].at("velocity_scaled")) / number(rows[first].at("A_v")),
+                0.01 * number(rows[first].at("velocity_scaled")) / number(rows[first].at("A_v")));
+    EXPECT_DOUBLE_EQ(number(rows[k].at("strain_over_contact_strain")),
+                     number(rows[k].at("strain_amplitude")) / number(rows[k].at("contact_strain_A")));
+  }
   // A stronger vibration takes more strength away (small.toml: -1.3, -3.8, -5.3 deg).
   EXPECT_LT(number(rows[2].at("delta_phi_deg")), number(rows[0].at("delta_phi_deg")));
 

@@ -135,7 +135,8 @@ TEST(DynamicResponse, PeriodsGiveTheModulusAndTheLagOfStrainBehindStress) {
     const double t = t0 + j / (20.0 * f);
     const double sigma = s_mean + s_amp * std::sin(omega * (t - t0) + lag * std::numbers::pi / 180);
     const double eps_z = -e_amp * std::sin(omega * (t - t0));  // compression negative
-    if (const auto r = vt::add_period_sample(samples, f, t0, t, sigma, eps_z, 0.001 * j, 0.1, 0.2))
+    if (const auto r = vt::add_period_sample(samples, f, t0, {t, sigma, eps_z, 0.001 * j, 0.1, 0.2,
+                                                                 0.5 + 0.01 * j, 1e-4}))
       rows.push_back(*r);
   }
   ASSERT_EQ(rows.size(), 3u);  // the sample at 3 T starts the fourth period
@@ -151,7 +152,33 @@ TEST(DynamicResponse, PeriodsGiveTheModulusAndTheLagOfStrainBehindStress) {
     EXPECT_NEAR(r.dynamic_modulus, s_amp / e_amp, 1e-3);
     EXPECT_NEAR(r.loss_factor, std::tan(lag * std::numbers::pi / 180), 1e-12);
     EXPECT_NEAR(r.sliding_fraction_mean, 0.1, 1e-15);
+    // The period's own samples j = 20 k .. 20 k + 19.
+    EXPECT_NEAR(r.granular_temperature_mean, 0.5 + 0.01 * (20.0 * static_cast<double>(k) + 9.5),
+                1e-12);
+    EXPECT_NEAR(r.inertial_number_mean, 1e-4, 1e-18);
   }
+}
+
+TEST(DynamicResponse, APeriodBegunWithoutTheFieldVariablesHasNoMeanOfThem) {
+  // A checkpoint of a version before them resumes mid-period: the samples
+  // it carried have no temperature, so that period's mean is NaN, not a
+  // mean over part of it; the next period has them all.
+  const double f = 50.0, t0 = 0.0;
+  vt::PeriodSamples samples;
+  for (int j = 0; j < 5; ++j) {
+    samples.t.push_back(j / (20.0 * f));
+    for (auto* v : {&samples.sigma_z, &samples.eps_z, &samples.eps_v, &samples.sliding_fraction,
+                    &samples.fabric_anisotropy})
+      v->push_back(0.0);
+  }
+  std::vector<vt::PeriodResponse> rows;
+  for (int j = 5; j <= 40; ++j)
+    if (const auto r = vt::add_period_sample(samples, f, t0, {.t = j / (20.0 * f),
+                                                              .granular_temperature = 2.0}))
+      rows.push_back(*r);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_TRUE(std::isnan(rows[0].granular_temperature_mean));
+  EXPECT_EQ(rows[1].granular_temperature_mean, 2.0);
 }
 
 }  // namespace

@@ -346,6 +346,20 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
     ar.array("run/period/sliding_fraction", record.period.sliding_fraction);
     ar.array("run/period/fabric_anisotropy", record.period.fabric_anisotropy);
   });
+  // The field's variables at A, in B's window and in the period in
+  // progress: only once recorded (a state of an older version has none).
+  ar.optional("run/field_at_a", !record.field_at_a.empty(),
+              [&] { ar.array("run/field_at_a", record.field_at_a); });
+  ar.optional("run/field_window_sum", !record.field_window_sum.empty(),
+              [&] { ar.array("run/field_window_sum", record.field_window_sum); });
+  ar.optional("run/strain_amplitude_sum", record.strain_amplitude_periods > 0, [&] {
+    ar.value("run/strain_amplitude_sum", record.strain_amplitude_sum);
+    ar.value("run/strain_amplitude_periods", record.strain_amplitude_periods);
+  });
+  ar.optional("run/period/granular_temperature", !record.period.granular_temperature.empty(), [&] {
+    ar.array("run/period/granular_temperature", record.period.granular_temperature);
+    ar.array("run/period/inertial_number", record.period.inertial_number);
+  });
   visit_law_state(ar, sim, record);
 }
 

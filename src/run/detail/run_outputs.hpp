@@ -72,6 +72,7 @@ class RunOutputs {
   std::string dir_;
   const Config& config_;
   std::int64_t every_;
+  TableLayout layout_;  // the columns of the tables, kept from the run's start
   std::unique_ptr<SeriesFile> series_;
   std::unique_ptr<RowJournal> journal_;
   std::unique_ptr<SnapshotFile> snapshots_;
