@@ -144,7 +144,7 @@ if(VIBROTRIAX_TESTS)
   # <kind>-slow instead (one label: list-valued properties do not survive
   # test discovery), so that `-L physics` still selects them and `-LE slow`
   # leaves them out, as `scripts/test.sh --fast` does (with the cli kind).
-  set(VT_SLOW_SUITES ReferenceExperiment Compaction Determinism)
+  set(VT_SLOW_SUITES ReferenceExperiment Compaction Determinism Modes)
   list(TRANSFORM VT_SLOW_SUITES APPEND ".*" OUTPUT_VARIABLE vt_slow_filters)
   list(JOIN vt_slow_filters ":" vt_slow_filter)
   # For running a test executable by hand without them (scripts/sanitize.sh).
@@ -189,6 +189,11 @@ if(VIBROTRIAX_TESTS)
   add_test(NAME PlotScripts.SyntheticRunsSweepsAndStudies
            COMMAND ${VT_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/cli/test_plot_synthetic.py)
   set_tests_properties(PlotScripts.SyntheticRunsSweepsAndStudies PROPERTIES LABELS cli TIMEOUT 600)
+  # The collapse ranking of the study report on sweeps whose controlling
+  # variable is known (Python).
+  add_test(NAME StudyReport.CollapseRanksTheControllingVariableFirst
+           COMMAND ${VT_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/cli/test_collapse.py)
+  set_tests_properties(StudyReport.CollapseRanksTheControllingVariableFirst PROPERTIES LABELS cli)
   # The lane counts behind README's judgement of cluster pairs (perf/).
   add_test(NAME PerfScripts.ClusterPairLanesCountedByHand
            COMMAND ${VT_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/cli/test_cluster_pairs.py)

@@ -27,6 +27,10 @@ VARIABLES = (
     ("strain_over_contact_strain", "ε_a / ε_c", "strain amplitude over the contact strain at A"),
     ("granular_temperature_B", "Θ_B", "granular temperature at B"),
     ("frequency_over_f1", "f / f_1", "frequency over the packing's first axial mode"),
+    # Not a candidate of the debate, a check on the design: sweeps of
+    # different durations give their cases different numbers of periods.
+    ("cycles", "N", "periods of vibration the case received"),
+    ("strain_travel", "ε_a N", "strain amplitude times the periods"),
 )
 
 FIT_DEGREE = 3
@@ -42,14 +46,19 @@ def pooled_cases(sweeps):
         if "delta_phi_deg" not in cases or len(cases["delta_phi_deg"]) == 0:
             continue
         n = len(cases["delta_phi_deg"])
-        columns = ["delta_phi_deg", "seed"] + [v for v, _, _ in VARIABLES]
+        columns = ["delta_phi_deg", "seed"] + [v for v, _, _ in VARIABLES if v != "strain_travel"]
         for column in columns:
             values = np.asarray(cases[column], dtype=float) if column in cases else np.full(n, np.nan)
             pooled.setdefault(column, []).append(values)
         pooled.setdefault("sweep", []).append(np.array([name] * n))
-        points = np.asarray(cases["point"], dtype=float) if "point" in cases else np.arange(n)
-        pooled.setdefault("point", []).append(np.array([f"{name}/{int(p)}" for p in points]))
-    return {k: np.concatenate(v) for k, v in pooled.items()}
+        # A parameter point: the values of the sweep's varied keys.
+        keys = [k for k in sweep.keys if k in cases]
+        pooled.setdefault("point", []).append(
+            np.array([name + "".join(f"/{cases[k][i]}" for k in keys) for i in range(n)]))
+    pooled = {k: np.concatenate(v) for k, v in pooled.items()}
+    if pooled:
+        pooled["strain_travel"] = pooled["strain_amplitude"] * pooled["cycles"]
+    return pooled
 
 
 def noise_floor(cases):

@@ -7,6 +7,7 @@ vt_module(cli PROGRAM vibrotriax
     inspect_command.cpp
     keys_command.cpp
     main.cpp
+    modes_command.cpp
     plot_command.cpp
     python_scripts.cpp
     read_checkpoint_command.cpp

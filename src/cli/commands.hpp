@@ -28,6 +28,7 @@ Command add_sweep_command(CLI::App& app);
 Command add_sweep_collect_command(CLI::App& app);
 Command add_plot_command(CLI::App& app);
 Command add_study_command(CLI::App& app);
+Command add_modes_command(CLI::App& app);
 // Hidden: the sandboxed checkpoint reader's child.
 Command add_read_checkpoint_command(CLI::App& app);
 

@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
       vt::cli::add_sweep_collect_command(app),
       vt::cli::add_plot_command(app),
       vt::cli::add_study_command(app),
+      vt::cli::add_modes_command(app),
       vt::cli::add_read_checkpoint_command(app),
   };
   try {

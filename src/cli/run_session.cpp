@@ -65,7 +65,8 @@ std::string unwritable_reason(const std::string& dir) {
 }  // namespace
 
 int run_session(const SessionArgs& args, const std::string& out_dir, double log_interval,
-                const std::function<RunSummary(const RunOptions&)>& run) {
+                const std::function<RunSummary(const RunOptions&)>& run,
+                const std::function<std::string()>& report) {
   RunOptions options;
   try {
     options.checkpoints = CheckpointSchedule::parse(args.checkpoint_every);
@@ -109,8 +110,11 @@ int run_session(const SessionArgs& args, const std::string& out_dir, double log_
                wait_policy_description());
   try {
     const RunSummary summary = run(options);
-    fmt::print("{}{}results: {}/results.h5, {}/summary.json\n", summary.to_text(),
-               args.profile ? summary.profile_text() : "", out_dir, out_dir);
+    if (report)
+      fmt::print("{}", report());
+    else
+      fmt::print("{}{}results: {}/results.h5, {}/summary.json\n", summary.to_text(),
+                 args.profile ? summary.profile_text() : "", out_dir, out_dir);
     return 0;
   } catch (const ConfigError& e) {
     fmt::print(stderr, "error: {}\n", e.what());

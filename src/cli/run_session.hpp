@@ -34,7 +34,10 @@ void add_session_options(CLI::App& cmd, SessionArgs& args);
 // Sets threads and signal handlers, fills RunOptions (with progress), calls
 // `run`, prints the summary or the error. Exit codes: 0 done, 1 failed run,
 // 2 bad input, 128 + signal when stopped by SIGINT/SIGTERM.
+// `report`, when given, is printed in place of the run's summary (a
+// measurement built on a run says its own result).
 int run_session(const SessionArgs& args, const std::string& out_dir, double log_interval,
-                const std::function<RunSummary(const RunOptions&)>& run);
+                const std::function<RunSummary(const RunOptions&)>& run,
+                const std::function<std::string()>& report = {});
 
 }  // namespace vt::cli

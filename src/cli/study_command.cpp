@@ -25,6 +25,8 @@
 #include "io/json.hpp"
 #include "study/study.hpp"
 #include "study/sweep_collect.hpp"
+#include "study/sweep_layout.hpp"
+#include "run/modes.hpp"
 #include "study/sweep_run.hpp"
 
 namespace vt::cli {
@@ -136,6 +138,30 @@ void print_plan(const Study& study, const std::string& file, const CaseSchedule&
   std::fflush(stdout);
 }
 
+// The first axial mode of each base at point A that has none yet (a base
+// two sweeps share is measured once), in BASE/modes-point-A: what the
+// sweeps' f_v / f_1 column reads.
+void measure_base_modes(const std::vector<SweepTask>& tasks, int threads) {
+  for (const SweepTask& task : tasks) {
+    if (task.sweep->fork_point != ProtocolPoint::PointA) continue;
+    for (const std::int64_t seed : task.sweep->seeds) {
+      const fs::path base = sweep_base_dir(task.out, seed);
+      const fs::path out = base / "modes-point-A";
+      if (!fs::exists(base / "checkpoints" / "point-A.h5") || fs::exists(out / "modes.json"))
+        continue;
+      RunOptions options;
+      options.out_dir = out.string();
+      options.threads = {threads, false, "--threads"};
+      fs::create_directories(out);
+      const ModesResult r =
+          measure_modes(read_checkpoint((base / "checkpoints" / "point-A.h5").string()),
+                        ModesRequest{}, options);
+      fmt::print("first axial mode of {}: f_1 = {:.1f} Hz, damping ratio {:.3f}\n",
+                 base.string(), r.mode.frequency, r.mode.damping_ratio);
+    }
+  }
+}
+
 // Collects every sweep, naming each case still missing, and writes
 // study.json; returns how many are missing.
 std::size_t collect_study(const Study& study, const std::vector<SweepTask>& tasks,
@@ -176,6 +202,7 @@ int study_command(const StudyArgs& args) {
   std::size_t missing = 0;
   try {
     outcome = run_cases(tasks, schedule);
+    if (outcome.stopped_by == 0) measure_base_modes(tasks, schedule.threads);
     missing = collect_study(study, tasks, args.out, outcome, schedule.jobs);
   } catch (const ConfigError& e) {
     fmt::print(stderr, "error: {}\n", e.what());

@@ -34,7 +34,7 @@ enum class StrainRule { exact, yade };
 enum class WallFrictionRule { wall, yade };
 // A coordinate axis; its value is the axis' index.
 enum class Axis { x, y, z };
-enum class VibrationMode { strain_rate, axial_stress };
+enum class VibrationMode { strain_rate, axial_stress, pulse };
 // The contact law (docs/model.md section 2): the linear spring-dashpot of
 // the study, or Hertz-Mindlin with restitution damping.
 enum class ContactLaw { linear, hertz_mindlin };
@@ -73,7 +73,7 @@ struct ChoiceNames<Axis> {
 };
 template <>
 struct ChoiceNames<VibrationMode> {
-  static constexpr std::array<std::string_view, 2> names{"strain_rate", "axial_stress"};
+  static constexpr std::array<std::string_view, 3> names{"strain_rate", "axial_stress", "pulse"};
 };
 template <>
 struct ChoiceNames<Boundary> {

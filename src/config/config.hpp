@@ -157,7 +157,9 @@ struct Config {
     double strain_damping = 0.0;        // Yade's first-order lag; 0 = exact
     Axis axis = Axis::z;                // the wall pair that vibrates
     // "strain_rate": eps_dot = A_v sin(2 pi f_v t) on `axis` (docs/model.md section 5);
-    // "axial_stress": sigma_z = sigma_z,A + stress_amplitude sin(2 pi f_v t).
+    // "axial_stress": sigma_z = sigma_z,A + stress_amplitude sin(2 pi f_v t);
+    // "pulse": the strain-rate law for its first period, then the pair held
+    // (the ring-down `vibrotriax modes` reads).
     VibrationMode mode = VibrationMode::strain_rate;
     double stress_amplitude = 0.0;      // Pa
     double max_velocity = 0.0;          // m/s, the servo's limit here; 0: servo.max_velocity

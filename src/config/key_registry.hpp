@@ -141,7 +141,8 @@ void for_each_key(AnyConfig& config, Visitor&& visit) {
   VT_KEY(vibration, strain_damping, "1", kFraction, "Yade's lag on the wall velocity; 0: exact");
   VT_KEY(vibration, axis, "", kAnyValue, "the wall pair that vibrates: \"x\", \"y\" or \"z\"");
   VT_KEY(vibration, mode, "", kAnyValue,
-         "\"strain_rate\" (A_v) or \"axial_stress\" (stress_amplitude about sigma_z at A)");
+         "\"strain_rate\" (A_v), \"axial_stress\" (stress_amplitude about sigma_z at A) or "
+         "\"pulse\" (one period of A_v, then held: vibrotriax modes)");
   VT_KEY(vibration, stress_amplitude, "Pa", kNonNegative,
          "amplitude S of sigma_z(t) = sigma_z,A + S sin(2 pi f_v t), mode \"axial_stress\"");
   VT_KEY(vibration, max_velocity, "m/s", kNonNegative,

@@ -8,4 +8,5 @@ vt_module(observe
     field_variables.cpp
     macroscopic.cpp
     micromechanics.cpp
+    ring_down.cpp
 )

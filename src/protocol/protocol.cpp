@@ -174,9 +174,13 @@ void Protocol::set_strain_increment() {
           state.sigma_z_a + state.stress_amplitude.gain * config_.vibration.stress_amplitude *
                                 std::sin(omega * t0);
     } else {
+      // A pulse is the law's first period: the step's part of it, exactly.
+      const double period = 1.0 / config_.vibration.frequency;
+      const bool pulse = config_.vibration.mode == VibrationMode::pulse;
+      const double from = pulse ? std::min(t0, period) : t0;
+      const double to = pulse ? std::min(t0 + dt, period) : t0 + dt;
       sim_.strain_increment[static_cast<std::size_t>(vibration_axis_)] =
-          config_.vibration.amplitude / omega *
-          (std::cos(omega * t0) - std::cos(omega * (t0 + dt)));
+          config_.vibration.amplitude / omega * (std::cos(omega * from) - std::cos(omega * to));
     }
   }
 }

@@ -69,6 +69,7 @@ RunSummary::VibrationVariables vibration_variables(const Config& config, const S
   v.acceleration = rho * d * omega * omega * displacement / pressure;
   const double contact_strain = record.field_at_a.size() > 2 ? record.field_at_a[2] : NAN;
   v.over_contact_strain = v.strain_amplitude / contact_strain;
+  v.cycles = vib.frequency * vib.duration;
   return v;
 }
 
@@ -197,7 +198,8 @@ Json RunSummary::to_json() const {
                                 {"velocity", vibrated.velocity},
                                 {"acceleration", vibrated.acceleration},
                                 {"displacement", vibrated.displacement},
-                                {"strain_over_contact_strain", vibrated.over_contact_strain}};
+                                {"strain_over_contact_strain", vibrated.over_contact_strain},
+                                {"cycles", vibrated.cycles}};
   Json energy_json = Json::object();
   for (const StageEnergy& e : energy)
     energy_json[e.stage] = {{"work_boundary", e.work_boundary},

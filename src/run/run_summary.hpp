@@ -46,6 +46,7 @@ struct RunSummary {
     double acceleration = NAN;          // rho d peak wall acceleration / P
     double displacement = NAN;          // wall displacement amplitude / d
     double over_contact_strain = NAN;   // strain amplitude / contact strain at A
+    double cycles = NAN;                // f_v x vibration.duration: the periods it lasted
   };
   VibrationVariables vibrated;
   // Each stage's change of every ledger term, J, and its closure error.

@@ -11,6 +11,7 @@
 #include "io/atomic_file.hpp"
 #include "io/hdf5_archive.hpp"
 #include "io/json.hpp"
+#include "run/modes.hpp"
 #include "study/sweep_layout.hpp"
 
 namespace vt {
@@ -110,6 +111,10 @@ const std::vector<Quantity>& quantities() {
        &SweepRow::displacement_scaled},
       {"strain_over_contact_strain", "1", "strain_amplitude / contact_strain_A",
        &SweepRow::strain_over_contact_strain},
+      {"first_mode", "Hz", "f_1, the first axial mode at point A (vibrotriax modes)",
+       &SweepRow::first_mode},
+      {"frequency_over_f1", "1", "f_v / f_1", &SweepRow::frequency_over_f1},
+      {"cycles", "1", "f_v x vibration.duration: the periods of vibration", &SweepRow::cycles},
   };
   return list;
 }
@@ -295,6 +300,13 @@ SweepCollection collect_sweep(const std::string& out) {
       row.displacement_scaled = number_or_nan(summary, {"vibration_variables", "displacement"});
       row.strain_over_contact_strain =
           number_or_nan(summary, {"vibration_variables", "strain_over_contact_strain"});
+      row.first_mode = measured_first_mode(
+          (fs::path(sweep_case_dir(out, c.index)) / "modes-point-A").string());
+      if (std::isnan(row.first_mode) && list.fork_point == point_name(ProtocolPoint::PointA))
+        row.first_mode = measured_first_mode(
+            (fs::path(sweep_base_dir(out, c.seed)) / "modes-point-A").string());
+      row.frequency_over_f1 = c.frequency / row.first_mode;
+      row.cycles = number_or_nan(summary, {"vibration_variables", "cycles"});
       // The case's own stage (a case forks before it); a case without
       // vibration continues the shear past A instead.
       try {

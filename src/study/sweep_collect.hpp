@@ -21,6 +21,8 @@ struct SweepRow {
   double granular_temperature_a = NAN, granular_temperature_b = NAN, contact_strain_a = NAN;
   double strain_amplitude = NAN, velocity_scaled = NAN, acceleration_scaled = NAN;
   double displacement_scaled = NAN, strain_over_contact_strain = NAN;
+  double first_mode = NAN;  // Hz, f_1 of the state the case vibrates from, if measured
+  double frequency_over_f1 = NAN, cycles = NAN;
   double wall_seconds = 0;  // the case's own (vibration stage) wall time
 };
 
@@ -30,7 +32,9 @@ struct SweepCollection {
   int cases = 0;
 };
 
-// Reads the case list and every finished case's summary.json, writes
+// Reads the case list and every finished case's summary.json (and the
+// first axial mode measured at its point A: CASE/modes-point-A, or its
+// base's when it forks from point A), writes
 // DIR/sweep.csv and DIR/sweep.h5 (group `cases`; with several seeds also
 // DIR/sweep_stats.csv and group `stats`: mean and standard deviation per
 // parameter point). Throws std::runtime_error when DIR is not a sweep.

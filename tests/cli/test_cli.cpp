@@ -180,13 +180,16 @@ TEST_F(CliSmallRun, SeriesIsCompleteAndConsistent) {
   EXPECT_NE(std::find(phase.begin(), phase.end(), 2.0), phase.end());
   EXPECT_NE(std::find(phase.begin(), phase.end(), 3.0), phase.end());
   // Everything is finite, except where undefined: phi for a tensile sigma_z
-  // (wall dashpots early in compaction), and the unbalanced force (+inf)
-  // while the cloud has no contact at all.
+  // (wall dashpots early in compaction), the unbalanced force (+inf)
+  // while the cloud has no contact at all, and the inertial number (NaN)
+  // while the mean stress is not a compression.
   const std::vector<double>& sigma_z = series.columns.at("sigma_z");
+  const std::vector<double>& mean_stress = series.columns.at("p");
   const std::vector<double>& coordination = series.columns.at("coordination_number");
   for (const auto& [name, values] : series.columns)
     for (std::size_t i = 0; i < values.size(); ++i) {
       if (name == "phi" && sigma_z[i] < 0.0) continue;
+      if (name == "inertial_number" && mean_stress[i] <= 0.0 && std::isnan(values[i])) continue;
       if (name == "unbalanced_force" && coordination[i] == 0.0 && values[i] == INFINITY) continue;
       ASSERT_TRUE(std::isfinite(values[i])) << "series/" << name << " row " << i;
     }

@@ -69,6 +69,17 @@ TEST(Study, TwoSweepsShareTheirBasesAndEndInAReport) {
   }
   EXPECT_GE(figures, 8) << report;
   EXPECT_TRUE(fs::exists(out + "/figures/axis_sweep_vs_vibration_axis.png"));
+  // Each base's first axial mode, measured once (the axis sweep's bases are
+  // links to the amplitude sweep's), is the f_1 of its seed's cases.
+  for (const char* seed : {"seed-1", "seed-2"}) {
+    const std::string modes = out + "/amplitude/" + seed + "/base/modes-point-A/modes.json";
+    ASSERT_TRUE(fs::exists(modes)) << modes;
+    EXPECT_GT(read_json(modes).at("first_mode_hz").number(), 0.0);
+  }
+  const std::vector<std::string> rows = lines_of(read_file(out + "/amplitude/sweep.csv"));
+  EXPECT_TRUE(contains(rows[0], "first_mode") && contains(rows[0], "frequency_over_f1")) << rows[0];
+  EXPECT_TRUE(contains(report, "## What controls the weakening")) << report;
+  EXPECT_TRUE(fs::exists(out + "/figures/collapse.png"));
 
   // Again: nothing to run, the same report.
   const CliResult again = run_cli_bounded(dir, {"study", dir.file("study.toml"), "--out", out}, 300.0);
