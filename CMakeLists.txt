@@ -194,6 +194,9 @@ if(VIBROTRIAX_TESTS)
   add_test(NAME StudyReport.CollapseRanksTheControllingVariableFirst
            COMMAND ${VT_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/cli/test_collapse.py)
   set_tests_properties(StudyReport.CollapseRanksTheControllingVariableFirst PROPERTIES LABELS cli)
+  add_test(NAME StudyReport.ModulusCurvesFitTheCurveTheirCasesFollow
+           COMMAND ${VT_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/cli/test_modulus.py)
+  set_tests_properties(StudyReport.ModulusCurvesFitTheCurveTheirCasesFollow PROPERTIES LABELS cli)
   # The lane counts behind README's judgement of cluster pairs (perf/).
   add_test(NAME PerfScripts.ClusterPairLanesCountedByHand
            COMMAND ${VT_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/cli/test_cluster_pairs.py)

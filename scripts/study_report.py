@@ -24,6 +24,7 @@ import urllib.parse
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plot  # noqa: E402 - plot.py lives beside this file
 import collapse  # noqa: E402 - beside this file too
+import modulus  # noqa: E402 - beside this file too
 
 import numpy as np  # noqa: E402
 
@@ -277,6 +278,31 @@ def collapse_section(sweeps, out):
     return lines + figure_links(out, [n for n in out.names() if n == "collapse"], CAPTIONS.get)
 
 
+def modulus_section(sweeps, out):
+    """The modulus reduction and damping curve of each sweep of strain-controlled
+    cycles over two decades (modulus.py): a row per amplitude, Darendeli's fit."""
+    lines = []
+    for name, sweep in sweeps:
+        analysis = modulus.analyse(name, sweep, out)
+        if analysis is None:
+            continue
+        rows, fit, small_strain = analysis
+        if not lines:
+            lines = ["## Modulus reduction and damping", "",
+                     "Per strain amplitude, the mean over the seeds of: the secant modulus over its "
+                     "seed's at the smallest amplitude (E / E_max), the damping ratio (loss factor / 2, "
+                     "from the first harmonics of the periods from the third on), and the mechanical "
+                     "coordination and sliding fraction at B.", ""]
+        fit_text = ("no fit" if fit is None else
+                    f"Darendeli's fit: ε_r = {fit[0]:.3g}, a = {fit[1]:.3g} (RMS {fit[2]:.3f})")
+        lines += [f"### `{name}`: E_max = {small_strain / 1e6:.3g} MPa; {fit_text}", ""]
+        lines += table(["ε_a", "E / E_max", "damping ratio", "Z_m at B", "sliding at B", "seeds"],
+                       [[f"{r[0]:.3g}", f"{r[1]:.3f}", f"{r[2]:.3f}", f"{r[3]:.3f}", f"{r[4]:.3f}", r[5]]
+                        for r in rows])
+        lines += [""] + figure_links(out, [f"{name}_modulus_damping"], lambda n: f"{name}: modulus and damping")
+    return lines
+
+
 def what_was_run(study, sweeps):
     """One paragraph: the config, the seeds, the cases and the cost."""
     counts = "; ".join(f"`{r.entry['name']}` {len(r.finished_cases())} of {r.case_count()}"
@@ -313,7 +339,9 @@ def build_report(study_dir):
     lines += reference_section(study, vibrated, novib, spreads, out)
     for result in sweeps:
         lines += sweep_section(result)
-    lines += collapse_section([(r.entry["name"], r.sweep) for r in sweeps if r.sweep is not None], out)
+    finished = [(r.entry["name"], r.sweep) for r in sweeps if r.sweep is not None]
+    lines += modulus_section(finished, out)
+    lines += collapse_section(finished, out)
     report = os.path.join(study_dir, "report.md")
     with open(report, "w") as f:
         f.write("\n".join(lines).rstrip("\n") + "\n")

@@ -2,6 +2,7 @@
 // checkpoints, so that a resumed run reports as one uninterrupted run.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -34,11 +35,22 @@ struct RunRecord {
   // The same for the field's variables (field_values), over the same
   // samples; empty in a checkpoint of a version before them.
   std::vector<double> field_at_a, field_window_sum;
-  // The vibrated axis's strain amplitude (the periods' first harmonic)
-  // summed over the whole periods from the third on, once the servo has
-  // settled: what an axial_stress vibration delivers.
-  double strain_amplitude_sum = 0.0;
-  std::int64_t strain_amplitude_periods = 0;
+  // The dynamic response summed over the whole periods from the third on,
+  // once the first period's yielding and the servo have settled: the
+  // strain amplitude an axial_stress vibration delivers, and the secant
+  // modulus and loss factor of a strain-controlled cycle.
+  struct SettledPeriods {
+    std::int64_t count = 0;
+    double strain_amplitude = 0.0, dynamic_modulus = 0.0, loss_factor = 0.0;  // sums
+    void add(const PeriodResponse& r) {
+      ++count;
+      strain_amplitude += r.eps_z_amplitude;
+      dynamic_modulus += r.dynamic_modulus;
+      loss_factor += r.loss_factor;
+    }
+    double mean(double sum) const { return count > 0 ? sum / static_cast<double>(count) : NAN; }
+  };
+  SettledPeriods settled;
   PeriodSamples period;                  // the vibration period in progress
 };
 

@@ -153,10 +153,7 @@ Observation RunLoop::sample() {
              o.network.sliding_fraction, o.network.contacts.anisotropy,
              o.field.granular_temperature, o.field.inertial_number})) {
       outputs_.period(*period);
-      if (period->period >= 2) {
-        record_.strain_amplitude_sum += period->eps_z_amplitude;
-        ++record_.strain_amplitude_periods;
-      }
+      if (period->period >= 2) record_.settled.add(*period);
     }
   return o;
 }

@@ -51,10 +51,7 @@ RunSummary::VibrationVariables vibration_variables(const Config& config, const S
   const Config::Vibration& vib = config.vibration;
   const double omega = 2.0 * std::numbers::pi * vib.frequency;
   if (vib.mode == VibrationMode::axial_stress)
-    v.strain_amplitude = record.strain_amplitude_periods > 0
-                             ? record.strain_amplitude_sum /
-                                   static_cast<double>(record.strain_amplitude_periods)
-                             : NAN;
+    v.strain_amplitude = record.settled.mean(record.settled.strain_amplitude);
   else
     v.strain_amplitude = vib.amplitude / omega;
   const Particles& p = sim.particles;
@@ -70,6 +67,8 @@ RunSummary::VibrationVariables vibration_variables(const Config& config, const S
   const double contact_strain = record.field_at_a.size() > 2 ? record.field_at_a[2] : NAN;
   v.over_contact_strain = v.strain_amplitude / contact_strain;
   v.cycles = vib.frequency * vib.duration;
+  v.dynamic_modulus = record.settled.mean(record.settled.dynamic_modulus);
+  v.loss_factor = record.settled.mean(record.settled.loss_factor);
   return v;
 }
 
@@ -199,7 +198,9 @@ Json RunSummary::to_json() const {
                                 {"acceleration", vibrated.acceleration},
                                 {"displacement", vibrated.displacement},
                                 {"strain_over_contact_strain", vibrated.over_contact_strain},
-                                {"cycles", vibrated.cycles}};
+                                {"cycles", vibrated.cycles},
+                                {"dynamic_modulus", vibrated.dynamic_modulus},
+                                {"loss_factor", vibrated.loss_factor}};
   Json energy_json = Json::object();
   for (const StageEnergy& e : energy)
     energy_json[e.stage] = {{"work_boundary", e.work_boundary},

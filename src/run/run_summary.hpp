@@ -47,6 +47,8 @@ struct RunSummary {
     double displacement = NAN;          // wall displacement amplitude / d
     double over_contact_strain = NAN;   // strain amplitude / contact strain at A
     double cycles = NAN;                // f_v x vibration.duration: the periods it lasted
+    // The settled periods' (third on) means: secant modulus (Pa), loss factor.
+    double dynamic_modulus = NAN, loss_factor = NAN;
   };
   VibrationVariables vibrated;
   // Each stage's change of every ledger term, J, and its closure error.

@@ -115,6 +115,14 @@ const std::vector<Quantity>& quantities() {
        &SweepRow::first_mode},
       {"frequency_over_f1", "1", "f_v / f_1", &SweepRow::frequency_over_f1},
       {"cycles", "1", "f_v x vibration.duration: the periods of vibration", &SweepRow::cycles},
+      {"dynamic_modulus", "Pa", "secant modulus of the vibrated axis, mean of the periods from the third on",
+       &SweepRow::dynamic_modulus},
+      {"loss_factor", "1", "tan of the loss angle, mean of the periods from the third on",
+       &SweepRow::loss_factor},
+      {"mechanical_coordination_number_B", "1", "Z_m, window mean at point B",
+       &SweepRow::coordination_b},
+      {"sliding_fraction_B", "1", "sliding fraction, window mean at point B",
+       &SweepRow::sliding_fraction_b},
   };
   return list;
 }
@@ -307,6 +315,10 @@ SweepCollection collect_sweep(const std::string& out) {
             (fs::path(sweep_base_dir(out, c.seed)) / "modes-point-A").string());
       row.frequency_over_f1 = c.frequency / row.first_mode;
       row.cycles = number_or_nan(summary, {"vibration_variables", "cycles"});
+      row.dynamic_modulus = number_or_nan(summary, {"vibration_variables", "dynamic_modulus"});
+      row.loss_factor = number_or_nan(summary, {"vibration_variables", "loss_factor"});
+      row.coordination_b = number_or_nan(summary, {"mechanical_coordination_number_B"});
+      row.sliding_fraction_b = number_or_nan(summary, {"sliding_fraction_B"});
       // The case's own stage (a case forks before it); a case without
       // vibration continues the shear past A instead.
       try {

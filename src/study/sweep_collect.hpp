@@ -23,6 +23,8 @@ struct SweepRow {
   double displacement_scaled = NAN, strain_over_contact_strain = NAN;
   double first_mode = NAN;  // Hz, f_1 of the state the case vibrates from, if measured
   double frequency_over_f1 = NAN, cycles = NAN;
+  double dynamic_modulus = NAN, loss_factor = NAN;   // the settled periods' means
+  double coordination_b = NAN, sliding_fraction_b = NAN;  // window means at B
   double wall_seconds = 0;  // the case's own (vibration stage) wall time
 };
 

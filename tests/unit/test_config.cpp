@@ -278,7 +278,7 @@ TEST(ConfigErrors, EachBadInputIsReportedWithItsKey) {
       {"negative stage velocity limit", "[shear]\nmax_velocity = -1.0\n", {},
        {"shear.max_velocity"}},
       {"unknown mode", "[vibration]\nmode = \"stress\"\n", {},
-       {"test.toml:2: vibration.mode = \"stress\" must be \"strain_rate\" or \"axial_stress\""}},
+       {"test.toml:2: vibration.mode = \"stress\" must be \"strain_rate\", \"axial_stress\" or \"pulse\""}},
       {"stress amplitude pulling sigma_z below zero",
        "[vibration]\nmode = \"axial_stress\"\nstress_amplitude = 5e4\n", {},
        {"vibration.stress_amplitude = 50000.0 Pa must be below compaction.pressure = 40000.0 Pa"}},

@@ -352,9 +352,11 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
               [&] { ar.array("run/field_at_a", record.field_at_a); });
   ar.optional("run/field_window_sum", !record.field_window_sum.empty(),
               [&] { ar.array("run/field_window_sum", record.field_window_sum); });
-  ar.optional("run/strain_amplitude_sum", record.strain_amplitude_periods > 0, [&] {
-    ar.value("run/strain_amplitude_sum", record.strain_amplitude_sum);
-    ar.value("run/strain_amplitude_periods", record.strain_amplitude_periods);
+  ar.optional("run/settled_periods", record.settled.count > 0, [&] {
+    ar.value("run/settled_periods", record.settled.count);
+    ar.value("run/settled_strain_amplitude_sum", record.settled.strain_amplitude);
+    ar.value("run/settled_dynamic_modulus_sum", record.settled.dynamic_modulus);
+    ar.value("run/settled_loss_factor_sum", record.settled.loss_factor);
   });
   ar.optional("run/period/granular_temperature", !record.period.granular_temperature.empty(), [&] {
     ar.array("run/period/granular_temperature", record.period.granular_temperature);
