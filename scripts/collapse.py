@@ -15,6 +15,7 @@ the cases of different sweeps on different curves.
 import math
 
 import numpy as np
+from matplotlib.ticker import NullFormatter
 
 from plot_common import plt, save
 
@@ -118,6 +119,7 @@ def collapse_figure(cases, ranked, out):
         grid = np.logspace(np.log10(finite.min()), np.log10(finite.max()), 100)
         ax.plot(grid, np.polyval(coefficients, np.log10(grid)), "k-", lw=1)
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())  # a range under a decade labels its minor ticks
         ax.set_xlabel(label)
         ax.set_ylabel("Δφ (°)")
         ax.set_title(f"scatter {rms:.2f}°", fontsize=9)

@@ -22,8 +22,9 @@ namespace fs = std::filesystem;
 namespace {
 
 // The run's config for a pulse of `strain`: the saved one with the
-// vibration made a pulse on the same axis, sampled at least 16 times a pulse period, and,
-// from the end of compaction, a shear too short to matter.
+// vibration made a pulse on the same axis, sampled at least 16 times a
+// pulse period, and, from the end of compaction, a shear too short to
+// matter.
 Config pulse_config(const Checkpoint& checkpoint, const ModesRequest& request, bool compacted,
                     double strain) {
   const double omega = 2.0 * std::numbers::pi * request.pulse_frequency;

@@ -46,7 +46,8 @@ std::vector<RunSummary::StageEnergy> stage_energies(const RunRecord& record) {
 // at A; d is the spheres' mean diameter, rho their density, P the
 // confinement.
 RunSummary::VibrationVariables vibration_variables(const Config& config, const Simulation& sim,
-                                                   const RunRecord& record) {
+                                                   const RunRecord& record,
+                                                   double contact_strain_a) {
   RunSummary::VibrationVariables v;
   const Config::Vibration& vib = config.vibration;
   const double omega = 2.0 * std::numbers::pi * vib.frequency;
@@ -64,8 +65,7 @@ RunSummary::VibrationVariables vibration_variables(const Config& config, const S
   v.displacement = displacement / d;
   v.velocity = omega * displacement / std::sqrt(pressure / rho);
   v.acceleration = rho * d * omega * omega * displacement / pressure;
-  const double contact_strain = record.field_at_a.size() > 2 ? record.field_at_a[2] : NAN;
-  v.over_contact_strain = v.strain_amplitude / contact_strain;
+  v.over_contact_strain = v.strain_amplitude / contact_strain_a;
   v.cycles = vib.frequency * vib.duration;
   v.dynamic_modulus = record.settled.mean(record.settled.dynamic_modulus);
   v.loss_factor = record.settled.mean(record.settled.loss_factor);
@@ -121,23 +121,26 @@ RunSummary summarize_completed(const Config& config, const Simulation& sim,
       st.lateral_steps > 0 ? st.lateral_sum / static_cast<double>(st.lateral_steps) : 0.0;
   const double per_sample =
       1.0 / static_cast<double>(std::max<std::int64_t>(1, record.network_window_samples));
-  const auto names = network_values(Network{});
-  for (std::size_t k = 0; k < names.size(); ++k) {
-    const auto at = [&](const std::vector<double>& v, double scale) {
-      return k < v.size() ? v[k] * scale : 0.0;
-    };
-    summary.network_a.emplace_back(names[k].first, at(record.network_at_a, 1.0));
-    summary.network_b.emplace_back(names[k].first, at(record.network_window_sum, per_sample));
+  // A value a record lacks (a checkpoint of an older version) is `missing`.
+  const auto named = [&](const auto& names, const std::vector<double>& values, double scale,
+                         double missing) {
+    std::vector<std::pair<std::string, double>> out;
+    for (std::size_t k = 0; k < names.size(); ++k)
+      out.emplace_back(names[k].first, k < values.size() ? values[k] * scale : missing);
+    return out;
+  };
+  const auto network = network_values(Network{});
+  summary.network_a = named(network, record.network_at_a, 1.0, 0.0);
+  summary.network_b = named(network, record.network_window_sum, per_sample, 0.0);
+  const auto field = field_values(FieldVariables{});
+  summary.field_a = named(field, record.field_at_a, 1.0, NAN);
+  summary.field_b = named(field, record.field_window_sum, per_sample, NAN);
+  if (config.vibration.enabled) {
+    const auto contact_strain =
+        std::find_if(summary.field_a.begin(), summary.field_a.end(),
+                     [](const auto& entry) { return entry.first == "contact_strain"; });
+    summary.vibrated = vibration_variables(config, sim, record, contact_strain->second);
   }
-  const auto field_names = field_values(FieldVariables{});
-  for (std::size_t k = 0; k < field_names.size(); ++k) {
-    const auto at = [&](const std::vector<double>& v, double scale) {
-      return k < v.size() ? v[k] * scale : NAN;
-    };
-    summary.field_a.emplace_back(field_names[k].first, at(record.field_at_a, 1.0));
-    summary.field_b.emplace_back(field_names[k].first, at(record.field_window_sum, per_sample));
-  }
-  if (config.vibration.enabled) summary.vibrated = vibration_variables(config, sim, record);
   return summary;
 }
 
