@@ -112,13 +112,19 @@ MICROMECHANICS_PANELS = (
     ("fabric anisotropy a_c (1)", "fabric_anisotropy", NETWORKS),
     ("force-fabric anisotropy (1)", "force_fabric_anisotropy", NETWORKS),
     ("sliding fraction (1)", "sliding_fraction", NETWORKS[:2]),
+    # The field's variables (runs since they were recorded).
+    ("granular temperature (1)", "granular_temperature",
+     (("", "Θ = ρ <|v - v_affine|²> / P", "tab:purple"),)),
+    ("contact strain (1)", "contact_strain", (("", "mean overlap / (r_a + r_b)", "tab:brown"),)),
 )
 
 
 def micromechanics_time(run, out):
     """What the contact network does while the stress drops: sigma_z above the
-    fabric and force-fabric anisotropy, the sliding contacts and the mechanical
-    coordination (with the rattlers), all against time in the vibration."""
+    fabric and force-fabric anisotropy, the sliding contacts, the granular
+    temperature and the contact strain (when the run has them) and the
+    mechanical coordination (with the rattlers), all against time in the
+    vibration."""
     samples = vibration_samples(run)
     s = run.series
     panels = [p for p in MICROMECHANICS_PANELS if p[1] in s]
