@@ -25,6 +25,10 @@ struct ModesArgs {
 
 int modes(ModesArgs args) {
   std::string checkpoint_path = args.source;
+  if (!fs::exists(args.source)) {
+    fmt::print(stderr, "error: {}: no such run directory or checkpoint file\n", args.source);
+    return 2;
+  }
   if (fs::is_directory(args.source)) {
     checkpoint_path = (fs::path(args.source) / "checkpoints" / (args.at + ".h5")).string();
     if (args.out_dir.empty()) args.out_dir = (fs::path(args.source) / ("modes-" + args.at)).string();

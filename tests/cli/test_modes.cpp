@@ -80,4 +80,11 @@ TEST(Modes, TheFirstAxialModeIsTheWaveOfTheSmallStrainModulusBetweenTheHeldWalls
   const CliResult no_out = run_cli(dir, {"modes", run + "/checkpoints/point-A.h5", "--quiet"});
   EXPECT_EQ(no_out.code, 2) << no_out;
   EXPECT_TRUE(contains(no_out.err, "needs --out")) << no_out;
+  const CliResult missing = run_cli(dir, {"modes", dir.file("nothing"), "--quiet"});
+  EXPECT_EQ(missing.code, 2) << missing;
+  EXPECT_TRUE(contains(missing.err, "no such run directory or checkpoint file")) << missing;
+  // A run directory without the state asked for names the checkpoint.
+  const CliResult no_state = run_cli(dir, {"modes", small, "--at", "end-compaction", "--quiet"});
+  EXPECT_EQ(no_state.code, 2) << no_state;
+  EXPECT_TRUE(contains(no_state.err, "end-compaction.h5")) << no_state;
 }
