@@ -31,7 +31,8 @@ int modes(ModesArgs args) {
   }
   if (fs::is_directory(args.source)) {
     checkpoint_path = (fs::path(args.source) / "checkpoints" / (args.at + ".h5")).string();
-    if (args.out_dir.empty()) args.out_dir = (fs::path(args.source) / ("modes-" + args.at)).string();
+    if (args.out_dir.empty())
+      args.out_dir = (fs::path(args.source) / ("modes-" + args.at)).string();
   } else if (args.out_dir.empty()) {
     fmt::print(stderr, "error: modes of a checkpoint file needs --out DIR\n");
     return 2;

@@ -23,10 +23,10 @@
 #include "cli/sweep_scheduler.hpp"
 #include "io/atomic_file.hpp"
 #include "io/json.hpp"
+#include "run/modes.hpp"
 #include "study/study.hpp"
 #include "study/sweep_collect.hpp"
 #include "study/sweep_layout.hpp"
-#include "run/modes.hpp"
 #include "study/sweep_run.hpp"
 
 namespace vt::cli {

@@ -88,7 +88,8 @@ std::vector<SeriesColumn> series_columns(const TableLayout& layout) {
     columns.insert(
         columns.end(),
         {{"granular_temperature", "1",
-          "rho <|v - v_affine|^2> / P: the spheres' agitation about the cell's affine motion", false},
+          "rho <|v - v_affine|^2> / P: the spheres' agitation about the cell's affine motion",
+          false},
          {"inertial_number", "1",
           "the cell's equivalent strain rate x mean diameter / sqrt(p / rho)", false},
          {"contact_strain", "1", "mean overlap / (r_a + r_b) of the touching pairs", false}});

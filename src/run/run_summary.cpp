@@ -61,7 +61,8 @@ RunSummary::VibrationVariables vibration_variables(const Config& config, const S
   const double d = diameters / static_cast<double>(std::max<std::size_t>(1, p.size()));
   const double pressure = config.compaction.pressure;
   const double rho = config.particles.density;
-  const double displacement = 0.5 * sim.cell.length(static_cast<int>(vib.axis)) * v.strain_amplitude;
+  const double length = sim.cell.length(static_cast<int>(vib.axis));
+  const double displacement = 0.5 * length * v.strain_amplitude;
   v.displacement = displacement / d;
   v.velocity = omega * displacement / std::sqrt(pressure / rho);
   v.acceleration = rho * d * omega * omega * displacement / pressure;

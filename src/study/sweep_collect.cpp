@@ -20,12 +20,24 @@ namespace fs = std::filesystem;
 
 namespace {
 
-double number_or_nan(const Json& summary, std::initializer_list<std::string_view> path) {
-  try {
-    return number_at(summary, path);
-  } catch (const JsonError&) {
-    return NAN;
+// The number at a dotted path of summary.json ("vibration_variables.velocity").
+// A required one throws JsonError when missing; the others are NaN then
+// (absent from summaries of an older version: NaN, not a made-up 0).
+double summary_number(const Json& summary, std::string_view dotted, bool required) {
+  const Json* node = &summary;
+  for (std::size_t start = 0; start <= dotted.size();) {
+    const std::size_t end = std::min(dotted.find('.', start), dotted.size());
+    const std::string key(dotted.substr(start, end - start));
+    if (!node->is_object() || !node->contains(key)) {
+      if (required) throw JsonError("no '" + std::string(dotted) + "'");
+      return NAN;
+    }
+    node = &(*node)[key];
+    start = end + 1;
   }
+  if (node->is_number()) return node->get<double>();
+  if (required) throw JsonError("'" + std::string(dotted) + "' is not a number");
+  return NAN;
 }
 
 struct TableColumn {
@@ -81,48 +93,56 @@ struct Quantity {
   const char* unit;
   const char* description;
   double SweepRow::*field;
+  // Where summary.json holds it ("" for one computed here); a required one
+  // makes a summary without it unreadable.
+  const char* source = "";
+  bool required = false;
 };
 
 const std::vector<Quantity>& quantities() {
   static const std::vector<Quantity> list = {
-      {"phi_A_deg", "deg", "friction angle at point A", &SweepRow::phi_a_deg},
-      {"phi_B_deg", "deg", "friction angle at point B (windowed mean)", &SweepRow::phi_b_deg},
-      {"delta_phi_deg", "deg", "phi_B - phi_A", &SweepRow::delta_phi_deg},
-      {"eps_v_A", "1", "volumetric strain at point A", &SweepRow::eps_v_a},
-      {"eps_v_B", "1", "volumetric strain at point B", &SweepRow::eps_v_b},
-      {"delta_eps_v", "1", "eps_v_B - eps_v_A", &SweepRow::delta_eps_v},
+      {"phi_A_deg", "deg", "friction angle at point A", &SweepRow::phi_a_deg, "phi_A_deg", true},
+      {"phi_B_deg", "deg", "friction angle at point B (windowed mean)",
+       &SweepRow::phi_b_deg, "phi_B_deg", true},
+      {"delta_phi_deg", "deg", "phi_B - phi_A", &SweepRow::delta_phi_deg, "delta_phi_deg", true},
+      {"eps_v_A", "1", "volumetric strain at point A", &SweepRow::eps_v_a, "eps_v_A", true},
+      {"eps_v_B", "1", "volumetric strain at point B", &SweepRow::eps_v_b, "eps_v_B", true},
+      {"delta_eps_v", "1", "eps_v_B - eps_v_A", &SweepRow::delta_eps_v, "delta_eps_v", true},
       {"permanent_axial_strain", "1", "window mean of eps_z at B minus eps_z at A",
-       &SweepRow::permanent_axial_strain},
+       &SweepRow::permanent_axial_strain, "permanent_axial_strain"},
       {"permanent_volumetric_strain", "1", "window mean of eps_v at B minus eps_v at A",
-       &SweepRow::permanent_volumetric_strain},
+       &SweepRow::permanent_volumetric_strain, "permanent_volumetric_strain"},
       {"granular_temperature_A", "1", "rho <|v - v_affine|^2> / P at point A",
-       &SweepRow::granular_temperature_a},
+       &SweepRow::granular_temperature_a, "granular_temperature_A"},
       {"granular_temperature_B", "1", "the same, window mean at point B",
-       &SweepRow::granular_temperature_b},
+       &SweepRow::granular_temperature_b, "granular_temperature_B"},
       {"contact_strain_A", "1", "mean overlap / (r_a + r_b) of the touching pairs at point A",
-       &SweepRow::contact_strain_a},
+       &SweepRow::contact_strain_a, "contact_strain_A"},
       {"strain_amplitude", "1",
        "the vibrated axis's strain amplitude: A_v / omega, or the one delivered (axial_stress)",
-       &SweepRow::strain_amplitude},
-      {"velocity_scaled", "1", "peak wall velocity / sqrt(P / rho)", &SweepRow::velocity_scaled},
+       &SweepRow::strain_amplitude, "vibration_variables.strain_amplitude"},
+      {"velocity_scaled", "1", "peak wall velocity / sqrt(P / rho)",
+       &SweepRow::velocity_scaled, "vibration_variables.velocity"},
       {"acceleration_scaled", "1", "rho d (peak wall acceleration) / P, d the mean diameter",
-       &SweepRow::acceleration_scaled},
+       &SweepRow::acceleration_scaled, "vibration_variables.acceleration"},
       {"displacement_scaled", "1", "wall displacement amplitude / d",
-       &SweepRow::displacement_scaled},
+       &SweepRow::displacement_scaled, "vibration_variables.displacement"},
       {"strain_over_contact_strain", "1", "strain_amplitude / contact_strain_A",
-       &SweepRow::strain_over_contact_strain},
+       &SweepRow::strain_over_contact_strain, "vibration_variables.strain_over_contact_strain"},
       {"first_mode", "Hz", "f_1, the first axial mode at point A (vibrotriax modes)",
        &SweepRow::first_mode},
       {"frequency_over_f1", "1", "f_v / f_1", &SweepRow::frequency_over_f1},
-      {"cycles", "1", "f_v x vibration.duration: the periods of vibration", &SweepRow::cycles},
-      {"dynamic_modulus", "Pa", "secant modulus of the vibrated axis, mean of the periods from the third on",
-       &SweepRow::dynamic_modulus},
+      {"cycles", "1", "f_v x vibration.duration: the periods of vibration",
+       &SweepRow::cycles, "vibration_variables.cycles"},
+      {"dynamic_modulus", "Pa",
+       "secant modulus of the vibrated axis, mean of the periods from the third on",
+       &SweepRow::dynamic_modulus, "vibration_variables.dynamic_modulus"},
       {"loss_factor", "1", "tan of the loss angle, mean of the periods from the third on",
-       &SweepRow::loss_factor},
+       &SweepRow::loss_factor, "vibration_variables.loss_factor"},
       {"mechanical_coordination_number_B", "1", "Z_m, window mean at point B",
-       &SweepRow::coordination_b},
+       &SweepRow::coordination_b, "mechanical_coordination_number_B"},
       {"sliding_fraction_B", "1", "sliding fraction, window mean at point B",
-       &SweepRow::sliding_fraction_b},
+       &SweepRow::sliding_fraction_b, "sliding_fraction_B"},
   };
   return list;
 }
@@ -290,35 +310,14 @@ SweepCollection collect_sweep(const std::string& out) {
       }
       SweepRow row;
       row.c = c;
-      row.phi_a_deg = number_at(summary, {"phi_A_deg"});
-      row.phi_b_deg = number_at(summary, {"phi_B_deg"});
-      row.delta_phi_deg = number_at(summary, {"delta_phi_deg"});
-      row.eps_v_a = number_at(summary, {"eps_v_A"});
-      row.eps_v_b = number_at(summary, {"eps_v_B"});
-      row.delta_eps_v = number_at(summary, {"delta_eps_v"});
-      // Absent from summaries of an older version: NaN, not a made-up 0.
-      row.permanent_axial_strain = number_or_nan(summary, {"permanent_axial_strain"});
-      row.permanent_volumetric_strain = number_or_nan(summary, {"permanent_volumetric_strain"});
-      row.granular_temperature_a = number_or_nan(summary, {"granular_temperature_A"});
-      row.granular_temperature_b = number_or_nan(summary, {"granular_temperature_B"});
-      row.contact_strain_a = number_or_nan(summary, {"contact_strain_A"});
-      row.strain_amplitude = number_or_nan(summary, {"vibration_variables", "strain_amplitude"});
-      row.velocity_scaled = number_or_nan(summary, {"vibration_variables", "velocity"});
-      row.acceleration_scaled = number_or_nan(summary, {"vibration_variables", "acceleration"});
-      row.displacement_scaled = number_or_nan(summary, {"vibration_variables", "displacement"});
-      row.strain_over_contact_strain =
-          number_or_nan(summary, {"vibration_variables", "strain_over_contact_strain"});
+      for (const Quantity& q : quantities())
+        if (*q.source != '\0') row.*q.field = summary_number(summary, q.source, q.required);
       row.first_mode = measured_first_mode(
           (fs::path(sweep_case_dir(out, c.index)) / "modes-point-A").string());
       if (std::isnan(row.first_mode) && list.fork_point == point_name(ProtocolPoint::PointA))
         row.first_mode = measured_first_mode(
             (fs::path(sweep_base_dir(out, c.seed)) / "modes-point-A").string());
       row.frequency_over_f1 = c.frequency / row.first_mode;
-      row.cycles = number_or_nan(summary, {"vibration_variables", "cycles"});
-      row.dynamic_modulus = number_or_nan(summary, {"vibration_variables", "dynamic_modulus"});
-      row.loss_factor = number_or_nan(summary, {"vibration_variables", "loss_factor"});
-      row.coordination_b = number_or_nan(summary, {"mechanical_coordination_number_B"});
-      row.sliding_fraction_b = number_or_nan(summary, {"sliding_fraction_B"});
       // The case's own stage (a case forks before it); a case without
       // vibration continues the shear past A instead.
       try {
