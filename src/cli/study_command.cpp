@@ -149,13 +149,13 @@ void measure_base_modes(const std::vector<SweepTask>& tasks, int threads) {
       const fs::path out = base / "modes-point-A";
       if (!fs::exists(base / "checkpoints" / "point-A.h5") || fs::exists(out / "modes.json"))
         continue;
+      const Checkpoint state = read_checkpoint((base / "checkpoints" / "point-A.h5").string());
+      if (state.config.cell.boundary == Boundary::periodic) continue;  // no wave between walls
       RunOptions options;
       options.out_dir = out.string();
       options.threads = {threads, false, "--threads"};
       fs::create_directories(out);
-      const ModesResult r =
-          measure_modes(read_checkpoint((base / "checkpoints" / "point-A.h5").string()),
-                        ModesRequest{}, options);
+      const ModesResult r = measure_modes(state, ModesRequest{}, options);
       fmt::print("first axial mode of {}: f_1 = {:.1f} Hz, damping ratio {:.3f}\n",
                  base.string(), r.mode.frequency, r.mode.damping_ratio);
     }

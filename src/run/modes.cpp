@@ -92,6 +92,9 @@ ModesResult measure_modes(const Checkpoint& checkpoint, const ModesRequest& requ
     throw ConfigError(fmt::format("modes needs a state at the end of compaction or at point A "
                                   "(end-compaction.h5, point-A.h5), not one in {}",
                                   point_name(point)));
+  if (checkpoint.config.cell.boundary == Boundary::periodic)
+    throw ConfigError("modes: a periodic cell strains homogeneously, so a pulse of its faces "
+                      "starts no wave between them to ring down; measure f_1 with walls");
   if (!(request.strain > 0.0) || !(request.pulse_frequency >= 0.0) || !(request.duration > 0.0))
     throw ConfigError("modes: --strain and --duration must be positive, --pulse-frequency not "
                       "negative");

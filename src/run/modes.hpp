@@ -32,7 +32,8 @@ struct ModesResult {
 // its own, with its unpulsed twin in DIR/at-rest) and writes DIR/modes.json. A state at the end of compaction is
 // sheared by a negligible strain first, so that it vibrates with the
 // friction it is sheared and vibrated with. Throws ConfigError when the
-// checkpoint is at neither state.
+// checkpoint is at neither state, or of a periodic cell (which has no wave
+// between walls).
 ModesResult measure_modes(const Checkpoint& checkpoint, const ModesRequest& request,
                           const RunOptions& options);
 

@@ -88,3 +88,16 @@ TEST(Modes, TheFirstAxialModeIsTheWaveOfTheSmallStrainModulusBetweenTheHeldWalls
   EXPECT_EQ(no_state.code, 2) << no_state;
   EXPECT_TRUE(contains(no_state.err, "end-compaction.h5")) << no_state;
 }
+
+TEST(Modes, APeriodicCellHasNoWaveBetweenWallsAndIsRefused) {
+  const ScratchDir dir;
+  const std::string run = dir.file("run");
+  const CliResult r = run_cli(dir, {"run", kSmallConfig, "--out", run, "--quiet", "--threads", "1",
+                                    "--set", "cell.boundary=\"periodic\"", "--set",
+                                    "vibration.enabled=false"});
+  ASSERT_EQ(r.code, 0) << r;
+  const CliResult m = run_cli(dir, {"modes", run, "--quiet", "--threads", "1"});
+  EXPECT_EQ(m.code, 2) << m;
+  EXPECT_TRUE(contains(m.err, "a periodic cell strains homogeneously")) << m;
+  EXPECT_FALSE(fs::exists(run + "/modes-point-A/modes.json"));
+}
