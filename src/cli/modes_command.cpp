@@ -48,19 +48,28 @@ int modes(ModesArgs args) {
   fs::remove_all(fs::path(args.out_dir) / "checkpoints", ec);
   fs::create_directories(args.out_dir, ec);
   ModesResult result;
-  return run_session(
+  const int code = run_session(
       args.session, args.out_dir, checkpoint.config.output.log_interval,
       [&](const RunOptions& options) {
         result = measure_modes(checkpoint, args.request, options);
         return RunSummary{};
       },
       [&] {
+        if (!result.mode.rang())
+          return fmt::format(
+              "no first axial mode at {} ({} walls): the response to the pulse does not ring "
+              "(damping ratio {:.2f} at {:.1f} Hz, {:.1f} cycles recorded): overdamped, or no "
+              "mode in the record\nresults: {}/modes.json\n",
+              result.state, result.axis, result.mode.damping_ratio, result.mode.frequency,
+              result.mode.cycles, args.out_dir);
         return fmt::format(
             "first axial mode at {} ({} walls): f_1 = {:.1f} Hz, damping ratio {:.3f} ({:.1f} "
             "cycles recorded, pulse at {:.0f} Hz)\nresults: {}/modes.json\n",
             result.state, result.axis, result.mode.frequency, result.mode.damping_ratio,
             result.mode.cycles, result.pulse_frequency, args.out_dir);
       });
+  // A measurement that found no mode failed, though its runs did not.
+  return code == 0 && !result.mode.rang() ? 1 : code;
 }
 
 }  // namespace

@@ -156,8 +156,12 @@ void measure_base_modes(const std::vector<SweepTask>& tasks, int threads) {
       options.threads = {threads, false, "--threads"};
       fs::create_directories(out);
       const ModesResult r = measure_modes(state, ModesRequest{}, options);
-      fmt::print("first axial mode of {}: f_1 = {:.1f} Hz, damping ratio {:.3f}\n",
-                 base.string(), r.mode.frequency, r.mode.damping_ratio);
+      if (r.mode.rang())
+        fmt::print("first axial mode of {}: f_1 = {:.1f} Hz, damping ratio {:.3f}\n",
+                   base.string(), r.mode.frequency, r.mode.damping_ratio);
+      else
+        fmt::print("no first axial mode of {}: its response to the pulse does not ring\n",
+                   base.string());
     }
   }
 }

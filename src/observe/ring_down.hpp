@@ -11,6 +11,11 @@ struct RingDown {
   double frequency = 0.0;      // Hz, of the largest peak of the spectrum
   double damping_ratio = 0.0;  // zeta, from the decay of that mode's envelope
   double cycles = 0.0;         // periods of the mode the record holds
+  // Whether it rang: a peak inside the scan (not at its lowest edge, which
+  // a signal without a mode puts it on) and a damping ratio below 1 (an
+  // overdamped response has no mode to measure).
+  bool rang() const { return frequency > 0.0 && cycles > 3.0 && damping_ratio > 0.0 &&
+                             damping_ratio < 1.0; }
 };
 
 // `t` in s (evenly spaced), `y` the signal, read from its rate dy/dt

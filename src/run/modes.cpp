@@ -109,18 +109,21 @@ ModesResult measure_modes(const Checkpoint& checkpoint, const ModesRequest& requ
   // swamps the wall stress).
   result.pulse_frequency = request.pulse_frequency;
   if (result.pulse_frequency == 0.0) {
-    const RingDown first =
+    result.pulse_frequency = 2000.0;
+    result.mode =
         ring_down_after_pulse(checkpoint, request, 2000.0, compacted, result.axis, options);
-    result.pulse_frequency = first.frequency > 0.0 ? 2.0 * first.frequency : 2000.0;
+    if (result.mode.rang()) result.pulse_frequency = 2.0 * result.mode.frequency;
   }
-  result.mode = ring_down_after_pulse(checkpoint, request, result.pulse_frequency, compacted,
-                                      result.axis, options);
+  if (request.pulse_frequency != 0.0 || result.mode.rang())
+    result.mode = ring_down_after_pulse(checkpoint, request, result.pulse_frequency, compacted,
+                                        result.axis, options);
 
   const Json json = {{"state", result.state},
                      {"state_time_s", result.time},
                      {"axis", result.axis},
-                     {"first_mode_hz", result.mode.frequency},
-                     {"damping_ratio", result.mode.damping_ratio},
+                     {"rang", result.mode.rang()},
+                     {"first_mode_hz", result.mode.rang() ? result.mode.frequency : NAN},
+                     {"damping_ratio", result.mode.rang() ? result.mode.damping_ratio : NAN},
                      {"cycles_recorded", result.mode.cycles},
                      {"pulse_strain", request.strain},
                      {"pulse_frequency_hz", result.pulse_frequency},

@@ -47,3 +47,19 @@ TEST(RingDown, ATooShortRecordGivesNothing) {
   EXPECT_EQ(r.frequency, 0.0);
   EXPECT_EQ(r.damping_ratio, 0.0);
 }
+
+TEST(RingDown, AnOverdampedRelaxationDoesNotRing) {
+  // A response that only relaxes (a first-order decay over 1 ms, as a
+  // weakly held lateral pair gives) has no mode: no peak inside the scan
+  // with a damping ratio below 1.
+  Signal s;
+  for (double t = 0.0; t <= 0.05; t += 1.6e-5) {
+    s.t.push_back(t);
+    s.y.push_back(4e4 + 160.0 * std::exp(-t / 1e-3));
+  }
+  const vt::RingDown r = vt::analyse_ring_down(s.t, s.y);
+  EXPECT_FALSE(r.rang()) << r.frequency << " Hz, zeta " << r.damping_ratio;
+  // The damped sines of the test above do ring.
+  EXPECT_TRUE(vt::analyse_ring_down(damped(480.0, 0.12, 0.06, 1.6e-5).t,
+                                    damped(480.0, 0.12, 0.06, 1.6e-5).y).rang());
+}
