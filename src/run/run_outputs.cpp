@@ -75,11 +75,6 @@ std::string stored_run_config(const std::string& dir) {
   return read_root_attribute((fs::path(dir) / "results.h5").string(), "config");
 }
 
-namespace {
-
-// A continued run keeps its tables' columns: a run begun by a version
-// before the field's variables (its journal's widths, or results.h5's
-// columns for one before the journal) goes on without them.
 TableLayout continued_layout(const std::string& dir, TableLayout layout) {
   const std::string journal = journal_path(dir);
   if (fs::exists(journal)) {
@@ -102,8 +97,6 @@ TableLayout continued_layout(const std::string& dir, TableLayout layout) {
   }
   return layout;
 }
-
-}  // namespace
 
 RunOutputs::RunOutputs(const std::string& dir, const Config& config, const Simulation& sim,
                        Start start, const RunRecord& record, int keep_checkpoints)

@@ -33,6 +33,12 @@ std::int64_t sample_interval(const Config& config, double dt);
 // std::runtime_error naming the file when neither can be read.
 std::string stored_run_config(const std::string& dir);
 
+// The tables' layout a run in `dir` continues with, `current` being this
+// version's for its config: a run begun by a version before the field's
+// variables (its journal's widths say so, or results.h5's columns for one
+// before the journal) goes on without them.
+TableLayout continued_layout(const std::string& dir, TableLayout current);
+
 class RunOutputs {
  public:
   // The outputs of a run in `dir`; none at all when `dir` is empty. A fresh
