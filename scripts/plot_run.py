@@ -5,11 +5,15 @@ stage and the per-period dynamic response.
 A figure whose data a results.h5 or summary.json does not hold (a file
 written before the micromechanics, the ledger or the period table existed)
 is left out without a word, so that old runs give exactly the old figures.
+A `vibrotriax modes` directory also gets its ring-down.
 """
+
+import json
+import os
 
 import numpy as np
 
-from plot_common import plt, moving_mean, save, vibration_samples
+from plot_common import Run, plt, moving_mean, save, vibration_samples
 
 
 def after_compaction(run, key):
@@ -274,8 +278,50 @@ def vibrated_run_figures(run, out):
     dynamic_response(run, out)
 
 
+def ring_down(run, out):
+    """A `vibrotriax modes` directory: the pulsed run's stress on the vibrated
+    pair less its unpulsed twin's (at-rest/), against the time since the state,
+    with the envelope exp(-zeta 2 pi f_1 t) of the mode measured."""
+    modes_path = os.path.join(run.path, "modes.json")
+    twin_path = os.path.join(run.path, "at-rest")
+    if not (os.path.exists(modes_path) and os.path.exists(os.path.join(twin_path, "results.h5"))):
+        return
+    with open(modes_path) as f:
+        modes = json.load(f)
+    column = "sigma_" + modes.get("axis", "z")
+    twin = Run(twin_path)
+    s, r = run.series, twin.series
+    n = min(len(s["t"]), len(r["t"]))
+    start = s["t"][:n][s["phase"][:n] == 2][-1]
+    during = (s["phase"][:n] == 3)
+    t = s["t"][:n][during] - start
+    response = (s[column][:n] - r[column][:n])[during]
+    fig, ax = plt.subplots(figsize=(7, 3.4))
+    ax.plot(t * 1e3, response * 1e-3, color="tab:blue", lw=0.8, label=f"{column}, pulsed − at rest")
+    f1, zeta = modes.get("first_mode_hz"), modes.get("damping_ratio")
+    if f1 and zeta:
+        after = t >= 1.5 / modes["pulse_frequency_hz"]
+        peak = np.max(np.abs(response[after])) if after.any() else 0.0
+        t0 = t[after][0] if after.any() else 0.0
+        envelope = peak * np.exp(-zeta * 2 * np.pi * f1 * (t[after] - t0))
+        for sign in (1, -1):
+            ax.plot(t[after] * 1e3, sign * envelope * 1e-3, "k--", lw=0.7,
+                    label="exp(−ζ 2π f₁ t)" if sign == 1 else None)
+        title = f"ring-down at {modes['state']}: f₁ = {f1:.0f} Hz, ζ = {zeta:.3f}"
+    else:
+        title = f"ring-down at {modes['state']}: no mode (the response does not ring)"
+    ax.set_xlabel("time since the state (ms)")
+    ax.set_ylabel("stress response (kPa)")
+    ax.set_xlim(0, min(t[-1], 10.0 / f1 if f1 else t[-1]) * 1e3)
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    save(fig, out, "ring_down")
+
+
 def run_figures(run, novib, out):
     """Every figure of a run directory (and of a study's reference run)."""
+    ring_down(run, out)
     if run.vibrated:
         stress_strain([run], novib, out)
         vibrated_run_figures(run, out)

@@ -36,6 +36,10 @@ TEST(Modes, TheFirstAxialModeIsTheWaveOfTheSmallStrainModulusBetweenTheHeldWalls
   const double f1 = first_mode(modes), zeta = json.at("damping_ratio").number();
   EXPECT_GT(zeta, 0.05);
   EXPECT_LT(zeta, 0.6);
+  // Its figure: the response with the mode's envelope.
+  const CliResult plot = run_cli(dir, {"plot", modes});
+  ASSERT_EQ(plot.code, 0) << plot;
+  EXPECT_GT(fs::file_size(modes + "/figures/ring_down.png"), 20000u);
 
   // The small-strain Young's modulus at A: a strain amplitude of 1e-5 at
   // 125 Hz (A_v = 2 pi 125 1e-5), the periods' dynamic modulus from the
