@@ -56,6 +56,23 @@ Config Sweep::base_config(std::int64_t seed) const {
   return c;
 }
 
+bool Sweep::shares_point_a() const {
+  if (fork_point != ProtocolPoint::EndOfCompaction) return false;
+  for (const SweepKey& key : keys)
+    if (matters_from(key.name) >= ProtocolPoint::PointA) return true;
+  return false;
+}
+
+Config Sweep::shear_config(const SweepCase& sc) const {
+  std::vector<Setting> settings = fixed;
+  settings.push_back({"random.seed", std::to_string(sc.seed), path + ": sweep.seeds"});
+  for (const Setting& s : sc.values)
+    if (matters_from(s.key) < ProtocolPoint::PointA) settings.push_back(s);
+  Config config = apply_settings(base, settings);
+  config.vibration.enabled = false;
+  return config;
+}
+
 Config Sweep::case_config(const SweepCase& sc) const {
   std::vector<Setting> settings = fixed;
   settings.push_back({"random.seed", std::to_string(sc.seed), path + ": sweep.seeds"});

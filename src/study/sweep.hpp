@@ -101,6 +101,13 @@ struct Sweep {
   // reference curve), or to the end of compaction.
   Config base_config(std::int64_t seed) const;
   Config case_config(const SweepCase& c) const;
+  // Whether the cases fork from the end of compaction and some varied key
+  // matters only from point A (vibration.*): then the cases with the same
+  // values of the other keys share their shear to A.
+  bool shares_point_a() const;
+  // The case's config with only its keys that matter before A applied:
+  // the shear its point A shares (vibration.enabled off, as a base's).
+  Config shear_config(const SweepCase& c) const;
 };
 
 // Reads and validates a sweep file and its base config (every case config

@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 
+#include "checkpoint/checkpoint.hpp"
 #include "io/atomic_file.hpp"
 #include "io/json.hpp"
 #include "io/series_file.hpp"
@@ -27,6 +28,12 @@ std::string sweep_base_dir(const std::string& out, std::int64_t seed) {
 
 std::string sweep_case_dir(const std::string& out, int index) {
   return (fs::path(out) / fmt::format("case-{}", index)).string();
+}
+
+std::string sweep_point_a_dir(const std::string& out, std::int64_t seed, const Config& shear) {
+  return (fs::path(sweep_base_dir(out, seed)).parent_path() /
+          ("point-A-" + config_hash(shear).substr(0, 12)))
+      .string();
 }
 
 std::string sweep_fork_state(const std::string& out, std::int64_t seed, ProtocolPoint point) {

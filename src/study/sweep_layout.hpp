@@ -21,6 +21,8 @@ namespace vt {
 
 std::string sweep_base_dir(const std::string& out, std::int64_t seed);   // DIR/seed-<s>/base
 std::string sweep_case_dir(const std::string& out, int index);           // DIR/case-<k>
+// DIR/seed-<s>/point-A-<the first 12 hex digits of the shear config's hash>
+std::string sweep_point_a_dir(const std::string& out, std::int64_t seed, const Config& shear);
 // The checkpoint of the base the cases fork from: .../checkpoints/point-A.h5
 // or end-compaction.h5; empty when they fork from nothing (ProtocolPoint::Start).
 std::string sweep_fork_state(const std::string& out, std::int64_t seed, ProtocolPoint point);

@@ -47,40 +47,28 @@ bool base_done(const Sweep& sweep, const std::string& base_dir, const std::strin
 
 }  // namespace
 
-std::string ensure_fork_state(const Sweep& sweep, const std::string& out, std::int64_t seed,
-                              const RunOptions& options, double timeout, std::FILE* log) {
-  const std::string base_dir = sweep_base_dir(out, seed);
-  std::string state = sweep_fork_state(out, seed, sweep.fork_point);
-  const Config config = sweep.base_config(seed);
-  RunOptions base_options = options;
-  if (sweep.fork_point == ProtocolPoint::EndOfCompaction) base_options.stop_at = sweep.fork_point;
-  const char* what = sweep.fork_point == ProtocolPoint::PointA ? "phases 1-2, then shear past A"
-                                                               : "the compaction";
-  fs::create_directories(base_dir);
-  const std::string lock_path = (fs::path(base_dir).parent_path() / "base.lock").string();
+namespace {
+
+// Makes a state that concurrent tasks share, once: whoever holds
+// `lock_path` runs `make` (which makes, resumes or finishes it) unless
+// `done`; the others return as soon as `state` exists, polling at most
+// `timeout` seconds. `what` names the state in the log.
+template <class Done, class Make>
+void make_once(const std::string& lock_path, const std::string& state, Done done, Make make,
+               double timeout, std::FILE* log, const std::string& what) {
   const auto start = std::chrono::steady_clock::now();
   bool said_waiting = false;
   while (true) {
-    if (base_done(sweep, base_dir, state)) {
-      check_same_config(base_dir, config);
-      return state;
-    }
+    if (done()) return;
     const bool have_state = fs::exists(state);
     const FileLock lock(lock_path);
     if (lock.held()) {
-      // Ours to make (or, after a crash, to resume or finish: the shear
-      // past A is the reference curve without vibration).
-      check_same_config(base_dir, config);
-      if (log != nullptr)
-        fmt::print(log, "seed {}: {} the base run in {} ({})\n", seed,
-                   have_state ? "finishing" : "making", base_dir, what);
-      resume_or_start(base_dir, config, base_options,
-                      [&](const RunOptions& o) { return run_experiment(config, o); });
-      return state;
+      make(have_state);
+      return;
     }
-    // Another task holds the lock and is making the base, or finishing its
-    // tail after point A, which this case does not need.
-    if (have_state) return state;
+    // Another task holds the lock and is making the state, or finishing
+    // what comes after it, which this case does not need.
+    if (have_state) return;
     if (const int sig = stop_signal(); sig != 0)
       throw std::runtime_error(fmt::format("stopped by signal {} while waiting for {}", sig, state));
     const double waited =
@@ -90,11 +78,67 @@ std::string ensure_fork_state(const Sweep& sweep, const std::string& out, std::i
           "waited {:.0f} s for {}, which another task is making (it holds {}); raise "
           "--base-timeout",
           waited, state, lock_path));
-    if (!said_waiting && log != nullptr)
-      fmt::print(log, "seed {}: waiting for another task to make {}\n", seed, state);
+    if (!said_waiting && log != nullptr) fmt::print(log, "{}: waiting for another task to make {}\n", what, state);
     said_waiting = true;
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
+}
+
+}  // namespace
+
+std::string ensure_fork_state(const Sweep& sweep, const std::string& out, std::int64_t seed,
+                              const RunOptions& options, double timeout, std::FILE* log) {
+  const std::string base_dir = sweep_base_dir(out, seed);
+  const std::string state = sweep_fork_state(out, seed, sweep.fork_point);
+  const Config config = sweep.base_config(seed);
+  RunOptions base_options = options;
+  if (sweep.fork_point == ProtocolPoint::EndOfCompaction) base_options.stop_at = sweep.fork_point;
+  const char* what = sweep.fork_point == ProtocolPoint::PointA ? "phases 1-2, then shear past A"
+                                                               : "the compaction";
+  fs::create_directories(base_dir);
+  const std::string lock_path = (fs::path(base_dir).parent_path() / "base.lock").string();
+  const auto done = [&] {
+    if (!base_done(sweep, base_dir, state)) return false;
+    check_same_config(base_dir, config);
+    return true;
+  };
+  make_once(lock_path, state, done, [&](bool have_state) {
+    // Ours to make (or, after a crash, to resume or finish: the shear past
+    // A is the reference curve without vibration).
+    check_same_config(base_dir, config);
+    if (log != nullptr)
+      fmt::print(log, "seed {}: {} the base run in {} ({})\n", seed,
+                 have_state ? "finishing" : "making", base_dir, what);
+    resume_or_start(base_dir, config, base_options,
+                    [&](const RunOptions& o) { return run_experiment(config, o); });
+  }, timeout, log, fmt::format("seed {}", seed));
+  return state;
+}
+
+std::string ensure_point_a(const Sweep& sweep, const std::string& out, const SweepCase& c,
+                           const RunOptions& options, double timeout, std::FILE* log) {
+  const std::string compacted = ensure_fork_state(sweep, out, c.seed, options, timeout, log);
+  const Config config = sweep.shear_config(c);
+  const std::string dir = sweep_point_a_dir(out, c.seed, config);
+  const std::string state = (fs::path(dir) / "checkpoints" / "point-A.h5").string();
+  RunOptions shear_options = options;
+  shear_options.stop_at = ProtocolPoint::PointA;
+  fs::create_directories(dir);
+  const auto done = [&] {
+    if (!fs::exists(state)) return false;
+    check_same_config(dir, config);
+    return true;
+  };
+  make_once(dir + ".lock", state, done, [&](bool) {
+    check_same_config(dir, config);
+    if (log != nullptr)
+      fmt::print(log, "seed {}: making the shear to point A in {} (shared by the cases of its "
+                      "shear keys' values)\n", c.seed, dir);
+    resume_or_start(dir, config, shear_options, [&](const RunOptions& o) {
+      return fork_experiment(read_checkpoint(compacted), config, o);
+    });
+  }, timeout, log, fmt::format("seed {}", c.seed));
+  return state;
 }
 
 bool case_completed(const Sweep& sweep, const std::string& out, const SweepCase& c) {
@@ -112,7 +156,9 @@ RunSummary run_case(const Sweep& sweep, const std::string& out, const SweepCase&
   if (sweep.fork_point == ProtocolPoint::Start)
     return resume_or_start(dir, config, options,
                            [&](const RunOptions& o) { return run_experiment(config, o); });
-  const std::string state = ensure_fork_state(sweep, out, c.seed, options, base_timeout, log);
+  const std::string state = sweep.shares_point_a()
+                                ? ensure_point_a(sweep, out, c, options, base_timeout, log)
+                                : ensure_fork_state(sweep, out, c.seed, options, base_timeout, log);
   return resume_or_start(dir, config, options, [&](const RunOptions& o) {
     return fork_experiment(read_checkpoint(state), config, o);
   });

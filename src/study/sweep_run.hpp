@@ -3,8 +3,10 @@
 // per seed (DIR/seed-<s>/base) makes that state once, to point A (and
 // then continues the shear past A without vibration: the reference
 // curve) or to the end of compaction, and every case forks from it into
-// DIR/case-<k>; cases that share nothing run whole. A case gives bitwise
-// the summary of a standalone run of its config.
+// DIR/case-<k>; cases that share nothing run whole. Cases forked from the
+// end of compaction that also vary the vibration share one shear per value
+// of their shear keys. A case gives bitwise the summary of a standalone
+// run of its config.
 #pragma once
 
 #include <cstdint>
@@ -34,5 +36,13 @@ RunSummary run_case(const Sweep& sweep, const std::string& out, const SweepCase&
 // `timeout` seconds.
 std::string ensure_fork_state(const Sweep& sweep, const std::string& out, std::int64_t seed,
                               const RunOptions& options, double timeout, std::FILE* log);
+
+// For a sweep whose cases fork from the end of compaction but also vary
+// the vibration (Sweep::shares_point_a): the point A of the case's shear
+// keys' values, made once from the seed's compacted state into
+// DIR/seed-<s>/point-A-<hash> (its lock beside it), which every case with
+// those values forks from.
+std::string ensure_point_a(const Sweep& sweep, const std::string& out, const SweepCase& c,
+                           const RunOptions& options, double timeout, std::FILE* log);
 
 }  // namespace vt

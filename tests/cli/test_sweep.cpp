@@ -326,3 +326,42 @@ TEST(SweepCollect, ADirectoryThatIsNoSweepIsBadInput) {
 }
 
 }  // namespace
+
+// A friction x amplitude grid forks from the end of compaction (friction
+// matters from there), yet its cases of one friction share the shear to A:
+// one shear per friction, made once, every case vibrating from its own
+// friction's point A and giving the summary of a standalone run.
+TEST(SweepFork, AFrictionByAmplitudeGridShearsOncePerFriction) {
+  const ScratchDir dir;
+  const std::string sweep = write_sweep(
+      dir, "grid = { \"particles.friction\" = [0.2, 0.3], \"vibration.amplitude\" = [0.3, 0.735] }\n"
+           "seeds = [1]\n");
+  const std::string out = dir.file("out");
+  const CliResult r =
+      run_cli_bounded(dir, {"sweep", sweep, "--out", out, "--jobs", "2", "--threads", "1"}, 300.0);
+  ASSERT_EQ(r.code, 0) << r;
+  int shears = 0, states = 0;
+  for (const auto& entry : fs::directory_iterator(out + "/seed-1"))
+    states += entry.is_directory() && entry.path().filename().string().rfind("point-A-", 0) == 0;
+  for (int k = 0; k < 4; ++k)
+    shears += contains(read_file(out + "/logs/case-" + std::to_string(k) + ".log"),
+                       "making the shear to point A");
+  EXPECT_EQ(states, 2) << "one point A per friction";
+  EXPECT_EQ(shears, 2) << "each made once";
+  const auto rows = read_csv(out + "/sweep.csv");
+  ASSERT_EQ(rows.size(), 4u);
+  EXPECT_EQ(rows[0].at("phi_A_deg"), rows[1].at("phi_A_deg"));
+  EXPECT_EQ(rows[2].at("phi_A_deg"), rows[3].at("phi_A_deg"));
+  EXPECT_NE(rows[0].at("phi_A_deg"), rows[2].at("phi_A_deg"));
+  // Case 0 against `vibrotriax run` of its config: the same bits.
+  const std::string standalone = dir.file("standalone");
+  const CliResult alone = run_cli(dir, {"run", kSmallConfig, "--out", standalone, "--quiet",
+                                        "--threads", "1", "--set", "particles.friction=0.2",
+                                        "--set", "vibration.amplitude=0.3"});
+  ASSERT_EQ(alone.code, 0) << alone;
+  const Json expected = read_json(standalone + "/summary.json");
+  const Json got = read_json(out + "/case-0/summary.json");
+  for (const char* key : {"phi_A_deg", "phi_B_deg", "delta_phi_deg", "sigma_z_B", "eps_v_B",
+                          "total_steps", "granular_temperature_B", "lateral_stress_mean_final"})
+    EXPECT_EQ(got.at(key).text, expected.at(key).text) << key;
+}
