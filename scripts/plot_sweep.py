@@ -231,12 +231,35 @@ def delta_phi_legacy(sweep, out):
     save(fig, out, f"delta_phi_vs_{vary}")
 
 
+def with_its_shear(sweep, seed, run):
+    """A case that forked at its own point A (a sweep from the end of compaction
+    that also varies the vibration: seed-<s>/point-A-<hash>) holds the vibration
+    alone; its shear is put before it, found as the shared run whose last row is
+    the case's first, the same state sampled twice."""
+    s = run.series
+    if sweep.fork_point != "the end of compaction" or (s["phase"] != 3).sum() > 1:
+        return run
+    seed_dir = os.path.join(sweep.path, f"seed-{seed}")
+    for name in sorted(os.listdir(seed_dir)) if os.path.isdir(seed_dir) else []:
+        path = os.path.join(seed_dir, name)
+        if not name.startswith("point-A-") or not os.path.exists(os.path.join(path, "results.h5")):
+            continue
+        shear = Run(path)
+        if shear.series["t"][-1] == s["t"][0] and shear.series["sigma_z"][-1] == s["sigma_z"][0]:
+            run.series = {k: np.concatenate([shear.series[k], v]) if k in shear.series else v
+                          for k, v in s.items()}
+            break
+    return run
+
+
 def first_seed_runs(sweep):
     """The first seed's cases as runs, with their legend labels (None: the old
     A_v, f_v labels); a case listed in sweep.h5 whose directory is gone is skipped."""
-    rows = [i for i in sweep.rows_of_seed(int(sweep.cases["seed"][0]))
+    seed = int(sweep.cases["seed"][0])
+    rows = [i for i in sweep.rows_of_seed(seed)
             if os.path.exists(os.path.join(sweep.path, f"case-{int(sweep.cases['case'][i])}", "results.h5"))]
-    runs = [Run(os.path.join(sweep.path, f"case-{int(sweep.cases['case'][i])}")) for i in rows]
+    runs = [with_its_shear(sweep, seed, Run(os.path.join(sweep.path, f"case-{int(sweep.cases['case'][i])}")))
+            for i in rows]
     labels = None if sweep.legacy else [sweep.case_label(i) for i in rows]
     return runs, labels
 

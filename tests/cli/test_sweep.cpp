@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "cli_test_support.hpp"
+#include "python.hpp"
 
 namespace {
 
@@ -364,4 +365,23 @@ TEST(SweepFork, AFrictionByAmplitudeGridShearsOncePerFriction) {
   for (const char* key : {"phi_A_deg", "phi_B_deg", "delta_phi_deg", "sigma_z_B", "eps_v_B",
                           "total_steps", "granular_temperature_B", "lateral_stress_mean_final"})
     EXPECT_EQ(got.at(key).text, expected.at(key).text) << key;
+  // The figures draw each case with its shear: the shared run before it,
+  // so that the case's curve is the standalone run's from the end of
+  // compaction on.
+  const std::string script =
+      "import sys\n"
+      "sys.path.insert(0, sys.argv[1])\n"
+      "import numpy as np, plot_sweep\n"
+      "from plot_common import Run\n"
+      "sweep = plot_sweep.Sweep(sys.argv[2])\n"
+      "runs, _ = plot_sweep.first_seed_runs(sweep)\n"
+      "alone = Run(sys.argv[3]).series\n"
+      "case = runs[0].series\n"
+      "tail = alone['t'] >= case['t'][0]\n"
+      "print('shear rows', int((case['phase'] == 2).sum()) > 10)\n"
+      "print('same curve', np.array_equal(np.unique(case['sigma_z']), np.unique(alone['sigma_z'][tail])))\n";
+  const std::string printed = vt_test::run_python(
+      dir.path(), script, {std::string(VT_SOURCE_DIR) + "/scripts", out, standalone});
+  EXPECT_TRUE(contains(printed, "shear rows True")) << printed;
+  EXPECT_TRUE(contains(printed, "same curve True")) << printed;
 }
