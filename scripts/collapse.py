@@ -47,7 +47,7 @@ def pooled_cases(sweeps):
         if "delta_phi_deg" not in cases or len(cases["delta_phi_deg"]) == 0:
             continue
         n = len(cases["delta_phi_deg"])
-        columns = ["delta_phi_deg", "seed"] + [v for v, _, _ in VARIABLES if v != "strain_travel"]
+        columns = ["delta_phi_deg", "seed"] + [v for v, _, _ in VARIABLES]
         for column in columns:
             values = np.asarray(cases[column], dtype=float) if column in cases else np.full(n, np.nan)
             pooled.setdefault(column, []).append(values)
@@ -57,7 +57,7 @@ def pooled_cases(sweeps):
         pooled.setdefault("point", []).append(
             np.array([name + "".join(f"/{cases[k][i]}" for k in keys) for i in range(n)]))
     pooled = {k: np.concatenate(v) for k, v in pooled.items()}
-    if pooled:
+    if pooled:  # derived, not a column of sweep.h5
         pooled["strain_travel"] = pooled["strain_amplitude"] * pooled["cycles"]
     return pooled
 

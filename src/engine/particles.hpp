@@ -64,4 +64,11 @@ inline double largest_radius(const Particles& p) {
   return r;
 }
 
+// The mean diameter d of the field's dimensionless groups (0 without particles).
+inline double mean_diameter(const Particles& p) {
+  double diameters = 0.0;
+  for (const double ri : p.radius) diameters += 2.0 * ri;
+  return p.size() > 0 ? diameters / static_cast<double>(p.size()) : 0.0;
+}
+
 }  // namespace vt

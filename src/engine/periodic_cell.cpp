@@ -16,9 +16,7 @@ PeriodicImages periodic_images(const Cell& cell, const ServoParams& servo, doubl
     // changed it by over that step, which the contacts pair with the
     // spheres' own half-step velocities (leapfrog's lag, as a wall's
     // velocity is its last step's).
-    images.rate[k] = (cell.walls[Cell::high_wall(axis)].velocity -
-                      cell.walls[Cell::low_wall(axis)].velocity) /
-                     cell.length(axis);
+    images.rate[k] = cell.strain_rate(axis);
   }
   return images;
 }

@@ -63,6 +63,11 @@ struct Cell {
   double area(int axis) const { return length((axis + 1) % 3) * length((axis + 2) % 3); }
   double volume() const { return length(0) * length(1) * length(2); }
   double centre(int axis) const { return 0.5 * (low(axis) + high(axis)); }
+  // The axis's strain rate (1/s, extension positive) of the last step's
+  // motion: its walls' (or faces') velocities over its length.
+  double strain_rate(int axis) const {
+    return (walls[high_wall(axis)].velocity - walls[low_wall(axis)].velocity) / length(axis);
+  }
   // Compression-positive stress on an axis: mean wall force over face area
   // (periodic: the contact stress and the kinetic one).
   double stress(int axis) const {

@@ -1,23 +1,16 @@
 #include "observe/field_variables.hpp"
 
+#include <array>
 #include <cmath>
 
 namespace vt {
-
-std::array<double, 3> cell_strain_rate(const Cell& cell) {
-  std::array<double, 3> rate{};
-  for (int axis = 0; axis < 3; ++axis)
-    rate[static_cast<std::size_t>(axis)] = (cell.walls[Cell::high_wall(axis)].velocity -
-                                            cell.walls[Cell::low_wall(axis)].velocity) /
-                                           cell.length(axis);
-  return rate;
-}
 
 FieldVariables measure_field_variables(const Simulation& sim, double confining_pressure,
                                        double mean_stress) {
   const Particles& p = sim.particles;
   const Cell& cell = sim.cell;
-  const std::array<double, 3> rate = cell_strain_rate(cell);
+  const std::array<double, 3> rate = {cell.strain_rate(0), cell.strain_rate(1),
+                                      cell.strain_rate(2)};
   FieldVariables f;
   // The affine field interpolates the two walls of each axis; a periodic
   // cell stores the fluctuations themselves (docs/model.md section 8).
@@ -27,7 +20,7 @@ FieldVariables measure_field_variables(const Simulation& sim, double confining_p
       low_velocity[static_cast<std::size_t>(axis)] = cell.walls[Cell::low_wall(axis)].velocity;
       low[static_cast<std::size_t>(axis)] = cell.low(axis);
     }
-  double squares = 0.0, diameters = 0.0;
+  double squares = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double position[3] = {p.x[i], p.y[i], p.z[i]};
     const double velocity[3] = {p.vx[i], p.vy[i], p.vz[i]};
@@ -37,7 +30,6 @@ FieldVariables measure_field_variables(const Simulation& sim, double confining_p
                         : velocity[k] - (low_velocity[k] + rate[k] * (position[k] - low[k]));
       squares += fluctuation * fluctuation;
     }
-    diameters += 2.0 * p.radius[i];
   }
   const double n = static_cast<double>(p.size());
   if (p.size() == 0) return f;
@@ -50,7 +42,7 @@ FieldVariables measure_field_variables(const Simulation& sim, double confining_p
   for (const double r : rate) deviator += (r - trace) * (r - trace);
   const double equivalent = std::sqrt(2.0 / 3.0 * deviator);
   f.inertial_number =
-      mean_stress > 0.0 ? equivalent * (diameters / n) / std::sqrt(mean_stress / p.density) : NAN;
+      mean_stress > 0.0 ? equivalent * mean_diameter(p) / std::sqrt(mean_stress / p.density) : NAN;
 
   const PairContacts& pc = sim.pairs;
   double strain = 0.0;

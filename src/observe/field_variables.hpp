@@ -5,8 +5,6 @@
 // must undo to open them). docs/model.md section 7.7.
 #pragma once
 
-#include <array>
-
 #include "engine/simulation.hpp"
 
 namespace vt {
@@ -16,10 +14,6 @@ struct FieldVariables {
   double inertial_number = 0.0;       // eps_dot_eq d_mean / sqrt(p / rho)
   double contact_strain = 0.0;        // mean over touching pairs of overlap / (r_a + r_b)
 };
-
-// The cell's principal strain rates (1/s, extension positive): each axis's
-// wall (or face) velocities of the last step over its length.
-std::array<double, 3> cell_strain_rate(const Cell& cell);
 
 // `confining_pressure` scales the temperature (P), `mean_stress` (p, the
 // measured one) the inertial number. Serial, in storage order.

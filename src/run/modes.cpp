@@ -44,17 +44,17 @@ Config pulse_config(const Checkpoint& checkpoint, const ModesRequest& request, b
   return parse_saved_config(to_toml(checkpoint.config), "the checkpoint's config", sets);
 }
 
-// One pulse of `pulse_frequency`: the pulsed run in options.out_dir and its
-// twin without the pulse in DIR/at-rest. A state saved at A still creeps
+// One pulse (of request.pulse_frequency): the pulsed run in
+// options.out_dir and its twin without the pulse in DIR/at-rest. A state saved at A still creeps
 // (its stress relaxes once the shear stops): the difference of the two,
 // sample by sample, is the pulse's response alone (the runs are
 // deterministic). The record starts half a pulse period after the pulse
 // (one period from the vibration's start, the last shear row), once the
 // walls' stop has passed.
-RingDown ring_down_after_pulse(const Checkpoint& checkpoint, ModesRequest request,
-                               double pulse_frequency, bool compacted, const std::string& axis,
+RingDown ring_down_after_pulse(const Checkpoint& checkpoint, const ModesRequest& request,
+                               bool compacted, const std::string& axis,
                                const RunOptions& options) {
-  request.pulse_frequency = pulse_frequency;
+  const double pulse_frequency = request.pulse_frequency;
   const Config pulsed = pulse_config(checkpoint, request, compacted, request.strain);
   const Config at_rest = pulse_config(checkpoint, request, compacted, 0.0);
   check_fork_config(checkpoint.config, pulsed, checkpoint.protocol);
@@ -107,16 +107,16 @@ ModesResult measure_modes(const Checkpoint& checkpoint, const ModesRequest& requ
   // frequency measures it (a pulse of about the mode's half period excites
   // it cleanly; a far shorter one stirs the grain-scale motion, which then
   // swamps the wall stress).
-  result.pulse_frequency = request.pulse_frequency;
-  if (result.pulse_frequency == 0.0) {
-    result.pulse_frequency = 2000.0;
-    result.mode =
-        ring_down_after_pulse(checkpoint, request, 2000.0, compacted, result.axis, options);
-    if (result.mode.rang()) result.pulse_frequency = 2.0 * result.mode.frequency;
+  ModesRequest pulse = request;
+  const bool automatic = pulse.pulse_frequency == 0.0;
+  if (automatic) {
+    pulse.pulse_frequency = 2000.0;
+    result.mode = ring_down_after_pulse(checkpoint, pulse, compacted, result.axis, options);
+    if (result.mode.rang()) pulse.pulse_frequency = 2.0 * result.mode.frequency;
   }
-  if (request.pulse_frequency != 0.0 || result.mode.rang())
-    result.mode = ring_down_after_pulse(checkpoint, request, result.pulse_frequency, compacted,
-                                        result.axis, options);
+  if (!automatic || result.mode.rang())
+    result.mode = ring_down_after_pulse(checkpoint, pulse, compacted, result.axis, options);
+  result.pulse_frequency = pulse.pulse_frequency;
 
   const Json json = {{"state", result.state},
                      {"state_time_s", result.time},

@@ -55,10 +55,7 @@ RunSummary::VibrationVariables vibration_variables(const Config& config, const S
     v.strain_amplitude = record.settled.mean(record.settled.strain_amplitude);
   else
     v.strain_amplitude = vib.amplitude / omega;
-  const Particles& p = sim.particles;
-  double diameters = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i) diameters += 2.0 * p.radius[i];
-  const double d = diameters / static_cast<double>(std::max<std::size_t>(1, p.size()));
+  const double d = mean_diameter(sim.particles);
   const double pressure = config.compaction.pressure;
   const double rho = config.particles.density;
   const double length = sim.cell.length(static_cast<int>(vib.axis));
