@@ -7,4 +7,5 @@ vt_module(config
     config.cpp
     config_checks.cpp
     config_text.cpp
+    test_program.cpp
 )

@@ -40,6 +40,8 @@ enum class VibrationMode { strain_rate, axial_stress, pulse };
 enum class ContactLaw { linear, hertz_mindlin };
 // The specimen's boundary: six walls, or a periodic cell (docs/model.md section 8).
 enum class Boundary { walls, periodic };
+// The kinds of stage a test program is made of (docs/model.md section 5.4).
+enum class StageKind { compaction, shear, vibration, rest };
 
 template <class T>
 struct ChoiceNames;
@@ -82,6 +84,12 @@ struct ChoiceNames<Boundary> {
 template <>
 struct ChoiceNames<ContactLaw> {
   static constexpr std::array<std::string_view, 2> names{"linear", "hertz_mindlin"};
+};
+
+template <>
+struct ChoiceNames<StageKind> {
+  static constexpr std::array<std::string_view, 4> names{"compaction", "shear", "vibration",
+                                                         "rest"};
 };
 
 // An enum class with names.

@@ -238,7 +238,87 @@ toml::table override_value(const std::string& text) {
   return bare;
 }
 
+// A stage key's value as TOML text, for its stage to apply.
+std::string stage_value_text(const toml::node& node, const std::string& where,
+                             std::string_view name) {
+  if (const auto* v = node.as_floating_point()) return toml_value(v->get());
+  if (const auto* v = node.as_integer()) return toml_value(v->get());
+  if (const auto* v = node.as_boolean()) return toml_value(v->get());
+  if (const auto* v = node.as_string()) return toml_value(std::string(v->get()));
+  throw ConfigError(fmt::format("{}: key '{}' must be a number, a string or a boolean, got {}",
+                                where, name, type_name(node)));
+}
+
+// The [[stage]] tables, in order: each its kind and its keys as written
+// (test_program.cpp checks them against the kind).
+std::vector<StageSpec> read_stages(const toml::node& node, const std::string& source_name,
+                                   const std::string& where) {
+  const toml::array* list = node.as_array();
+  if (list == nullptr || !list->is_array_of_tables())
+    throw ConfigError(fmt::format(
+        "{}: key 'stage' must be a list of tables ([[stage]] with kind = ...), got {}", where,
+        type_name(node)));
+  std::vector<StageSpec> stages;
+  for (const toml::node& element : *list) {
+    const toml::table& table = *element.as_table();
+    StageSpec stage;
+    stage.where = fmt::format("{}:{}", source_name, table.source().begin.line);
+    const std::string label = fmt::format("{}: stage {}", stage.where, stages.size() + 1);
+    const toml::node* kind = table.get("kind");
+    if (kind == nullptr)
+      throw ConfigError(fmt::format("{}: a stage needs its kind, one of {}", label,
+                                    choice_list<StageKind>()));
+    const auto* name = kind->as_string();
+    const auto parsed = name ? choice_named<StageKind>(name->get()) : std::nullopt;
+    if (!parsed)
+      throw ConfigError(fmt::format("{}: kind = {} must be {}", label,
+                                    name ? toml_value(std::string(name->get())) : type_name(*kind),
+                                    choice_list<StageKind>()));
+    stage.kind = *parsed;
+    for (auto&& [key, value] : table) {
+      if (key.str() == "kind") continue;
+      const std::string key_where = fmt::format("{}:{}", source_name, key.source().begin.line);
+      stage.keys.push_back({std::string(key.str()),
+                            stage_value_text(value, key_where, key.str()), key_where});
+    }
+    stages.push_back(std::move(stage));
+  }
+  return stages;
+}
+
+// `--set stage.K.name=value`: the key of the program's K-th stage, set or
+// replaced (test_program.cpp checks it against the stage's kind).
+void apply_stage_setting(Config& config, const Setting& s) {
+  const std::string_view rest = std::string_view(s.key).substr(std::string_view("stage.").size());
+  const auto dot = rest.find('.');
+  std::size_t index = 0;
+  const std::string number(rest.substr(0, dot));
+  const bool numbered = !number.empty() && number.find_first_not_of("0123456789") ==
+                                               std::string::npos;
+  if (numbered) index = std::stoul(number);
+  if (dot == std::string_view::npos || !numbered || index == 0)
+    throw ConfigError(fmt::format("{}: a stage's key is stage.K.name, K from 1", s.where));
+  if (index > config.stages.size())
+    throw ConfigError(fmt::format("{}: there is no stage {}: the test program has {} stage{}",
+                                  s.where, index, config.stages.size(),
+                                  config.stages.size() == 1 ? "" : "s"));
+  const std::string name(rest.substr(dot + 1));
+  StageSpec& stage = config.stages[index - 1];
+  const toml::table value = override_value(s.value);
+  StageSpec::Key key{name, stage_value_text(*value.get("v"), s.where, name), s.where};
+  if (name == "kind")
+    throw ConfigError(fmt::format("{}: a stage's kind is its own: give another [[stage]] list",
+                                  s.where));
+  const auto existing = std::find_if(stage.keys.begin(), stage.keys.end(),
+                                     [&](const StageSpec::Key& k) { return k.name == name; });
+  if (existing != stage.keys.end())
+    *existing = key;
+  else
+    stage.keys.push_back(key);
+}
+
 void apply_setting(Config& config, const Setting& s, Origins& origins) {
+  if (s.key.starts_with("stage.")) return apply_stage_setting(config, s);
   const toml::table value = override_value(s.value);
   if (!set_key(config, s.key, *value.get("v"), s.where)) throw unknown_key(s.where, s.key);
   origins[s.key] = s.where;
@@ -274,6 +354,10 @@ Config read_config(const std::string& toml_text, const std::string& source_name,
   for (auto&& [section_key, section_node] : root) {
     const std::string section(section_key.str());
     const std::string where = fmt::format("{}:{}", source_name, section_key.source().begin.line);
+    if (section == "stage") {
+      config.stages = read_stages(section_node, source_name, where);
+      continue;
+    }
     if (!is_section(section)) throw unknown_key(where, section);
     const toml::table* table = section_node.as_table();
     if (table == nullptr) {

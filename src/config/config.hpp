@@ -28,6 +28,24 @@ struct LengthOrAuto {
   bool operator==(double v) const { return !automatic && value == v; }
 };
 
+// One stage of a test program ([[stage]] in TOML): its kind and the keys
+// it sets, by their names in the stage ("amplitude"), with their values as
+// TOML text. They override the sections' keys for this stage alone
+// (config/test_program.hpp says which a kind takes).
+struct StageSpec {
+  struct Key {
+    std::string name, value;
+    std::string where;  // "file.toml:14", "--set stage.3.amplitude=1": for messages
+    bool operator==(const Key& other) const { return name == other.name && value == other.value; }
+  };
+  StageKind kind = StageKind::compaction;
+  std::vector<Key> keys;
+  std::string where;  // where the stage was given ("file.toml:12")
+  bool operator==(const StageSpec& other) const {
+    return kind == other.kind && keys == other.keys;
+  }
+};
+
 struct Config {
   struct Particles {
     std::int64_t count = 1200;
@@ -181,6 +199,10 @@ struct Config {
     std::int64_t seed = 1;
     bool operator==(const Random&) const = default;
   } random;
+
+  // The test program, in order; empty: the reference's compaction, shear
+  // to point A and vibration (or shear past A) of the sections' keys.
+  std::vector<StageSpec> stages;
 
   // Exact, field by field: a config read back from to_toml must compare equal.
   bool operator==(const Config&) const = default;

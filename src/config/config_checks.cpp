@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "config/key_registry.hpp"
+#include "config/test_program.hpp"
 
 namespace vt::config_keys {
 
@@ -136,6 +137,7 @@ void validate_config(const Config& config, const std::string& source, const Orig
   check_contact_law(config, where);
   check_boundary(config, where);
   check_vibration(config, where);
+  if (!config.stages.empty()) plan_program(config);  // each stage's keys, checked as it is planned
 }
 
 }  // namespace vt::config_keys

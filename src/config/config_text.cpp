@@ -59,6 +59,19 @@ std::string cell(std::string_view text) {
   return escaped;
 }
 
+// The test program's keys as key_values has them: stage.K.kind, then the
+// stage's own keys as written.
+std::vector<std::pair<std::string, std::string>> stage_key_values(const Config& config) {
+  std::vector<std::pair<std::string, std::string>> result;
+  for (std::size_t k = 0; k < config.stages.size(); ++k) {
+    const StageSpec& stage = config.stages[k];
+    result.emplace_back(fmt::format("stage.{}.kind", k + 1), toml_value(stage.kind));
+    for (const StageSpec::Key& key : stage.keys)
+      result.emplace_back(fmt::format("stage.{}.{}", k + 1, key.name), key.value);
+  }
+  return result;
+}
+
 }  // namespace
 
 std::string to_toml(const Config& config) {
@@ -79,6 +92,10 @@ std::string to_toml(const Config& config) {
     const std::string unit = key.unit.empty() ? "" : fmt::format("[{}] ", key.unit);
     text += fmt::format("{:<{}}  # {}{}\n", assignment, width, unit, key.description);
   });
+  for (const StageSpec& stage : config.stages) {
+    text += fmt::format("\n[[stage]]\nkind = {}\n", toml_value(stage.kind));
+    for (const StageSpec::Key& key : stage.keys) text += fmt::format("{} = {}\n", key.name, key.value);
+  }
   return text;
 }
 
@@ -87,6 +104,7 @@ std::vector<std::pair<std::string, std::string>> key_values(const Config& config
   for_each_key(config, [&](const KeyInfo& key, const auto& field) {
     result.emplace_back(std::string(key.name), toml_value(field));
   });
+  for (auto& entry : stage_key_values(config)) result.push_back(std::move(entry));
   return result;
 }
 
@@ -106,6 +124,8 @@ std::string describe(const Config& config) {
     text += fmt::format("{:<{}} = {:<{}} {:<{}}  {}\n", key.name, name_width, toml_value(field),
                         value_width, unit, unit_width, key.description);
   });
+  for (const auto& [name, value] : stage_key_values(config))
+    text += fmt::format("{:<{}} = {}\n", name, name_width, value);
   return text;
 }
 

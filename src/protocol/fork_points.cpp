@@ -1,6 +1,8 @@
 #include "protocol/fork_points.hpp"
 
 #include <algorithm>
+#include <map>
+#include <set>
 
 #include <fmt/format.h>
 
@@ -57,40 +59,110 @@ const char* point_name(ProtocolPoint point) {
   return "?";
 }
 
-ProtocolPoint matters_from(std::string_view key) {
+namespace {
+
+// "stage.K.name": K, from 1; 0 for any other key.
+std::size_t stage_number(std::string_view key) {
+  if (!key.starts_with("stage.")) return 0;
+  key.remove_prefix(6);
+  std::size_t number = 0;
+  for (const char c : key.substr(0, key.find('.'))) {
+    if (c < '0' || c > '9') return 0;
+    number = number * 10 + static_cast<std::size_t>(c - '0');
+  }
+  return number;
+}
+
+// The last fork point before the program's stage `index` (from 0) begins:
+// the end of the compaction, or point A once the first shear is behind it.
+ProtocolPoint point_before_stage(const std::vector<PlannedStage>& program, std::size_t index) {
+  if (index == 0) return ProtocolPoint::Start;
+  if (index >= 2 && program[1].ends_at_point_a) return ProtocolPoint::PointA;
+  return ProtocolPoint::EndOfCompaction;
+}
+
+}  // namespace
+
+ProtocolPoint matters_from(std::string_view key, const Config& config) {
+  ProtocolPoint from = ProtocolPoint::Start;
   for (const KeyRule& rule : kKeyRules)
-    if (rule_matches(rule, key)) return rule.from;
-  return ProtocolPoint::Start;
+    if (rule_matches(rule, key)) {
+      from = rule.from;
+      break;
+    }
+  if (config.stages.empty() || from == ProtocolPoint::Never) return from;
+  // A [[stage]] list: a stage's own key matters from that stage's start, a
+  // vibration key from the first vibration's.
+  const std::vector<PlannedStage> program = plan_program(config);
+  if (const std::size_t number = stage_number(key); number > 0)
+    return point_before_stage(program, std::min(number - 1, program.size()));
+  if (key.starts_with("vibration.")) {
+    const auto first = std::find_if(program.begin(), program.end(), [](const PlannedStage& s) {
+      return s.kind == StageKind::vibration;
+    });
+    return point_before_stage(program, static_cast<std::size_t>(first - program.begin()));
+  }
+  return std::min(from, ProtocolPoint::EndOfCompaction);
 }
 
 ProtocolPoint state_point(const ProtocolState& state) {
-  if (state.stage == Stage::Compaction)
+  if (state.stage_index == 0)
     return state.next_stage_pending ? ProtocolPoint::EndOfCompaction
                                     : ProtocolPoint::DuringCompaction;
-  if (state.stage == Stage::Shear && !state.past_point_a)
+  if (state.stage_index == 1 && state.stage == Stage::Shear && !state.past_point_a)
     return state.next_stage_pending ? ProtocolPoint::PointA : ProtocolPoint::DuringShear;
   return ProtocolPoint::DuringFinalStage;
 }
 
-ProtocolPoint shared_fork_point(const std::vector<std::string>& keys) {
+ProtocolPoint shared_fork_point(const std::vector<std::string>& keys, const Config& config) {
   for (const ProtocolPoint point : kForkPoints)
     if (std::all_of(keys.begin(), keys.end(),
-                    [&](const std::string& key) { return point <= matters_from(key); }))
+                    [&](const std::string& key) { return point <= matters_from(key, config); }))
       return point;
   return ProtocolPoint::Start;
 }
 
+Config through_point_a(const Config& config) {
+  Config c = config;
+  if (c.stages.empty()) {
+    c.vibration.enabled = false;
+  } else {
+    const auto first_shear = std::find_if(c.stages.begin(), c.stages.end(), [](const StageSpec& s) {
+      return s.kind == StageKind::shear;
+    });
+    c.stages.erase(first_shear == c.stages.end() ? first_shear : first_shear + 1, c.stages.end());
+  }
+  return c;
+}
+
 void check_fork_config(const Config& saved, const Config& wanted, const ProtocolState& state) {
   const ProtocolPoint point = state_point(state);
-  const auto before = key_values(saved);
-  const auto after = key_values(wanted);
-  for (std::size_t k = 0; k < before.size(); ++k)
-    if (before[k].second != after[k].second && point > matters_from(before[k].first))
+  // A stage not yet begun may still change: its own keys, or a stage added.
+  const auto next_stage = static_cast<std::size_t>(state.stage_index) +
+                          (state.next_stage_pending ? 1 : 0);
+  const auto may_change = [&](const std::string& key) {
+    if (const std::size_t number = stage_number(key); number > 0) return number > next_stage;
+    return point <= matters_from(key, saved);
+  };
+  std::map<std::string, std::string> before, after;
+  for (auto& [key, value] : key_values(saved)) before[key] = value;
+  for (auto& [key, value] : key_values(wanted)) after[key] = value;
+  std::set<std::string> keys;
+  for (const auto& entry : before) keys.insert(entry.first);
+  for (const auto& entry : after) keys.insert(entry.first);
+  const auto value_of = [](const std::map<std::string, std::string>& values, const std::string& key) {
+    const auto found = values.find(key);
+    return found == values.end() ? std::string("(not set)") : found->second;
+  };
+  for (const std::string& key : keys) {
+    const std::string was = value_of(before, key), is = value_of(after, key);
+    if (was != is && !may_change(key))
       throw ConfigError(fmt::format(
           "{} = {} differs from the checkpoint's {} = {}, and it cannot change after the state "
-          "was saved ({}); only {} may",
-          before[k].first, after[k].second, before[k].first, before[k].second, point_name(point),
-          allowed_keys(point)));
+          "was saved ({}); only {}{} may",
+          key, is, key, was, point_name(point), allowed_keys(point),
+          saved.stages.empty() && wanted.stages.empty() ? "" : " and the keys of stages not begun"));
+  }
 }
 
 }  // namespace vt

@@ -26,8 +26,9 @@ enum class ProtocolPoint {
 
 const char* point_name(ProtocolPoint point);
 
-// The point from which `key` (a registry key, "section.field") matters.
-ProtocolPoint matters_from(std::string_view key);
+// The point from which `key` (a registry key, "section.field", or a stage's,
+// "stage.K.name") matters in a run of `config`'s test program.
+ProtocolPoint matters_from(std::string_view key, const Config& config);
 
 // The point a saved protocol state is at.
 ProtocolPoint state_point(const ProtocolState& state);
@@ -36,9 +37,13 @@ ProtocolPoint state_point(const ProtocolState& state);
 inline constexpr ProtocolPoint kForkPoints[] = {ProtocolPoint::PointA,
                                                 ProtocolPoint::EndOfCompaction};
 
-// The deepest stage-end state that configs differing only in `keys` share,
-// or Start when they share none.
-ProtocolPoint shared_fork_point(const std::vector<std::string>& keys);
+// The deepest stage-end state that configs like `config` differing only in
+// `keys` share, or Start when they share none.
+ProtocolPoint shared_fork_point(const std::vector<std::string>& keys, const Config& config);
+
+// `config` run only as far as point A: the reference's shear continued
+// past A instead of vibrating, a [[stage]] list cut after its first shear.
+Config through_point_a(const Config& config);
 
 // Throws ConfigError naming the first key that differs between the saved
 // and the wanted config but no longer may at the saved state.

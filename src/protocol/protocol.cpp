@@ -17,26 +17,56 @@ const char* stage_name(Stage stage) {
     case Stage::Compaction: return "compaction";
     case Stage::Shear: return "shear";
     case Stage::Vibration: return "vibration";
+    case Stage::Rest: return "rest";
   }
   return "?";
 }
 
+std::int64_t reference_stage_index(const ProtocolState& state) {
+  if (state.stage == Stage::Compaction) return 0;
+  return state.stage == Stage::Shear && !state.past_point_a ? 1 : 2;
+}
+
+namespace {
+
+Stage stage_of(StageKind kind) {
+  switch (kind) {
+    case StageKind::compaction: return Stage::Compaction;
+    case StageKind::shear: return Stage::Shear;
+    case StageKind::vibration: return Stage::Vibration;
+    case StageKind::rest: return Stage::Rest;
+  }
+  return Stage::Compaction;
+}
+
+double axial_rate_of(const Config& config, const Particles& particles) {
+  return shear_strain_rate(config, inertial_radius(config, particles));
+}
+
+}  // namespace
+
 Protocol::Protocol(const Config& config, Simulation& sim)
-    : config_(config),
-      sim_(sim),
-      axial_rate_(shear_strain_rate(config, inertial_radius(config, sim.particles))),
-      vibration_axis_(axis_index(config.vibration.axis)) {
+    : config_(config), sim_(sim), program_(plan_program(config)) {
   for (int axis = 0; axis < 3; ++axis)
     state.reference_length[static_cast<std::size_t>(axis)] = sim.cell.length(axis);
-  begin_compaction();
+  begin_stage(0);
 }
 
 Protocol::Protocol(const Config& config, Simulation& sim, const ProtocolState& saved)
-    : state(saved),
-      config_(config),
-      sim_(sim),
-      axial_rate_(shear_strain_rate(config, inertial_radius(config, sim.particles))),
-      vibration_axis_(axis_index(config.vibration.axis)) {}
+    : state(saved), config_(config), sim_(sim), program_(plan_program(config)) {
+  if (state.stage_index < 0 || static_cast<std::size_t>(state.stage_index) >= program_.size() ||
+      stage_of(current().kind) != state.stage)
+    throw ConfigError(fmt::format(
+        "the saved state is in stage {} ({}), which this config's test program ({} stages) does "
+        "not have there",
+        state.stage_index + 1, stage_name(state.stage), program_.size()));
+  axial_rate_ = axial_rate_of(current().config, sim.particles);
+}
+
+const PlannedStage& Protocol::upcoming() const {
+  const auto next = static_cast<std::size_t>(state.stage_index) + 1;
+  return state.next_stage_pending && next < program_.size() ? program_[next] : current();
+}
 
 // The spheres' friction of a stage, and the walls' with it under Yade's rule.
 void Protocol::set_friction(double spheres) {
@@ -45,142 +75,156 @@ void Protocol::set_friction(double spheres) {
     sim_.wall_friction = std::min(spheres, config_.cell.wall_friction);
 }
 
-void Protocol::begin_compaction() {
-  state.stage = Stage::Compaction;
+// Every stage sets what it drives: its friction, damping and walls, and
+// the statistics it keeps. A value a stage sets to what it already was
+// leaves the state's bits as they were, so the reference's stages run as
+// they always have.
+void Protocol::begin_stage(std::int64_t index) {
+  const PlannedStage& previous = current();
+  const bool after_point_a = index > 0 && previous.ends_at_point_a;
+  state.stage_index = index;
+  const PlannedStage& stage = current();
+  const Config& c = stage.config;
+  state.stage = stage_of(stage.kind);
   state.stage_start_step = sim_.step;
-  set_friction(config_.particles.compaction_friction);
-  for (Wall& w : sim_.cell.walls) w.mode = WallMode::Stress;
-  sim_.target_stress.fill(config_.compaction.pressure);
-  sim_.strain_increment.fill(0.0);
-}
-
-void Protocol::begin_shear() {
-  state.stage = Stage::Shear;
-  state.stage_start_step = sim_.step;
-  for (int axis = 0; axis < 3; ++axis)
-    state.reference_length[static_cast<std::size_t>(axis)] = sim_.cell.length(axis);
-  // Friction switches on for the existing contacts too: the kernel applies
+  axial_rate_ = axial_rate_of(c, sim_.particles);
+  // The strains count from the end of the compaction.
+  if (index == 1)
+    for (int axis = 0; axis < 3; ++axis)
+      state.reference_length[static_cast<std::size_t>(axis)] = sim_.cell.length(axis);
+  // Friction switches for the existing contacts too: the kernel applies
   // the current coefficient to every slot.
-  set_friction(config_.particles.friction);
-  for (const std::size_t w : {Cell::low_wall(2), Cell::high_wall(2)}) {
-    sim_.cell.walls[w].mode = WallMode::StrainRate;
-    sim_.cell.walls[w].translation = 0.0;
-  }
-  sim_.strain_lag = 0.0;  // the monotonic rate is imposed exactly
-}
-
-void Protocol::begin_final_stage() {
-  state.stage_start_step = sim_.step;
-  state.window_sum = 0.0;
-  state.window_steps = 0;
-  state.window_eps_z_sum = 0.0;
-  state.window_eps_v_sum = 0.0;
-  state.lateral_mean_shear =
-      state.lateral_steps > 0 ? state.lateral_sum / static_cast<double>(state.lateral_steps) : 0.0;
+  set_friction(stage.kind == StageKind::compaction ? c.particles.compaction_friction
+                                                   : c.particles.friction);
+  sim_.local_damping = c.integrator.local_damping;
+  sim_.strain_increment.fill(0.0);
+  if (stage.kind == StageKind::compaction) sim_.target_stress.fill(c.compaction.pressure);
+  // The lateral stresses' means: the first shear's, then the latest stage's.
+  if (after_point_a)
+    state.lateral_mean_shear = state.lateral_steps > 0
+                                   ? state.lateral_sum / static_cast<double>(state.lateral_steps)
+                                   : 0.0;
   state.lateral_sum = 0.0;
   state.lateral_steps = 0;
-  if (config_.vibration.enabled) {
-    state.stage = Stage::Vibration;
-    sim_.strain_lag = config_.vibration.strain_damping;
-    begin_vibration();
-  } else {
-    state.past_point_a = true;
+  if (stage.windowed) {
+    state.window_sum = 0.0;
+    state.window_steps = 0;
+    state.window_eps_z_sum = 0.0;
+    state.window_eps_v_sum = 0.0;
+  }
+  state.past_point_a = stage.kind == StageKind::shear && stage.duration > 0.0;
+  // A shear after a vibration: how far it goes before sigma_z is back at A's.
+  const bool vibrated = std::any_of(program_.begin(), program_.begin() + index,
+                                    [](const PlannedStage& s) { return s.kind == StageKind::vibration; });
+  state.recovering = stage.kind == StageKind::shear && stage.duration == 0.0 && vibrated;
+  state.recovery_from_eps_z = state.recovering ? axial_strain() : 0.0;
+  state.recovery_strain = -1.0;
+  // The monotonic rate is imposed exactly; a vibration may lag as Yade's.
+  sim_.strain_lag = stage.kind == StageKind::vibration ? c.vibration.strain_damping : 0.0;
+  if (stage.kind == StageKind::vibration) {
+    state.vibration_sigma_z = sim_.cell.stress(2);
+    state.stress_amplitude = {};
+  }
+  set_wall_modes();
+}
+
+// Compaction: every pair at P. Shear: the z pair at the shear's rate, the
+// lateral pairs at P. Vibration: the vibrated pair strained (or, in
+// axial_stress mode, the z pair stress-controlled about sigma_z at the
+// vibration's start), the z pair held while another pair vibrates, the
+// others at P. Rest: the z pair held, the lateral pairs at P.
+void Protocol::set_wall_modes() {
+  const PlannedStage& stage = current();
+  const Config::Vibration& vibration = stage.config.vibration;
+  std::array<WallMode, 3> modes{WallMode::Stress, WallMode::Stress, WallMode::Stress};
+  if (stage.kind == StageKind::shear) modes[2] = WallMode::StrainRate;
+  if (stage.kind == StageKind::rest) modes[2] = WallMode::Fixed;
+  if (stage.kind == StageKind::vibration && vibration.mode != VibrationMode::axial_stress) {
+    modes[2] = WallMode::Fixed;
+    modes[static_cast<std::size_t>(axis_index(vibration.axis))] = WallMode::StrainRate;
+  }
+  if (stage.kind == StageKind::vibration && vibration.mode == VibrationMode::axial_stress)
+    sim_.target_stress[2] = state.vibration_sigma_z;
+  for (int axis = 0; axis < 3; ++axis) {
+    const WallMode mode = modes[static_cast<std::size_t>(axis)];
+    for (const std::size_t w : {Cell::low_wall(axis), Cell::high_wall(axis)}) {
+      Wall& wall = sim_.cell.walls[w];
+      if (wall.mode == mode && stage.kind != StageKind::compaction) continue;
+      wall.mode = mode;
+      if (stage.kind != StageKind::compaction) wall.translation = 0.0;  // a fresh servo memory
+    }
   }
 }
 
-// The walls of the vibration. The z walls leave the shear's strain rate:
-// they are stress-controlled about sigma_z at A (axial_stress), or hold
-// their point-A position while another pair vibrates; the other lateral
-// pair keeps P.
-void Protocol::begin_vibration() {
-  sim_.strain_increment[2] = 0.0;
-  auto set_pair = [&](int axis, WallMode mode) {
-    for (const std::size_t w : {Cell::low_wall(axis), Cell::high_wall(axis)}) {
-      sim_.cell.walls[w].mode = mode;
-      sim_.cell.walls[w].translation = 0.0;  // a fresh servo memory
-    }
-  };
-  if (config_.vibration.mode == VibrationMode::axial_stress) {
-    set_pair(2, WallMode::Stress);
-    sim_.target_stress[2] = state.sigma_z_a;
-  } else if (vibration_axis_ != 2) {
-    set_pair(2, WallMode::Fixed);
-    set_pair(vibration_axis_, WallMode::StrainRate);
-  }
+double Protocol::axial_strain() const {
+  return std::log(sim_.cell.length(2) / state.reference_length[2]);
 }
 
 double Protocol::stage_time() const {
   return static_cast<double>(sim_.step - state.stage_start_step) * sim_.dt;
 }
 
-double Protocol::stage_duration() const {
-  switch (state.stage) {
-    case Stage::Shear:
-      return state.past_point_a ? config_.vibration.duration
-                                : config_.shear.axial_strain / axial_rate_;
-    case Stage::Vibration: return config_.vibration.duration;
-    default: return -1.0;
-  }
-}
-
 double Protocol::progress() const {
   if (state.finished) return 1.0;
-  if (state.stage == Stage::Shear && !state.past_point_a)
-    return std::clamp(-std::log(sim_.cell.length(2) / state.reference_length[2]) /
-                          config_.shear.axial_strain, 0.0, 1.0);
-  const double duration = stage_duration();
-  return duration > 0.0 ? std::clamp(stage_time() / duration, 0.0, 1.0) : -1.0;
+  const PlannedStage& stage = current();
+  if (stage.kind == StageKind::shear && stage.duration == 0.0) {
+    // From where this shear began to its target.
+    const double target = stage.config.shear.axial_strain;
+    const double from = state.recovering ? -state.recovery_from_eps_z : 0.0;
+    return std::clamp((-axial_strain() - from) / (target - from), 0.0, 1.0);
+  }
+  return stage.duration > 0.0 ? std::clamp(stage_time() / stage.duration, 0.0, 1.0) : -1.0;
 }
 
 bool Protocol::advance() {
   if (state.next_stage_pending) {
     state.next_stage_pending = false;
-    if (state.stage == Stage::Compaction)
-      begin_shear();
-    else
-      begin_final_stage();
+    begin_stage(state.stage_index + 1);
   }
   set_strain_increment();
   sim_.servo.max_velocity = stage_max_velocity();
   sim_.advance_one_step();
-  if (state.stage == Stage::Compaction) return compaction_ended();
-  if (state.stage == Stage::Vibration && config_.vibration.mode == VibrationMode::axial_stress)
+  const PlannedStage& stage = current();
+  if (stage.kind == StageKind::compaction) return compaction_ended();
+  if (stage.kind == StageKind::vibration &&
+      stage.config.vibration.mode == VibrationMode::axial_stress)
     track_stress_amplitude();
   state.lateral_sum += 0.5 * (sim_.cell.stress(0) + sim_.cell.stress(1));
   ++state.lateral_steps;
-  return state.stage == Stage::Vibration || state.past_point_a ? final_stage_ended()
-                                                               : point_a_reached();
+  return stage.kind == StageKind::shear && stage.duration == 0.0 ? shear_target_reached()
+                                                                 : timed_stage_ended();
 }
 
 double Protocol::stage_max_velocity() const {
-  double stage = state.approaching ? config_.compaction.approach_max_velocity
-                                   : config_.compaction.max_velocity;
-  if (state.stage == Stage::Shear) stage = config_.shear.max_velocity;
-  if (state.stage == Stage::Vibration) stage = config_.vibration.max_velocity;
-  return stage > 0.0 ? stage : config_.servo.max_velocity;
+  const Config& c = current().config;
+  double limit = state.approaching ? c.compaction.approach_max_velocity : c.compaction.max_velocity;
+  if (state.stage == Stage::Shear || state.stage == Stage::Rest) limit = c.shear.max_velocity;
+  if (state.stage == Stage::Vibration) limit = c.vibration.max_velocity;
+  return limit > 0.0 ? limit : c.servo.max_velocity;
 }
 
 // The axial strain of this step, integrated exactly over [t, t + dt].
 void Protocol::set_strain_increment() {
   const double dt = sim_.dt;
+  const Config::Vibration& vibration = current().config.vibration;
   if (state.stage == Stage::Shear) {
     sim_.strain_increment[2] = axial_rate_ * dt;
   } else if (state.stage == Stage::Vibration) {
-    const double omega = 2.0 * std::numbers::pi * config_.vibration.frequency;
+    const double omega = 2.0 * std::numbers::pi * vibration.frequency;
     const double t0 = stage_time();
-    if (config_.vibration.mode == VibrationMode::axial_stress) {
+    if (vibration.mode == VibrationMode::axial_stress) {
       // The target at the step's start, where its forces are measured.
-      sim_.target_stress[2] =
-          state.sigma_z_a + state.stress_amplitude.gain * config_.vibration.stress_amplitude *
-                                std::sin(omega * t0);
+      sim_.target_stress[2] = state.vibration_sigma_z + state.stress_amplitude.gain *
+                                                            vibration.stress_amplitude *
+                                                            std::sin(omega * t0);
     } else {
       // A pulse is the law's first period: the step's part of it, exactly.
-      const double period = 1.0 / config_.vibration.frequency;
-      const bool pulse = config_.vibration.mode == VibrationMode::pulse;
+      const double period = 1.0 / vibration.frequency;
+      const bool pulse = vibration.mode == VibrationMode::pulse;
       const double from = pulse ? std::min(t0, period) : t0;
       const double to = pulse ? std::min(t0 + dt, period) : t0 + dt;
-      sim_.strain_increment[static_cast<std::size_t>(vibration_axis_)] =
-          config_.vibration.amplitude / omega * (std::cos(omega * from) - std::cos(omega * to));
+      sim_.strain_increment[static_cast<std::size_t>(axis_index(vibration.axis))] =
+          vibration.amplitude / omega * (std::cos(omega * from) - std::cos(omega * to));
     }
   }
 }
@@ -195,13 +239,14 @@ void Protocol::set_strain_increment() {
 // the specimen's, so the rate a target needs is not known ahead.
 void Protocol::track_stress_amplitude() {
   ProtocolState::StressAmplitude& a = state.stress_amplitude;
-  const double frequency = config_.vibration.frequency;
+  const Config::Vibration& vibration = current().config.vibration;
+  const double frequency = vibration.frequency;
   const double t0 = stage_time() - sim_.dt;  // the step's start
   const auto period = static_cast<std::int64_t>(std::floor(t0 * frequency + 1e-9));
   if (period != a.period) {
     const double n = static_cast<double>(a.steps);
     const double delivered = n > 0.0 ? 2.0 / n * std::hypot(a.sin_sum, a.cos_sum) : 0.0;
-    const double asked = config_.vibration.stress_amplitude;
+    const double asked = vibration.stress_amplitude;
     if (delivered > 0.0 && asked > 0.0)
       a.gain = std::clamp(a.gain * asked / delivered, 0.5, 3.0);
     a.period = period;
@@ -209,48 +254,56 @@ void Protocol::track_stress_amplitude() {
     a.steps = 0;
   }
   const double phase = 2.0 * std::numbers::pi * frequency * t0;
-  const double swing = sim_.cell.stress(2) - state.sigma_z_a;
+  const double swing = sim_.cell.stress(2) - state.vibration_sigma_z;
   a.sin_sum += swing * std::sin(phase);
   a.cos_sum += swing * std::cos(phase);
   ++a.steps;
 }
 
 bool Protocol::compaction_ended() {
-  const double pressure = config_.compaction.pressure;
+  const Config::Compaction& compaction = current().config.compaction;
+  const double pressure = compaction.pressure;
   double error = 0.0;
   for (int k = 0; k < 3; ++k)
     error = std::max(error, std::abs(sim_.cell.stress(k) - pressure) / pressure);
   last_stress_error_ = error;
   // Latched, as a script's second stage: the cap stays low to the end.
-  if (config_.compaction.approach_max_velocity > 0.0 && error < config_.compaction.approach_within)
+  if (compaction.approach_max_velocity > 0.0 && error < compaction.approach_within)
     state.approaching = true;
-  if (error < config_.compaction.stress_tolerance) {
+  if (error < compaction.stress_tolerance) {
     const double unbalanced = unbalanced_force(sim_);
-    if (unbalanced < config_.compaction.unbalanced_tolerance) {
+    if (unbalanced < compaction.unbalanced_tolerance) {
       state.compaction_stress_error = error;
       state.compaction_unbalanced = unbalanced;
-      state.next_stage_pending = true;
-      return true;
+      return stage_over();
     }
   }
-  if (stage_time() > config_.compaction.max_time)
+  if (stage_time() > compaction.max_time)
     throw std::runtime_error(fmt::format(
         "compaction did not converge within compaction.max_time = {} s: stress error {:.3g} "
         "(tolerance {}), unbalanced force {:.3g} (tolerance {})",
-        config_.compaction.max_time, error, config_.compaction.stress_tolerance,
-        unbalanced_force(sim_), config_.compaction.unbalanced_tolerance));
+        compaction.max_time, error, compaction.stress_tolerance, unbalanced_force(sim_),
+        compaction.unbalanced_tolerance));
   return false;
 }
 
-bool Protocol::in_point_b_window() const {
-  if (!(state.stage == Stage::Vibration || state.past_point_a)) return false;
-  const double window = config_.vibration.window_periods / config_.vibration.frequency;
-  return stage_time() > stage_duration() - window;
+bool Protocol::stage_over() {
+  if (static_cast<std::size_t>(state.stage_index) + 1 == program_.size())
+    state.finished = true;
+  else
+    state.next_stage_pending = true;
+  return true;
 }
 
-// The window of point B, and the end of the run.
-bool Protocol::final_stage_ended() {
-  const double duration = stage_duration();
+bool Protocol::in_point_b_window() const {
+  const PlannedStage& stage = current();
+  if (!stage.windowed) return false;
+  const double window = stage.config.vibration.window_periods / stage.config.vibration.frequency;
+  return stage_time() > stage.duration - window;
+}
+
+// A vibration's or a rest's end, and the window of a point B.
+bool Protocol::timed_stage_ended() {
   if (in_point_b_window()) {
     state.window_sum += sim_.cell.stress(2);
     ++state.window_steps;
@@ -265,22 +318,24 @@ bool Protocol::final_stage_ended() {
   }
   // Compare step counts, not accumulated times, so the end is exact.
   if (sim_.step - state.stage_start_step >=
-      static_cast<std::int64_t>(std::llround(duration / sim_.dt))) {
-    state.finished = true;
-    return true;
-  }
+      static_cast<std::int64_t>(std::llround(current().duration / sim_.dt)))
+    return stage_over();
   return false;
 }
 
-bool Protocol::point_a_reached() {
-  const double eps_z = std::log(sim_.cell.length(2) / state.reference_length[2]);
-  if (!(-eps_z >= config_.shear.axial_strain)) return false;
-  const Macroscopic d = measure(sim_, state.reference_length, config_.compaction.pressure);
-  state.sigma_z_a = d.stress[2];
-  state.eps_v_a = d.volumetric_strain;
-  state.eps_z_a = eps_z;
-  state.next_stage_pending = true;
-  return true;
+// A shear's target strain; the first shear's end is point A.
+bool Protocol::shear_target_reached() {
+  const double eps_z = axial_strain();
+  if (state.recovering && state.recovery_strain < 0.0 && sim_.cell.stress(2) >= state.sigma_z_a)
+    state.recovery_strain = state.recovery_from_eps_z - eps_z;
+  if (!(-eps_z >= current().config.shear.axial_strain)) return false;
+  if (current().ends_at_point_a) {
+    const Macroscopic d = measure(sim_, state.reference_length, config_.compaction.pressure);
+    state.sigma_z_a = d.stress[2];
+    state.eps_v_a = d.volumetric_strain;
+    state.eps_z_a = eps_z;
+  }
+  return stage_over();
 }
 
 }  // namespace vt

@@ -12,12 +12,22 @@
 
 namespace vt {
 
+// The axial stress and the strains at a point of a stage: Pa, ln(l / L).
+struct StagePoint {
+  double sigma_z = NAN, eps_z = NAN, eps_v = NAN;
+};
+
 struct StageRecord {
   std::string name;
   std::int64_t steps = 0;
   double sim_seconds = 0.0;
   double wall_seconds = 0.0;
   EnergyBalance energy;                  // the ledger at the stage's end
+  // A [[stage]] list's stage (NaN in the reference's, whose summary has A
+  // and B): its end, a windowed stage's window means (its point B), and a
+  // shear after a vibration's strain to bring sigma_z back to A's.
+  StagePoint end{}, window{};
+  double recovery_strain = NAN;
 };
 
 struct RunRecord {

@@ -1,5 +1,6 @@
 #include "run/detail/run_loop.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -19,11 +20,16 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-// The named checkpoint written when a stage ends.
-std::string stage_checkpoint_name(const std::string& stage) {
-  if (stage == "compaction") return "end-compaction";
-  if (stage == "shear") return "point-A";
-  return "final";
+// The named checkpoint written when a stage ends: end-compaction,
+// point-A, final, and end-<label> between them ("end-vibration-2").
+std::string stage_checkpoint_name(const Protocol& protocol) {
+  const PlannedStage& stage = protocol.current();
+  if (protocol.finished()) return "final";
+  if (stage.kind == StageKind::compaction) return "end-compaction";
+  if (stage.ends_at_point_a) return "point-A";
+  std::string name = "end-" + stage.label;
+  std::replace(name.begin(), name.end(), ' ', '-');
+  return name;
 }
 
 // Adds the wall time of whatever it scopes to the step's output stage.
@@ -127,7 +133,7 @@ Observation RunLoop::sample() {
   outputs_.sample(sim_, o);
   const auto values = network_values(o.network);
   const auto field = field_values(o.field);
-  if (st.stage == Stage::Shear && st.next_stage_pending && !st.past_point_a) {
+  if (protocol_.current().ends_at_point_a && (st.next_stage_pending || st.finished)) {
     record_.network_at_a.clear();
     for (const auto& [name, value] : values) record_.network_at_a.push_back(value);
     record_.field_at_a.clear();
@@ -147,7 +153,7 @@ Observation RunLoop::sample() {
   const auto axis = static_cast<std::size_t>(protocol_.vibration_axis());
   if (st.stage == Stage::Vibration)
     if (const auto period = add_period_sample(
-            record_.period, config_.vibration.frequency,
+            record_.period, protocol_.current().config.vibration.frequency,
             static_cast<double>(st.stage_start_step) * sim_.dt,
             {o.t, o.macro.stress[axis], o.macro.strain[axis], o.macro.volumetric_strain,
              o.network.sliding_fraction, o.network.contacts.anisotropy,
@@ -164,6 +170,16 @@ void RunLoop::end_stage(const std::string& label) {
   record_.stages.push_back({label, steps, static_cast<double>(steps) * sim_.dt,
                             record_.stage_wall_seconds + seconds_since(stage_start_),
                             last_.energy});
+  if (!config_.stages.empty()) record_stage_points(record_.stages.back());
+  // A windowed stage's statistics are its own: a second vibration's
+  // periods and point B do not mix with the first's.
+  if (!protocol_.finished() && protocol_.upcoming().windowed) {
+    record_.period = {};
+    record_.settled = {};
+    record_.network_window_sum.clear();
+    record_.field_window_sum.clear();
+    record_.network_window_samples = 0;
+  }
   record_.stage_first_step = sim_.step;
   record_.stage_wall_seconds = 0.0;
   stage_start_ = Clock::now();
@@ -171,8 +187,20 @@ void RunLoop::end_stage(const std::string& label) {
     options_.progress->end(fmt::format("{} steps", steps));
     if (!protocol_.finished()) options_.progress->begin(stage_label());
   }
-  checkpoint(stage_checkpoint_name(label));
+  checkpoint(stage_checkpoint_name(protocol_));
   tuner_.stage_changed();
+}
+
+// The ended stage's end, window and recovery, as the test program's
+// analysis names its points by stage.
+void RunLoop::record_stage_points(StageRecord& stage) const {
+  const ProtocolState& st = protocol_.state;
+  stage.end = {last_.macro.stress[2], last_.macro.strain[2], last_.macro.volumetric_strain};
+  if (protocol_.current().windowed && st.window_steps > 0) {
+    const auto n = static_cast<double>(st.window_steps);
+    stage.window = {st.window_sum / n, st.window_eps_z_sum / n, st.window_eps_v_sum / n};
+  }
+  if (st.recovering) stage.recovery_strain = st.recovery_strain >= 0.0 ? st.recovery_strain : INFINITY;
 }
 
 void RunLoop::report_progress() {
@@ -253,14 +281,6 @@ RunRecord RunLoop::record_now() const {
 
 double RunLoop::session_seconds() const { return seconds_since(session_start_); }
 
-std::string RunLoop::stage_label() const {
-  const ProtocolState& st = protocol_.state;
-  if (st.next_stage_pending) {
-    if (st.stage == Stage::Compaction) return "shear";
-    return config_.vibration.enabled ? "vibration" : "shear past A";
-  }
-  if (st.past_point_a) return "shear past A";
-  return stage_name(st.stage);
-}
+std::string RunLoop::stage_label() const { return protocol_.upcoming().label; }
 
 }  // namespace vt

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include "config/test_program.hpp"
 #include "observe/macroscopic.hpp"
 #include "run/detail/observation.hpp"
 
@@ -85,8 +86,13 @@ RunSummary summarize_progress(const Config& config, const Simulation& sim,
   summary.dt = sim.dt;
   summary.threads = omp_get_max_threads();
   summary.rolling = sim.material.rolling_friction > 0.0;
-  summary.vibration = config.vibration.enabled;
+  const std::vector<PlannedStage> program = plan_program(config);
+  summary.vibration = std::any_of(program.begin(), program.end(), [](const PlannedStage& s) {
+    return s.kind == StageKind::vibration;
+  });
   summary.stages = record.stages;
+  summary.stage_list = !config.stages.empty();
+  summary.pressure = config.compaction.pressure;
   summary.total_steps = sim.step;
   summary.wall_seconds = wall_seconds;
   summary.neighbor_builds = sim.neighbors.builds();
@@ -107,8 +113,12 @@ RunSummary summarize_completed(const Config& config, const Simulation& sim,
   summary.eps_v_a = st.eps_v_a;
   summary.sigma_z_b =
       st.window_sum / static_cast<double>(std::max<std::int64_t>(1, st.window_steps));
-  summary.eps_v_b = measure(sim, st.reference_length, pressure).volumetric_strain;
   const double window_steps = static_cast<double>(std::max<std::int64_t>(1, st.window_steps));
+  // A stage list's B is its last vibration's window, which later stages
+  // (a shear resumed, a rest) leave as it was.
+  summary.eps_v_b = config.stages.empty()
+                        ? measure(sim, st.reference_length, pressure).volumetric_strain
+                        : st.window_eps_v_sum / window_steps;
   summary.permanent_axial_strain = st.window_eps_z_sum / window_steps - st.eps_z_a;
   summary.permanent_volumetric_strain = st.window_eps_v_sum / window_steps - st.eps_v_a;
   summary.phi_a_deg = degrees(friction_angle(summary.sigma_z_a, pressure));
@@ -133,11 +143,17 @@ RunSummary summarize_completed(const Config& config, const Simulation& sim,
   const auto field = field_values(FieldVariables{});
   summary.field_a = named(field, record.field_at_a, 1.0, NAN);
   summary.field_b = named(field, record.field_window_sum, per_sample, NAN);
-  if (config.vibration.enabled) {
+  // The last vibration's: the one point B and the settled periods are of.
+  const std::vector<PlannedStage> program = plan_program(config);
+  const auto last_vibration = std::find_if(program.rbegin(), program.rend(), [](const PlannedStage& s) {
+    return s.kind == StageKind::vibration;
+  });
+  if (last_vibration != program.rend()) {
     const auto contact_strain =
         std::find_if(summary.field_a.begin(), summary.field_a.end(),
                      [](const auto& entry) { return entry.first == "contact_strain"; });
-    summary.vibrated = vibration_variables(config, sim, record, contact_strain->second);
+    summary.vibrated =
+        vibration_variables(last_vibration->config, sim, record, contact_strain->second);
   }
   return summary;
 }
@@ -157,10 +173,28 @@ double RunSummary::particle_steps_per_second() const {
 
 Json RunSummary::to_json() const {
   Json stages_json = Json::object();
-  for (const StageRecord& s : stages)
-    stages_json[s.name] = {{"steps", s.steps},
-                           {"sim_seconds", s.sim_seconds},
-                           {"wall_seconds", s.wall_seconds}};
+  Json program = Json::array();
+  for (const StageRecord& s : stages) {
+    Json& entry = stages_json[s.name] = {{"steps", s.steps},
+                                         {"sim_seconds", s.sim_seconds},
+                                         {"wall_seconds", s.wall_seconds}};
+    if (!stage_list) continue;
+    // A stage list's analysis names its points by stage: each stage's end,
+    // a vibration's windowed point B, a resumed shear's recovery.
+    program.push_back(s.name);
+    const auto point = [&](const StagePoint& p, const char* suffix) {
+      entry[std::string("sigma_z_") + suffix] = p.sigma_z;
+      entry[std::string("phi_") + suffix + "_deg"] = degrees(friction_angle(p.sigma_z, pressure));
+      entry[std::string("eps_z_") + suffix] = p.eps_z;
+      entry[std::string("eps_v_") + suffix] = p.eps_v;
+    };
+    point(s.end, "end");
+    if (!std::isnan(s.window.sigma_z)) point(s.window, "B");
+    // Null: the shear ended before sigma_z was back at A's.
+    if (!std::isnan(s.recovery_strain))
+      entry["recovery_strain"] =
+          std::isfinite(s.recovery_strain) ? Json(s.recovery_strain) : Json(nullptr);
+  }
   Json j;
   j["status"] = status;
   if (!error.empty()) j["error"] = error;
@@ -190,6 +224,7 @@ Json RunSummary::to_json() const {
   j["lateral_stress_mean_shear"] = lateral_stress_shear;
   j["lateral_stress_mean_final"] = lateral_stress_final;
   j["stages"] = stages_json;
+  if (stage_list) j["program"] = program;
   for (const auto& [point, values] : {std::pair{"_A", &network_a}, std::pair{"_B", &network_b},
                                       std::pair{"_A", &field_a}, std::pair{"_B", &field_b}})
     for (const auto& [name, value] : *values) j[name + point] = value;

@@ -34,6 +34,8 @@ struct RunSummary {
   double permanent_axial_strain = 0, permanent_volumetric_strain = 0;
   GrainStatistics grains;               // of the spheres made
   std::vector<StageRecord> stages;
+  bool stage_list = false;              // a [[stage]] list: its stages' points are reported
+  double pressure = 0.0;                // P, Pa, for the stages' friction angles
   // The contact network at A and as window means at B (network_values),
   // and the field's variables (field_values; NaN where a checkpoint of an
   // older version did not record them).

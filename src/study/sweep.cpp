@@ -52,14 +52,13 @@ std::vector<std::string> Sweep::key_names() const {
 Config Sweep::base_config(std::int64_t seed) const {
   Config c = base;
   c.random.seed = seed;
-  if (fork_point == ProtocolPoint::PointA) c.vibration.enabled = false;
-  return c;
+  return fork_point == ProtocolPoint::PointA ? through_point_a(c) : c;
 }
 
 bool Sweep::shares_point_a() const {
   if (fork_point != ProtocolPoint::EndOfCompaction) return false;
   for (const SweepKey& key : keys)
-    if (matters_from(key.name) >= ProtocolPoint::PointA) return true;
+    if (matters_from(key.name, base) >= ProtocolPoint::PointA) return true;
   return false;
 }
 
@@ -67,10 +66,8 @@ Config Sweep::shear_config(const SweepCase& sc) const {
   std::vector<Setting> settings = fixed;
   settings.push_back({"random.seed", std::to_string(sc.seed), path + ": sweep.seeds"});
   for (const Setting& s : sc.values)
-    if (matters_from(s.key) < ProtocolPoint::PointA) settings.push_back(s);
-  Config config = apply_settings(base, settings);
-  config.vibration.enabled = false;
-  return config;
+    if (matters_from(s.key, base) < ProtocolPoint::PointA) settings.push_back(s);
+  return through_point_a(apply_settings(base, settings));
 }
 
 Config Sweep::case_config(const SweepCase& sc) const {

@@ -368,7 +368,7 @@ Sweep load_sweep(const std::string& path) {
   number_cases(reader, sweep, key_places(reader, sweep));
   std::vector<std::string> varied = sweep.key_names();
   if (sweep.strain_amplitude) varied.emplace_back("vibration.amplitude");
-  sweep.fork_point = shared_fork_point(varied);
+  sweep.fork_point = shared_fork_point(varied, sweep.base);
   return sweep;
 }
 

@@ -52,24 +52,25 @@ void expect_standalone_bits(const ScratchDir& dir, const std::string& out, int k
 
 TEST(SweepForkLevel, EachKeyStartsToMatterAtItsStage) {
   using vt::ProtocolPoint;
-  EXPECT_EQ(vt::shared_fork_point({"vibration.amplitude"}), ProtocolPoint::PointA);
-  EXPECT_EQ(vt::shared_fork_point({"vibration.axis", "output.sample_every"}), ProtocolPoint::PointA);
-  EXPECT_EQ(vt::shared_fork_point({"particles.friction"}), ProtocolPoint::EndOfCompaction);
-  EXPECT_EQ(vt::shared_fork_point({"shear.inertial_number", "vibration.frequency"}),
+  const vt::Config reference;
+  EXPECT_EQ(vt::shared_fork_point({"vibration.amplitude"}, reference), ProtocolPoint::PointA);
+  EXPECT_EQ(vt::shared_fork_point({"vibration.axis", "output.sample_every"}, reference), ProtocolPoint::PointA);
+  EXPECT_EQ(vt::shared_fork_point({"particles.friction"}, reference), ProtocolPoint::EndOfCompaction);
+  EXPECT_EQ(vt::shared_fork_point({"shear.inertial_number", "vibration.frequency"}, reference),
             ProtocolPoint::EndOfCompaction);
-  EXPECT_EQ(vt::shared_fork_point({"compaction.pressure"}), ProtocolPoint::Start);
-  EXPECT_EQ(vt::shared_fork_point({"particles.young", "vibration.amplitude"}), ProtocolPoint::Start);
-  EXPECT_EQ(vt::shared_fork_point({"particles.count"}), ProtocolPoint::Start);
+  EXPECT_EQ(vt::shared_fork_point({"compaction.pressure"}, reference), ProtocolPoint::Start);
+  EXPECT_EQ(vt::shared_fork_point({"particles.young", "vibration.amplitude"}, reference), ProtocolPoint::Start);
+  EXPECT_EQ(vt::shared_fork_point({"particles.count"}, reference), ProtocolPoint::Start);
   // The contact laws act from the first contact: their sweeps fork from the
   // start (the packing itself depends on them).
   for (const char* key : {"particles.contact_law", "particles.restitution", "particles.poisson",
                           "particles.rolling_friction", "particles.rolling_damping",
                           "particles.mindlin_rescale", "cell.wall_poisson"})
-    EXPECT_EQ(vt::shared_fork_point({key, "vibration.amplitude"}), ProtocolPoint::Start) << key;
+    EXPECT_EQ(vt::shared_fork_point({key, "vibration.amplitude"}, reference), ProtocolPoint::Start) << key;
   // So does the boundary, and the periodic servo's cap (the compaction
   // reads it).
   for (const char* key : {"cell.boundary", "servo.max_strain_rate"})
-    EXPECT_EQ(vt::shared_fork_point({key}), ProtocolPoint::Start) << key;
+    EXPECT_EQ(vt::shared_fork_point({key}, reference), ProtocolPoint::Start) << key;
 }
 
 TEST(SweepForkLevel, AFrictionSweepSharesTheCompactionAndReRunsTheShear) {

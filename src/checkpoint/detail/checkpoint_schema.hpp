@@ -4,7 +4,9 @@
 // that none of them can disagree with another about a field. Internal.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <type_traits>
@@ -125,6 +127,31 @@ template <class Archive, class R> void visit_stage_energies(Archive& ar, R& reco
       for (std::size_t k = 0; k < record.stages.size(); ++k)
         *terms_of(record.stages[k].energy)[t] = values[k];
   }
+}
+
+// The stage records' points: only in a run of a [[stage]] list, whose
+// records have them (a reference run's checkpoint is what it was before).
+template <class Archive, class R> void visit_stage_points(Archive& ar, R& record) {
+  const bool present = std::any_of(record.stages.begin(), record.stages.end(),
+                                   [](const StageRecord& s) { return !std::isnan(s.end.sigma_z); });
+  ar.optional("run/stages/end_sigma_z", present, [&] {
+    const auto fields_of = [](auto& s) {
+      return std::array{&s.end.sigma_z,    &s.end.eps_z,    &s.end.eps_v,  &s.window.sigma_z,
+                        &s.window.eps_z,   &s.window.eps_v, &s.recovery_strain};
+    };
+    static constexpr const char* kNames[] = {
+        "run/stages/end_sigma_z",    "run/stages/end_eps_z",    "run/stages/end_eps_v",
+        "run/stages/window_sigma_z", "run/stages/window_eps_z", "run/stages/window_eps_v",
+        "run/stages/recovery_strain"};
+    for (std::size_t t = 0; t < std::size(kNames); ++t) {
+      std::vector<double> values;
+      for (auto& stage : record.stages) values.push_back(*fields_of(stage)[t]);
+      ar.array(kNames[t], values);
+      ar.require(values.size() == record.stages.size(), "the stage records are inconsistent");
+      if constexpr (!std::is_const_v<R>)
+        for (std::size_t k = 0; k < record.stages.size(); ++k) *fields_of(record.stages[k])[t] = values[k];
+    }
+  });
 }
 
 // What the laws besides the linear one carry, only in a checkpoint of a run
@@ -286,6 +313,19 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
   ar.value("protocol/finished", protocol.finished);
   ar.value("protocol/past_point_a", protocol.past_point_a);
   ar.value("protocol/next_stage_pending", protocol.next_stage_pending);
+  // A [[stage]] list's place, a vibration's mean stress and a shear's
+  // recovery: only where they tell more than the fields above (a state
+  // without them reads as the reference's stages have them, read_parts).
+  ar.optional("protocol/stage_index", protocol.stage_index != reference_stage_index(protocol),
+              [&] { ar.value("protocol/stage_index", protocol.stage_index); });
+  ar.optional("protocol/vibration_sigma_z",
+              protocol.stage == Stage::Vibration && protocol.vibration_sigma_z != protocol.sigma_z_a,
+              [&] { ar.value("protocol/vibration_sigma_z", protocol.vibration_sigma_z); });
+  ar.optional("protocol/recovering", protocol.recovering || protocol.recovery_strain >= 0.0, [&] {
+    ar.value("protocol/recovering", protocol.recovering);
+    ar.value("protocol/recovery_from_eps_z", protocol.recovery_from_eps_z);
+    ar.value("protocol/recovery_strain", protocol.recovery_strain);
+  });
   // Only once set (compaction.approach_max_velocity): a state without it
   // reads as not approaching, and is field for field what it was before.
   ar.optional("protocol/approaching", protocol.approaching,
@@ -363,6 +403,7 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
     ar.array("run/period/inertial_number", record.period.inertial_number);
   });
   visit_law_state(ar, sim, record);
+  visit_stage_points(ar, record);
 }
 
 // The neighbour list's private state goes through a plain struct.
@@ -395,7 +436,11 @@ template <class Archive> CheckpointParts read_parts(Archive& ar) {
   CheckpointParts parts;
   visit_labels(ar, parts.labels);
   Checkpoint& c = parts.checkpoint;
+  c.protocol.stage_index = -1;  // absent: as the reference's stages imply
+  c.protocol.vibration_sigma_z = NAN;
   visit_state(ar, c.sim, c.protocol, c.record, parts.masses);
+  if (c.protocol.stage_index < 0) c.protocol.stage_index = reference_stage_index(c.protocol);
+  if (std::isnan(c.protocol.vibration_sigma_z)) c.protocol.vibration_sigma_z = c.protocol.sigma_z_a;
   visit_neighbors(ar, parts.neighbors);
   return parts;
 }

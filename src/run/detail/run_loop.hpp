@@ -41,6 +41,7 @@ class RunLoop {
   void step();
   Observation sample();
   void end_stage(const std::string& label);
+  void record_stage_points(StageRecord& stage) const;
   void report_progress();
   std::string checkpoint(const std::string& name);
   void record_failure(const std::exception& error);

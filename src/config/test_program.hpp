@@ -1,0 +1,54 @@
+// The test program: the stages a run goes through, in order, each with the
+// config it runs with. A config's [[stage]] list, or the reference's three
+// stages (docs/model.md section 5): compaction, shear to point A, then
+// vibration (or, with vibration.enabled = false, shear continued past A).
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "config/config.hpp"
+
+namespace vt {
+
+struct PlannedStage {
+  StageKind kind = StageKind::compaction;
+  // The sections' keys as this stage has them: the config's, with the
+  // stage's own keys applied (stages empty).
+  Config config;
+  // s: how long a vibration or a rest lasts (a vibration's `periods` over
+  // its frequency), and the reference's shear past A; 0: the stage ends by
+  // its criterion (a compaction's convergence, a shear's target strain).
+  double duration = 0.0;
+  // Its name in records, checkpoints and messages: the kind, numbered from
+  // the second of a kind on ("shear 2"); the reference's "shear past A".
+  std::string label;
+  // Whether its last vibration.window_periods make a point (B): a
+  // vibration, or the reference's shear past A.
+  bool windowed = false;
+  // The first shear ends at point A.
+  bool ends_at_point_a = false;
+  // Where the config gave it ("file.toml:12: stage 3"); empty for the
+  // reference's stages.
+  std::string where{};
+};
+
+// The config's test program, every stage checked (ConfigError naming the
+// stage, its key, the file and the line).
+std::vector<PlannedStage> plan_program(const Config& config);
+
+// The keys a stage of `kind` takes, by their names in the stage, for
+// messages and docs ("amplitude, frequency, ...").
+std::string stage_keys_text(StageKind kind);
+
+// The registry key a stage key sets ("amplitude" of a vibration:
+// "vibration.amplitude"); empty for the stage's own keys (a vibration's
+// `periods`, a rest's `duration`) and for a key the kind does not take.
+std::string_view stage_key_target(StageKind kind, std::string_view name);
+
+// Whether a stage of `kind` takes the key `name`.
+bool stage_takes(StageKind kind, std::string_view name);
+
+}  // namespace vt
