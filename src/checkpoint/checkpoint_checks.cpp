@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "config/test_program.hpp"
 #include "io/checksum.hpp"
 #include "setup/specimen.hpp"
 #include "setup/specimen_checks.hpp"
@@ -19,7 +20,13 @@ namespace {
 
 void check_stage_and_walls(const Checkpoint& c, const std::string& path) {
   const auto stage = static_cast<std::int32_t>(c.protocol.stage);
-  if (stage < 1 || stage > 3) corrupt(path, "unknown stage");
+  if (stage < 1 || stage > 4) corrupt(path, "unknown stage");
+  const std::vector<PlannedStage> program = plan_program(c.config);
+  const std::int64_t index = c.protocol.stage_index;
+  if (index < 0 || index >= static_cast<std::int64_t>(program.size()) ||
+      stage_of(program[static_cast<std::size_t>(index)].kind) != c.protocol.stage)
+    corrupt(path, fmt::format("its stage {} ({}) is not in its config's test program there",
+                              index + 1, stage_name(c.protocol.stage)));
   for (const Wall& w : c.sim.cell.walls)
     if (static_cast<int>(w.mode) > 2) corrupt(path, "unknown wall mode");
 }

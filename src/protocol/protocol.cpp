@@ -27,8 +27,6 @@ std::int64_t reference_stage_index(const ProtocolState& state) {
   return state.stage == Stage::Shear && !state.past_point_a ? 1 : 2;
 }
 
-namespace {
-
 Stage stage_of(StageKind kind) {
   switch (kind) {
     case StageKind::compaction: return Stage::Compaction;
@@ -38,6 +36,8 @@ Stage stage_of(StageKind kind) {
   }
   return Stage::Compaction;
 }
+
+namespace {
 
 double axial_rate_of(const Config& config, const Particles& particles) {
   return shear_strain_rate(config, inertial_radius(config, particles));

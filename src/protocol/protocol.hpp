@@ -19,6 +19,7 @@ namespace vt {
 enum class Stage : std::int32_t { Compaction = 1, Shear = 2, Vibration = 3, Rest = 4 };
 
 const char* stage_name(Stage stage);
+Stage stage_of(StageKind kind);
 
 // Everything the protocol remembers; part of the run's state.
 struct ProtocolState {

@@ -114,11 +114,12 @@ RunSummary summarize_completed(const Config& config, const Simulation& sim,
   summary.sigma_z_b =
       st.window_sum / static_cast<double>(std::max<std::int64_t>(1, st.window_steps));
   const double window_steps = static_cast<double>(std::max<std::int64_t>(1, st.window_steps));
-  // A stage list's B is its last vibration's window, which later stages
-  // (a shear resumed, a rest) leave as it was.
-  summary.eps_v_b = config.stages.empty()
-                        ? measure(sim, st.reference_length, pressure).volumetric_strain
-                        : st.window_eps_v_sum / window_steps;
+  // B is the last windowed stage's (the window later stages of a list
+  // leave as it was), and eps_v there its value at that stage's end.
+  summary.eps_v_b = measure(sim, st.reference_length, pressure).volumetric_strain;
+  const std::vector<PlannedStage> program = plan_program(config);
+  for (std::size_t k = 0; k < record.stages.size() && k < program.size(); ++k)
+    if (program[k].windowed && !config.stages.empty()) summary.eps_v_b = record.stages[k].end.eps_v;
   summary.permanent_axial_strain = st.window_eps_z_sum / window_steps - st.eps_z_a;
   summary.permanent_volumetric_strain = st.window_eps_v_sum / window_steps - st.eps_v_a;
   summary.phi_a_deg = degrees(friction_angle(summary.sigma_z_a, pressure));
@@ -144,7 +145,6 @@ RunSummary summarize_completed(const Config& config, const Simulation& sim,
   summary.field_a = named(field, record.field_at_a, 1.0, NAN);
   summary.field_b = named(field, record.field_window_sum, per_sample, NAN);
   // The last vibration's: the one point B and the settled periods are of.
-  const std::vector<PlannedStage> program = plan_program(config);
   const auto last_vibration = std::find_if(program.rbegin(), program.rend(), [](const PlannedStage& s) {
     return s.kind == StageKind::vibration;
   });

@@ -120,6 +120,7 @@ const char* stage_name(Stage stage) {
 
 struct ReferenceRun {
   std::unique_ptr<ScratchDir> scratch;
+  std::string config = kSmallConfig;
   std::string out;                  // the run directory
   std::vector<std::string> sets;    // --set arguments of the config
   std::string every;                // its --checkpoint-every
@@ -151,7 +152,7 @@ struct ReferenceRun {
   // `run CONFIG SETS... EXTRA...` with the reference's config.
   std::vector<std::string> run_args(const std::string& out_dir,
                                     const std::vector<std::string>& extra) const {
-    std::vector<std::string> args{"run", kSmallConfig};
+    std::vector<std::string> args{"run", config};
     for (const std::string& set : sets) args.insert(args.end(), {"--set", set});
     args.insert(args.end(), {"--out", out_dir, "--threads", "1", "--quiet"});
     args.insert(args.end(), extra.begin(), extra.end());
@@ -162,9 +163,13 @@ struct ReferenceRun {
 std::unique_ptr<ReferenceRun> make_reference(const std::string& tag,
                                              const std::vector<std::string>& sets,
                                              const std::string& every,
-                                             const std::string& keep = "1000") {
+                                             const std::string& keep = "1000",
+                                             const std::string& program = "") {
   auto ref = std::make_unique<ReferenceRun>();
   ref->scratch = std::make_unique<ScratchDir>("ckref_" + tag);
+  // A test program: the small config's sections with `program`'s stages.
+  if (!program.empty())
+    ref->config = ref->scratch->write("program.toml", read_file(kSmallConfig) + program).string();
   ref->out = ref->scratch->file("run");
   ref->sets = sets;
   ref->every = every;
@@ -172,9 +177,11 @@ std::unique_ptr<ReferenceRun> make_reference(const std::string& tag,
                                 ref->run_args(ref->out, {"--checkpoint-every", every, "--keep", keep}),
                                 kRunSeconds);
   if (ref->result.code != 0) return ref;
-  for (const char* name : {"end-compaction.h5", "point-A.h5", "final.h5"})
-    ref->named_steps[name] =
-        inspected_step(*ref->scratch, (fs::path(ref->out) / "checkpoints" / name).string());
+  // Every stage's end: end-compaction, point-A, final, and a program's others.
+  for (const auto& entry : fs::directory_iterator(fs::path(ref->out) / "checkpoints"))
+    if (periodic_step(entry.path()) < 0)
+      ref->named_steps[entry.path().filename().string()] =
+          inspected_step(*ref->scratch, entry.path().string());
   ref->end_compaction_step = ref->named_steps["end-compaction.h5"];
   ref->point_a_step = ref->named_steps["point-A.h5"];
   ref->final_step = ref->named_steps["final.h5"];
@@ -243,6 +250,42 @@ const ReferenceRun& periodic_reference() {
 const ReferenceRun& axial_stress_reference() {
   static const std::unique_ptr<ReferenceRun> ref = make_reference(
       "axial", {"vibration.mode=\"axial_stress\"", "vibration.stress_amplitude=1e4"}, "1000steps");
+  return *ref;
+}
+
+// A test program of every kind of stage on the small config: a vibration
+// in strain, a rest, a second vibration in stress (about sigma_z at its own
+// start, not A's) and the shear resumed. Each stage's state goes through
+// the checkpoints: the stage index, the second vibration's mean stress,
+// the resumed shear's recovery.
+const std::string kEveryKindOfStage = R"(
+[[stage]]
+kind = "compaction"
+
+[[stage]]
+kind = "shear"
+
+[[stage]]
+kind = "vibration"
+periods = 3
+
+[[stage]]
+kind = "rest"
+duration = 0.02
+
+[[stage]]
+kind = "vibration"
+mode = "axial_stress"
+stress_amplitude = 1.0e4
+periods = 3
+
+[[stage]]
+kind = "shear"
+axial_strain = 0.004
+)";
+const ReferenceRun& program_reference() {
+  static const std::unique_ptr<ReferenceRun> ref =
+      make_reference("program", {}, "500steps", "1000", kEveryKindOfStage);
   return *ref;
 }
 
@@ -711,6 +754,39 @@ TEST(CheckpointCliRestartLaws, AxialStressCyclingResumesBitwiseMidVibration) {
   EXPECT_TRUE(read_h5_contents(chosen->second.string()).shapes.count("protocol/stress_gain"))
       << chosen->second;
   expect_resume_equals_reference(ref, chosen->first);
+}
+
+// Resumed from the middle of each stage after A, the program writes what it
+// wrote uninterrupted, bit for bit.
+TEST(CheckpointCliRestartProgram, EveryKindOfStageResumesBitwise) {
+  const ReferenceRun& ref = program_reference();
+  ASSERT_REFERENCE_OK(ref);
+  const std::vector<std::pair<std::string, std::string>> stages = {
+      {"point-A.h5", "end-vibration.h5"},
+      {"end-vibration.h5", "end-rest.h5"},
+      {"end-rest.h5", "end-vibration-2.h5"},
+      {"end-vibration-2.h5", "final.h5"}};
+  // What each stage's middle must hold besides the reference's fields.
+  const std::vector<std::vector<std::string>> held = {
+      {"run/stages/end_sigma_z"}, {"protocol/stage_index", "run/stages/end_sigma_z"},
+      {"protocol/stage_index", "protocol/vibration_sigma_z", "protocol/stress_gain"},
+      {"protocol/stage_index", "protocol/recovering"}};
+  for (std::size_t k = 0; k < stages.size(); ++k) {
+    SCOPED_TRACE(stages[k].first + " .. " + stages[k].second);
+    ASSERT_TRUE(ref.named_steps.count(stages[k].first) && ref.named_steps.count(stages[k].second));
+    const std::int64_t lo = ref.named_steps.at(stages[k].first);
+    const std::int64_t hi = ref.named_steps.at(stages[k].second);
+    std::optional<std::pair<std::int64_t, fs::path>> middle;
+    for (const auto& [step, path] : periodic_checkpoints(ref.out))
+      if (step > lo && step < hi && (!middle || std::llabs(2 * step - lo - hi) <
+                                                     std::llabs(2 * middle->first - lo - hi)))
+        middle = {step, path};
+    ASSERT_TRUE(middle.has_value());
+    const H5Contents state = read_h5_contents(middle->second.string());
+    for (const std::string& name : held[k])
+      EXPECT_TRUE(state.shapes.count(name)) << middle->second << " lacks " << name;
+    expect_resume_equals_reference(ref, middle->first);
+  }
 }
 
 TEST(CheckpointCliRestartChain, ResumeInterruptedAndResumedAgainEqualsTheUninterruptedRun) {

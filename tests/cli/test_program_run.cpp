@@ -1,0 +1,177 @@
+// Test programs run through the command line: the reference written as a
+// [[stage]] list runs bit for bit as the default, a rest holds the axial
+// strain, a shear resumed after a vibration reports the strain it took to
+// recover sigma_z at A (checked against the series), two vibrations each
+// get their periods and their point B, and a fork from point A takes the
+// keys of the stages still to come. Outputs are read with the HDF5 C
+// library and the suite's JSON reader.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "cli_test_support.hpp"
+#include "h5_contents.hpp"
+
+namespace {
+
+using namespace vt_cli_test;
+
+// The small config's sections with the stages of `program`, run on one thread.
+CliResult run_program(const ScratchDir& dir, const std::string& name, const std::string& program,
+                      const std::vector<std::string>& extra = {}) {
+  const std::string config =
+      dir.write(name + ".toml", read_file(kSmallConfig) + program).string();
+  std::vector<std::string> args{"run", config, "--out", dir.file(name), "--threads", "1", "--quiet"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return run_cli(dir, args);
+}
+
+const std::string kStage = "\n[[stage]]\nkind = ";
+
+TEST(ProgramRun, TheReferenceWrittenAsAListRunsBitwiseAsTheDefault) {
+  const ScratchDir dir;
+  const CliResult listed = run_program(dir, "listed", kStage + "\"compaction\"\n" + kStage +
+                                                          "\"shear\"\n" + kStage + "\"vibration\"\n");
+  ASSERT_EQ(listed.code, 0) << listed;
+  const CliResult reference = run_cli(
+      dir, {"run", kSmallConfig, "--out", dir.file("reference"), "--threads", "1", "--quiet"});
+  ASSERT_EQ(reference.code, 0) << reference;
+  const H5Contents a = read_h5_contents(dir.file("reference") + "/results.h5");
+  const H5Contents b = read_h5_contents(dir.file("listed") + "/results.h5");
+  ASSERT_GT(a.bytes.size(), 50u);
+  EXPECT_EQ(a.shapes, b.shapes);
+  for (const auto& [name, bytes] : a.bytes) EXPECT_TRUE(b.bytes.at(name) == bytes) << name;
+  const Json ja = read_json(dir.file("reference") + "/summary.json");
+  const Json jb = read_json(dir.file("listed") + "/summary.json");
+  for (const char* key : {"phi_A_deg", "phi_B_deg", "delta_phi_deg", "sigma_z_B", "eps_v_B",
+                          "permanent_axial_strain", "total_steps", "mechanical_coordination_number_B",
+                          "granular_temperature_B"})
+    EXPECT_EQ(ja.at(key).text, jb.at(key).text) << key;
+  // The list's summary names its stages and their points; the reference's has none.
+  EXPECT_FALSE(ja.has("program"));
+  ASSERT_TRUE(jb.has("program"));
+  EXPECT_EQ(jb.at("program").values.size(), 3u);
+  EXPECT_EQ(jb.at("stages").at("vibration").at("sigma_z_B").text, ja.at("sigma_z_B").text);
+}
+
+TEST(ProgramRun, ARestHoldsTheAxialStrainWithTheLateralServoOn) {
+  const ScratchDir dir;
+  const CliResult r = run_program(dir, "rest", kStage + "\"compaction\"\n" + kStage + "\"shear\"\n" +
+                                                   kStage + "\"rest\"\nduration = 0.03\n");
+  ASSERT_EQ(r.code, 0) << r;
+  const SeriesData series = read_series(dir.file("rest") + "/results.h5");
+  const auto& stage = series.columns.at("phase");
+  const auto& eps_z = series.columns.at("eps_z");
+  std::vector<std::size_t> rows;
+  for (std::size_t k = 0; k < stage.size(); ++k)
+    if (stage[k] == 4.0) rows.push_back(k);
+  ASSERT_GT(rows.size(), 10u);
+  // The z walls do not move: the strain of every row is the shear's last, bit for bit.
+  for (const std::size_t k : rows) EXPECT_EQ(eps_z[k], eps_z[rows.front() - 1]) << k;
+  // The lateral pairs keep P while the packing creeps under them.
+  const double pressure = 40e3;
+  for (const char* axis : {"sigma_x", "sigma_y"}) {
+    double mean = 0.0;
+    for (const std::size_t k : rows) mean += series.columns.at(axis)[k] / static_cast<double>(rows.size());
+    EXPECT_NEAR(mean, pressure, 0.02 * pressure) << axis;
+  }
+  const Json j = read_json(dir.file("rest") + "/summary.json");
+  EXPECT_NEAR(j.at("stages").at("rest").at("sim_seconds").number(), 0.03, 1e-4);
+  EXPECT_TRUE(fs::exists(dir.file("rest") + "/checkpoints/point-A.h5"));
+  EXPECT_TRUE(fs::exists(dir.file("rest") + "/checkpoints/final.h5"));
+}
+
+// The strain a resumed shear takes to bring sigma_z back to A's, against
+// the series: it lies between the strains of the samples either side of
+// the first one at or above sigma_z at A (the protocol checks each step,
+// the series holds every sample_every-th).
+TEST(ProgramRun, AShearResumedAfterTheVibrationRecordsTheStrainToRecoverA) {
+  const ScratchDir dir;
+  const CliResult r = run_program(
+      dir, "recovery",
+      kStage + "\"compaction\"\n" + kStage + "\"shear\"\n" + kStage +
+          "\"vibration\"\nperiods = 5\namplitude = 1.5\n" + kStage +
+          "\"shear\"\naxial_strain = 0.008\n",
+      {"--set", "output.sample_every=20"});
+  ASSERT_EQ(r.code, 0) << r;
+  const Json j = read_json(dir.file("recovery") + "/summary.json");
+  const Json& resumed = j.at("stages").at("shear 2");
+  ASSERT_TRUE(resumed.has("recovery_strain")) << "no recovery recorded";
+  ASSERT_EQ(resumed.at("recovery_strain").kind, Json::Kind::Number) << "sigma_z never got back to A's";
+  const double recovery = resumed.at("recovery_strain").number();
+  const double sigma_a = j.at("sigma_z_A").number();
+  // The vibration weakened the sample: sigma_z fell below A's.
+  EXPECT_LT(j.at("stages").at("vibration").at("sigma_z_end").number(), sigma_a);
+  EXPECT_GT(recovery, 0.0);
+  const SeriesData series = read_series(dir.file("recovery") + "/results.h5");
+  const auto& t = series.columns.at("t");
+  const auto& sigma = series.columns.at("sigma_z");
+  const auto& eps_z = series.columns.at("eps_z");
+  const double shear_2_start = j.at("stages").at("compaction").at("sim_seconds").number() +
+                               j.at("stages").at("shear").at("sim_seconds").number() +
+                               j.at("stages").at("vibration").at("sim_seconds").number();
+  const double from = j.at("stages").at("vibration").at("eps_z_end").number();
+  std::size_t first = 0;
+  for (std::size_t k = 0; k < t.size() && first == 0; ++k)
+    if (t[k] > shear_2_start + 1e-12 && sigma[k] >= sigma_a) first = k;
+  ASSERT_GT(first, 0u);
+  EXPECT_LE(recovery, from - eps_z[first] + 1e-15);
+  EXPECT_GE(recovery, from - eps_z[first - 1] - 1e-15);
+  EXPECT_EQ(j.at("program").values.size(), 4u);
+  EXPECT_EQ(j.at("program").values[3].text, "shear 2");
+}
+
+TEST(ProgramRun, TwoVibrationsEachGetTheirOwnPeriodsAndPointB) {
+  const ScratchDir dir;
+  const CliResult r = run_program(dir, "memory",
+                                  kStage + "\"compaction\"\n" + kStage + "\"shear\"\n" + kStage +
+                                      "\"vibration\"\nperiods = 4\namplitude = 0.3\n" + kStage +
+                                      "\"vibration\"\nperiods = 6\namplitude = 1.2\n");
+  ASSERT_EQ(r.code, 0) << r;
+  const SeriesData periods = read_series(dir.file("memory") + "/results.h5", "periods");
+  EXPECT_EQ(periods.columns.at("period").size(), 4u + 6u);
+  const Json j = read_json(dir.file("memory") + "/summary.json");
+  const Json& first = j.at("stages").at("vibration");
+  const Json& second = j.at("stages").at("vibration 2");
+  ASSERT_TRUE(first.has("sigma_z_B") && second.has("sigma_z_B"));
+  EXPECT_NE(first.at("sigma_z_B").text, second.at("sigma_z_B").text);
+  // The run's B and its vibration's variables are the last vibration's.
+  EXPECT_EQ(j.at("sigma_z_B").text, second.at("sigma_z_B").text);
+  EXPECT_NEAR(j.at("vibration_variables").at("strain_amplitude").number(),
+              1.2 / (2.0 * std::numbers::pi * 125.0), 1e-15);
+  EXPECT_NEAR(j.at("vibration_variables").at("cycles").number(), 6.0, 1e-9);
+}
+
+TEST(ProgramRun, AForkFromPointATakesTheKeysOfTheStagesToCome) {
+  const ScratchDir dir;
+  const std::string program = kStage + "\"compaction\"\n" + kStage + "\"shear\"\n" + kStage +
+                              "\"vibration\"\nperiods = 3\n" + kStage +
+                              "\"shear\"\naxial_strain = 0.004\n";
+  const CliResult whole = run_program(dir, "whole", program, {"--set", "stage.3.amplitude=1.1"});
+  ASSERT_EQ(whole.code, 0) << whole;
+  const CliResult base = run_program(dir, "base", program);
+  ASSERT_EQ(base.code, 0) << base;
+  const std::string config = dir.file("base.toml");
+  const CliResult fork =
+      run_cli(dir, {"run", config, "--from-checkpoint", dir.file("base") + "/checkpoints/point-A.h5",
+                    "--set", "stage.3.amplitude=1.1", "--out", dir.file("fork"), "--threads", "1",
+                    "--quiet"});
+  ASSERT_EQ(fork.code, 0) << fork;
+  const Json a = read_json(dir.file("whole") + "/summary.json");
+  const Json b = read_json(dir.file("fork") + "/summary.json");
+  for (const char* key : {"phi_A_deg", "phi_B_deg", "sigma_z_B", "total_steps"})
+    EXPECT_EQ(a.at(key).text, b.at(key).text) << key;
+  EXPECT_EQ(a.at("stages").at("shear 2").at("sigma_z_end").text,
+            b.at("stages").at("shear 2").at("sigma_z_end").text);
+  // The shear to A is behind the state: its target cannot change.
+  const CliResult refused =
+      run_cli(dir, {"run", config, "--from-checkpoint", dir.file("base") + "/checkpoints/point-A.h5",
+                    "--set", "stage.2.axial_strain=0.003", "--out", dir.file("refused"), "--quiet"});
+  EXPECT_EQ(refused.code, 2) << refused;
+  EXPECT_TRUE(contains(refused.err, "stage.2.axial_strain")) << refused;
+}
+
+}  // namespace
