@@ -122,19 +122,6 @@ ProtocolPoint shared_fork_point(const std::vector<std::string>& keys, const Conf
   return ProtocolPoint::Start;
 }
 
-Config through_point_a(const Config& config) {
-  Config c = config;
-  if (c.stages.empty()) {
-    c.vibration.enabled = false;
-  } else {
-    const auto first_shear = std::find_if(c.stages.begin(), c.stages.end(), [](const StageSpec& s) {
-      return s.kind == StageKind::shear;
-    });
-    c.stages.erase(first_shear == c.stages.end() ? first_shear : first_shear + 1, c.stages.end());
-  }
-  return c;
-}
-
 void check_fork_config(const Config& saved, const Config& wanted, const ProtocolState& state) {
   const ProtocolPoint point = state_point(state);
   // A stage not yet begun may still change: its own keys, or a stage added.

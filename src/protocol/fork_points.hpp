@@ -41,9 +41,6 @@ inline constexpr ProtocolPoint kForkPoints[] = {ProtocolPoint::PointA,
 // `keys` share, or Start when they share none.
 ProtocolPoint shared_fork_point(const std::vector<std::string>& keys, const Config& config);
 
-// `config` run only as far as point A: the reference's shear continued
-// past A instead of vibrating, a [[stage]] list cut after its first shear.
-Config through_point_a(const Config& config);
 
 // Throws ConfigError naming the first key that differs between the saved
 // and the wanted config but no longer may at the saved state.

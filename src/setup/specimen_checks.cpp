@@ -11,6 +11,7 @@
 
 #include "base/limits.hpp"
 #include "config/key_registry.hpp"
+#include "config/test_program.hpp"
 #include "setup/grain_sizes.hpp"
 #include "setup/specimen.hpp"
 
@@ -70,6 +71,30 @@ void check_bin_count(const Config& config, const CloudSizes& s, const std::strin
         where, toml_value(config.cell.size), width, bins, kMaxBins));
 }
 
+// The same bound for a test program: each compaction up to its time
+// limit, each shear from the previous target to its own, each timed stage
+// for its duration.
+void check_program_steps(const Config& config, const CloudSizes& s, double dt,
+                         const std::string& where) {
+  double total_time = 0.0, sheared_to = 0.0;
+  for (const PlannedStage& stage : plan_program(config)) {
+    const Config& c = stage.config;
+    if (stage.kind == StageKind::compaction) total_time += c.compaction.max_time;
+    if (stage.kind == StageKind::shear) {
+      total_time += (c.shear.axial_strain - sheared_to) / shear_strain_rate(c, s.r_inertial);
+      sheared_to = c.shear.axial_strain;
+    }
+    total_time += stage.duration;
+  }
+  const double steps = total_time / dt;
+  if (!(steps <= kMaxSteps))
+    throw ConfigError(fmt::format(
+        "{}the test program could take {:.3g} time steps, more than the limit of {:.0e}: dt = "
+        "{:.3g} s over {:.3g} s of its stages (compactions at their compaction.max_time, shears "
+        "at their inertial number, vibrations and rests for their durations)",
+        where, steps, kMaxSteps, dt, total_time));
+}
+
 // An upper bound on the steps of the whole protocol: compaction up to its
 // time limit, shear to point A, then vibration.duration (vibration, or the
 // shear continued past A without it). A run that would need more than
@@ -79,6 +104,7 @@ void check_step_count(const Config& config, const CloudSizes& s, const std::stri
   // dt = f dt_cr with dt_cr = r_min sqrt(rho / E) (docs/model.md section 3).
   const double dt =
       config.integrator.dt_fraction * s.r_min * std::sqrt(particles.density / particles.young);
+  if (!config.stages.empty()) return check_program_steps(config, s, dt, where);
   const double shear_time = config.shear.axial_strain / shear_strain_rate(config, s.r_inertial);
   const double total_time = config.compaction.max_time + shear_time + config.vibration.duration;
   const double steps = total_time / dt;

@@ -52,7 +52,14 @@ std::vector<std::string> Sweep::key_names() const {
 Config Sweep::base_config(std::int64_t seed) const {
   Config c = base;
   c.random.seed = seed;
-  return fork_point == ProtocolPoint::PointA ? through_point_a(c) : c;
+  // The reference's base goes on past A without vibration (the curve
+  // without it); a test program's runs its own stages and stops at A.
+  if (fork_point == ProtocolPoint::PointA && c.stages.empty()) c.vibration.enabled = false;
+  return c;
+}
+
+bool Sweep::base_stops_at_fork() const {
+  return fork_point == ProtocolPoint::EndOfCompaction || !base.stages.empty();
 }
 
 bool Sweep::shares_point_a() const {
@@ -67,7 +74,10 @@ Config Sweep::shear_config(const SweepCase& sc) const {
   settings.push_back({"random.seed", std::to_string(sc.seed), path + ": sweep.seeds"});
   for (const Setting& s : sc.values)
     if (matters_from(s.key, base) < ProtocolPoint::PointA) settings.push_back(s);
-  return through_point_a(apply_settings(base, settings));
+  Config config = apply_settings(base, settings);
+  // It stops at A (ensure_point_a); the reference's keeps its old config.
+  if (config.stages.empty()) config.vibration.enabled = false;
+  return config;
 }
 
 Config Sweep::case_config(const SweepCase& sc) const {

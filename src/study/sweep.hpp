@@ -100,6 +100,9 @@ struct Sweep {
   // The seed's shared run: to point A and past it without vibration (the
   // reference curve), or to the end of compaction.
   Config base_config(std::int64_t seed) const;
+  // Whether a seed's base stops at the fork point (the end of compaction,
+  // or a test program's point A) rather than running on past A.
+  bool base_stops_at_fork() const;
   Config case_config(const SweepCase& c) const;
   // Whether the cases fork from the end of compaction and some varied key
   // matters only from point A (vibration.*): then the cases with the same

@@ -42,7 +42,7 @@ RunSummary resume_or_start(const std::string& dir, const Config& config, RunOpti
 // Whether the base of a seed has done what its cases need: the state at
 // the end of compaction, or the whole run to point A and past it.
 bool base_done(const Sweep& sweep, const std::string& base_dir, const std::string& state) {
-  return sweep.fork_point == ProtocolPoint::PointA ? run_completed(base_dir) : fs::exists(state);
+  return sweep.base_stops_at_fork() ? fs::exists(state) : run_completed(base_dir);
 }
 
 }  // namespace
@@ -92,9 +92,10 @@ std::string ensure_fork_state(const Sweep& sweep, const std::string& out, std::i
   const std::string state = sweep_fork_state(out, seed, sweep.fork_point);
   const Config config = sweep.base_config(seed);
   RunOptions base_options = options;
-  if (sweep.fork_point == ProtocolPoint::EndOfCompaction) base_options.stop_at = sweep.fork_point;
-  const char* what = sweep.fork_point == ProtocolPoint::PointA ? "phases 1-2, then shear past A"
-                                                               : "the compaction";
+  if (sweep.base_stops_at_fork()) base_options.stop_at = sweep.fork_point;
+  const char* what = !sweep.base_stops_at_fork()                      ? "phases 1-2, then shear past A"
+                     : sweep.fork_point == ProtocolPoint::PointA ? "its stages to point A"
+                                                                 : "the compaction";
   fs::create_directories(base_dir);
   const std::string lock_path = (fs::path(base_dir).parent_path() / "base.lock").string();
   const auto done = [&] {

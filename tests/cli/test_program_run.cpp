@@ -174,4 +174,34 @@ TEST(ProgramRun, AForkFromPointATakesTheKeysOfTheStagesToCome) {
   EXPECT_TRUE(contains(refused.err, "stage.2.axial_strain")) << refused;
 }
 
+// A sweep of a vibration still to come forks from each seed's point A,
+// made once by the program cut after its first shear; a case equals the
+// program run whole with its key.
+TEST(ProgramRun, ASweepOfALaterStageForksFromPointA) {
+  const ScratchDir dir;
+  const std::string program = kStage + "\"compaction\"\n" + kStage + "\"shear\"\n" + kStage +
+                              "\"vibration\"\nperiods = 3\n" + kStage +
+                              "\"shear\"\naxial_strain = 0.004\n";
+  dir.write("program.toml", read_file(kSmallConfig) + program);
+  const std::string sweep = dir.write("sweep.toml", "[sweep]\nbase = \"program.toml\"\n"
+                                                    "grid = { \"stage.3.amplitude\" = [0.5, 1.1] }\n")
+                                .string();
+  const CliResult listed = run_cli(dir, {"sweep", sweep, "--list"});
+  ASSERT_EQ(listed.code, 0) << listed;
+  EXPECT_TRUE(contains(listed.out, "forked from point A")) << listed;
+  const CliResult swept =
+      run_cli(dir, {"sweep", sweep, "--out", dir.file("sweep"), "--jobs", "1", "--threads", "1",
+                    "--quiet"});
+  ASSERT_EQ(swept.code, 0) << swept;
+  const CliResult whole = run_program(dir, "whole", program, {"--set", "stage.3.amplitude=1.1"});
+  ASSERT_EQ(whole.code, 0) << whole;
+  const Json a = read_json(dir.file("whole") + "/summary.json");
+  const Json b = read_json(dir.file("sweep") + "/case-1/summary.json");
+  for (const char* key : {"phi_A_deg", "phi_B_deg", "delta_phi_deg", "total_steps"})
+    EXPECT_EQ(a.at(key).text, b.at(key).text) << key;
+  EXPECT_EQ(a.at("stages").at("shear 2").at("sigma_z_end").text,
+            b.at("stages").at("shear 2").at("sigma_z_end").text);
+  EXPECT_TRUE(fs::exists(dir.file("sweep") + "/sweep.csv"));
+}
+
 }  // namespace

@@ -11,6 +11,7 @@
 
 #include "config/config.hpp"
 #include "protocol/fork_points.hpp"
+#include "setup/specimen_checks.hpp"
 
 namespace {
 
@@ -189,6 +190,20 @@ TEST(TestProgram, BadProgramsAreRefusedWithTheStageTheKeyAndTheLine) {
     for (const std::string& part : bad.expected)
       EXPECT_NE(message.find(part), std::string::npos) << bad.what << ": " << message;
   }
+}
+
+TEST(TestProgram, AProgramThatWouldNeverEndIsRefused) {
+  const Config endless = vt::parse_config(
+      "[[stage]]\nkind = \"compaction\"\n[[stage]]\nkind = \"rest\"\nduration = 1e9\n", "test.toml");
+  try {
+    vt::check_specimen(endless, vt::SpecimenFiles::to_read, "test.toml");
+    ADD_FAILURE() << "accepted";
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("the test program could take"), std::string::npos)
+        << error.what();
+  }
+  EXPECT_NO_THROW(vt::check_specimen(vt::parse_config(kRecovery, "test.toml"),
+                                     vt::SpecimenFiles::to_read, "test.toml"));
 }
 
 TEST(TestProgram, AStageKeyMattersFromItsStage) {
