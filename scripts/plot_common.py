@@ -99,11 +99,19 @@ def moving_mean(t, y, window):
 
 
 def vibration_samples(run):
-    """The samples of the vibration and their time since its start, or None
-    when there are too few to draw (a run without vibration)."""
-    during = run.series["phase"] == 3
+    """The samples of the (last) vibration and their time since its start, or
+    None when there are too few to draw (a run without vibration). A test
+    program's last vibration is the one its point B is of."""
+    phase = run.series["phase"]
+    during = phase == 3
     if during.sum() < 3:
         return None
+    last = np.flatnonzero(during)[-1]
+    first = last
+    while first > 0 and phase[first - 1] == 3:
+        first -= 1
+    during = np.zeros_like(during)
+    during[first:last + 1] = True
     t = run.series["t"][during]
     return during, t - t[0]
 

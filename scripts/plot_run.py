@@ -43,6 +43,32 @@ def distinct_points_a(runs):
     return distinct
 
 
+def points_b(run):
+    """(-eps_z in %, sigma_z) of each point B: a test program's vibrations at
+    their window means, else the run's one B at its last strain."""
+    stages = run.summary.get("stages", {})
+    program = run.summary.get("program")
+    if program:
+        return [(-100.0 * stages[name]["eps_z_B"], stages[name]["sigma_z_B"])
+                for name in program if "sigma_z_B" in stages.get(name, {})]
+    return [(axial_percent(run)[-1], run.summary["sigma_z_B"])]
+
+
+def recoveries(run):
+    """(-eps_z in %, sigma_z at A) where each shear of a test program after a
+    vibration brought sigma_z back to A's: its start's strain plus its
+    recovery strain."""
+    stages = run.summary.get("stages", {})
+    program = run.summary.get("program") or []
+    points = []
+    for before, name in zip(program, program[1:]):
+        recovery = stages.get(name, {}).get("recovery_strain")
+        if recovery is not None:
+            points.append((100.0 * (recovery - stages[before]["eps_z_end"]),
+                           run.summary["sigma_z_A"]))
+    return points
+
+
 def stress_strain(vibrated, novib, out, labels=None):
     """q and eps_v against axial strain: with vibration, without, point A and point B.
 
@@ -70,10 +96,20 @@ def stress_strain(vibrated, novib, out, labels=None):
             ax.plot(-100.0 * summary["eps_z_A"], y, "o", ms=8, mfc="none", mec="k", mew=1.5,
                     label="point A" if k == 0 else None, zorder=5)
         if quantity == "q":
-            for k, run in enumerate(vibrated):
-                ax.plot(axial_percent(run)[-1], (run.summary["sigma_z_B"] - run.pressure) * scale,
-                        "s", ms=7, mfc="none", mec="k", mew=1.2, zorder=5,
-                        label="point B (windowed mean)" if k == 0 else None)
+            drawn = 0
+            for run in vibrated:
+                for eps_z_percent, sigma_z in points_b(run):
+                    ax.plot(eps_z_percent, (sigma_z - run.pressure) * scale,
+                            "s", ms=7, mfc="none", mec="k", mew=1.2, zorder=5,
+                            label="point B (windowed mean)" if drawn == 0 else None)
+                    drawn += 1
+            drawn = 0
+            for run in vibrated:
+                for eps_z_percent, sigma_z in recoveries(run):
+                    ax.plot(eps_z_percent, (sigma_z - run.pressure) * scale, "^", ms=7,
+                            mfc="none", mec="k", mew=1.2, zorder=5,
+                            label="σz back at A's (recovery strain)" if drawn == 0 else None)
+                    drawn += 1
         ax.set_xlabel("axial strain −εz (%)")
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)

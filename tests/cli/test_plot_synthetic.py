@@ -545,5 +545,50 @@ class StudyReport(FigureChecks):
         self.assertIn("No case has finished yet.", report)
 
 
+class ProgramPoints(unittest.TestCase):
+    """A test program's points on the stress-strain figure: each vibration's
+    point B at its window means, each recovery where the resumed shear's
+    start strain plus its recovery strain puts it; the reference's B at its
+    last strain, as before."""
+
+    def test_each_stage_point_is_placed_where_its_summary_says(self):
+        if SCRIPTS not in sys.path:
+            sys.path.insert(0, SCRIPTS)
+        import plot_run
+
+        class Program:
+            summary = {"sigma_z_A": 90e3, "sigma_z_B": 70e3,
+                       "program": ["compaction", "shear", "vibration", "rest", "vibration 2", "shear 2"],
+                       "stages": {"compaction": {}, "shear": {},
+                                  "vibration": {"eps_z_B": -0.021, "sigma_z_B": 60e3},
+                                  "rest": {"eps_z_end": -0.022},
+                                  "vibration 2": {"eps_z_B": -0.0225, "sigma_z_B": 70e3, "eps_z_end": -0.023},
+                                  "shear 2": {"recovery_strain": 0.004}}}
+        self.assertEqual(plot_run.points_b(Program()), [(2.1, 60e3), (2.25, 70e3)])
+        ((x, y),) = plot_run.recoveries(Program())
+        self.assertAlmostEqual(x, 100.0 * (0.023 + 0.004))
+        self.assertEqual(y, 90e3)
+        # A shear that never got back to A's (null) has no point.
+        Program.summary["stages"]["shear 2"]["recovery_strain"] = None
+        self.assertEqual(plot_run.recoveries(Program()), [])
+
+        class Reference:
+            summary = {"sigma_z_B": 70e3, "stages": {}}
+            series = {"phase": np.array([1, 2, 3, 3]), "eps_z": np.array([0.0, -0.01, -0.02, -0.0203])}
+        self.assertEqual(plot_run.points_b(Reference()), [(100.0 * 0.0203, 70e3)])
+
+    def test_the_vibration_figure_draws_the_last_vibration(self):
+        if SCRIPTS not in sys.path:
+            sys.path.insert(0, SCRIPTS)
+        import plot_common
+
+        class TwoVibrations:
+            series = {"phase": np.array([1, 2, 3, 3, 4, 3, 3, 3, 2]),
+                      "t": np.arange(9) * 0.5}
+        during, t = plot_common.vibration_samples(TwoVibrations())
+        self.assertEqual(list(np.flatnonzero(during)), [5, 6, 7])
+        self.assertEqual(list(t), [0.0, 0.5, 1.0])
+
+
 if __name__ == "__main__":
     unittest.main()
