@@ -147,6 +147,25 @@ const std::vector<Quantity>& quantities() {
   return list;
 }
 
+// A test program's results by stage (summary.json's `program` and
+// `stages`), named "<stage>_phi_B_deg" and "<stage>_recovery_strain" with
+// the stage's label's spaces as '_'; none for the reference's stages.
+std::vector<std::pair<std::string, double>> stage_results(const Json& summary) {
+  std::vector<std::pair<std::string, double>> results;
+  if (!summary.contains("program")) return results;
+  for (const Json& label : summary["program"]) {
+    const Json& stage = summary["stages"][label.get<std::string>()];
+    std::string name = label.get<std::string>();
+    std::replace(name.begin(), name.end(), ' ', '_');
+    if (stage.contains("phi_B_deg"))
+      results.emplace_back(name + "_phi_B_deg", summary_number(stage, "phi_B_deg", true));
+    if (stage.contains("recovery_strain"))
+      results.emplace_back(name + "_recovery_strain",
+                           summary_number(stage, "recovery_strain", false));
+  }
+  return results;
+}
+
 // A varied key's column: numbers for a number key, else its values' text.
 TableColumn key_column(const std::string& key, std::size_t k, const std::vector<SweepCase>& cases) {
   using config_keys::KeyKind;
@@ -192,6 +211,37 @@ std::vector<TableColumn> parameter_columns(const std::vector<std::string>& keys,
   return columns;
 }
 
+// Every result as a column with a value per row: the quantities, then a
+// test program's stage results (NaN in a row without one).
+std::vector<TableColumn> result_columns(const std::vector<SweepRow>& rows) {
+  std::vector<TableColumn> columns;
+  for (const Quantity& q : quantities()) {
+    TableColumn column{q.name, q.unit, q.description, {}, false};
+    for (const SweepRow& row : rows) column.values.push_back(row.*q.field);
+    columns.push_back(std::move(column));
+  }
+  std::vector<std::string> names;
+  for (const SweepRow& row : rows)
+    for (const auto& [name, value] : row.stage_results)
+      if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+  for (const std::string& name : names) {
+    const bool angle = name.ends_with("_phi_B_deg");
+    const std::string stage = name.substr(0, name.rfind(angle ? "_phi_B_deg" : "_recovery_strain"));
+    TableColumn column{name, angle ? "deg" : "1",
+                       angle ? "friction angle at the point B of stage " + stage
+                             : "axial strain stage " + stage +
+                                   " took to bring sigma_z back to A's (NaN: it never did)",
+                       {}, false};
+    for (const SweepRow& row : rows) {
+      const auto found = std::find_if(row.stage_results.begin(), row.stage_results.end(),
+                                      [&](const auto& entry) { return entry.first == name; });
+      column.values.push_back(found == row.stage_results.end() ? NAN : found->second);
+    }
+    columns.push_back(std::move(column));
+  }
+  return columns;
+}
+
 std::vector<TableColumn> case_table(const std::vector<std::string>& keys,
                                     const std::vector<SweepRow>& rows) {
   std::vector<SweepCase> cases;
@@ -204,11 +254,7 @@ std::vector<TableColumn> case_table(const std::vector<std::string>& keys,
   }
   std::vector<TableColumn> columns = {index, seed};
   for (TableColumn& column : parameter_columns(keys, cases)) columns.push_back(std::move(column));
-  for (const Quantity& q : quantities()) {
-    TableColumn column{q.name, q.unit, q.description, {}, false};
-    for (const SweepRow& row : rows) column.values.push_back(row.*q.field);
-    columns.push_back(std::move(column));
-  }
+  for (TableColumn& column : result_columns(rows)) columns.push_back(std::move(column));
   TableColumn wall{"wall_seconds", "s", "wall-clock time of the case's vibration stage", {}, false};
   for (const SweepRow& row : rows) wall.values.push_back(row.wall_seconds);
   columns.push_back(std::move(wall));
@@ -218,38 +264,37 @@ std::vector<TableColumn> case_table(const std::vector<std::string>& keys,
 // Mean and sample standard deviation over the seeds, per parameter point.
 std::vector<TableColumn> stats_table(const std::vector<std::string>& keys,
                                      const std::vector<SweepRow>& rows) {
-  std::vector<std::vector<const SweepRow*>> groups;
+  std::vector<std::vector<std::size_t>> groups;  // row indices per parameter point
   std::vector<int> value_of_group;
-  for (const SweepRow& row : rows) {
-    auto it = std::find(value_of_group.begin(), value_of_group.end(), row.c.point);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    auto it = std::find(value_of_group.begin(), value_of_group.end(), rows[r].c.point);
     if (it == value_of_group.end()) {
-      value_of_group.push_back(row.c.point);
+      value_of_group.push_back(rows[r].c.point);
       groups.emplace_back();
       it = value_of_group.end() - 1;
     }
-    groups[static_cast<std::size_t>(it - value_of_group.begin())].push_back(&row);
+    groups[static_cast<std::size_t>(it - value_of_group.begin())].push_back(r);
   }
   std::vector<SweepCase> first_of_group;
   TableColumn seeds{"seeds", "1", "number of seeds averaged", {}, true};
   for (const auto& group : groups) {
-    first_of_group.push_back(group.front()->c);
+    first_of_group.push_back(rows[group.front()].c);
     seeds.values.push_back(static_cast<double>(group.size()));
   }
   std::vector<TableColumn> columns = parameter_columns(keys, first_of_group);
   columns.push_back(seeds);
-  for (const Quantity& q : quantities()) {
-    TableColumn mean{std::string(q.name) + "_mean", q.unit,
-                     std::string("mean over the seeds of ") + q.description, {}, false};
-    TableColumn std_dev{std::string(q.name) + "_std", q.unit,
-                        std::string("sample standard deviation over the seeds of ") +
-                            q.description,
+  for (const TableColumn& result : result_columns(rows)) {
+    TableColumn mean{result.name + "_mean", result.unit,
+                     "mean over the seeds of " + result.description, {}, false};
+    TableColumn std_dev{result.name + "_std", result.unit,
+                        "sample standard deviation over the seeds of " + result.description,
                         {}, false};
     for (const auto& group : groups) {
       double sum = 0.0;
-      for (const SweepRow* row : group) sum += row->*q.field;
+      for (const std::size_t r : group) sum += result.values[r];
       const double m = sum / static_cast<double>(group.size());
       double squares = 0.0;
-      for (const SweepRow* row : group) squares += (row->*q.field - m) * (row->*q.field - m);
+      for (const std::size_t r : group) squares += (result.values[r] - m) * (result.values[r] - m);
       mean.values.push_back(m);
       std_dev.values.push_back(group.size() > 1
                                    ? std::sqrt(squares / static_cast<double>(group.size() - 1))
@@ -325,6 +370,7 @@ SweepCollection collect_sweep(const std::string& out) {
       } catch (const JsonError&) {
         row.wall_seconds = number_at(summary, {"stages", "shear past A", "wall_seconds"});
       }
+      row.stage_results = stage_results(summary);
       collection.rows.push_back(row);
     } catch (const JsonError& e) {
       collection.missing.push_back(fmt::format("{}: unreadable summary: {}", c.name(),

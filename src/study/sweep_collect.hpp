@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "study/sweep.hpp"
@@ -26,6 +27,9 @@ struct SweepRow {
   double dynamic_modulus = NAN, loss_factor = NAN;   // the settled periods' means
   double coordination_b = NAN, sliding_fraction_b = NAN;  // window means at B
   double wall_seconds = 0;  // the case's own (vibration stage) wall time
+  // A test program's results by stage: "<stage>_phi_B_deg" of each
+  // vibration, "<stage>_recovery_strain" of each shear after one.
+  std::vector<std::pair<std::string, double>> stage_results;
 };
 
 struct SweepCollection {

@@ -8,7 +8,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <algorithm>
 #include <numbers>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -201,7 +203,31 @@ TEST(ProgramRun, ASweepOfALaterStageForksFromPointA) {
     EXPECT_EQ(a.at(key).text, b.at(key).text) << key;
   EXPECT_EQ(a.at("stages").at("shear 2").at("sigma_z_end").text,
             b.at("stages").at("shear 2").at("sigma_z_end").text);
-  EXPECT_TRUE(fs::exists(dir.file("sweep") + "/sweep.csv"));
+  // sweep.csv holds each stage's results beside the run's: the vibration's
+  // phi_B and the resumed shear's recovery strain, as the summary has them.
+  const std::vector<std::string> rows = lines_of(read_file(dir.file("sweep") + "/sweep.csv"));
+  ASSERT_EQ(rows.size(), 3u);
+  const auto cells = [](const std::string& line) {
+    std::vector<std::string> out;
+    std::stringstream stream(line);
+    for (std::string cell; std::getline(stream, cell, ',');) out.push_back(cell);
+    return out;
+  };
+  const std::vector<std::string> header = cells(rows[0]);
+  const std::vector<std::string> case_1 = cells(rows[2]);
+  const auto column = [&](const std::string& name) {
+    const auto at = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(at, header.end()) << name << " not in " << rows[0];
+    return at == header.end() ? std::string() : case_1[static_cast<std::size_t>(at - header.begin())];
+  };
+  EXPECT_DOUBLE_EQ(std::stod(column("vibration_phi_B_deg")),
+                   b.at("stages").at("vibration").at("phi_B_deg").number());
+  const Json& recovery = b.at("stages").at("shear 2").at("recovery_strain");
+  const std::string recovered = column("shear_2_recovery_strain");
+  if (recovery.kind == Json::Kind::Number)
+    EXPECT_DOUBLE_EQ(std::stod(recovered), recovery.number());
+  else
+    EXPECT_EQ(recovered, "nan");
 }
 
 }  // namespace
