@@ -13,6 +13,7 @@
 #include <toml++/toml.h>
 
 #include "config/key_registry.hpp"
+#include "config/test_program.hpp"
 #include "setup/specimen_checks.hpp"
 #include "study/single_table.hpp"
 #include "study/sweep.hpp"
@@ -298,8 +299,15 @@ void number_cases(const SweepReader& reader, Sweep& sweep,
         if (message.starts_with(sweep.path)) throw;  // names its place already
         reader.fail(std::string(values_key(sweep.vary)), fmt::format("{}: {}", c.name(), message));
       }
-      c.amplitude = config.vibration.amplitude;
-      c.frequency = config.vibration.frequency;
+      // The vibration the case's B is of: a test program's last.
+      const std::vector<PlannedStage> program = plan_program(config);
+      const auto vibration = std::find_if(program.rbegin(), program.rend(), [](const PlannedStage& s) {
+        return s.kind == StageKind::vibration;
+      });
+      const Config::Vibration& vibrated =
+          vibration == program.rend() ? config.vibration : vibration->config.vibration;
+      c.amplitude = vibrated.amplitude;
+      c.frequency = vibrated.frequency;
       sweep.cases.push_back(std::move(c));
     }
 }
