@@ -18,6 +18,7 @@ import numpy as np
 from matplotlib.ticker import NullFormatter
 
 from plot_common import plt, save
+import plot_sweep
 
 # The candidates: (column of sweep.h5's cases, label, what it is).
 VARIABLES = (
@@ -38,13 +39,17 @@ FIT_DEGREE = 3
 
 
 def pooled_cases(sweeps):
-    """Every finished case of the sweeps that vibrate: {column: array}, with
-    `sweep` (the sweep's name) and `point` (a parameter point's id across
-    sweeps, for the noise floor)."""
+    """Every finished case of the sweeps that vibrate once from A: {column:
+    array}, with `sweep` (the sweep's name) and `point` (a parameter point's
+    id across sweeps, for the noise floor). A test program's sweep (stage
+    results in its cases) is left out: its delta_phi is its last
+    vibration's, after what its earlier stages did."""
     pooled = {}
     for name, sweep in sweeps:
         cases = sweep.cases
         if "delta_phi_deg" not in cases or len(cases["delta_phi_deg"]) == 0:
+            continue
+        if plot_sweep.stage_results(cases):
             continue
         n = len(cases["delta_phi_deg"])
         columns = ["delta_phi_deg", "seed"] + [v for v, _, _ in VARIABLES]

@@ -27,6 +27,27 @@ RESULTS = ("phi_A_deg", "phi_B_deg", "delta_phi_deg", "eps_v_A", "eps_v_B", "del
            "permanent_axial_strain", "permanent_volumetric_strain", "wall_seconds")
 
 
+def stage_results(table):
+    """A test program's results by stage in a table of cases (sweep-collect's
+    `<stage>_phi_B_deg` and `<stage>_recovery_strain` columns), in its order."""
+    def in_program_order(names, suffix):
+        # "vibration" (the first of its kind), then "vibration_2", ...
+        def order(name):
+            kind, _, number = name[:-len(suffix)].rpartition("_")
+            return (kind, int(number)) if number.isdigit() else (name[:-len(suffix)], 1)
+        return sorted(names, key=order)
+    angles = [name for name in table if name.endswith("_phi_B_deg") and name != "phi_B_deg"]
+    recoveries = [name for name in table if name.endswith("_recovery_strain")]
+    return in_program_order(angles, "_phi_B_deg") + in_program_order(recoveries, "_recovery_strain")
+
+
+def stage_result_label(name):
+    """(y label, scale) of a stage result: "φB of vibration 2 (°)", "recovery strain of shear 2 (%)"."""
+    if name.endswith("_phi_B_deg"):
+        return f"φB of {name[:-len('_phi_B_deg')].replace('_', ' ')} (°)", 1.0
+    return f"recovery strain of {name[:-len('_recovery_strain')].replace('_', ' ')} (%)", 100.0
+
+
 class Sweep:
     """sweep.h5 of a sweep directory: the finished cases, one row per parameter
     point (`points`), what varies and where the cases start."""
@@ -91,7 +112,7 @@ def group_cases(cases, keys):
     points = {key: np.array([g[j] for g in groups], dtype=cases[key].dtype) for j, key in enumerate(keys)}
     masks = [matching(cases, keys, g) for g in groups]
     points["seeds"] = np.array([m.sum() for m in masks])
-    for result in RESULTS:
+    for result in list(RESULTS) + stage_results(cases):
         if result in cases:
             values = [cases[result][m] for m in masks]
             points[f"{result}_mean"] = np.array([v.mean() for v in values])
@@ -204,6 +225,33 @@ def sweep_vs_key(sweep, key, out):
     save(fig, out, f"sweep_vs_{key.replace('.', '_')}")
 
 
+def stages_vs_key(sweep, key, out):
+    """A test program's results by stage against one varied key, a panel each:
+    each vibration's phi_B, each resumed shear's recovery strain."""
+    names = stage_results(sweep.cases)
+    if not names:
+        return
+    points = sweep.points()
+    axis = KeyAxis(key, sweep.cases[key], sweep.unit(key))
+    fig, axes = plt.subplots(len(names), 1, figsize=(7, 2.6 * len(names) + 0.6), sharex=True, squeeze=False)
+    for ax, name in zip(axes[:, 0], names):
+        ylabel, scale = stage_result_label(name)
+        ax.plot(axis.x(sweep.cases[key]), sweep.cases[name] * scale, ".", color="0.6", label="each seed")
+        if f"{name}_mean" in points:
+            x = axis.x(points[key])
+            order = np.argsort(x, kind="stable")
+            ax.errorbar(x[order], points[f"{name}_mean"][order] * scale,
+                        yerr=np.nan_to_num(points[f"{name}_std"][order]) * scale,
+                        fmt="o" if axis.categories else "o-", ms=4, capsize=3, color="tab:red",
+                        label="mean ± standard deviation over the seeds")
+        ax.set_ylabel(ylabel, fontsize=8)
+        ax.grid(alpha=0.3)
+    axis.decorate(axes[-1, 0], sweep.cases[key])
+    axes[0, 0].legend(fontsize=7, loc="best")
+    axes[0, 0].set_title(f"the test program's stages against {key}", fontsize=9)
+    save(fig, out, f"sweep_stages_vs_{key.replace('.', '_')}")
+
+
 def delta_phi_legacy(sweep, out):
     """The study's own figure (docs/model.md section 6), unchanged: delta_phi against A_v or f_v."""
     cases, stats, vary = sweep.cases, sweep.stats, sweep.vary
@@ -281,6 +329,7 @@ def sweep_figures(sweep_dir, out, novib=None):
         for key in sweep.keys:
             if key in sweep.cases:
                 sweep_vs_key(sweep, key, out)
+                stages_vs_key(sweep, key, out)
             else:
                 print(f"warning: {sweep_dir}/sweep.h5 has no column for the varied key {key}",
                       file=sys.stderr)
@@ -288,8 +337,11 @@ def sweep_figures(sweep_dir, out, novib=None):
     if not runs:
         return sweep
     base = os.path.join(sweep_dir, f"seed-{int(sweep.cases['seed'][0])}", "base")
+    # A test program's base stops at A: it is no curve without vibration.
     if novib is None and sweep.fork_point == "point A" and os.path.exists(os.path.join(base, "summary.json")):
         novib = Run(base)
+        if novib.summary.get("status") != "completed":
+            novib = None
     stress_strain(runs, novib, out, labels)
     vibrated_run_figures(runs[len(runs) // 2], out)
     return sweep

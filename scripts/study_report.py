@@ -25,6 +25,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plot  # noqa: E402 - plot.py lives beside this file
 import collapse  # noqa: E402 - beside this file too
 import modulus  # noqa: E402 - beside this file too
+import plot_sweep  # noqa: E402 - beside this file too
 
 import numpy as np  # noqa: E402
 
@@ -210,13 +211,17 @@ def reference_section(study, vibrated, novib, spreads, out):
 def sweep_table(sweep):
     """One row per parameter point: the varied keys, the seeds, and the results' spread."""
     points = sweep.points()
+    # A test program's: each vibration's phi_B, each resumed shear's recovery strain.
+    columns = list(SWEEP_COLUMNS) + [
+        (label, name, scale) for name in plot_sweep.stage_results(sweep.cases)
+        for label, scale in [plot_sweep.stage_result_label(name)]]
     header = ([plot.labelled(key, sweep.unit(key)) for key in sweep.keys] + ["seeds"]
-              + [f"{label} mean ± std" for label, _, _ in SWEEP_COLUMNS])
+              + [f"{label} mean ± std" for label, _, _ in columns])
     rows = []
     for i in range(len(points["seeds"])):
         row = [plot.value_text(points[key][i]) for key in sweep.keys] + [int(points["seeds"][i])]
         row += [mean_std(points[f"{r}_mean"][i] * s, points[f"{r}_std"][i] * s)
-                if f"{r}_mean" in points else "n/a" for _, r, s in SWEEP_COLUMNS]
+                if f"{r}_mean" in points else "n/a" for _, r, s in columns]
         rows.append(row)
     return table(header, rows)
 

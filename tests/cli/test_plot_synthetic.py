@@ -577,6 +577,36 @@ class ProgramPoints(unittest.TestCase):
             series = {"phase": np.array([1, 2, 3, 3]), "eps_z": np.array([0.0, -0.01, -0.02, -0.0203])}
         self.assertEqual(plot_run.points_b(Reference()), [(100.0 * 0.0203, 70e3)])
 
+    def test_a_program_sweeps_stage_results_are_in_its_report_table(self):
+        if SCRIPTS not in sys.path:
+            sys.path.insert(0, SCRIPTS)
+        import plot_sweep
+        import study_report
+
+        class ProgramSweep:
+            keys = ["stage.3.amplitude"]
+            cases = {"stage.3.amplitude": np.array([0.5, 0.5, 1.1, 1.1]), "seed": np.array([1, 2, 1, 2]),
+                     "delta_phi_deg": np.array([-2.0, -3.0, -4.0, -6.0]),
+                     "phi_A_deg": np.array([14.0, 14.0, 14.0, 14.0]),
+                     "delta_eps_v": np.array([0.0, 0.0, 0.0, 0.0]),
+                     "shear_2_recovery_strain": np.array([0.001, 0.003, np.nan, np.nan]),
+                     "vibration_phi_B_deg": np.array([12.0, 11.0, 10.0, 8.0])}
+
+            def unit(self, key):
+                return ""
+
+            def points(self):
+                return plot_sweep.group_cases(self.cases, self.keys)
+
+        self.assertEqual(plot_sweep.stage_results(ProgramSweep.cases),
+                         ["vibration_phi_B_deg", "shear_2_recovery_strain"])
+        header, _, first, second = study_report.sweep_table(ProgramSweep())
+        self.assertIn("φB of vibration (°) mean ± std", header)
+        self.assertIn("recovery strain of shear 2 (%) mean ± std", header)
+        cells = [c.strip() for c in first.strip("|").split("|")]
+        self.assertIn(study_report.mean_std(11.5, np.std([12.0, 11.0], ddof=1)), cells)
+        self.assertIn(study_report.mean_std(0.2, 100.0 * np.std([0.001, 0.003], ddof=1)), cells)
+
     def test_the_vibration_figure_draws_the_last_vibration(self):
         if SCRIPTS not in sys.path:
             sys.path.insert(0, SCRIPTS)
