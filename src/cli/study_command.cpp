@@ -103,7 +103,7 @@ void list_study(const Study& study) {
   for (const StudySweep& s : study.sweeps)
     fmt::print("{:<12} {:<40} {} cases, forked from {}\n", s.name, s.source,
                s.sweep.points() * (study.seeds.empty() ? s.sweep.seeds.size() : study.seeds.size()),
-               point_name(s.sweep.fork_point));
+               s.sweep.fork_text());
 }
 
 // Each sweep's cases, run in DIR/<sweep> from the sweep file written there.
@@ -134,7 +134,7 @@ void print_plan(const Study& study, const std::string& file, const CaseSchedule&
   for (const StudySweep& s : study.sweeps)
     fmt::print("  {:<12} {} cases ({} points x {} seeds), forked from {}\n", s.name,
                s.sweep.cases.size(), s.sweep.points(), s.sweep.seeds.size(),
-               point_name(s.sweep.fork_point));
+               s.sweep.fork_text());
   std::fflush(stdout);
 }
 

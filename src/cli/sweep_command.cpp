@@ -38,7 +38,7 @@ int list_cases(const Sweep& sweep) {
   fmt::print("# {}: {} {} point{} x {} seed{} = {} cases, forked from {}\n", sweep.path,
              name_of(sweep.vary),
              sweep.points(), sweep.points() == 1 ? "" : "s", sweep.seeds.size(),
-             sweep.seeds.size() == 1 ? "" : "s", sweep.cases.size(), point_name(sweep.fork_point));
+             sweep.seeds.size() == 1 ? "" : "s", sweep.cases.size(), sweep.fork_text());
   fmt::print("# A_v [1/s], f_v [Hz], A_d = A_v / (2 pi f_v) [1], A_a = A_v 2 pi f_v [1/s^2]\n");
   // The varied keys, but A_v and f_v once, in their own columns.
   std::vector<std::size_t> shown;
@@ -119,7 +119,7 @@ int run_all(const SweepArgs& args, const Sweep& sweep) {
   fmt::print("sweep {}: {} cases ({} points x {} seeds, forked from {}), {} already completed; "
              "{} job{} x {} thread{}\n",
              args.file, sweep.cases.size(), sweep.points(), sweep.seeds.size(),
-             point_name(sweep.fork_point), done_before, schedule.jobs,
+             sweep.fork_text(), done_before, schedule.jobs,
              schedule.jobs == 1 ? "" : "s", schedule.threads, schedule.threads == 1 ? "" : "s");
   std::fflush(stdout);
   const ScheduleOutcome outcome = run_cases({{&sweep, args.file, args.out}}, schedule);

@@ -75,7 +75,7 @@ std::vector<Job> jobs_to_run(const std::vector<SweepTask>& tasks, int& done) {
             ++done;
             continue;
           }
-          Job job{&task, c, "", sweep_fork_state(task.out, c.seed, task.sweep->fork_point)};
+          Job job{&task, c, "", sweep_fork_state(*task.sweep, task.out, c.seed)};
           if (!job.state.empty())
             job.base = fs::weakly_canonical(sweep_base_dir(task.out, c.seed)).string();
           pending.push_back(std::move(job));

@@ -200,6 +200,16 @@ std::vector<PlannedStage> plan_program(const Config& config) {
   return program;
 }
 
+std::string stage_end_checkpoint(const std::vector<PlannedStage>& program, std::size_t index) {
+  const PlannedStage& stage = program[index];
+  if (index + 1 == program.size()) return "final";
+  if (stage.kind == StageKind::compaction) return "end-compaction";
+  if (stage.ends_at_point_a) return "point-A";
+  std::string name = "end-" + stage.label;
+  std::replace(name.begin(), name.end(), ' ', '-');
+  return name;
+}
+
 std::string stage_keys_text(StageKind kind) {
   std::string text;
   for (const KeyRule& key : kStageKeys)

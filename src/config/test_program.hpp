@@ -39,6 +39,11 @@ struct PlannedStage {
 // stage, its key, the file and the line).
 std::vector<PlannedStage> plan_program(const Config& config);
 
+// The checkpoint written when the program's stage `index` ends (without
+// ".h5"): end-compaction, point-A (the first shear), final (the last
+// stage), and end-<label> between them ("end-vibration-2").
+std::string stage_end_checkpoint(const std::vector<PlannedStage>& program, std::size_t index);
+
 // The keys a stage of `kind` takes, by their names in the stage, for
 // messages and docs ("amplitude, frequency, ...").
 std::string stage_keys_text(StageKind kind);

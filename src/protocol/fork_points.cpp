@@ -122,6 +122,24 @@ ProtocolPoint shared_fork_point(const std::vector<std::string>& keys, const Conf
   return ProtocolPoint::Start;
 }
 
+std::int64_t shared_fork_stage(const std::vector<std::string>& keys, const Config& config) {
+  if (config.stages.empty()) return -1;
+  std::size_t first_changed = config.stages.size() + 1;  // stage.K: from 1
+  for (const std::string& key : keys) {
+    if (matters_from(key, config) == ProtocolPoint::Never) continue;
+    const std::size_t number = stage_number(key);
+    if (number == 0) return -1;
+    first_changed = std::min(first_changed, number);
+  }
+  const std::vector<PlannedStage> program = plan_program(config);
+  // The stage before the first one changed, by index; past A only.
+  if (first_changed > program.size()) return -1;
+  const auto index = static_cast<std::int64_t>(first_changed) - 2;
+  const auto point_a = std::find_if(program.begin(), program.end(),
+                                    [](const PlannedStage& s) { return s.ends_at_point_a; });
+  return point_a != program.end() && index > point_a - program.begin() ? index : -1;
+}
+
 void check_fork_config(const Config& saved, const Config& wanted, const ProtocolState& state) {
   const ProtocolPoint point = state_point(state);
   // A stage not yet begun may still change: its own keys, or a stage added.

@@ -42,6 +42,12 @@ inline constexpr ProtocolPoint kForkPoints[] = {ProtocolPoint::PointA,
 ProtocolPoint shared_fork_point(const std::vector<std::string>& keys, const Config& config);
 
 
+// A test program's fork past point A: the index of the last stage that
+// configs like `config` differing only in `keys` run alike, when every key
+// is a stage's own (stage.K.name) or output.* and that stage ends after
+// point A; -1 otherwise (shared_fork_point then says where they fork).
+std::int64_t shared_fork_stage(const std::vector<std::string>& keys, const Config& config);
+
 // Throws ConfigError naming the first key that differs between the saved
 // and the wanted config but no longer may at the saved state.
 void check_fork_config(const Config& saved, const Config& wanted, const ProtocolState& state);

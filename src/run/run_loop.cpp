@@ -20,18 +20,6 @@ double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-// The named checkpoint written when a stage ends: end-compaction,
-// point-A, final, and end-<label> between them ("end-vibration-2").
-std::string stage_checkpoint_name(const Protocol& protocol) {
-  const PlannedStage& stage = protocol.current();
-  if (protocol.finished()) return "final";
-  if (stage.kind == StageKind::compaction) return "end-compaction";
-  if (stage.ends_at_point_a) return "point-A";
-  std::string name = "end-" + stage.label;
-  std::replace(name.begin(), name.end(), ' ', '-');
-  return name;
-}
-
 // Adds the wall time of whatever it scopes to the step's output stage.
 class OutputTimer {
  public:
@@ -77,8 +65,10 @@ RunSummary RunLoop::run() {
   try {
     start();
     while (!protocol_.finished()) {
-      if (options_.stop_at != ProtocolPoint::Never &&
-          state_point(protocol_.state) == options_.stop_at)
+      if ((options_.stop_at != ProtocolPoint::Never &&
+           state_point(protocol_.state) == options_.stop_at) ||
+          (options_.stop_after_stage >= 0 && protocol_.state.next_stage_pending &&
+           protocol_.state.stage_index == options_.stop_after_stage))
         return stop_early();
       step();
     }
@@ -187,7 +177,8 @@ void RunLoop::end_stage(const std::string& label) {
     options_.progress->end(fmt::format("{} steps", steps));
     if (!protocol_.finished()) options_.progress->begin(stage_label());
   }
-  checkpoint(stage_checkpoint_name(protocol_));
+  checkpoint(stage_end_checkpoint(protocol_.program(),
+                                  static_cast<std::size_t>(protocol_.state.stage_index)));
   tuner_.stage_changed();
 }
 
@@ -262,7 +253,9 @@ RunSummary RunLoop::stop_early() {
                                           sim_.step - first_step_);
   summary.status = "stopped";
   describe_host(summary);
-  summary.stopped_at = point_name(options_.stop_at);
+  summary.stopped_at = options_.stop_after_stage >= 0
+                           ? "the end of " + protocol_.current().label
+                           : std::string(point_name(options_.stop_at));
   outputs_.flush();
   outputs_.write_summary(summary);
   if (options_.progress) options_.progress->end(fmt::format("stopped at {}", summary.stopped_at));

@@ -25,6 +25,9 @@ struct RunOptions {
   // Where to stop before the protocol's end (a sweep's shared compaction):
   // EndOfCompaction or PointA, after that state's checkpoint; Never: at the end.
   ProtocolPoint stop_at = ProtocolPoint::Never;
+  // Or, in a test program, once the stage of this index has ended (a sweep
+  // that forks past point A); -1: not.
+  std::int64_t stop_after_stage = -1;
 };
 
 // Stopped by SIGINT or SIGTERM after writing a checkpoint.

@@ -160,7 +160,7 @@ void prepare_study(Study& study, const std::string& out) {
     for (const std::int64_t seed : s.sweep.seeds)
       for (std::size_t j = 0; j < k; ++j) {
         const Sweep& earlier = study.sweeps[j].sweep;
-        if (earlier.fork_point != s.sweep.fork_point ||
+        if (earlier.fork_point != s.sweep.fork_point || earlier.fork_stage != s.sweep.fork_stage ||
             std::find(earlier.seeds.begin(), earlier.seeds.end(), seed) == earlier.seeds.end() ||
             !(earlier.base_config(seed) == s.sweep.base_config(seed)))
           continue;

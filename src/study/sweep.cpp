@@ -1,5 +1,7 @@
 #include "study/sweep.hpp"
 
+#include "config/test_program.hpp"
+
 #include <numbers>
 
 #include <fmt/format.h>
@@ -60,6 +62,19 @@ Config Sweep::base_config(std::int64_t seed) const {
 
 bool Sweep::base_stops_at_fork() const {
   return fork_point == ProtocolPoint::EndOfCompaction || !base.stages.empty();
+}
+
+std::string Sweep::fork_text() const {
+  if (fork_stage < 0) return point_name(fork_point);
+  return "the end of " + plan_program(base)[static_cast<std::size_t>(fork_stage)].label;
+}
+
+std::string Sweep::fork_checkpoint() const {
+  if (fork_stage >= 0)
+    return stage_end_checkpoint(plan_program(base), static_cast<std::size_t>(fork_stage));
+  if (fork_point == ProtocolPoint::PointA) return "point-A";
+  if (fork_point == ProtocolPoint::EndOfCompaction) return "end-compaction";
+  return "";
 }
 
 bool Sweep::shares_point_a() const {

@@ -92,8 +92,11 @@ struct Sweep {
   std::vector<std::int64_t> seeds;
   Config base;                         // the base config with `set` applied
   std::vector<SweepCase> cases;        // validated, numbered
-  // The deepest state the cases of a seed share (shared_fork_point).
+  // The deepest state the cases of a seed share (shared_fork_point), and
+  // a test program's stage past A whose end they share instead
+  // (shared_fork_stage; -1: none).
   ProtocolPoint fork_point = ProtocolPoint::PointA;
+  std::int64_t fork_stage = -1;
 
   std::vector<std::string> key_names() const;
   std::size_t points() const { return seeds.empty() ? 0 : cases.size() / seeds.size(); }
@@ -103,6 +106,12 @@ struct Sweep {
   // Whether a seed's base stops at the fork point (the end of compaction,
   // or a test program's point A) rather than running on past A.
   bool base_stops_at_fork() const;
+  // Where the cases fork, for messages and sweep-cases.csv: "point A",
+  // "the end of rest".
+  std::string fork_text() const;
+  // The base's checkpoint the cases fork from (without ".h5"), or "" when
+  // they fork from nothing.
+  std::string fork_checkpoint() const;
   Config case_config(const SweepCase& c) const;
   // Whether the cases fork from the end of compaction and some varied key
   // matters only from point A (vibration.*): then the cases with the same

@@ -377,6 +377,7 @@ Sweep load_sweep(const std::string& path) {
   std::vector<std::string> varied = sweep.key_names();
   if (sweep.strain_amplitude) varied.emplace_back("vibration.amplitude");
   sweep.fork_point = shared_fork_point(varied, sweep.base);
+  sweep.fork_stage = shared_fork_stage(varied, sweep.base);
   return sweep;
 }
 

@@ -36,11 +36,10 @@ std::string sweep_point_a_dir(const std::string& out, std::int64_t seed, const C
       .string();
 }
 
-std::string sweep_fork_state(const std::string& out, std::int64_t seed, ProtocolPoint point) {
-  const fs::path checkpoints = fs::path(sweep_base_dir(out, seed)) / "checkpoints";
-  if (point == ProtocolPoint::PointA) return (checkpoints / "point-A.h5").string();
-  if (point == ProtocolPoint::EndOfCompaction) return (checkpoints / "end-compaction.h5").string();
-  return "";
+std::string sweep_fork_state(const Sweep& sweep, const std::string& out, std::int64_t seed) {
+  const std::string name = sweep.fork_checkpoint();
+  if (name.empty()) return "";
+  return (fs::path(sweep_base_dir(out, seed)) / "checkpoints" / (name + ".h5")).string();
 }
 
 std::string csv_field(const std::string& text) {
@@ -86,7 +85,7 @@ std::string comment_field(const std::string& line, const std::string& name) {
 void write_case_list(const Sweep& sweep, const std::string& out) {
   // Shortest round-trip numbers: sweep-collect reads back the same bits.
   std::string text = fmt::format("# vibrotriax sweep of {}; vary = {}; fork_point = {}\ncase,seed,point",
-                                 sweep.path, name_of(sweep.vary), point_name(sweep.fork_point));
+                                 sweep.path, name_of(sweep.vary), sweep.fork_text());
   for (const SweepKey& key : sweep.keys) text += "," + csv_field(key.name);
   text += ",A_v,f_v\n";
   for (const SweepCase& c : sweep.cases) {

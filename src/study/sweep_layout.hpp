@@ -23,9 +23,10 @@ std::string sweep_base_dir(const std::string& out, std::int64_t seed);   // DIR/
 std::string sweep_case_dir(const std::string& out, int index);           // DIR/case-<k>
 // DIR/seed-<s>/point-A-<the first 12 hex digits of the shear config's hash>
 std::string sweep_point_a_dir(const std::string& out, std::int64_t seed, const Config& shear);
-// The checkpoint of the base the cases fork from: .../checkpoints/point-A.h5
-// or end-compaction.h5; empty when they fork from nothing (ProtocolPoint::Start).
-std::string sweep_fork_state(const std::string& out, std::int64_t seed, ProtocolPoint point);
+// The checkpoint of the base the cases fork from: .../checkpoints/point-A.h5,
+// end-compaction.h5 or a test program's end-<stage>.h5
+// (Sweep::fork_checkpoint); empty when they fork from nothing.
+std::string sweep_fork_state(const Sweep& sweep, const std::string& out, std::int64_t seed);
 
 // A CSV field, quoted (RFC 4180) when it holds a comma, a quote or a line break.
 std::string csv_field(const std::string& text);

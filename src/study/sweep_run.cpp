@@ -89,13 +89,17 @@ void make_once(const std::string& lock_path, const std::string& state, Done done
 std::string ensure_fork_state(const Sweep& sweep, const std::string& out, std::int64_t seed,
                               const RunOptions& options, double timeout, std::FILE* log) {
   const std::string base_dir = sweep_base_dir(out, seed);
-  const std::string state = sweep_fork_state(out, seed, sweep.fork_point);
+  const std::string state = sweep_fork_state(sweep, out, seed);
   const Config config = sweep.base_config(seed);
   RunOptions base_options = options;
-  if (sweep.base_stops_at_fork()) base_options.stop_at = sweep.fork_point;
-  const char* what = !sweep.base_stops_at_fork()                      ? "phases 1-2, then shear past A"
-                     : sweep.fork_point == ProtocolPoint::PointA ? "its stages to point A"
-                                                                 : "the compaction";
+  if (sweep.fork_stage >= 0)
+    base_options.stop_after_stage = sweep.fork_stage;
+  else if (sweep.base_stops_at_fork())
+    base_options.stop_at = sweep.fork_point;
+  const std::string what = !sweep.base_stops_at_fork() ? "phases 1-2, then shear past A"
+                           : sweep.fork_point == ProtocolPoint::EndOfCompaction
+                               ? "the compaction"
+                               : "its stages to " + sweep.fork_text();
   fs::create_directories(base_dir);
   const std::string lock_path = (fs::path(base_dir).parent_path() / "base.lock").string();
   const auto done = [&] {

@@ -230,4 +230,37 @@ TEST(ProgramRun, ASweepOfALaterStageForksFromPointA) {
     EXPECT_EQ(recovered, "nan");
 }
 
+// A sweep of the last stage's keys forks past A, from the end of the
+// stage before it: each seed's base runs the program to there and stops.
+TEST(ProgramRun, ASweepOfTheLastStageForksFromTheEndOfTheStageBeforeIt) {
+  const ScratchDir dir;
+  const std::string program = kStage + "\"compaction\"\n" + kStage + "\"shear\"\n" + kStage +
+                              "\"vibration\"\nperiods = 3\n" + kStage +
+                              "\"rest\"\nduration = 0.01\n" + kStage +
+                              "\"vibration\"\nperiods = 3\n";
+  dir.write("program.toml", read_file(kSmallConfig) + program);
+  const std::string sweep = dir.write("sweep.toml", "[sweep]\nbase = \"program.toml\"\n"
+                                                    "grid = { \"stage.5.amplitude\" = [0.4, 1.2] }\n")
+                                .string();
+  const CliResult listed = run_cli(dir, {"sweep", sweep, "--list"});
+  ASSERT_EQ(listed.code, 0) << listed;
+  EXPECT_TRUE(contains(listed.out, "forked from the end of rest")) << listed;
+  const CliResult swept =
+      run_cli(dir, {"sweep", sweep, "--out", dir.file("sweep"), "--jobs", "1", "--threads", "1",
+                    "--quiet"});
+  ASSERT_EQ(swept.code, 0) << swept;
+  const std::string base = dir.file("sweep") + "/seed-1/base";
+  EXPECT_TRUE(fs::exists(base + "/checkpoints/end-rest.h5"));
+  EXPECT_FALSE(fs::exists(base + "/checkpoints/final.h5")) << "the base ran past its fork";
+  EXPECT_EQ(read_json(base + "/summary.json").at("stopped_at").text, "the end of rest");
+  const CliResult whole = run_program(dir, "whole", program, {"--set", "stage.5.amplitude=1.2"});
+  ASSERT_EQ(whole.code, 0) << whole;
+  const Json a = read_json(dir.file("whole") + "/summary.json");
+  const Json b = read_json(dir.file("sweep") + "/case-1/summary.json");
+  for (const char* key : {"phi_A_deg", "phi_B_deg", "sigma_z_B", "total_steps"})
+    EXPECT_EQ(a.at(key).text, b.at(key).text) << key;
+  EXPECT_EQ(a.at("stages").at("vibration").at("sigma_z_B").text,
+            b.at("stages").at("vibration").at("sigma_z_B").text);
+}
+
 }  // namespace

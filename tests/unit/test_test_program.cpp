@@ -224,6 +224,19 @@ TEST(TestProgram, AStageKeyMattersFromItsStage) {
   EXPECT_EQ(vt::shared_fork_point({"stage.3.axial_strain"}, early), ProtocolPoint::EndOfCompaction);
 }
 
+TEST(TestProgram, AStageKeySweepForksAtTheEndOfTheStageBeforeIt) {
+  const Config c = vt::parse_config(kRecovery, "test.toml");
+  // The resumed shear (stage 5) changes: the cases share everything to the
+  // end of the rest (stage 4, index 3).
+  EXPECT_EQ(vt::shared_fork_stage({"stage.5.axial_strain"}, c), 3);
+  EXPECT_EQ(vt::shared_fork_stage({"stage.5.axial_strain", "output.sample_every"}, c), 3);
+  EXPECT_EQ(vt::shared_fork_stage({"stage.4.duration", "stage.5.axial_strain"}, c), 2);
+  // At A or before, the two points say it; a section key may touch any stage.
+  EXPECT_EQ(vt::shared_fork_stage({"stage.3.amplitude"}, c), -1);
+  EXPECT_EQ(vt::shared_fork_stage({"stage.5.axial_strain", "vibration.amplitude"}, c), -1);
+  EXPECT_EQ(vt::shared_fork_stage({"stage.5.axial_strain"}, Config{}), -1);
+}
+
 TEST(TestProgram, ASavedStateTakesTheKeysOfStagesNotBegun) {
   const Config saved = vt::parse_config(kRecovery, "test.toml");
   vt::ProtocolState at_a;
