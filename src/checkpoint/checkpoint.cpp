@@ -14,6 +14,7 @@
 #include "checkpoint/detail/checkpoint_read.hpp"
 #include "checkpoint/detail/checkpoint_schema.hpp"
 #include "checkpoint/detail/checkpoint_seal.hpp"
+#include "config/test_program.hpp"
 #include "io/checksum.hpp"
 #include "io/hdf5_archive.hpp"
 
@@ -183,6 +184,17 @@ std::string config_hash(const Config& config) {
   return h.hex();
 }
 
+namespace {
+
+// The stage a state is in, as `inspect` and `resume` name it: a test
+// program's by its label ("vibration 2"), the reference's by its kind.
+std::string stage_label(const Config& config, const ProtocolState& protocol) {
+  if (config.stages.empty()) return stage_name(protocol.stage);
+  return plan_program(config)[static_cast<std::size_t>(protocol.stage_index)].label;
+}
+
+}  // namespace
+
 void write_checkpoint(const std::string& path, const Config& config, const Simulation& sim,
                       const ProtocolState& protocol, const RunRecord& record) {
   write_sealed(path, [&](const std::string& temporary) {
@@ -193,7 +205,7 @@ void write_checkpoint(const std::string& path, const Config& config, const Simul
                         "SI: m, s, kg, N, Pa, rad",
                         to_toml(config),
                         config_hash(config),
-                        stage_name(protocol.stage)};
+                        stage_label(config, protocol)};
     visit_labels(w, labels);
     const SphereMasses masses = SphereMasses::of(sim.particles);
     visit_state(w, sim, protocol, record, masses);
