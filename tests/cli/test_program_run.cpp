@@ -174,6 +174,16 @@ TEST(ProgramRun, AForkFromPointATakesTheKeysOfTheStagesToCome) {
                     "--set", "stage.2.axial_strain=0.003", "--out", dir.file("refused"), "--quiet"});
   EXPECT_EQ(refused.code, 2) << refused;
   EXPECT_TRUE(contains(refused.err, "stage.2.axial_strain")) << refused;
+  // `modes` pulses the state at A: the program up to it, then the pulse.
+  const CliResult modes = run_cli(dir, {"modes", dir.file("base"), "--at", "point-A", "--out",
+                                        dir.file("modes"), "--threads", "1", "--quiet"});
+  EXPECT_TRUE(modes.code == 0 || modes.code == 1) << modes;  // 1: a response that does not ring
+  EXPECT_TRUE(fs::exists(dir.file("modes") + "/modes.json")) << modes;
+  const Json pulsed = read_json(dir.file("modes") + "/summary.json");
+  ASSERT_TRUE(pulsed.has("program"));
+  ASSERT_EQ(pulsed.at("program").values.size(), 3u);
+  EXPECT_EQ(pulsed.at("program").values[2].text, "vibration");
+  EXPECT_EQ(pulsed.at("phi_A_deg").text, b.at("phi_A_deg").text);
 }
 
 // A sweep of a vibration still to come forks from each seed's point A,
