@@ -17,8 +17,7 @@ import math
 import numpy as np
 from matplotlib.ticker import NullFormatter
 
-from plot_common import plt, save
-import plot_sweep
+from plot_common import plt, save, stage_results
 
 # The candidates: (column of sweep.h5's cases, label, what it is).
 VARIABLES = (
@@ -49,7 +48,7 @@ def pooled_cases(sweeps):
         cases = sweep.cases
         if "delta_phi_deg" not in cases or len(cases["delta_phi_deg"]) == 0:
             continue
-        if plot_sweep.stage_results(cases):
+        if stage_results(cases):
             continue
         n = len(cases["delta_phi_deg"])
         columns = ["delta_phi_deg", "seed"] + [v for v, _, _ in VARIABLES]

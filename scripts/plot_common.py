@@ -98,6 +98,27 @@ def moving_mean(t, y, window):
     return mean
 
 
+def stage_results(table):
+    """A test program's results by stage in a table of cases (sweep-collect's
+    `<stage>_phi_B_deg` and `<stage>_recovery_strain` columns), in its order."""
+    def in_program_order(names, suffix):
+        # "vibration" (the first of its kind), then "vibration_2", ...
+        def order(name):
+            kind, _, number = name[:-len(suffix)].rpartition("_")
+            return (kind, int(number)) if number.isdigit() else (name[:-len(suffix)], 1)
+        return sorted(names, key=order)
+    angles = [name for name in table if name.endswith("_phi_B_deg") and name != "phi_B_deg"]
+    recoveries = [name for name in table if name.endswith("_recovery_strain")]
+    return in_program_order(angles, "_phi_B_deg") + in_program_order(recoveries, "_recovery_strain")
+
+
+def stage_result_label(name):
+    """(y label, scale) of a stage result: "φB of vibration 2 (°)", "recovery strain of shear 2 (%)"."""
+    if name.endswith("_phi_B_deg"):
+        return f"φB of {name[:-len('_phi_B_deg')].replace('_', ' ')} (°)", 1.0
+    return f"recovery strain of {name[:-len('_recovery_strain')].replace('_', ' ')} (%)", 100.0
+
+
 def vibration_samples(run):
     """The samples of the (last) vibration and their time since its start, or
     None when there are too few to draw (a run without vibration). A test

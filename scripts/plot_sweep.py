@@ -13,6 +13,7 @@ import numpy as np
 import h5py
 
 from plot_common import Run, plt, read_group, save, text, value_text, labelled
+from plot_common import stage_result_label, stage_results
 from plot_run import stress_strain, vibrated_run_figures
 
 # The column an old sweep (no varied_keys) varies, by its `vary` attribute.
@@ -25,27 +26,6 @@ SWEEP_PANELS = (("delta_phi_deg", 1.0, "Δφ = φB − φA (°)"),
 
 RESULTS = ("phi_A_deg", "phi_B_deg", "delta_phi_deg", "eps_v_A", "eps_v_B", "delta_eps_v",
            "permanent_axial_strain", "permanent_volumetric_strain", "wall_seconds")
-
-
-def stage_results(table):
-    """A test program's results by stage in a table of cases (sweep-collect's
-    `<stage>_phi_B_deg` and `<stage>_recovery_strain` columns), in its order."""
-    def in_program_order(names, suffix):
-        # "vibration" (the first of its kind), then "vibration_2", ...
-        def order(name):
-            kind, _, number = name[:-len(suffix)].rpartition("_")
-            return (kind, int(number)) if number.isdigit() else (name[:-len(suffix)], 1)
-        return sorted(names, key=order)
-    angles = [name for name in table if name.endswith("_phi_B_deg") and name != "phi_B_deg"]
-    recoveries = [name for name in table if name.endswith("_recovery_strain")]
-    return in_program_order(angles, "_phi_B_deg") + in_program_order(recoveries, "_recovery_strain")
-
-
-def stage_result_label(name):
-    """(y label, scale) of a stage result: "φB of vibration 2 (°)", "recovery strain of shear 2 (%)"."""
-    if name.endswith("_phi_B_deg"):
-        return f"φB of {name[:-len('_phi_B_deg')].replace('_', ' ')} (°)", 1.0
-    return f"recovery strain of {name[:-len('_recovery_strain')].replace('_', ' ')} (%)", 100.0
 
 
 class Sweep:

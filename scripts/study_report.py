@@ -25,7 +25,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import plot  # noqa: E402 - plot.py lives beside this file
 import collapse  # noqa: E402 - beside this file too
 import modulus  # noqa: E402 - beside this file too
-import plot_sweep  # noqa: E402 - beside this file too
+import plot_common  # noqa: E402 - beside this file too
 
 import numpy as np  # noqa: E402
 
@@ -213,8 +213,8 @@ def sweep_table(sweep):
     points = sweep.points()
     # A test program's: each vibration's phi_B, each resumed shear's recovery strain.
     columns = list(SWEEP_COLUMNS) + [
-        (label, name, scale) for name in plot_sweep.stage_results(sweep.cases)
-        for label, scale in [plot_sweep.stage_result_label(name)]]
+        (label, name, scale) for name in plot_common.stage_results(sweep.cases)
+        for label, scale in [plot_common.stage_result_label(name)]]
     header = ([plot.labelled(key, sweep.unit(key)) for key in sweep.keys] + ["seeds"]
               + [f"{label} mean ± std" for label, _, _ in columns])
     rows = []

@@ -249,7 +249,7 @@ std::string stage_value_text(const toml::node& node, const std::string& where,
                                 where, name, type_name(node)));
 }
 
-// The [[stage]] tables, in order: each its kind and its keys as written
+// The [[stage]] tables, in order: each its kind and its keys by name
 // (test_program.cpp checks them against the kind).
 std::vector<StageSpec> read_stages(const toml::node& node, const std::string& source_name,
                                    const std::string& where) {
@@ -281,6 +281,8 @@ std::vector<StageSpec> read_stages(const toml::node& node, const std::string& so
       stage.keys.push_back({std::string(key.str()),
                             stage_value_text(value, key_where, key.str()), key_where});
     }
+    std::sort(stage.keys.begin(), stage.keys.end(),
+              [](const StageSpec::Key& a, const StageSpec::Key& b) { return a.name < b.name; });
     stages.push_back(std::move(stage));
   }
   return stages;
@@ -293,8 +295,8 @@ void apply_stage_setting(Config& config, const Setting& s) {
   const auto dot = rest.find('.');
   std::size_t index = 0;
   const std::string number(rest.substr(0, dot));
-  const bool numbered = !number.empty() && number.find_first_not_of("0123456789") ==
-                                               std::string::npos;
+  const bool numbered = !number.empty() && number.size() <= 6 &&
+                        number.find_first_not_of("0123456789") == std::string::npos;
   if (numbered) index = std::stoul(number);
   if (dot == std::string_view::npos || !numbered || index == 0)
     throw ConfigError(fmt::format("{}: a stage's key is stage.K.name, K from 1", s.where));
@@ -309,12 +311,12 @@ void apply_stage_setting(Config& config, const Setting& s) {
   if (name == "kind")
     throw ConfigError(fmt::format("{}: a stage's kind is its own: give another [[stage]] list",
                                   s.where));
-  const auto existing = std::find_if(stage.keys.begin(), stage.keys.end(),
-                                     [&](const StageSpec::Key& k) { return k.name == name; });
-  if (existing != stage.keys.end())
-    *existing = key;
+  const auto at = std::lower_bound(stage.keys.begin(), stage.keys.end(), name,
+                                   [](const StageSpec::Key& k, const std::string& n) { return k.name < n; });
+  if (at != stage.keys.end() && at->name == name)
+    *at = key;
   else
-    stage.keys.push_back(key);
+    stage.keys.insert(at, key);
 }
 
 void apply_setting(Config& config, const Setting& s, Origins& origins) {

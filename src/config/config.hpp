@@ -39,8 +39,8 @@ struct StageSpec {
     bool operator==(const Key& other) const { return name == other.name && value == other.value; }
   };
   StageKind kind = StageKind::compaction;
-  std::vector<Key> keys;
-  std::string where;  // where the stage was given ("file.toml:12")
+  std::vector<Key> keys;  // by name, so that a config compares equal however it was given
+  std::string where;      // where the stage was given ("file.toml:12")
   bool operator==(const StageSpec& other) const {
     return kind == other.kind && keys == other.keys;
   }
@@ -244,6 +244,13 @@ std::string to_toml(const Config& config);
 
 // Every key with its value as TOML text, in registry order (for diffs).
 std::vector<std::pair<std::string, std::string>> key_values(const Config& config);
+
+// The keys whose values differ between two configs, in key order, with
+// both values ("(not set)" for a stage's key only one of them has).
+struct KeyDifference {
+  std::string key, before, after;
+};
+std::vector<KeyDifference> key_differences(const Config& before, const Config& after);
 
 // One line per key: `key = value  [unit]  description`, for --dry-run and docs.
 std::string describe(const Config& config);

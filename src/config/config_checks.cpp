@@ -99,7 +99,8 @@ void check_boundary(const Config& config, const Where& where) {
 void check_vibration(const Config& config, const Where& where) {
   const auto& vibration = config.vibration;
   const double window = vibration.window_periods / vibration.frequency;
-  if (vibration.enabled && window > vibration.duration)
+  // A test program checks each vibration stage's own (its keys applied).
+  if (vibration.enabled && config.stages.empty() && window > vibration.duration)
     throw ConfigError(fmt::format(
         "{}vibration.window_periods = {} at vibration.frequency = {} Hz{} spans {} s, longer "
         "than vibration.duration = {} s{}",

@@ -2,6 +2,7 @@
 // --dry-run and the table of docs/configuration.md, all walked from the key
 // registry.
 #include <algorithm>
+#include <map>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -106,6 +107,20 @@ std::vector<std::pair<std::string, std::string>> key_values(const Config& config
   });
   for (auto& entry : stage_key_values(config)) result.push_back(std::move(entry));
   return result;
+}
+
+std::vector<KeyDifference> key_differences(const Config& before, const Config& after) {
+  std::map<std::string, std::pair<std::string, std::string>> values;
+  const std::string absent = "(not set)";
+  for (auto& [key, value] : key_values(before)) values[key] = {value, absent};
+  for (auto& [key, value] : key_values(after)) {
+    auto [entry, inserted] = values.try_emplace(key, absent, value);
+    if (!inserted) entry->second.second = value;
+  }
+  std::vector<KeyDifference> differences;
+  for (auto& [key, pair] : values)
+    if (pair.first != pair.second) differences.push_back({key, pair.first, pair.second});
+  return differences;
 }
 
 std::string describe(const Config& config) {

@@ -1,6 +1,7 @@
 #include "config/test_program.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <optional>
 
 #include <fmt/format.h>
@@ -217,11 +218,10 @@ std::string stage_keys_text(StageKind kind) {
   return text;
 }
 
-std::string_view stage_key_target(StageKind kind, std::string_view name) {
-  const KeyRule* key = find_key(kind, name);
-  return key == nullptr ? std::string_view() : key->target;
+std::string_view stage_key_section_key(std::string_view name) {
+  for (const KeyRule& key : kStageKeys)
+    if (key.name == name && !key.target.empty()) return key.target;
+  return {};
 }
-
-bool stage_takes(StageKind kind, std::string_view name) { return find_key(kind, name) != nullptr; }
 
 }  // namespace vt

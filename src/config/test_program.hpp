@@ -33,6 +33,9 @@ struct PlannedStage {
   // Where the config gave it ("file.toml:12: stage 3"); empty for the
   // reference's stages.
   std::string where{};
+
+  // A shear to its target strain (the others end by time or convergence).
+  bool ends_by_strain() const { return kind == StageKind::shear && duration == 0.0; }
 };
 
 // The config's test program, every stage checked (ConfigError naming the
@@ -48,12 +51,9 @@ std::string stage_end_checkpoint(const std::vector<PlannedStage>& program, std::
 // messages and docs ("amplitude, frequency, ...").
 std::string stage_keys_text(StageKind kind);
 
-// The registry key a stage key sets ("amplitude" of a vibration:
-// "vibration.amplitude"); empty for the stage's own keys (a vibration's
-// `periods`, a rest's `duration`) and for a key the kind does not take.
-std::string_view stage_key_target(StageKind kind, std::string_view name);
-
-// Whether a stage of `kind` takes the key `name`.
-bool stage_takes(StageKind kind, std::string_view name);
+// The section key a stage key of this name sets, in the first kind that
+// takes it ("amplitude": "vibration.amplitude"), for its unit and type in
+// tables; empty for a stage's own key (`periods`) and an unknown name.
+std::string_view stage_key_section_key(std::string_view name);
 
 }  // namespace vt

@@ -1,8 +1,6 @@
 #include "protocol/fork_points.hpp"
 
 #include <algorithm>
-#include <map>
-#include <set>
 
 #include <fmt/format.h>
 
@@ -143,31 +141,19 @@ std::int64_t shared_fork_stage(const std::vector<std::string>& keys, const Confi
 void check_fork_config(const Config& saved, const Config& wanted, const ProtocolState& state) {
   const ProtocolPoint point = state_point(state);
   // A stage not yet begun may still change: its own keys, or a stage added.
-  const auto next_stage = static_cast<std::size_t>(state.stage_index) +
-                          (state.next_stage_pending ? 1 : 0);
+  // Stage K (from 1) has begun once the state's stage index reaches K - 1.
   const auto may_change = [&](const std::string& key) {
-    if (const std::size_t number = stage_number(key); number > 0) return number > next_stage;
+    if (const std::size_t number = stage_number(key); number > 0)
+      return !state.finished && number > static_cast<std::size_t>(state.stage_index) + 1;
     return point <= matters_from(key, saved);
   };
-  std::map<std::string, std::string> before, after;
-  for (auto& [key, value] : key_values(saved)) before[key] = value;
-  for (auto& [key, value] : key_values(wanted)) after[key] = value;
-  std::set<std::string> keys;
-  for (const auto& entry : before) keys.insert(entry.first);
-  for (const auto& entry : after) keys.insert(entry.first);
-  const auto value_of = [](const std::map<std::string, std::string>& values, const std::string& key) {
-    const auto found = values.find(key);
-    return found == values.end() ? std::string("(not set)") : found->second;
-  };
-  for (const std::string& key : keys) {
-    const std::string was = value_of(before, key), is = value_of(after, key);
-    if (was != is && !may_change(key))
+  for (const KeyDifference& d : key_differences(saved, wanted))
+    if (!may_change(d.key))
       throw ConfigError(fmt::format(
           "{} = {} differs from the checkpoint's {} = {}, and it cannot change after the state "
           "was saved ({}); only {}{} may",
-          key, is, key, was, point_name(point), allowed_keys(point),
+          d.key, d.after, d.key, d.before, point_name(point), allowed_keys(point),
           saved.stages.empty() && wanted.stages.empty() ? "" : " and the keys of stages not begun"));
-  }
 }
 
 }  // namespace vt

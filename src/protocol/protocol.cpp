@@ -112,11 +112,17 @@ void Protocol::begin_stage(std::int64_t index) {
     state.window_eps_z_sum = 0.0;
     state.window_eps_v_sum = 0.0;
   }
-  state.past_point_a = stage.kind == StageKind::shear && stage.duration > 0.0;
-  // A shear after a vibration: how far it goes before sigma_z is back at A's.
-  const bool vibrated = std::any_of(program_.begin(), program_.begin() + index,
-                                    [](const PlannedStage& s) { return s.kind == StageKind::vibration; });
-  state.recovering = stage.kind == StageKind::shear && stage.duration == 0.0 && vibrated;
+  state.past_point_a = stage.kind == StageKind::shear && !stage.ends_by_strain();
+  // A shear resumed after a vibration: how far it goes before sigma_z is
+  // back at A's. It follows a vibration since the shear before it, which
+  // reached A or a later target.
+  const auto earlier = program_.begin() + index;
+  const auto last_shear = std::find_if(std::make_reverse_iterator(earlier), program_.rend(),
+                                       [](const PlannedStage& s) { return s.ends_by_strain(); });
+  const bool vibrated_since = std::any_of(last_shear.base(), earlier, [](const PlannedStage& s) {
+    return s.kind == StageKind::vibration;
+  });
+  state.recovering = stage.ends_by_strain() && last_shear != program_.rend() && vibrated_since;
   state.recovery_from_eps_z = state.recovering ? axial_strain() : 0.0;
   state.recovery_strain = -1.0;
   // The monotonic rate is imposed exactly; a vibration may lag as Yade's.
@@ -131,8 +137,10 @@ void Protocol::begin_stage(std::int64_t index) {
 // Compaction: every pair at P. Shear: the z pair at the shear's rate, the
 // lateral pairs at P. Vibration: the vibrated pair strained (or, in
 // axial_stress mode, the z pair stress-controlled about sigma_z at the
-// vibration's start), the z pair held while another pair vibrates, the
-// others at P. Rest: the z pair held, the lateral pairs at P.
+// vibration's start, its target set here), the z pair held while another
+// pair vibrates, the others at P. Rest: the z pair held, the lateral pairs
+// at P. The compaction sets every mode and keeps the walls' servo memory:
+// it is the first stage, whose walls start from rest.
 void Protocol::set_wall_modes() {
   const PlannedStage& stage = current();
   const Config::Vibration& vibration = stage.config.vibration;
@@ -167,10 +175,13 @@ double Protocol::stage_time() const {
 double Protocol::progress() const {
   if (state.finished) return 1.0;
   const PlannedStage& stage = current();
-  if (stage.kind == StageKind::shear && stage.duration == 0.0) {
-    // From where this shear began to its target.
+  if (stage.ends_by_strain()) {
+    // From the target of the shear before it (0 for the first) to its own.
+    const auto earlier = std::make_reverse_iterator(program_.begin() + state.stage_index);
+    const auto before = std::find_if(earlier, program_.rend(),
+                                     [](const PlannedStage& s) { return s.ends_by_strain(); });
+    const double from = before == program_.rend() ? 0.0 : before->config.shear.axial_strain;
     const double target = stage.config.shear.axial_strain;
-    const double from = state.recovering ? -state.recovery_from_eps_z : 0.0;
     return std::clamp((-axial_strain() - from) / (target - from), 0.0, 1.0);
   }
   return stage.duration > 0.0 ? std::clamp(stage_time() / stage.duration, 0.0, 1.0) : -1.0;
@@ -191,8 +202,7 @@ bool Protocol::advance() {
     track_stress_amplitude();
   state.lateral_sum += 0.5 * (sim_.cell.stress(0) + sim_.cell.stress(1));
   ++state.lateral_steps;
-  return stage.kind == StageKind::shear && stage.duration == 0.0 ? shear_target_reached()
-                                                                 : timed_stage_ended();
+  return stage.ends_by_strain() ? shear_target_reached() : timed_stage_ended();
 }
 
 double Protocol::stage_max_velocity() const {

@@ -41,14 +41,14 @@ Config pulse_config(const Checkpoint& checkpoint, const ModesRequest& request, b
       "output.snapshot_every=0",
       "output.snapshot_stage_ends=false"};
   if (compacted) sets.push_back("shear.axial_strain=1e-9");
-  Config config = parse_saved_config(to_toml(checkpoint.config), "the checkpoint's config", sets);
   // A test program: its stages up to the state, then the (shear and) pulse.
-  if (!config.stages.empty()) {
-    config.stages.resize(static_cast<std::size_t>(checkpoint.protocol.stage_index) + 1);
-    if (compacted) config.stages.push_back({StageKind::shear, {}, {}});
-    config.stages.push_back({StageKind::vibration, {}, {}});
+  Config saved = checkpoint.config;
+  if (!saved.stages.empty()) {
+    saved.stages.resize(static_cast<std::size_t>(checkpoint.protocol.stage_index) + 1);
+    if (compacted) saved.stages.push_back({StageKind::shear, {}, {}});
+    saved.stages.push_back({StageKind::vibration, {}, {}});
   }
-  return config;
+  return parse_saved_config(to_toml(saved), "the checkpoint's config", sets);
 }
 
 // One pulse (of request.pulse_frequency): the pulsed run in

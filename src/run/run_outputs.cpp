@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "io/atomic_file.hpp"
+#include "config/test_program.hpp"
 #include "run/detail/observation.hpp"
 
 namespace vt {
@@ -15,7 +16,12 @@ namespace fs = std::filesystem;
 
 std::int64_t sample_interval(const Config& c, double dt) {
   if (c.output.sample_every > 0) return c.output.sample_every;
-  return std::max<std::int64_t>(1, std::llround(1.0 / (20.0 * c.vibration.frequency * dt)));
+  // A test program's fastest vibration gets its 20 samples a period too.
+  double frequency = c.vibration.frequency;
+  for (const PlannedStage& stage : plan_program(c))
+    if (stage.kind == StageKind::vibration)
+      frequency = std::max(frequency, stage.config.vibration.frequency);
+  return std::max<std::int64_t>(1, std::llround(1.0 / (20.0 * frequency * dt)));
 }
 
 namespace {

@@ -125,6 +125,10 @@ RunSummary summarize_completed(const Config& config, const Simulation& sim,
   summary.phi_a_deg = degrees(friction_angle(summary.sigma_z_a, pressure));
   summary.phi_b_deg = degrees(friction_angle(summary.sigma_z_b, pressure));
   summary.delta_phi_deg = summary.phi_b_deg - summary.phi_a_deg;
+  // A test program without a windowed stage has no point B.
+  if (std::none_of(program.begin(), program.end(), [](const PlannedStage& s) { return s.windowed; }))
+    summary.sigma_z_b = summary.eps_v_b = summary.permanent_axial_strain =
+        summary.permanent_volumetric_strain = summary.phi_b_deg = summary.delta_phi_deg = NAN;
   summary.lateral_stress_shear = st.lateral_mean_shear;
   summary.lateral_stress_final =
       st.lateral_steps > 0 ? st.lateral_sum / static_cast<double>(st.lateral_steps) : 0.0;

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "config/key_registry.hpp"
+#include "config/test_program.hpp"
 #include "io/atomic_file.hpp"
 #include "io/hdf5_archive.hpp"
 #include "io/json.hpp"
@@ -36,6 +37,7 @@ double summary_number(const Json& summary, std::string_view dotted, bool require
     start = end + 1;
   }
   if (node->is_number()) return node->get<double>();
+  if (node->is_null()) return NAN;  // written, but without a value (a program without point B)
   if (required) throw JsonError("'" + std::string(dotted) + "' is not a number");
   return NAN;
 }
@@ -169,14 +171,20 @@ std::vector<std::pair<std::string, double>> stage_results(const Json& summary) {
 // A varied key's column: numbers for a number key, else its values' text.
 TableColumn key_column(const std::string& key, std::size_t k, const std::vector<SweepCase>& cases) {
   using config_keys::KeyKind;
-  const KeyKind kind = config_keys::key_kind(key);
+  // A test program's stage key (stage.3.amplitude) is typed as the section
+  // key it sets; a stage's own (periods) is a number.
+  const bool stage_key = key.starts_with("stage.");
+  const std::string section_key =
+      stage_key ? std::string(stage_key_section_key(key.substr(key.rfind('.') + 1))) : key;
+  const KeyKind kind = section_key.empty() ? KeyKind::Number : config_keys::key_kind(section_key);
   const bool number = kind == KeyKind::Number || kind == KeyKind::Integer;
   TableColumn column{key, "", "", {}, kind == KeyKind::Integer, !number, {}};
   Config config;
   config_keys::for_each_key(config, [&](const config_keys::KeyInfo& info, auto&) {
-    if (info.name == key) {
+    if (info.name == section_key) {
       column.unit = info.unit == "path" ? "" : std::string(info.unit);
-      column.description = std::string(info.description);
+      column.description = (stage_key ? key.substr(0, key.rfind('.')) + ": " : std::string()) +
+                           std::string(info.description);
     }
   });
   for (const SweepCase& c : cases) {
@@ -364,12 +372,17 @@ SweepCollection collect_sweep(const std::string& out) {
             (fs::path(sweep_base_dir(out, c.seed)) / "modes-point-A").string());
       row.frequency_over_f1 = c.frequency / row.first_mode;
       // The case's own stage (a case forks before it); a case without
-      // vibration continues the shear past A instead.
-      try {
-        row.wall_seconds = number_at(summary, {"stages", "vibration", "wall_seconds"});
-      } catch (const JsonError&) {
-        row.wall_seconds = number_at(summary, {"stages", "shear past A", "wall_seconds"});
-      }
+      // vibration continues the shear past A instead; a test program's
+      // last stage (the one a sweep's keys change last).
+      if (summary.contains("program") && !summary["program"].empty())
+        row.wall_seconds = summary_number(
+            summary["stages"][summary["program"].back().get<std::string>()], "wall_seconds", false);
+      else
+        try {
+          row.wall_seconds = number_at(summary, {"stages", "vibration", "wall_seconds"});
+        } catch (const JsonError&) {
+          row.wall_seconds = number_at(summary, {"stages", "shear past A", "wall_seconds"});
+        }
       row.stage_results = stage_results(summary);
       collection.rows.push_back(row);
     } catch (const JsonError& e) {

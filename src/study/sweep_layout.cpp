@@ -158,13 +158,11 @@ void check_same_config(const std::string& dir, const Config& expected) {
   } catch (const std::exception&) {
     return;  // an unreadable or torn file is rerun, not a conflict
   }
-  const auto before = key_values(saved), after = key_values(expected);
-  for (std::size_t k = 0; k < before.size(); ++k)
-    if (before[k].second != after[k].second)
-      throw ConfigError(fmt::format(
-          "{} holds a run with {} = {}, but the sweep now asks for {}: the sweep file changed; "
-          "use another --out, or delete {}",
-          dir, before[k].first, before[k].second, after[k].second, dir));
+  for (const KeyDifference& d : key_differences(saved, expected))
+    throw ConfigError(fmt::format(
+        "{} holds a run with {} = {}, but the sweep now asks for {}: the sweep file changed; "
+        "use another --out, or delete {}",
+        dir, d.key, d.before, d.after, dir));
 }
 
 bool run_completed(const std::string& dir) {

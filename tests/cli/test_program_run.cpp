@@ -82,6 +82,9 @@ TEST(ProgramRun, ARestHoldsTheAxialStrainWithTheLateralServoOn) {
   }
   const Json j = read_json(dir.file("rest") + "/summary.json");
   EXPECT_NEAR(j.at("stages").at("rest").at("sim_seconds").number(), 0.03, 1e-4);
+  // No vibration, no point B: null, not a made-up angle.
+  EXPECT_EQ(j.at("phi_B_deg").kind, Json::Kind::Null);
+  EXPECT_EQ(j.at("delta_phi_deg").kind, Json::Kind::Null);
   EXPECT_TRUE(fs::exists(dir.file("rest") + "/checkpoints/point-A.h5"));
   EXPECT_TRUE(fs::exists(dir.file("rest") + "/checkpoints/final.h5"));
 }
@@ -96,7 +99,7 @@ TEST(ProgramRun, AShearResumedAfterTheVibrationRecordsTheStrainToRecoverA) {
       dir, "recovery",
       kStage + "\"compaction\"\n" + kStage + "\"shear\"\n" + kStage +
           "\"vibration\"\nperiods = 5\namplitude = 1.5\n" + kStage +
-          "\"shear\"\naxial_strain = 0.008\n",
+          "\"shear\"\naxial_strain = 0.008\n" + kStage + "\"shear\"\naxial_strain = 0.009\n",
       {"--set", "output.sample_every=20"});
   ASSERT_EQ(r.code, 0) << r;
   const Json j = read_json(dir.file("recovery") + "/summary.json");
@@ -122,8 +125,10 @@ TEST(ProgramRun, AShearResumedAfterTheVibrationRecordsTheStrainToRecoverA) {
   ASSERT_GT(first, 0u);
   EXPECT_LE(recovery, from - eps_z[first] + 1e-15);
   EXPECT_GE(recovery, from - eps_z[first - 1] - 1e-15);
-  EXPECT_EQ(j.at("program").values.size(), 4u);
+  EXPECT_EQ(j.at("program").values.size(), 5u);
   EXPECT_EQ(j.at("program").values[3].text, "shear 2");
+  // A shear after a shear recovers nothing: no vibration lies between them.
+  EXPECT_FALSE(j.at("stages").at("shear 3").has("recovery_strain"));
 }
 
 TEST(ProgramRun, TwoVibrationsEachGetTheirOwnPeriodsAndPointB) {
@@ -131,7 +136,8 @@ TEST(ProgramRun, TwoVibrationsEachGetTheirOwnPeriodsAndPointB) {
   const CliResult r = run_program(dir, "memory",
                                   kStage + "\"compaction\"\n" + kStage + "\"shear\"\n" + kStage +
                                       "\"vibration\"\nperiods = 4\namplitude = 0.3\n" + kStage +
-                                      "\"vibration\"\nperiods = 6\namplitude = 1.2\n");
+                                      "\"vibration\"\nperiods = 6\namplitude = 1.2\n"
+                                      "frequency = 500.0\n");
   ASSERT_EQ(r.code, 0) << r;
   const SeriesData periods = read_series(dir.file("memory") + "/results.h5", "periods");
   EXPECT_EQ(periods.columns.at("period").size(), 4u + 6u);
@@ -143,8 +149,16 @@ TEST(ProgramRun, TwoVibrationsEachGetTheirOwnPeriodsAndPointB) {
   // The run's B and its vibration's variables are the last vibration's.
   EXPECT_EQ(j.at("sigma_z_B").text, second.at("sigma_z_B").text);
   EXPECT_NEAR(j.at("vibration_variables").at("strain_amplitude").number(),
-              1.2 / (2.0 * std::numbers::pi * 125.0), 1e-15);
+              1.2 / (2.0 * std::numbers::pi * 500.0), 1e-15);
   EXPECT_NEAR(j.at("vibration_variables").at("cycles").number(), 6.0, 1e-9);
+  // The faster vibration is sampled 20 times a period, as the sections' is.
+  const SeriesData series = read_series(dir.file("memory") + "/results.h5");
+  const double second_start = j.at("stages").at("compaction").at("sim_seconds").number() +
+                              j.at("stages").at("shear").at("sim_seconds").number() +
+                              first.at("sim_seconds").number();
+  std::size_t rows = 0;
+  for (const double t : series.columns.at("t")) rows += t > second_start + 1e-12 ? 1 : 0;
+  EXPECT_GE(rows, 6u * 19u);
 }
 
 TEST(ProgramRun, AForkFromPointATakesTheKeysOfTheStagesToCome) {
@@ -213,6 +227,10 @@ TEST(ProgramRun, ASweepOfALaterStageForksFromPointA) {
     EXPECT_EQ(a.at(key).text, b.at(key).text) << key;
   EXPECT_EQ(a.at("stages").at("shear 2").at("sigma_z_end").text,
             b.at("stages").at("shear 2").at("sigma_z_end").text);
+  // The stage key's column is a number, as the key it sets.
+  const SeriesData table = read_series(dir.file("sweep") + "/sweep.h5", "cases");
+  EXPECT_EQ(table.columns.at("stage.3.amplitude"), (std::vector<double>{0.5, 1.1}));
+  EXPECT_EQ(table.units.at("stage.3.amplitude"), "1/s");
   // sweep.csv holds each stage's results beside the run's: the vibration's
   // phi_B and the resumed shear's recovery strain, as the summary has them.
   const std::vector<std::string> rows = lines_of(read_file(dir.file("sweep") + "/sweep.csv"));

@@ -106,6 +106,11 @@ TEST(TestProgram, ReadsBackExactlyFromItsToml) {
   const Config again = vt::parse_config(vt::to_toml(c), "again.toml");
   EXPECT_EQ(again, c);
   EXPECT_EQ(vt::to_toml(again), vt::to_toml(c));
+  // A stage key set on the command line reads back the same: the keys are
+  // kept by name, however they were given.
+  const Config set = vt::parse_config(kRecovery, "test.toml", {"stage.3.amplitude=1.5"});
+  EXPECT_EQ(vt::parse_config(vt::to_toml(set), "again.toml"), set);
+  EXPECT_TRUE(vt::key_differences(vt::parse_config(vt::to_toml(set), "again.toml"), set).empty());
   // A config without stages writes none: its text is what it was.
   EXPECT_EQ(vt::to_toml(Config{}).find("[[stage]]"), std::string::npos);
 }
@@ -266,6 +271,15 @@ TEST(TestProgram, ASavedStateTakesTheKeysOfStagesNotBegun) {
   EXPECT_THROW(vt::check_fork_config(saved, later, resting), ConfigError);
   const Config resumed = vt::parse_config(kRecovery, "test.toml", {"stage.5.axial_strain=0.04"});
   EXPECT_NO_THROW(vt::check_fork_config(saved, resumed, resting));
+  // The stage it is in has begun: its keys are fixed too.
+  const Config longer_rest = vt::parse_config(kRecovery, "test.toml", {"stage.4.duration=0.02"});
+  EXPECT_THROW(vt::check_fork_config(saved, longer_rest, resting), ConfigError);
+  // A finished run runs no stage any more: nothing of the program may change.
+  vt::ProtocolState done = resting;
+  done.stage_index = 4;
+  done.stage = vt::Stage::Shear;
+  done.finished = true;
+  EXPECT_THROW(vt::check_fork_config(saved, longer, done), ConfigError);
 }
 
 }  // namespace

@@ -321,7 +321,7 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
   ar.optional("protocol/vibration_sigma_z",
               protocol.stage == Stage::Vibration && protocol.vibration_sigma_z != protocol.sigma_z_a,
               [&] { ar.value("protocol/vibration_sigma_z", protocol.vibration_sigma_z); });
-  ar.optional("protocol/recovering", protocol.recovering || protocol.recovery_strain >= 0.0, [&] {
+  ar.optional("protocol/recovering", protocol.recovering, [&] {
     ar.value("protocol/recovering", protocol.recovering);
     ar.value("protocol/recovery_from_eps_z", protocol.recovery_from_eps_z);
     ar.value("protocol/recovery_strain", protocol.recovery_strain);
