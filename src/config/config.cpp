@@ -18,6 +18,7 @@
 
 #include "base/limits.hpp"
 #include "config/key_registry.hpp"
+#include "config/test_program.hpp"
 
 namespace vt {
 
@@ -291,20 +292,15 @@ std::vector<StageSpec> read_stages(const toml::node& node, const std::string& so
 // `--set stage.K.name=value`: the key of the program's K-th stage, set or
 // replaced (test_program.cpp checks it against the stage's kind).
 void apply_stage_setting(Config& config, const Setting& s) {
-  const std::string_view rest = std::string_view(s.key).substr(std::string_view("stage.").size());
-  const auto dot = rest.find('.');
-  std::size_t index = 0;
-  const std::string number(rest.substr(0, dot));
-  const bool numbered = !number.empty() && number.size() <= 6 &&
-                        number.find_first_not_of("0123456789") == std::string::npos;
-  if (numbered) index = std::stoul(number);
-  if (dot == std::string_view::npos || !numbered || index == 0)
+  const std::size_t index = stage_number(s.key);
+  const auto dot = s.key.find('.', std::string_view("stage.").size());
+  if (index == 0 || dot == std::string::npos || dot + 1 == s.key.size())
     throw ConfigError(fmt::format("{}: a stage's key is stage.K.name, K from 1", s.where));
   if (index > config.stages.size())
     throw ConfigError(fmt::format("{}: there is no stage {}: the test program has {} stage{}",
                                   s.where, index, config.stages.size(),
                                   config.stages.size() == 1 ? "" : "s"));
-  const std::string name(rest.substr(dot + 1));
+  const std::string name = s.key.substr(dot + 1);
   StageSpec& stage = config.stages[index - 1];
   const toml::table value = override_value(s.value);
   StageSpec::Key key{name, stage_value_text(*value.get("v"), s.where, name), s.where};

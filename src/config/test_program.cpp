@@ -201,6 +201,26 @@ std::vector<PlannedStage> plan_program(const Config& config) {
   return program;
 }
 
+std::size_t stage_number(std::string_view key) {
+  if (!key.starts_with("stage.")) return 0;
+  key.remove_prefix(std::string_view("stage.").size());
+  const std::string_view digits = key.substr(0, key.find('.'));
+  if (digits.empty() || digits.size() > 6) return 0;
+  std::size_t number = 0;
+  for (const char c : digits) {
+    if (c < '0' || c > '9') return 0;
+    number = number * 10 + static_cast<std::size_t>(c - '0');
+  }
+  return number;
+}
+
+const PlannedStage* last_vibration(const std::vector<PlannedStage>& program) {
+  const auto last = std::find_if(program.rbegin(), program.rend(), [](const PlannedStage& s) {
+    return s.kind == StageKind::vibration;
+  });
+  return last == program.rend() ? nullptr : &*last;
+}
+
 std::string stage_end_checkpoint(const std::vector<PlannedStage>& program, std::size_t index) {
   const PlannedStage& stage = program[index];
   if (index + 1 == program.size()) return "final";

@@ -42,6 +42,14 @@ struct PlannedStage {
 // stage, its key, the file and the line).
 std::vector<PlannedStage> plan_program(const Config& config);
 
+// "stage.K.name": K, from 1; 0 for any other key (and for a K of more
+// than six digits).
+std::size_t stage_number(std::string_view key);
+
+// The program's last vibration, the one a run's point B is of; null
+// when it has none.
+const PlannedStage* last_vibration(const std::vector<PlannedStage>& program);
+
 // The checkpoint written when the program's stage `index` ends (without
 // ".h5"): end-compaction, point-A (the first shear), final (the last
 // stage), and end-<label> between them ("end-vibration-2").

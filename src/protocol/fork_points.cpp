@@ -59,18 +59,6 @@ const char* point_name(ProtocolPoint point) {
 
 namespace {
 
-// "stage.K.name": K, from 1; 0 for any other key.
-std::size_t stage_number(std::string_view key) {
-  if (!key.starts_with("stage.")) return 0;
-  key.remove_prefix(6);
-  std::size_t number = 0;
-  for (const char c : key.substr(0, key.find('.'))) {
-    if (c < '0' || c > '9') return 0;
-    number = number * 10 + static_cast<std::size_t>(c - '0');
-  }
-  return number;
-}
-
 // The last fork point before the program's stage `index` (from 0) begins:
 // the end of the compaction, or point A once the first shear is behind it.
 ProtocolPoint point_before_stage(const std::vector<PlannedStage>& program, std::size_t index) {

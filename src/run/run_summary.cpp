@@ -43,11 +43,11 @@ std::vector<RunSummary::StageEnergy> stage_energies(const RunRecord& record) {
 // The vibrated pair's walls move apart by l eps(t) about their distance l
 // at A, half of it each: a wall's amplitudes are l eps_a / 2 in
 // displacement, omega times that in velocity, omega^2 in acceleration. l
-// is read at the end of the run, within the strain amplitude of its value
-// at A; d is the spheres' mean diameter, rho their density, P the
-// confinement.
+// (`length`) is read at the vibration's end, within the strain amplitude of
+// its value at the vibration's start; d is the spheres' mean diameter, rho
+// their density, P the confinement.
 RunSummary::VibrationVariables vibration_variables(const Config& config, const Simulation& sim,
-                                                   const RunRecord& record,
+                                                   double length, const RunRecord& record,
                                                    double contact_strain_a) {
   RunSummary::VibrationVariables v;
   const Config::Vibration& vib = config.vibration;
@@ -59,7 +59,6 @@ RunSummary::VibrationVariables vibration_variables(const Config& config, const S
   const double d = mean_diameter(sim.particles);
   const double pressure = config.compaction.pressure;
   const double rho = config.particles.density;
-  const double length = sim.cell.length(static_cast<int>(vib.axis));
   const double displacement = 0.5 * length * v.strain_amplitude;
   v.displacement = displacement / d;
   v.velocity = omega * displacement / std::sqrt(pressure / rho);
@@ -86,10 +85,7 @@ RunSummary summarize_progress(const Config& config, const Simulation& sim,
   summary.dt = sim.dt;
   summary.threads = omp_get_max_threads();
   summary.rolling = sim.material.rolling_friction > 0.0;
-  const std::vector<PlannedStage> program = plan_program(config);
-  summary.vibration = std::any_of(program.begin(), program.end(), [](const PlannedStage& s) {
-    return s.kind == StageKind::vibration;
-  });
+  summary.vibration = last_vibration(plan_program(config)) != nullptr;
   summary.stages = record.stages;
   summary.stage_list = !config.stages.empty();
   summary.pressure = config.compaction.pressure;
@@ -149,15 +145,19 @@ RunSummary summarize_completed(const Config& config, const Simulation& sim,
   summary.field_a = named(field, record.field_at_a, 1.0, NAN);
   summary.field_b = named(field, record.field_window_sum, per_sample, NAN);
   // The last vibration's: the one point B and the settled periods are of.
-  const auto last_vibration = std::find_if(program.rbegin(), program.rend(), [](const PlannedStage& s) {
-    return s.kind == StageKind::vibration;
-  });
-  if (last_vibration != program.rend()) {
+  if (const PlannedStage* vibration = last_vibration(program)) {
     const auto contact_strain =
         std::find_if(summary.field_a.begin(), summary.field_a.end(),
                      [](const auto& entry) { return entry.first == "contact_strain"; });
+    // The vibrated pair's distance: at the end of the run, or of a
+    // program's last vibration when later stages strain z further.
+    const int axis = axis_index(vibration->config.vibration.axis);
+    double length = sim.cell.length(axis);
+    const auto k = static_cast<std::size_t>(vibration - program.data());
+    if (axis == 2 && k < record.stages.size() && std::isfinite(record.stages[k].end.eps_z))
+      length = st.reference_length[2] * std::exp(record.stages[k].end.eps_z);
     summary.vibrated =
-        vibration_variables(last_vibration->config, sim, record, contact_strain->second);
+        vibration_variables(vibration->config, sim, length, record, contact_strain->second);
   }
   return summary;
 }

@@ -101,7 +101,8 @@ struct Sweep {
   std::vector<std::string> key_names() const;
   std::size_t points() const { return seeds.empty() ? 0 : cases.size() / seeds.size(); }
   // The seed's shared run: to point A and past it without vibration (the
-  // reference curve), or to the end of compaction.
+  // reference curve), or to the end of compaction; a test program's runs
+  // its stages to the fork and stops there.
   Config base_config(std::int64_t seed) const;
   // Whether a seed's base stops at the fork point (the end of compaction,
   // or a test program's point A) rather than running on past A.

@@ -26,7 +26,7 @@ struct SweepRow {
   double frequency_over_f1 = NAN, cycles = NAN;
   double dynamic_modulus = NAN, loss_factor = NAN;   // the settled periods' means
   double coordination_b = NAN, sliding_fraction_b = NAN;  // window means at B
-  double wall_seconds = 0;  // the case's own (vibration stage) wall time
+  double wall_seconds = 0;  // the case's own stage's wall time: the vibration, or a program's last
   // A test program's results by stage: "<stage>_phi_B_deg" of each
   // vibration, "<stage>_recovery_strain" of each shear after one.
   std::vector<std::pair<std::string, double>> stage_results;

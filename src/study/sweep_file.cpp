@@ -301,11 +301,9 @@ void number_cases(const SweepReader& reader, Sweep& sweep,
       }
       // The vibration the case's B is of: a test program's last.
       const std::vector<PlannedStage> program = plan_program(config);
-      const auto vibration = std::find_if(program.rbegin(), program.rend(), [](const PlannedStage& s) {
-        return s.kind == StageKind::vibration;
-      });
+      const PlannedStage* vibration = last_vibration(program);
       const Config::Vibration& vibrated =
-          vibration == program.rend() ? config.vibration : vibration->config.vibration;
+          vibration == nullptr ? config.vibration : vibration->config.vibration;
       c.amplitude = vibrated.amplitude;
       c.frequency = vibrated.frequency;
       sweep.cases.push_back(std::move(c));
