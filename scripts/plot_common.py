@@ -127,12 +127,22 @@ def vibration_samples(run):
     during = phase == 3
     if during.sum() < 3:
         return None
-    last = np.flatnonzero(during)[-1]
-    first = last
-    while first > 0 and phase[first - 1] == 3:
-        first -= 1
-    during = np.zeros_like(during)
-    during[first:last + 1] = True
+    summary = getattr(run, "summary", {})
+    program, stages = summary.get("program"), summary.get("stages", {})
+    if program and all(name in stages for name in program):
+        # Its rows by step: after the stage before it ended, to its own end
+        # (two vibrations in a row share their phase).
+        ends = np.cumsum([stages[name]["steps"] for name in program])
+        k = max(i for i, name in enumerate(program) if name.startswith("vibration"))
+        step = run.series["step"]
+        during = (step > (ends[k - 1] if k > 0 else 0)) & (step <= ends[k])
+    else:
+        last = np.flatnonzero(during)[-1]
+        first = last
+        while first > 0 and phase[first - 1] == 3:
+            first -= 1
+        during = np.zeros_like(during)
+        during[first:last + 1] = True
     t = run.series["t"][during]
     return during, t - t[0]
 

@@ -619,6 +619,17 @@ class ProgramPoints(unittest.TestCase):
         self.assertEqual(list(np.flatnonzero(during)), [5, 6, 7])
         self.assertEqual(list(t), [0.0, 0.5, 1.0])
 
+        # Two vibrations in a row share their phase: the program's steps part them.
+        class BackToBack:
+            series = {"phase": np.array([1, 2, 3, 3, 3, 3, 3]), "step": np.array([0, 10, 12, 14, 16, 18, 20]),
+                      "t": np.arange(7) * 0.5}
+            summary = {"program": ["compaction", "shear", "vibration", "vibration 2"],
+                       "stages": {"compaction": {"steps": 5}, "shear": {"steps": 5},
+                                  "vibration": {"steps": 4}, "vibration 2": {"steps": 6}}}
+        during, t = plot_common.vibration_samples(BackToBack())
+        self.assertEqual(list(np.flatnonzero(during)), [4, 5, 6])
+        self.assertEqual(list(t), [0.0, 0.5, 1.0])
+
 
 if __name__ == "__main__":
     unittest.main()
