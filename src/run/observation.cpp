@@ -21,7 +21,8 @@ std::vector<SeriesColumn> series_columns(const TableLayout& layout) {
   std::vector<SeriesColumn> columns{
       {"t", "s", "simulated time since the start of the run", false},
       {"step", "1", "time step index", true},
-      {"phase", "1", "1 compaction, 2 shear, 3 vibration", true},
+      {"phase", "1", layout.rest ? "1 compaction, 2 shear, 3 vibration, 4 rest"
+                                 : "1 compaction, 2 shear, 3 vibration", true},
       {"sigma_x", "Pa", "stress on the x walls, compression positive", false},
       {"sigma_y", "Pa", "stress on the y walls, compression positive", false},
       {"sigma_z", "Pa", "axial stress on the z walls, compression positive", false},

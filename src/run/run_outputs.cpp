@@ -6,8 +6,8 @@
 
 #include <fmt/format.h>
 
-#include "io/atomic_file.hpp"
 #include "config/test_program.hpp"
+#include "io/atomic_file.hpp"
 #include "run/detail/observation.hpp"
 
 namespace vt {
@@ -109,7 +109,9 @@ RunOutputs::RunOutputs(const std::string& dir, const Config& config, const Simul
     : dir_(dir),
       config_(config),
       every_(sample_interval(config, sim.dt)),
-      layout_{sim.material.rolling_friction > 0.0, sim.cell.periodic, true} {
+      layout_{sim.material.rolling_friction > 0.0, sim.cell.periodic, true,
+              std::any_of(config.stages.begin(), config.stages.end(),
+                          [](const StageSpec& s) { return s.kind == StageKind::rest; })} {
   if (dir_.empty()) return;
   const fs::path out(dir_);
   const std::string results = (out / "results.h5").string();

@@ -6,6 +6,7 @@
 // keys of the stages still to come. Outputs are read with the HDF5 C
 // library and the suite's JSON reader.
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 #include <cmath>
 #include <algorithm>
@@ -82,6 +83,16 @@ TEST(ProgramRun, ARestHoldsTheAxialStrainWithTheLateralServoOn) {
   }
   const Json j = read_json(dir.file("rest") + "/summary.json");
   EXPECT_NEAR(j.at("stages").at("rest").at("sim_seconds").number(), 0.03, 1e-4);
+  // The phase column says what its 4 means.
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen((dir.file("rest") + "/results.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  const hid_t phase = H5Dopen2(file, "series/phase", H5P_DEFAULT);
+  ASSERT_GE(phase, 0);
+  EXPECT_EQ(read_string_attribute(phase, "description").value_or(""),
+            "1 compaction, 2 shear, 3 vibration, 4 rest");
+  H5Dclose(phase);
+  H5Fclose(file);
   // No vibration, no point B: null, not a made-up angle.
   EXPECT_EQ(j.at("phi_B_deg").kind, Json::Kind::Null);
   EXPECT_EQ(j.at("delta_phi_deg").kind, Json::Kind::Null);

@@ -42,6 +42,7 @@ struct TableLayout {
   bool rolling = false;
   bool periodic = false;
   bool field = true;
+  bool rest = false;  // a test program with a rest: the phase column's description names 4
 };
 
 std::vector<SeriesColumn> series_columns(const TableLayout& layout);
