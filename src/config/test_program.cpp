@@ -185,12 +185,16 @@ std::vector<PlannedStage> plan_program(const Config& config) {
   if (config.stages.empty()) return reference_program(config);
   std::vector<PlannedStage> program;
   double sheared_to = 0.0;
+  bool vibrated_since_shear = false;
   for (std::size_t k = 0; k < config.stages.size(); ++k) {
     PlannedStage stage = plan_stage(config, config.stages[k], k, sheared_to);
     if (stage.kind == StageKind::shear) {
       stage.ends_at_point_a = sheared_to == 0.0;
+      stage.recovers = sheared_to > 0.0 && vibrated_since_shear;
       sheared_to = stage.config.shear.axial_strain;
+      vibrated_since_shear = false;
     }
+    vibrated_since_shear = vibrated_since_shear || stage.kind == StageKind::vibration;
     const auto same_kind = std::count_if(program.begin(), program.end(), [&](const PlannedStage& s) {
       return s.kind == stage.kind;
     });

@@ -30,6 +30,9 @@ struct PlannedStage {
   bool windowed = false;
   // The first shear ends at point A.
   bool ends_at_point_a = false;
+  // A shear resumed after a vibration, with a shear before that vibration:
+  // it records the strain it takes to bring sigma_z back to A's.
+  bool recovers = false;
   // Where the config gave it ("file.toml:12: stage 3"); empty for the
   // reference's stages.
   std::string where{};

@@ -114,16 +114,8 @@ void Protocol::begin_stage(std::int64_t index) {
   }
   state.past_point_a = stage.kind == StageKind::shear && !stage.ends_by_strain();
   // A shear resumed after a vibration: how far it goes before sigma_z is
-  // back at A's. It follows a vibration since the shear before it, which
-  // reached A or a later target.
-  const auto earlier = program_.begin() + index;
-  const auto last_shear = std::find_if(std::make_reverse_iterator(earlier), program_.rend(),
-                                       [](const PlannedStage& s) { return s.ends_by_strain(); });
-  const bool vibrated_since = std::any_of(last_shear.base(), earlier, [](const PlannedStage& s) {
-    return s.kind == StageKind::vibration;
-  });
-  state.recovering = stage.ends_by_strain() && last_shear != program_.rend() && vibrated_since;
-  state.recovery_from_eps_z = state.recovering ? axial_strain() : 0.0;
+  // back at A's.
+  state.recovery_from_eps_z = stage.recovers ? axial_strain() : 0.0;
   state.recovery_strain = -1.0;
   // The monotonic rate is imposed exactly; a vibration may lag as Yade's.
   sim_.strain_lag = stage.kind == StageKind::vibration ? c.vibration.strain_damping : 0.0;
@@ -336,7 +328,7 @@ bool Protocol::timed_stage_ended() {
 // A shear's target strain; the first shear's end is point A.
 bool Protocol::shear_target_reached() {
   const double eps_z = axial_strain();
-  if (state.recovering && state.recovery_strain < 0.0 && sim_.cell.stress(2) >= state.sigma_z_a)
+  if (current().recovers && state.recovery_strain < 0.0 && sim_.cell.stress(2) >= state.sigma_z_a)
     state.recovery_strain = state.recovery_from_eps_z - eps_z;
   if (!(-eps_z >= current().config.shear.axial_strain)) return false;
   if (current().ends_at_point_a) {

@@ -48,9 +48,9 @@ struct ProtocolState {
   // sigma_z as the current vibration began: the mean of an axial_stress
   // vibration (sigma_z at A in the reference's).
   double vibration_sigma_z = 0.0;
-  // A shear after a vibration: the eps_z it began at, and the strain it
-  // took to bring sigma_z back to sigma_z at A (negative: not yet).
-  bool recovering = false;
+  // A shear resumed after a vibration (PlannedStage::recovers): the eps_z
+  // it began at, and the strain it took to bring sigma_z back to sigma_z
+  // at A (negative: not yet).
   double recovery_from_eps_z = 0.0, recovery_strain = -1.0;
   // Moving window of sigma_z at the end of the last stage (point B), and of
   // eps_z and eps_v (the permanent strains).

@@ -191,7 +191,8 @@ void RunLoop::record_stage_points(StageRecord& stage) const {
     const auto n = static_cast<double>(st.window_steps);
     stage.window = {st.window_sum / n, st.window_eps_z_sum / n, st.window_eps_v_sum / n};
   }
-  if (st.recovering) stage.recovery_strain = st.recovery_strain >= 0.0 ? st.recovery_strain : INFINITY;
+  if (protocol_.current().recovers)
+    stage.recovery_strain = st.recovery_strain >= 0.0 ? st.recovery_strain : INFINITY;
 }
 
 void RunLoop::report_progress() {

@@ -770,7 +770,7 @@ TEST(CheckpointCliRestartProgram, EveryKindOfStageResumesBitwise) {
   const std::vector<std::vector<std::string>> held = {
       {"run/stages/end_sigma_z"}, {"protocol/stage_index", "run/stages/end_sigma_z"},
       {"protocol/stage_index", "protocol/vibration_sigma_z", "protocol/stress_gain"},
-      {"protocol/stage_index", "protocol/recovering"}};
+      {"protocol/stage_index", "protocol/recovery_from_eps_z"}};
   for (std::size_t k = 0; k < stages.size(); ++k) {
     SCOPED_TRACE(stages[k].first + " .. " + stages[k].second);
     ASSERT_TRUE(ref.named_steps.count(stages[k].first) && ref.named_steps.count(stages[k].second));

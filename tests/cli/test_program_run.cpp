@@ -9,9 +9,7 @@
 #include <hdf5.h>
 
 #include <cmath>
-#include <algorithm>
 #include <numbers>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -33,6 +31,33 @@ CliResult run_program(const ScratchDir& dir, const std::string& name, const std:
 }
 
 const std::string kStage = "\n[[stage]]\nkind = ";
+
+// A sweep of `key` over `values` (TOML) on the small config's sections
+// with `program`'s stages, one seed: `sweep --list` says it forks from
+// `fork`, the sweep runs, and so does the program whole with case 1's
+// `value`. Their summaries, for the test to compare.
+struct SweptProgram {
+  Json whole, case_1;
+};
+SweptProgram sweep_program(const ScratchDir& dir, const std::string& program,
+                           const std::string& key, const std::string& values,
+                           const std::string& value, const std::string& fork) {
+  dir.write("program.toml", read_file(kSmallConfig) + program);
+  const std::string sweep =
+      dir.write("sweep.toml", "[sweep]\nbase = \"program.toml\"\ngrid = { \"" + key +
+                                  "\" = " + values + " }\n")
+          .string();
+  const CliResult listed = run_cli(dir, {"sweep", sweep, "--list"});
+  EXPECT_EQ(listed.code, 0) << listed;
+  EXPECT_TRUE(contains(listed.out, "forked from " + fork)) << listed;
+  const CliResult swept = run_cli(dir, {"sweep", sweep, "--out", dir.file("sweep"), "--jobs", "1",
+                                        "--threads", "1", "--quiet"});
+  EXPECT_EQ(swept.code, 0) << swept;
+  const CliResult whole = run_program(dir, "whole", program, {"--set", key + "=" + value});
+  EXPECT_EQ(whole.code, 0) << whole;
+  return {read_json(dir.file("whole") + "/summary.json"),
+          read_json(dir.file("sweep") + "/case-1/summary.json")};
+}
 
 TEST(ProgramRun, TheReferenceWrittenAsAListRunsBitwiseAsTheDefault) {
   const ScratchDir dir;
@@ -211,29 +236,16 @@ TEST(ProgramRun, AForkFromPointATakesTheKeysOfTheStagesToCome) {
   EXPECT_EQ(pulsed.at("phi_A_deg").text, b.at("phi_A_deg").text);
 }
 
-// A sweep of a vibration still to come forks from each seed's point A,
-// made once by the program cut after its first shear; a case equals the
-// program run whole with its key.
+// A sweep of a vibration still to come forks from each seed's point A
+// (its base runs the program and stops there); a case equals the program
+// run whole with its key.
 TEST(ProgramRun, ASweepOfALaterStageForksFromPointA) {
   const ScratchDir dir;
   const std::string program = kStage + "\"compaction\"\n" + kStage + "\"shear\"\n" + kStage +
                               "\"vibration\"\nperiods = 3\n" + kStage +
                               "\"shear\"\naxial_strain = 0.004\n";
-  dir.write("program.toml", read_file(kSmallConfig) + program);
-  const std::string sweep = dir.write("sweep.toml", "[sweep]\nbase = \"program.toml\"\n"
-                                                    "grid = { \"stage.3.amplitude\" = [0.5, 1.1] }\n")
-                                .string();
-  const CliResult listed = run_cli(dir, {"sweep", sweep, "--list"});
-  ASSERT_EQ(listed.code, 0) << listed;
-  EXPECT_TRUE(contains(listed.out, "forked from point A")) << listed;
-  const CliResult swept =
-      run_cli(dir, {"sweep", sweep, "--out", dir.file("sweep"), "--jobs", "1", "--threads", "1",
-                    "--quiet"});
-  ASSERT_EQ(swept.code, 0) << swept;
-  const CliResult whole = run_program(dir, "whole", program, {"--set", "stage.3.amplitude=1.1"});
-  ASSERT_EQ(whole.code, 0) << whole;
-  const Json a = read_json(dir.file("whole") + "/summary.json");
-  const Json b = read_json(dir.file("sweep") + "/case-1/summary.json");
+  const auto [a, b] = sweep_program(dir, program, "stage.3.amplitude", "[0.5, 1.1]", "1.1", "point A");
+  ASSERT_FALSE(HasFailure());
   for (const char* key : {"phi_A_deg", "phi_B_deg", "delta_phi_deg", "total_steps"})
     EXPECT_EQ(a.at(key).text, b.at(key).text) << key;
   EXPECT_EQ(a.at("stages").at("shear 2").at("sigma_z_end").text,
@@ -244,25 +256,14 @@ TEST(ProgramRun, ASweepOfALaterStageForksFromPointA) {
   EXPECT_EQ(table.units.at("stage.3.amplitude"), "1/s");
   // sweep.csv holds each stage's results beside the run's: the vibration's
   // phi_B and the resumed shear's recovery strain, as the summary has them.
-  const std::vector<std::string> rows = lines_of(read_file(dir.file("sweep") + "/sweep.csv"));
-  ASSERT_EQ(rows.size(), 3u);
-  const auto cells = [](const std::string& line) {
-    std::vector<std::string> out;
-    std::stringstream stream(line);
-    for (std::string cell; std::getline(stream, cell, ',');) out.push_back(cell);
-    return out;
-  };
-  const std::vector<std::string> header = cells(rows[0]);
-  const std::vector<std::string> case_1 = cells(rows[2]);
-  const auto column = [&](const std::string& name) {
-    const auto at = std::find(header.begin(), header.end(), name);
-    EXPECT_NE(at, header.end()) << name << " not in " << rows[0];
-    return at == header.end() ? std::string() : case_1[static_cast<std::size_t>(at - header.begin())];
-  };
-  EXPECT_DOUBLE_EQ(std::stod(column("vibration_phi_B_deg")),
+  const auto rows = read_csv(dir.file("sweep") + "/sweep.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  const auto& case_1 = rows[1];
+  ASSERT_TRUE(case_1.count("vibration_phi_B_deg") && case_1.count("shear_2_recovery_strain"));
+  EXPECT_DOUBLE_EQ(std::stod(case_1.at("vibration_phi_B_deg")),
                    b.at("stages").at("vibration").at("phi_B_deg").number());
   const Json& recovery = b.at("stages").at("shear 2").at("recovery_strain");
-  const std::string recovered = column("shear_2_recovery_strain");
+  const std::string recovered = case_1.at("shear_2_recovery_strain");
   if (recovery.kind == Json::Kind::Number)
     EXPECT_DOUBLE_EQ(std::stod(recovered), recovery.number());
   else
@@ -277,25 +278,13 @@ TEST(ProgramRun, ASweepOfTheLastStageForksFromTheEndOfTheStageBeforeIt) {
                               "\"vibration\"\nperiods = 3\n" + kStage +
                               "\"rest\"\nduration = 0.01\n" + kStage +
                               "\"vibration\"\nperiods = 3\n";
-  dir.write("program.toml", read_file(kSmallConfig) + program);
-  const std::string sweep = dir.write("sweep.toml", "[sweep]\nbase = \"program.toml\"\n"
-                                                    "grid = { \"stage.5.amplitude\" = [0.4, 1.2] }\n")
-                                .string();
-  const CliResult listed = run_cli(dir, {"sweep", sweep, "--list"});
-  ASSERT_EQ(listed.code, 0) << listed;
-  EXPECT_TRUE(contains(listed.out, "forked from the end of rest")) << listed;
-  const CliResult swept =
-      run_cli(dir, {"sweep", sweep, "--out", dir.file("sweep"), "--jobs", "1", "--threads", "1",
-                    "--quiet"});
-  ASSERT_EQ(swept.code, 0) << swept;
+  const auto [a, b] =
+      sweep_program(dir, program, "stage.5.amplitude", "[0.4, 1.2]", "1.2", "the end of rest");
+  ASSERT_FALSE(HasFailure());
   const std::string base = dir.file("sweep") + "/seed-1/base";
   EXPECT_TRUE(fs::exists(base + "/checkpoints/end-rest.h5"));
   EXPECT_FALSE(fs::exists(base + "/checkpoints/final.h5")) << "the base ran past its fork";
   EXPECT_EQ(read_json(base + "/summary.json").at("stopped_at").text, "the end of rest");
-  const CliResult whole = run_program(dir, "whole", program, {"--set", "stage.5.amplitude=1.2"});
-  ASSERT_EQ(whole.code, 0) << whole;
-  const Json a = read_json(dir.file("whole") + "/summary.json");
-  const Json b = read_json(dir.file("sweep") + "/case-1/summary.json");
   for (const char* key : {"phi_A_deg", "phi_B_deg", "sigma_z_B", "total_steps"})
     EXPECT_EQ(a.at(key).text, b.at(key).text) << key;
   EXPECT_EQ(a.at("stages").at("vibration").at("sigma_z_B").text,

@@ -34,27 +34,6 @@ std::string write_sweep(const ScratchDir& dir, const std::string& body,
 const char* kAmplitudeSweep =
     "vary = \"amplitude\"\namplitudes = [0.3, 0.735, 1.2]\nfrequency = 125.0\nseeds = [1, 2]\n";
 
-// The rows of a CSV file as maps from the header's names to the text.
-std::vector<std::map<std::string, std::string>> read_csv(const std::string& path) {
-  std::vector<std::map<std::string, std::string>> rows;
-  std::vector<std::string> header;
-  for (const std::string& line : lines_of(read_file(path))) {
-    std::vector<std::string> fields;
-    std::istringstream in(line);
-    for (std::string field; std::getline(in, field, ',');) fields.push_back(field);
-    if (header.empty()) {
-      header = fields;
-      continue;
-    }
-    EXPECT_EQ(fields.size(), header.size()) << path << ": " << line;
-    std::map<std::string, std::string> row;
-    for (std::size_t k = 0; k < std::min(fields.size(), header.size()); ++k)
-      row[header[k]] = fields[k];
-    rows.push_back(row);
-  }
-  return rows;
-}
-
 double number(const std::string& text) { return std::strtod(text.c_str(), nullptr); }
 
 std::string fmt_double(double x) {  // reads back to the same bits

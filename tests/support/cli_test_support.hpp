@@ -387,6 +387,28 @@ class JsonParser {
 
 inline Json read_json(const std::string& path) { return JsonParser(read_file(path)).parse(); }
 
+// The rows of a CSV file as maps from the header's names to the text
+// (sweep.csv: no field is quoted).
+inline std::vector<std::map<std::string, std::string>> read_csv(const std::string& path) {
+  std::vector<std::map<std::string, std::string>> rows;
+  std::vector<std::string> header;
+  for (const std::string& line : lines_of(read_file(path))) {
+    std::vector<std::string> fields;
+    std::istringstream in(line);
+    for (std::string field; std::getline(in, field, ',');) fields.push_back(field);
+    if (header.empty()) {
+      header = fields;
+      continue;
+    }
+    EXPECT_EQ(fields.size(), header.size()) << path << ": " << line;
+    std::map<std::string, std::string> row;
+    for (std::size_t k = 0; k < std::min(fields.size(), header.size()); ++k)
+      row[header[k]] = fields[k];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
 // ---------------------------------------------------------------------------
 // results.h5 through the HDF5 C library.
 

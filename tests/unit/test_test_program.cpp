@@ -97,6 +97,9 @@ TEST(TestProgram, EachStageRunsWithItsOwnKeys) {
   EXPECT_FALSE(program[3].windowed);
   EXPECT_TRUE(program[1].ends_at_point_a);
   EXPECT_FALSE(program[4].ends_at_point_a);
+  // The resumed shear recovers: a vibration lies between it and the shear to A.
+  EXPECT_FALSE(program[1].recovers);
+  EXPECT_TRUE(program[4].recovers);
   EXPECT_EQ(program[4].config.shear.axial_strain, 0.03);
   EXPECT_EQ(program[4].duration, 0.0);
 }

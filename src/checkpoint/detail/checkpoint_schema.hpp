@@ -321,8 +321,8 @@ void visit_state(Archive& ar, S& sim, P& protocol, R& record, M& masses) {
   ar.optional("protocol/vibration_sigma_z",
               protocol.stage == Stage::Vibration && protocol.vibration_sigma_z != protocol.sigma_z_a,
               [&] { ar.value("protocol/vibration_sigma_z", protocol.vibration_sigma_z); });
-  ar.optional("protocol/recovering", protocol.recovering, [&] {
-    ar.value("protocol/recovering", protocol.recovering);
+  ar.optional("protocol/recovery_from_eps_z",
+              protocol.recovery_from_eps_z != 0.0 || protocol.recovery_strain != -1.0, [&] {
     ar.value("protocol/recovery_from_eps_z", protocol.recovery_from_eps_z);
     ar.value("protocol/recovery_strain", protocol.recovery_strain);
   });
