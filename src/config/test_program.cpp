@@ -103,8 +103,11 @@ std::vector<PlannedStage> reference_program(const Config& config) {
 PlannedStage plan_stage(const Config& config, const StageSpec& spec, std::size_t index,
                         double sheared_to) {
   const std::string_view kind = name_of(spec.kind);
-  const std::string where = fmt::format("{}stage {} ({})", spec.where.empty() ? "" : spec.where + ": ",
-                                        index + 1, kind);
+  // "file.toml:14: stage 3 (vibration)": where a message about the stage begins.
+  const auto in_stage = [&](const std::string& place) {
+    return fmt::format("{}stage {} ({})", place.empty() ? "" : place + ": ", index + 1, kind);
+  };
+  const std::string where = in_stage(spec.where);
   if (index == 0 && spec.kind != StageKind::compaction)
     throw ConfigError(fmt::format(
         "{}: a test program begins with a compaction (the specimen is made by compacting it)",
@@ -122,12 +125,11 @@ PlannedStage plan_stage(const Config& config, const StageSpec& spec, std::size_t
   for (const StageSpec::Key& key : spec.keys) {
     const KeyRule* known = find_key(spec.kind, key.name);
     if (known == nullptr)
-      throw ConfigError(fmt::format("{}: stage {} ({}): key '{}' is not a {} stage's; it takes {}",
-                                    key.where, index + 1, kind, key.name, kind,
+      throw ConfigError(fmt::format("{}: key '{}' is not a {} stage's; it takes {}",
+                                    in_stage(key.where), key.name, kind,
                                     stage_keys_text(spec.kind)));
     if (!known->target.empty())
-      settings.push_back({std::string(known->target), key.value,
-                          fmt::format("{}: stage {} ({})", key.where, index + 1, kind)});
+      settings.push_back({std::string(known->target), key.value, in_stage(key.where)});
   }
 
   PlannedStage plan;
@@ -137,19 +139,17 @@ PlannedStage plan_stage(const Config& config, const StageSpec& spec, std::size_t
     const StageSpec::Key* periods = key_named(spec, "periods");
     const StageSpec::Key* duration = key_named(spec, "duration");
     if (periods != nullptr && duration != nullptr)
-      throw ConfigError(fmt::format(
-          "{}: stage {} (vibration): periods and duration ({}) both set its length: give one",
-          periods->where, index + 1, duration->where));
+      throw ConfigError(fmt::format("{}: periods and duration ({}) both set its length: give one",
+                                    in_stage(periods->where), duration->where));
     if (periods != nullptr) {
       const double count = *number_in(spec, "periods");
       if (!(count > 0.0))
         throw ConfigError(fmt::format(
-            "{}: stage {} (vibration): periods = {} must be > 0: a vibration lasts at least part "
-            "of a period",
-            periods->where, index + 1, periods->value));
+            "{}: periods = {} must be > 0: a vibration lasts at least part of a period",
+            in_stage(periods->where), periods->value));
       const double frequency = number_in(spec, "frequency").value_or(base.vibration.frequency);
       settings.push_back({"vibration.duration", config_keys::toml_value(count / frequency),
-                          fmt::format("{}: stage {} (vibration)", periods->where, index + 1)});
+                          in_stage(periods->where)});
     }
   }
   plan.config = apply_settings(base, settings);
@@ -158,21 +158,20 @@ PlannedStage plan_stage(const Config& config, const StageSpec& spec, std::size_t
     plan.windowed = true;
   }
   if (spec.kind == StageKind::rest) {
-    const std::optional<double> duration = number_in(spec, "duration");
-    if (!duration)
-      throw ConfigError(fmt::format("{}: a rest needs its duration (s)", where));
-    if (!(*duration > 0.0) || !std::isfinite(*duration))
-      throw ConfigError(fmt::format("{}: stage {} (rest): duration = {} s must be > 0",
-                                    key_named(spec, "duration")->where, index + 1,
-                                    key_named(spec, "duration")->value));
-    plan.duration = *duration;
+    const StageSpec::Key* given = key_named(spec, "duration");
+    if (given == nullptr) throw ConfigError(fmt::format("{}: a rest needs its duration (s)", where));
+    const double duration = *number_in(spec, "duration");
+    if (!(duration > 0.0) || !std::isfinite(duration))
+      throw ConfigError(fmt::format("{}: duration = {} s must be > 0", in_stage(given->where),
+                                    given->value));
+    plan.duration = duration;
   }
   if (spec.kind == StageKind::shear && !(plan.config.shear.axial_strain > sheared_to)) {
     const StageSpec::Key* target = key_named(spec, "axial_strain");
     throw ConfigError(fmt::format(
         "{}: axial_strain = {} is already passed: an earlier shear went to {} (the strains are "
         "counted from the end of the compaction; a shear goes on to a larger |eps_z|)",
-        target != nullptr ? fmt::format("{}: stage {} (shear)", target->where, index + 1) : where,
+        target != nullptr ? in_stage(target->where) : where,
         config_keys::toml_value(plan.config.shear.axial_strain),
         config_keys::toml_value(sheared_to)));
   }

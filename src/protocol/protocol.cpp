@@ -131,8 +131,7 @@ void Protocol::begin_stage(std::int64_t index) {
 // axial_stress mode, the z pair stress-controlled about sigma_z at the
 // vibration's start, its target set here), the z pair held while another
 // pair vibrates, the others at P. Rest: the z pair held, the lateral pairs
-// at P. The compaction sets every mode and keeps the walls' servo memory:
-// it is the first stage, whose walls start from rest.
+// at P.
 void Protocol::set_wall_modes() {
   const PlannedStage& stage = current();
   const Config::Vibration& vibration = stage.config.vibration;
@@ -149,9 +148,9 @@ void Protocol::set_wall_modes() {
     const WallMode mode = modes[static_cast<std::size_t>(axis)];
     for (const std::size_t w : {Cell::low_wall(axis), Cell::high_wall(axis)}) {
       Wall& wall = sim_.cell.walls[w];
-      if (wall.mode == mode && stage.kind != StageKind::compaction) continue;
+      if (wall.mode == mode) continue;
       wall.mode = mode;
-      if (stage.kind != StageKind::compaction) wall.translation = 0.0;  // a fresh servo memory
+      wall.translation = 0.0;  // a fresh servo memory
     }
   }
 }
