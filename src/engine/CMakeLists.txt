@@ -10,6 +10,7 @@ vt_module(engine
     contacts.cpp
     energy_ledger.cpp
     force_sum.cpp
+    fused_step.cpp
     integrator.cpp
     neighbor_list.cpp
     pair_loop_gathers.cpp

@@ -172,7 +172,13 @@ void wall_forces(WallContacts& wc, const Particles& p, const Cell& cell, double 
 void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
                          StepDissipation& dissipation, PairLoads loads,
                          const PeriodicImages& images) {
-  const ItemRange mine = thread_share(pc.size(), StepDissipation::kBlock);
+  compute_pair_forces(pc, p, friction, dt, dissipation, loads, images,
+                      thread_share(pc.size(), StepDissipation::kBlock));
+}
+
+void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
+                         StepDissipation& dissipation, PairLoads loads,
+                         const PeriodicImages& images, ItemRange mine) {
   if (loads == PairLoads::by_size)
     loads = pc.size() >= kPrefetchSlots ? PairLoads::gathers_prefetching
             : pc.size() >= kGatherSlots ? PairLoads::gathers

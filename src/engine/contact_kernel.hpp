@@ -4,6 +4,7 @@
 #include <array>
 #include <cstddef>
 
+#include "base/thread_share.hpp"
 #include "engine/contacts.hpp"
 #include "engine/energy_ledger.hpp"
 #include "engine/particles.hpp"
@@ -52,6 +53,13 @@ struct PairLoopSums {
 void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
                          StepDissipation& dissipation, PairLoads loads = PairLoads::by_size,
                          const PeriodicImages& images = {});
+
+// The same over slots [slots.begin, slots.end) alone, whatever the thread,
+// slots.begin a multiple of StepDissipation::kBlock (the block sums' index):
+// for a caller that cuts its share into pieces (fused_step.hpp).
+void compute_pair_forces(PairContacts& pc, const Particles& p, double friction, double dt,
+                         StepDissipation& dissipation, PairLoads loads,
+                         const PeriodicImages& images, ItemRange slots);
 
 // Sphere-wall slots, the same law against a moving plane.
 void compute_wall_forces(WallContacts& wc, const Particles& p, const Cell& cell,

@@ -26,6 +26,9 @@ using Index = std::int32_t;
 // halve the memory of the index arrays.
 constexpr std::size_t as_size(Index i) { return static_cast<std::size_t>(i); }
 
+// The particle blocks of PairContacts::b_reach: ForceBlock's.
+constexpr std::size_t kReachBlock = 256;
+
 // The constants every slot shares when all spheres are alike (one radius,
 // hence one mass, as in every specimen the config generates): the slots then
 // store none, and the kernels read neither them nor the radii.
@@ -137,6 +140,12 @@ struct PairContacts : SlotConstants<PairContacts> {
   // CSR: particle i's contacts as "a" are [a_begin[i], a_begin[i+1]); as "b"
   // they are b_slot[b_begin[i] .. b_begin[i+1]).
   AlignedVector<Index> a_begin, b_begin, b_slot;
+  // Per block of kReachBlock particles, the earliest slot in which one of
+  // them is "b" (size() if none): a fused step finishes a block inside the
+  // pair loop only if that slot is the same thread's (fused_step.hpp).
+  // Derived by the neighbour build; empty in slots read from a checkpoint
+  // until the next build (those steps are not fused: the same bits).
+  AlignedVector<Index> b_reach;
 
   std::size_t size() const { return a.size(); }
   // |F_n| = |F - F_t|: not stored, since the step itself never needs it.

@@ -141,23 +141,34 @@ CellBounds CellBounds::of(const Cell& cell, double dt) {
   return box;
 }
 
+std::size_t sum_and_integrate_block(Particles& p, const PairContacts& pc, const WallContacts& wc,
+                                    const CellBounds& box, double dt, double local_damping,
+                                    std::size_t k, double* damping_blocks,
+                                    double* kinetic_blocks) {
+  // The forces stay in L1 between the sum and the integration that reads
+  // them; the buffer is this thread's own, on its stack.
+  ForceBlock f;
+  const std::size_t first = k * ForceBlock::capacity;
+  const std::size_t last = std::min(p.size(), first + ForceBlock::capacity);
+  sum_forces(p, pc, wc, first, last, f);
+  std::size_t bad = 0;
+  damping_blocks[k] =
+      box.periodic
+          ? integrate<true>(p, f, box, dt, local_damping, first, last, bad, kinetic_blocks + 3 * k)
+          : integrate<false>(p, f, box, dt, local_damping, first, last, bad, nullptr);
+  return bad;
+}
+
 std::size_t sum_and_integrate(Particles& p, const PairContacts& pc, const WallContacts& wc,
                               const CellBounds& box, double dt, double local_damping,
-                              double* damping_blocks, double* kinetic_blocks) {
-  // Block by block, so the forces are still in L1 when the integration reads
-  // them; the buffer is this thread's own, on its stack.
+                              double* damping_blocks, double* kinetic_blocks,
+                              const std::uint8_t* integrated) {
   const ItemRange mine = thread_share(p.size(), ForceBlock::capacity);
   std::size_t bad = 0;
-  for_each_force_block(p, pc, wc, mine.begin, mine.end,
-                       [&](std::size_t first, std::size_t last, const ForceBlock& f) {
-                         const std::size_t k = first / ForceBlock::capacity;
-                         damping_blocks[k] =
-                             box.periodic
-                                 ? integrate<true>(p, f, box, dt, local_damping, first, last,
-                                                   bad, kinetic_blocks + 3 * k)
-                                 : integrate<false>(p, f, box, dt, local_damping, first, last,
-                                                    bad, nullptr);
-                       });
+  for (std::size_t k = mine.begin / ForceBlock::capacity; k * ForceBlock::capacity < mine.end; ++k)
+    if (integrated == nullptr || integrated[k] == 0)
+      bad += sum_and_integrate_block(p, pc, wc, box, dt, local_damping, k, damping_blocks,
+                                     kinetic_blocks);
   return bad;
 }
 

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 
 #include "engine/contacts.hpp"
 #include "engine/force_sum.hpp"
@@ -48,9 +49,19 @@ struct CellBounds {
 // Periodic (box.periodic): x(t+dt) = x(t) + v dt + dt L (x(t) - centre),
 // v the fluctuating velocity, and kinetic_blocks[3k..3k+2] get block k's
 // sums m v_k^2 (StepDissipation::kinetic).
+// `integrated` (one flag per block, or none): the blocks already done this
+// step (fused_step.hpp), left alone.
 std::size_t sum_and_integrate(Particles& p, const PairContacts& pc, const WallContacts& wc,
                               const CellBounds& box, double dt, double local_damping,
-                              double* damping_blocks, double* kinetic_blocks = nullptr);
+                              double* damping_blocks, double* kinetic_blocks = nullptr,
+                              const std::uint8_t* integrated = nullptr);
+
+// The same for ForceBlock k alone, particles [256 k, 256 (k + 1)), by the
+// calling thread whatever its share.
+std::size_t sum_and_integrate_block(Particles& p, const PairContacts& pc, const WallContacts& wc,
+                                    const CellBounds& box, double dt, double local_damping,
+                                    std::size_t k, double* damping_blocks,
+                                    double* kinetic_blocks = nullptr);
 
 // The first particle (storage index) that is not finite or has left the cell,
 // with the offending quantity's name; for the blow-up report.

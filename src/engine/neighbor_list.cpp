@@ -34,6 +34,13 @@ void build_b_index(PairContacts& pc, std::size_t n, AlignedVector<Index>& cursor
   pc.b_slot.resize(pc.size());
   cursor.assign(pc.b_begin.begin(), pc.b_begin.end() - 1);
   for (std::size_t c = 0; c < pc.size(); ++c) pc.b_slot[as_size(cursor[as_size(pc.b[c])]++)] = static_cast<Index>(c);
+  // Each particle's slots as "b" are in slot order: its first is its earliest.
+  pc.b_reach.assign((n + kReachBlock - 1) / kReachBlock, static_cast<Index>(pc.size()));
+  for (std::size_t i = 0; i < n; ++i)
+    if (pc.b_begin[i + 1] > pc.b_begin[i]) {
+      Index& reach = pc.b_reach[i / kReachBlock];
+      reach = std::min(reach, pc.b_slot[as_size(pc.b_begin[i])]);
+    }
 }
 
 }  // namespace
@@ -246,6 +253,7 @@ void NeighborList::rebuild(Particles& p, const Cell& cell, const Material& mater
     std::swap(pairs.a_begin, next_pairs_.a_begin);
     std::swap(pairs.b_begin, next_pairs_.b_begin);
     std::swap(pairs.b_slot, next_pairs_.b_slot);
+    std::swap(pairs.b_reach, next_pairs_.b_reach);
     pairs.periodic = next_pairs_.periodic;
     std::swap(pairs.sx, next_pairs_.sx);
     std::swap(pairs.sy, next_pairs_.sy);

@@ -60,6 +60,10 @@ void Simulation::advance_one_step() {
   const PeriodicImages images = cell.periodic ? periodic_images(cell, servo, dt) : PeriodicImages{};
   dissipation_.fit(particles.size(), pairs.size(), wall_contacts.size(), pairs.law.rolling(),
                    cell.periodic);
+  // Decided before a rebuild may change the slots: both ways give the same
+  // bits, and a rebuild keeps the indices a fused step reads.
+  const bool fused = fuses();
+  if (fused) integrated_.assign(StepDissipation::blocks(particles.size()), 0);
   // The step's body; run by a team, or by this thread alone when one thread
   // is asked for. Every OpenMP barrier costs a futex syscall even in a team
   // of one (libgomp wakes possible sleepers unconditionally): three per step,
@@ -86,8 +90,19 @@ void Simulation::advance_one_step() {
         if (master) rebuilt = true;
       }
       if (master) lap(times.neighbor_build, t);
-      compute_pair_forces(pairs, particles, friction, dt, dissipation_, PairLoads::by_size, images);
-      compute_wall_forces(wall_contacts, particles, cell, wall_friction, dt, dissipation_);
+      if (fused) {
+        compute_wall_forces(wall_contacts, particles, cell, wall_friction, dt, dissipation_);
+#pragma omp barrier
+        const std::size_t bad = fused_pair_forces_and_integration(
+            particles, pairs, wall_contacts, box, friction, dt, local_damping, dissipation_,
+            PairLoads::by_size, integrated_.data());
+#pragma omp atomic
+        escaped += bad;
+      } else {
+        compute_pair_forces(pairs, particles, friction, dt, dissipation_, PairLoads::by_size,
+                            images);
+        compute_wall_forces(wall_contacts, particles, cell, wall_friction, dt, dissipation_);
+      }
 #pragma omp barrier
       if (master) lap(times.contact_kernel, t);
       // A periodic cell reacts to this step's stress within the step, before
@@ -100,9 +115,9 @@ void Simulation::advance_one_step() {
           box = CellBounds::of(cell, dt);
         }
       }
-      const std::size_t bad =
-          sum_and_integrate(particles, pairs, wall_contacts, box, dt, local_damping,
-                            dissipation_.damping.data(), dissipation_.kinetic.data());
+      const std::size_t bad = sum_and_integrate(
+          particles, pairs, wall_contacts, box, dt, local_damping, dissipation_.damping.data(),
+          dissipation_.kinetic.data(), fused ? integrated_.data() : nullptr);
 #pragma omp atomic
       escaped += bad;
       if (master) lap(times.sum_and_integration, t);
@@ -128,8 +143,8 @@ void Simulation::advance_one_step() {
   times.serial += neighbors.serial_seconds() - serial_before;
   if (team) {
     ++times.parallel_regions;
-    times.barriers +=
-        kBarriersPerStep + (cell.periodic ? 1 : 0) + (rebuilt ? kBarriersPerRebuild : 0);
+    times.barriers += kBarriersPerStep + (cell.periodic || fused ? 1 : 0) +
+                      (rebuilt ? kBarriersPerRebuild : 0);
   }
   ++times.steps;
   if (moved_is_nan || escaped != 0) blow_up();
@@ -137,6 +152,19 @@ void Simulation::advance_one_step() {
   if (cell.periodic) measure_kinetic_stress(cell, dissipation_);
   dissipation_.add_to(energy);
   ++step;
+}
+
+bool Simulation::fuses() const {
+  // Fused, the spheres move before the step's last slot is done: a periodic
+  // cell's servo must first see every slot's stress. And it needs the
+  // slots' indices, which slots built by hand or read from a checkpoint may
+  // lack (PairContacts::b_reach).
+  const std::size_t n = particles.size();
+  if (fusion == StepFusion::never || cell.periodic || pairs.a_begin.size() != n + 1 ||
+      pairs.b_reach.size() != StepDissipation::blocks(n) ||
+      wall_contacts.particle_begin.size() != n + 1)
+    return false;
+  return fusion == StepFusion::always || pairs.size() >= kFusedSlots;
 }
 
 void Simulation::check_periodic_box() const {

@@ -11,6 +11,7 @@
 #include "engine/contact_law.hpp"
 #include "engine/contacts.hpp"
 #include "engine/energy_ledger.hpp"
+#include "engine/fused_step.hpp"
 #include "engine/neighbor_list.hpp"
 #include "engine/particles.hpp"
 #include "engine/servo.hpp"
@@ -81,12 +82,16 @@ struct Simulation {
   // Cumulative work and dissipation (energy_ledger.hpp); part of the state.
   EnergyLedger energy;
   StageTimes times;   // diagnostics only, not part of the physical state
+  // Whether the step sums and integrates behind the pair loop
+  // (fused_step.hpp): the same bits either way.
+  StepFusion fusion = StepFusion::by_size;
 
   // One step: refresh the neighbour lists if needed, contact forces, sums,
   // integration, then the walls react to the forces they felt.
   void advance_one_step();
   // The barriers of a step without a rebuild (see advance_one_step), and
   // those a rebuild adds: its own, and the resizing of the step's sums.
+  // A fused step has one more: the wall slots are done before the pair loop.
   static constexpr int kBarriersPerStep = 3;
   static constexpr int kBarriersPerRebuild = NeighborList::kBarriersPerBuild + 1;
 
@@ -102,7 +107,10 @@ struct Simulation {
   void steer_periodic_cell();
   std::array<double, 3> servo_limits() const;
   [[noreturn]] void blow_up() const;
+  // Whether this step fuses (`fusion` and whether the slots allow it).
+  bool fuses() const;
   StepDissipation dissipation_;   // the step's partial sums (scratch)
+  AlignedVector<std::uint8_t> integrated_;  // a fused step's blocks done in the loop (scratch)
 };
 
 }  // namespace vt

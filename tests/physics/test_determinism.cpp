@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <utility>
 #include <omp.h>
 
 #include "bits.hpp"
@@ -34,10 +35,13 @@ void expect_thread_independent(const vt::Config& config) {
   const vt::ProtocolState saved = protocol.state;
 
   // `threads` for every step, or (0) a count that changes from step to step,
-  // as the thread tuner may change it (run/thread_tuner.hpp).
-  auto run = [&](int threads) {
+  // as the thread tuner may change it (run/thread_tuner.hpp); the sums and
+  // the integration in their own pass, or fused behind the pair loop
+  // (fused_step.hpp), which this specimen's size alone would not choose.
+  auto run = [&](int threads, vt::StepFusion fusion = vt::StepFusion::never) {
     ThreadCount scope(threads > 0 ? threads : 1);
     vt::Simulation sim = start;
+    sim.fusion = fusion;
     vt::Protocol p(config, sim, saved);
     for (int s = 0; s < 2000; ++s) {
       if (threads == 0) omp_set_num_threads(1 + (s * 7 / 3) % 4);
@@ -50,8 +54,12 @@ void expect_thread_independent(const vt::Config& config) {
   for (double u : one.pairs.overlap) touching += u > 0.0;
   EXPECT_GT(touching, 2500u);
   EXPECT_GE(one.neighbors.builds() - start.neighbors.builds(), 1);
-  for (int threads : {2, 3, 4, 0}) {
-    const vt::Simulation other = run(threads);
+  for (auto [threads, fusion] :
+       {std::pair{2, vt::StepFusion::never}, {3, vt::StepFusion::never}, {4, vt::StepFusion::never},
+        {0, vt::StepFusion::never}, {1, vt::StepFusion::always}, {2, vt::StepFusion::always},
+        {3, vt::StepFusion::always}, {4, vt::StepFusion::always}, {0, vt::StepFusion::always}}) {
+    SCOPED_TRACE(fusion == vt::StepFusion::always ? "fused" : "two passes");
+    const vt::Simulation other = run(threads, fusion);
     const auto& p = one.particles;
     const auto& q = other.particles;
     EXPECT_TRUE(same_bits(p.x, q.x) && same_bits(p.y, q.y) && same_bits(p.z, q.z))
@@ -67,6 +75,10 @@ void expect_thread_independent(const vt::Config& config) {
     EXPECT_TRUE(same_bits(one.wall_contacts.rdz, other.wall_contacts.rdz)) << threads << " threads";
     EXPECT_TRUE(same_bits(one.pairs.noz, other.pairs.noz)) << threads << " threads";
     EXPECT_EQ(one.energy.dissipated_rolling, other.energy.dissipated_rolling);
+    EXPECT_EQ(one.energy.dissipated_viscous, other.energy.dissipated_viscous);
+    EXPECT_EQ(one.energy.dissipated_friction, other.energy.dissipated_friction);
+    EXPECT_EQ(one.energy.dissipated_damping, other.energy.dissipated_damping);
+    EXPECT_EQ(one.energy.work_boundary, other.energy.work_boundary);
     const vt::ParticleForces f = vt::sum_forces(p, one.pairs, one.wall_contacts),
                              g = vt::sum_forces(q, other.pairs, other.wall_contacts);
     EXPECT_TRUE(same_bits(f.fx, g.fx) && same_bits(f.tz, g.tz)) << threads << " threads";
