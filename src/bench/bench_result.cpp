@@ -28,6 +28,10 @@ std::string to_text(const BenchResult& r) {
                    static_cast<double>(2 * r.pair_contacts + r.wall_contacts) /
                        static_cast<double>(r.particles));
   s += fmt::format("  neighbour rebuilds  {} during the timed steps\n", r.m.rebuilds);
+  if (r.m.times.fused_steps > 0)
+    s += fmt::format("  fused steps         {:.0f} % (the sum and integration inside the pair "
+                     "loop, timed as its contact kernel)\n",
+                     100.0 * r.m.times.per_step(r.m.times.fused_steps));
   s += fmt::format("  OpenMP              {:.2f} parallel regions and {:.2f} barriers per step "
                    "(none on one thread); {:.2f} % of the step in single-thread sections\n",
                    r.m.times.parallel_regions_per_step(), r.m.times.barriers_per_step(),
@@ -82,6 +86,7 @@ Json to_json(const BenchResult& r) {
   j["neighbor_rebuilds"] = r.m.rebuilds;
   j["parallel_regions_per_step"] = r.m.times.parallel_regions_per_step();
   j["barriers_per_step"] = r.m.times.barriers_per_step();
+  j["fused_fraction"] = r.m.times.per_step(r.m.times.fused_steps);
   j["serial_fraction"] = r.m.times.serial_fraction();
   j["dt"] = r.dt;
   j["build_type"] = VIBROTRIAX_BUILD_TYPE;

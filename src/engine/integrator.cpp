@@ -165,8 +165,9 @@ std::size_t sum_and_integrate(Particles& p, const PairContacts& pc, const WallCo
                               const std::uint8_t* integrated) {
   const ItemRange mine = thread_share(p.size(), ForceBlock::capacity);
   std::size_t bad = 0;
-  for (std::size_t k = mine.begin / ForceBlock::capacity; k * ForceBlock::capacity < mine.end; ++k)
-    if (integrated == nullptr || integrated[k] == 0)
+  // (An empty share may begin at p.size(), inside the last block.)
+  for (std::size_t first = mine.begin; first < mine.end; first += ForceBlock::capacity)
+    if (const std::size_t k = first / ForceBlock::capacity; integrated == nullptr || integrated[k] == 0)
       bad += sum_and_integrate_block(p, pc, wc, box, dt, local_damping, k, damping_blocks,
                                      kinetic_blocks);
   return bad;

@@ -147,6 +147,7 @@ void Simulation::advance_one_step() {
                       (rebuilt ? kBarriersPerRebuild : 0);
   }
   ++times.steps;
+  if (fused) ++times.fused_steps;
   if (moved_is_nan || escaped != 0) blow_up();
   // Once every thread has integrated (move_walls may run before).
   if (cell.periodic) measure_kinetic_stress(cell, dissipation_);

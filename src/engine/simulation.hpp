@@ -38,6 +38,9 @@ struct StageTimes {
   // outside any region).
   double serial = 0.0;
   std::int64_t steps = 0, parallel_regions = 0, barriers = 0;
+  // The steps that fused the sum and the integration into the pair loop
+  // (fused_step.hpp): their contact_kernel time holds most of both.
+  std::int64_t fused_steps = 0;
   double total() const {
     return neighbor_build + contact_kernel + sum_and_integration + walls + output;
   }
