@@ -141,13 +141,14 @@ CellBounds CellBounds::of(const Cell& cell, double dt) {
   return box;
 }
 
-std::size_t sum_and_integrate_block(Particles& p, const PairContacts& pc, const WallContacts& wc,
-                                    const CellBounds& box, double dt, double local_damping,
-                                    std::size_t k, double* damping_blocks,
-                                    double* kinetic_blocks) {
-  // The forces stay in L1 between the sum and the integration that reads
-  // them; the buffer is this thread's own, on its stack.
-  ForceBlock f;
+namespace {
+
+// Block k's sum into `f`, then its integration: the forces stay in L1
+// between the two.
+inline std::size_t sum_and_integrate_into(ForceBlock& f, Particles& p, const PairContacts& pc,
+                                          const WallContacts& wc, const CellBounds& box, double dt,
+                                          double local_damping, std::size_t k,
+                                          double* damping_blocks, double* kinetic_blocks) {
   const std::size_t first = k * ForceBlock::capacity;
   const std::size_t last = std::min(p.size(), first + ForceBlock::capacity);
   sum_forces(p, pc, wc, first, last, f);
@@ -159,17 +160,29 @@ std::size_t sum_and_integrate_block(Particles& p, const PairContacts& pc, const 
   return bad;
 }
 
+}  // namespace
+
+std::size_t sum_and_integrate_block(Particles& p, const PairContacts& pc, const WallContacts& wc,
+                                    const CellBounds& box, double dt, double local_damping,
+                                    std::size_t k, double* damping_blocks,
+                                    double* kinetic_blocks) {
+  ForceBlock f;  // this thread's own, on its stack
+  return sum_and_integrate_into(f, p, pc, wc, box, dt, local_damping, k, damping_blocks,
+                                kinetic_blocks);
+}
+
 std::size_t sum_and_integrate(Particles& p, const PairContacts& pc, const WallContacts& wc,
                               const CellBounds& box, double dt, double local_damping,
                               double* damping_blocks, double* kinetic_blocks,
                               const std::uint8_t* integrated) {
   const ItemRange mine = thread_share(p.size(), ForceBlock::capacity);
+  ForceBlock f;
   std::size_t bad = 0;
   // (An empty share may begin at p.size(), inside the last block.)
   for (std::size_t first = mine.begin; first < mine.end; first += ForceBlock::capacity)
     if (const std::size_t k = first / ForceBlock::capacity; integrated == nullptr || integrated[k] == 0)
-      bad += sum_and_integrate_block(p, pc, wc, box, dt, local_damping, k, damping_blocks,
-                                     kinetic_blocks);
+      bad += sum_and_integrate_into(f, p, pc, wc, box, dt, local_damping, k, damping_blocks,
+                                    kinetic_blocks);
   return bad;
 }
 
