@@ -135,11 +135,14 @@ TEST(FusedStep, ChosenFromTheSlotCount) {
   vt::Simulation fused = sim;
   fused.fusion = vt::StepFusion::always;
   sim.fusion = vt::StepFusion::by_size;  // 18^3 spheres are far below kFusedSlots
-  omp_set_num_threads(2);
-  const double before = sim.times.barriers;
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(2);  // a team, whose barriers are counted
+  const auto before = sim.times.barriers;
   sim.advance_one_step();
   fused.advance_one_step();
-  omp_set_num_threads(1);
+  omp_set_num_threads(saved);
+  EXPECT_EQ(fused.times.fused_steps, 1);
+  EXPECT_EQ(sim.times.fused_steps, 0);
   EXPECT_EQ(fused.times.barriers - before, sim.times.barriers - before + 1);
   expect_same_state(sim, fused);
 }
