@@ -1,6 +1,7 @@
 #include "engine/fused_step.hpp"
 
 #include <algorithm>
+#include <ranges>
 
 #include "base/thread_share.hpp"
 
@@ -27,16 +28,9 @@ std::size_t fused_pair_forces_and_integration(Particles& p, PairContacts& pc,
   const auto first_slot = [&](std::size_t k) { return as_size(a_begin[std::min(n, k * particle_block)]); };
   // The thread's blocks: those whose own slots begin in its share (a block
   // without slots at a share's end belongs to the next) and end in it.
-  std::size_t k = 0;
-  for (std::size_t step = blocks; step > 0;) {  // the first block beginning at or after mine.begin
-    const std::size_t half = step / 2;
-    if (first_slot(k + half) < mine.begin) {
-      k += half + 1;
-      step -= half + 1;
-    } else {
-      step = half;
-    }
-  }
+  std::size_t k = *std::ranges::partition_point(
+      std::views::iota(std::size_t{0}, blocks),
+      [&](std::size_t block) { return first_slot(block) < mine.begin; });
   std::size_t done = mine.begin, bad = 0;  // the loop has done the slots before `done`
   const auto loop_to = [&](std::size_t end) {
     if (end <= done) return;
