@@ -130,7 +130,7 @@ TEST(FusedStep, ThreadsLeaveTheBlocksWhoseSlotsCrossTheirShareForTheSecondPass) 
   }
 }
 
-TEST(FusedStep, ChosenFromTheSlotCount) {
+TEST(FusedStep, ASmallSpecimenFusesOnlyWhenAskedWithOneBarrierMore) {
   vt::Simulation sim = moving_lattice();
   vt::Simulation fused = sim;
   fused.fusion = vt::StepFusion::always;
@@ -145,6 +145,26 @@ TEST(FusedStep, ChosenFromTheSlotCount) {
   EXPECT_EQ(sim.times.fused_steps, 0);
   EXPECT_EQ(fused.times.barriers - before, sim.times.barriers - before + 1);
   expect_same_state(sim, fused);
+}
+
+// At kFusedSlots pair slots the step fuses by itself, from its second step
+// (the first builds the neighbour list the fused loop reads); a periodic
+// cell never does, even asked to.
+TEST(FusedStep, BySizeFromKFusedSlotsOnAndNeverInAPeriodicCell) {
+  vt::Simulation large = vt::lattice_pack(52, vt::Config{});  // 3 x 52^2 x 51 slots
+  large.advance_one_step();
+  ASSERT_GE(large.pairs.size(), vt::kFusedSlots);
+  large.advance_one_step();
+  EXPECT_EQ(large.times.fused_steps, 1);
+
+  vt::Config periodic;
+  periodic.cell.boundary = vt::Boundary::periodic;
+  vt::Simulation cell = vt::lattice_pack(18, periodic);
+  ASSERT_TRUE(cell.cell.periodic);
+  cell.fusion = vt::StepFusion::always;
+  cell.advance_one_step();
+  cell.advance_one_step();
+  EXPECT_EQ(cell.times.fused_steps, 0);
 }
 
 }  // namespace
