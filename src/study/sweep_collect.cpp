@@ -367,7 +367,9 @@ SweepCollection collect_sweep(const std::string& out) {
         if (*q.source != '\0') row.*q.field = summary_number(summary, q.source, q.required);
       row.first_mode = measured_first_mode(
           (fs::path(sweep_case_dir(out, c.index)) / "modes-point-A").string());
-      if (std::isnan(row.first_mode) && list.fork_point == point_name(ProtocolPoint::PointA))
+      // Else the base's: measured only where its cases share its point A
+      // (`study`), which a fork past A does too.
+      if (std::isnan(row.first_mode))
         row.first_mode = measured_first_mode(
             (fs::path(sweep_base_dir(out, c.seed)) / "modes-point-A").string());
       row.frequency_over_f1 = c.frequency / row.first_mode;

@@ -37,7 +37,7 @@ void write_case_list(const Sweep& sweep, const std::string& out);
 struct CaseList {
   SweepForm vary = SweepForm::amplitude;  // as Sweep::vary (a list of an older version: A_v)
   std::vector<std::string> keys;    // the varied keys; none in a list of an older version
-  std::string fork_point;           // point_name of the sweep's fork point
+  std::string fork_point;           // where the cases fork (Sweep::fork_text)
   std::vector<SweepCase> cases;     // their values as the table shows them
 };
 // Throws std::runtime_error when DIR is not a sweep directory.

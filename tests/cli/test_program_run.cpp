@@ -289,6 +289,16 @@ TEST(ProgramRun, ASweepOfTheLastStageForksFromTheEndOfTheStageBeforeIt) {
     EXPECT_EQ(a.at(key).text, b.at(key).text) << key;
   EXPECT_EQ(a.at("stages").at("vibration").at("sigma_z_B").text,
             b.at("stages").at("vibration").at("sigma_z_B").text);
+  // The cases share the base's point A, so its first axial mode (as
+  // `study` measures it) is their f_1.
+  const CliResult modes = run_cli(dir, {"modes", base, "--threads", "1"});
+  ASSERT_EQ(modes.code, 0) << modes;
+  const double f1 = read_json(base + "/modes-point-A/modes.json").at("first_mode_hz").number();
+  ASSERT_GT(f1, 0.0);
+  const CliResult collect = run_cli(dir, {"sweep-collect", dir.file("sweep")});
+  ASSERT_EQ(collect.code, 0) << collect;
+  for (const auto& row : read_csv(dir.file("sweep") + "/sweep.csv"))
+    EXPECT_NEAR(std::stod(row.at("first_mode")), f1, 1e-9 * f1) << row.at("case");
 }
 
 }  // namespace
