@@ -107,7 +107,7 @@ def stage_results(table):
             kind, _, number = name[:-len(suffix)].rpartition("_")
             return (kind, int(number)) if number.isdigit() else (name[:-len(suffix)], 1)
         return sorted(names, key=order)
-    angles = [name for name in table if name.endswith("_phi_B_deg") and name != "phi_B_deg"]
+    angles = [name for name in table if name.endswith("_phi_B_deg")]
     recoveries = [name for name in table if name.endswith("_recovery_strain")]
     return in_program_order(angles, "_phi_B_deg") + in_program_order(recoveries, "_recovery_strain")
 
