@@ -241,10 +241,9 @@ std::string stage_keys_text(StageKind kind) {
   return text;
 }
 
-std::string_view stage_key_section_key(std::string_view name) {
-  for (const KeyRule& key : kStageKeys)
-    if (key.name == name && !key.target.empty()) return key.target;
-  return {};
+std::string_view stage_key_section_key(StageKind kind, std::string_view name) {
+  const KeyRule* key = find_key(kind, name);
+  return key != nullptr ? key->target : std::string_view();
 }
 
 }  // namespace vt

@@ -62,9 +62,11 @@ std::string stage_end_checkpoint(const std::vector<PlannedStage>& program, std::
 // messages and docs ("amplitude, frequency, ...").
 std::string stage_keys_text(StageKind kind);
 
-// The section key a stage key of this name sets, in the first kind that
-// takes it ("amplitude": "vibration.amplitude"), for its unit and type in
-// tables; empty for a stage's own key (`periods`) and an unknown name.
-std::string_view stage_key_section_key(std::string_view name);
+// The section key a stage key of this name sets in a stage of `kind`
+// ("amplitude": "vibration.amplitude"; a shear's "friction":
+// "particles.friction", a compaction's "particles.compaction_friction"),
+// for its unit, type and description in tables; empty for a stage's own key
+// (`periods`, a rest's `duration`) and a name the kind does not take.
+std::string_view stage_key_section_key(StageKind kind, std::string_view name);
 
 }  // namespace vt

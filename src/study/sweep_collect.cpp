@@ -169,13 +169,19 @@ std::vector<std::pair<std::string, double>> stage_results(const Json& summary) {
 }
 
 // A varied key's column: numbers for a number key, else its values' text.
-TableColumn key_column(const std::string& key, std::size_t k, const std::vector<SweepCase>& cases) {
+// `stages`: the kinds of a test program's stages, in order.
+TableColumn key_column(const std::string& key, std::size_t k, const std::vector<SweepCase>& cases,
+                       const std::vector<StageKind>& stages) {
   using config_keys::KeyKind;
   // A test program's stage key (stage.3.amplitude) is typed as the section
-  // key it sets; a stage's own (periods) is a number.
+  // key it sets in that stage's kind; a stage's own (periods) is a number.
   const bool stage_key = key.starts_with("stage.");
+  const std::size_t stage = stage_number(key);
   const std::string section_key =
-      stage_key ? std::string(stage_key_section_key(key.substr(key.rfind('.') + 1))) : key;
+      !stage_key ? key
+      : stage >= 1 && stage <= stages.size()
+          ? std::string(stage_key_section_key(stages[stage - 1], key.substr(key.rfind('.') + 1)))
+          : std::string();
   const KeyKind kind = section_key.empty() ? KeyKind::Number : config_keys::key_kind(section_key);
   const bool number = kind == KeyKind::Number || kind == KeyKind::Integer;
   TableColumn column{key, "", "", {}, kind == KeyKind::Integer, !number, {}};
@@ -199,9 +205,11 @@ TableColumn key_column(const std::string& key, std::size_t k, const std::vector<
 
 // The varied keys and the vibration parameters of a list of cases.
 std::vector<TableColumn> parameter_columns(const std::vector<std::string>& keys,
-                                           const std::vector<SweepCase>& cases) {
+                                           const std::vector<SweepCase>& cases,
+                                           const std::vector<StageKind>& stages) {
   std::vector<TableColumn> columns;
-  for (std::size_t k = 0; k < keys.size(); ++k) columns.push_back(key_column(keys[k], k, cases));
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    columns.push_back(key_column(keys[k], k, cases, stages));
   const std::vector<TableColumn> vibration = {
       {"A_v", "1/s", "axial strain-rate amplitude", {}, false},
       {"f_v", "Hz", "vibration frequency", {}, false},
@@ -251,7 +259,8 @@ std::vector<TableColumn> result_columns(const std::vector<SweepRow>& rows) {
 }
 
 std::vector<TableColumn> case_table(const std::vector<std::string>& keys,
-                                    const std::vector<SweepRow>& rows) {
+                                    const std::vector<SweepRow>& rows,
+                                    const std::vector<StageKind>& stages) {
   std::vector<SweepCase> cases;
   TableColumn index{"case", "1", "case index (DIR/case-<k>)", {}, true};
   TableColumn seed{"seed", "1", "random.seed of the packing", {}, true};
@@ -261,7 +270,8 @@ std::vector<TableColumn> case_table(const std::vector<std::string>& keys,
     seed.values.push_back(static_cast<double>(row.c.seed));
   }
   std::vector<TableColumn> columns = {index, seed};
-  for (TableColumn& column : parameter_columns(keys, cases)) columns.push_back(std::move(column));
+  for (TableColumn& column : parameter_columns(keys, cases, stages))
+    columns.push_back(std::move(column));
   for (TableColumn& column : result_columns(rows)) columns.push_back(std::move(column));
   TableColumn wall{"wall_seconds", "s", "wall-clock time of the case's vibration stage", {}, false};
   for (const SweepRow& row : rows) wall.values.push_back(row.wall_seconds);
@@ -271,7 +281,8 @@ std::vector<TableColumn> case_table(const std::vector<std::string>& keys,
 
 // Mean and sample standard deviation over the seeds, per parameter point.
 std::vector<TableColumn> stats_table(const std::vector<std::string>& keys,
-                                     const std::vector<SweepRow>& rows) {
+                                     const std::vector<SweepRow>& rows,
+                                     const std::vector<StageKind>& stages) {
   std::vector<std::vector<std::size_t>> groups;  // row indices per parameter point
   std::vector<int> value_of_group;
   for (std::size_t r = 0; r < rows.size(); ++r) {
@@ -289,7 +300,7 @@ std::vector<TableColumn> stats_table(const std::vector<std::string>& keys,
     first_of_group.push_back(rows[group.front()].c);
     seeds.values.push_back(static_cast<double>(group.size()));
   }
-  std::vector<TableColumn> columns = parameter_columns(keys, first_of_group);
+  std::vector<TableColumn> columns = parameter_columns(keys, first_of_group, stages);
   columns.push_back(seeds);
   for (const TableColumn& result : result_columns(rows)) {
     TableColumn mean{result.name + "_mean", result.unit,
@@ -344,6 +355,8 @@ SweepCollection collect_sweep(const std::string& out) {
   SweepCollection collection;
   collection.cases = static_cast<int>(list.cases.size());
   std::set<std::int64_t> seeds;
+  // A test program's stage kinds, from a finished case's labels ("shear 2").
+  std::vector<StageKind> stages;
   for (const SweepCase& c : list.cases) {
     seeds.insert(c.seed);
     const std::string summary_path = (fs::path(sweep_case_dir(out, c.index)) / "summary.json").string();
@@ -361,6 +374,13 @@ SweepCollection collect_sweep(const std::string& out) {
                                                  error.empty() ? "" : ": " + error));
         continue;
       }
+      if (stages.empty() && summary.contains("program"))
+        for (const Json& label : summary["program"]) {
+          const std::string text = label.get<std::string>();
+          const auto kind = choice_named<StageKind>(text.substr(0, text.find(' ')));
+          if (!kind) throw JsonError(fmt::format("'{}' names no kind of stage", text));
+          stages.push_back(*kind);
+        }
       SweepRow row;
       row.c = c;
       for (const Quantity& q : quantities())
@@ -392,10 +412,10 @@ SweepCollection collect_sweep(const std::string& out) {
                                                e.what()));
     }
   }
-  const std::vector<TableColumn> cases = case_table(list.keys, collection.rows);
+  const std::vector<TableColumn> cases = case_table(list.keys, collection.rows, stages);
   write_file_atomically((fs::path(out) / "sweep.csv").string(), to_csv(cases));
   if (seeds.size() > 1) {
-    const std::vector<TableColumn> stats = stats_table(list.keys, collection.rows);
+    const std::vector<TableColumn> stats = stats_table(list.keys, collection.rows, stages);
     write_file_atomically((fs::path(out) / "sweep_stats.csv").string(), to_csv(stats));
     write_sweep_h5((fs::path(out) / "sweep.h5").string(), list, cases, &stats);
   } else {

@@ -285,4 +285,18 @@ TEST(TestProgram, ASavedStateTakesTheKeysOfStagesNotBegun) {
   EXPECT_THROW(vt::check_fork_config(saved, longer, done), ConfigError);
 }
 
+// A stage key's section key depends on its stage's kind (sweep-collect's
+// units, types and descriptions).
+TEST(TestProgram, AStageKeySetsTheSectionKeyOfItsKind) {
+  using vt::StageKind;
+  EXPECT_EQ(vt::stage_key_section_key(StageKind::compaction, "friction"),
+            "particles.compaction_friction");
+  EXPECT_EQ(vt::stage_key_section_key(StageKind::shear, "friction"), "particles.friction");
+  EXPECT_EQ(vt::stage_key_section_key(StageKind::rest, "max_velocity"), "shear.max_velocity");
+  EXPECT_EQ(vt::stage_key_section_key(StageKind::vibration, "duration"), "vibration.duration");
+  EXPECT_EQ(vt::stage_key_section_key(StageKind::rest, "duration"), "");  // the rest's own
+  EXPECT_EQ(vt::stage_key_section_key(StageKind::vibration, "periods"), "");
+  EXPECT_EQ(vt::stage_key_section_key(StageKind::shear, "amplitude"), "");  // not a shear's
+}
+
 }  // namespace
