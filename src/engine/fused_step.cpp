@@ -1,7 +1,6 @@
 #include "engine/fused_step.hpp"
 
 #include <algorithm>
-#include <ranges>
 
 #include "base/thread_share.hpp"
 
@@ -28,9 +27,11 @@ std::size_t fused_pair_forces_and_integration(Particles& p, PairContacts& pc,
   const auto first_slot = [&](std::size_t k) { return as_size(a_begin[std::min(n, k * particle_block)]); };
   // The thread's blocks: those whose own slots begin in its share (a block
   // without slots at a share's end belongs to the next) and end in it.
-  std::size_t k = *std::ranges::partition_point(
-      std::views::iota(std::size_t{0}, blocks),
-      [&](std::size_t block) { return first_slot(block) < mine.begin; });
+  // The first is the first block at or past the first particle whose slots
+  // begin at or after mine.begin (a_begin is sorted).
+  const auto first_particle = static_cast<std::size_t>(
+      std::lower_bound(a_begin, a_begin + n + 1, static_cast<Index>(mine.begin)) - a_begin);
+  std::size_t k = (first_particle + particle_block - 1) / particle_block;
   std::size_t done = mine.begin, bad = 0;  // the loop has done the slots before `done`
   const auto loop_to = [&](std::size_t end) {
     if (end <= done) return;
